@@ -1,0 +1,16 @@
+//! # subt-core
+//!
+//! The control loop of Mansouri et al., *Subterranean MAV Navigation based on Nonlinear MPC
+//! with Collision Avoidance Constraints* (IFAC 2020): prediction model, OCP, solver
+//! backends, lidar perception and heading correction. No I/O, no clock, no threads; the
+//! solve loop allocates nothing after set-up.
+#![deny(missing_docs)]
+
+pub mod config;
+pub mod heading;
+pub mod model;
+pub mod ocp;
+pub mod perception;
+pub mod solver;
+
+pub use config::{ConfigError, Settings};

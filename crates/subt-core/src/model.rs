@@ -1,0 +1,213 @@
+//! The NMPC's prediction model: 11 states, 3 inputs, body frame, yaw-free (paper Section 3,
+//! `../spec/ocp.md` "Dynamics"), discretized with explicit Euler.
+//!
+//! State `x = [z, vx, vy, vz, phi, theta, dxp, dxm, dyp, dym, dzp]`, input
+//! `u = [phi_d, theta_d, T]` (rad, rad, m/s^2 mass-normalized thrust).
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{check_non_negative, check_positive, ConfigError};
+
+/// Number of states.
+pub const NX: usize = 11;
+/// Number of inputs.
+pub const NU: usize = 3;
+/// Number of obstacle planes: x+, x-, y+, y-, z+.
+pub const N_OBSTACLES: usize = 5;
+
+/// State indices.
+pub mod idx {
+    /// Altitude `z` [m].
+    pub const Z: usize = 0;
+    /// Body-frame forward velocity `vx` [m/s].
+    pub const VX: usize = 1;
+    /// Body-frame lateral velocity `vy` [m/s] (left positive).
+    pub const VY: usize = 2;
+    /// Vertical velocity `vz` [m/s].
+    pub const VZ: usize = 3;
+    /// Roll `phi` [rad].
+    pub const PHI: usize = 4;
+    /// Pitch `theta` [rad].
+    pub const THETA: usize = 5;
+    /// First obstacle distance (`d^{x+}`); obstacle `a` is at `D0 + a`.
+    pub const D0: usize = 6;
+}
+
+/// Which velocity component each obstacle plane's distance integrates, and with which sign:
+/// `ddot^a = sign_a * v[comp_a]` (x+: -vx, x-: +vx, y+: -vy, y-: +vy, z+: -vz).
+pub const OBSTACLE_RATE: [(usize, f64); N_OBSTACLES] = [
+    (idx::VX, -1.0),
+    (idx::VX, 1.0),
+    (idx::VY, -1.0),
+    (idx::VY, 1.0),
+    (idx::VZ, -1.0),
+];
+
+/// Names of the obstacle planes, in state order.
+pub const OBSTACLE_NAMES: [&str; N_OBSTACLES] = ["x+", "x-", "y+", "y-", "z+"];
+
+/// Physical constants of the prediction model (paper Table 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ModelSettings {
+    /// Gravity `g` [m/s^2]. Paper: 9.8.
+    pub gravity_mps2: f64,
+    /// Linear drag `[Ax, Ay, Az]` [1/s]. Paper: [0.1, 0.1, 0.2].
+    pub drag_per_s: [f64; 3],
+    /// Roll gain `K_phi` [-]. Paper: 1.
+    pub gain_roll: f64,
+    /// Pitch gain `K_theta` [-]. Paper: 1.
+    pub gain_pitch: f64,
+    /// Roll time constant `tau_phi` [s]. Paper: 0.5.
+    pub tau_roll_s: f64,
+    /// Pitch time constant `tau_theta` [s]. Paper: 0.5.
+    pub tau_pitch_s: f64,
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        ModelSettings {
+            gravity_mps2: 9.8,
+            drag_per_s: [0.1, 0.1, 0.2],
+            gain_roll: 1.0,
+            gain_pitch: 1.0,
+            tau_roll_s: 0.5,
+            tau_pitch_s: 0.5,
+        }
+    }
+}
+
+impl ModelSettings {
+    /// Checks every field; names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_positive("model.gravity_mps2", self.gravity_mps2)?;
+        for (i, a) in self.drag_per_s.iter().enumerate() {
+            check_non_negative(&format!("model.drag_per_s[{i}]"), *a)?;
+        }
+        check_positive("model.gain_roll", self.gain_roll)?;
+        check_positive("model.gain_pitch", self.gain_pitch)?;
+        check_positive("model.tau_roll_s", self.tau_roll_s)?;
+        check_positive("model.tau_pitch_s", self.tau_pitch_s)?;
+        Ok(())
+    }
+}
+
+/// Continuous dynamics `f(x, u)` (spec "Dynamics"); thrust direction `R_y(theta) R_x(phi) e3`.
+#[inline]
+pub fn dynamics(m: &ModelSettings, x: &[f64; NX], u: &[f64; NU]) -> [f64; NX] {
+    let (sphi, cphi) = x[idx::PHI].sin_cos();
+    let (sth, cth) = x[idx::THETA].sin_cos();
+    let t = u[2];
+    let [ax, ay, az] = m.drag_per_s;
+    [
+        x[idx::VZ],
+        t * cphi * sth - ax * x[idx::VX],
+        -t * sphi - ay * x[idx::VY],
+        t * cphi * cth - m.gravity_mps2 - az * x[idx::VZ],
+        (m.gain_roll * u[0] - x[idx::PHI]) / m.tau_roll_s,
+        (m.gain_pitch * u[1] - x[idx::THETA]) / m.tau_pitch_s,
+        -x[idx::VX],
+        x[idx::VX],
+        -x[idx::VY],
+        x[idx::VY],
+        -x[idx::VZ],
+    ]
+}
+
+/// One explicit-Euler step `x_{j+1} = x_j + Ts f(x_j, u_j)`.
+#[inline]
+pub fn euler_step(m: &ModelSettings, ts_s: f64, x: &[f64; NX], u: &[f64; NU]) -> [f64; NX] {
+    let f = dynamics(m, x, u);
+    let mut out = *x;
+    for i in 0..NX {
+        out[i] += ts_s * f[i];
+    }
+    out
+}
+
+/// Adjoint of one Euler step: given `lam = dPhi/dx_{j+1}`, returns
+/// (`A_j^T lam`, `B_j^T lam`) with `A = I + Ts df/dx`, `B = Ts df/du` at `(x_j, u_j)`.
+#[inline]
+pub fn euler_step_adjoint(
+    m: &ModelSettings,
+    ts_s: f64,
+    x: &[f64; NX],
+    u: &[f64; NU],
+    lam: &[f64; NX],
+) -> ([f64; NX], [f64; NU]) {
+    let (sphi, cphi) = x[idx::PHI].sin_cos();
+    let (sth, cth) = x[idx::THETA].sin_cos();
+    let t = u[2];
+    let [ax, ay, az] = m.drag_per_s;
+    let mut ax_t = *lam;
+    ax_t[idx::VX] += ts_s * (-ax * lam[idx::VX] - lam[6] + lam[7]);
+    ax_t[idx::VY] += ts_s * (-ay * lam[idx::VY] - lam[8] + lam[9]);
+    ax_t[idx::VZ] += ts_s * (lam[idx::Z] - az * lam[idx::VZ] - lam[10]);
+    ax_t[idx::PHI] += ts_s
+        * (-t * sphi * sth * lam[idx::VX]
+            - t * cphi * lam[idx::VY]
+            - t * sphi * cth * lam[idx::VZ]
+            - lam[idx::PHI] / m.tau_roll_s);
+    ax_t[idx::THETA] += ts_s
+        * (t * cphi * cth * lam[idx::VX] - t * cphi * sth * lam[idx::VZ] - lam[idx::THETA] / m.tau_pitch_s);
+    let bu = [
+        ts_s * m.gain_roll / m.tau_roll_s * lam[idx::PHI],
+        ts_s * m.gain_pitch / m.tau_pitch_s * lam[idx::THETA],
+        ts_s * (cphi * sth * lam[idx::VX] - sphi * lam[idx::VY] + cphi * cth * lam[idx::VZ]),
+    ];
+    (ax_t, bu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hover_is_an_equilibrium() {
+        let m = ModelSettings::default();
+        let x = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 2.0, 2.0, 4.0];
+        let f = dynamics(&m, &x, &[0.0, 0.0, m.gravity_mps2]);
+        assert!(f.iter().all(|v| v.abs() < 1e-15), "{f:?}");
+    }
+
+    #[test]
+    fn signs_follow_rep103() {
+        let m = ModelSettings::default();
+        let x = [1.0, 0.0, 0.0, 0.0, 0.1, 0.1, 3.0, 3.0, 2.0, 2.0, 4.0];
+        let f = dynamics(&m, &x, &[0.1, 0.1, m.gravity_mps2]);
+        assert!(f[idx::VX] > 0.0, "positive pitch accelerates forward");
+        assert!(f[idx::VY] < 0.0, "positive roll accelerates toward -y");
+    }
+
+    #[test]
+    fn adjoint_matches_finite_differences() {
+        let m = ModelSettings::default();
+        let x = [1.2, 0.3, -0.2, 0.1, 0.15, -0.1, 3.0, 3.5, 2.0, 1.5, 4.0];
+        let u = [0.05, -0.2, 10.5];
+        let lam = [0.3, -1.0, 0.7, 0.2, -0.4, 0.9, 0.1, -0.2, 0.3, 0.5, -0.6];
+        let ts = 0.05;
+        let (gx, gu) = euler_step_adjoint(&m, ts, &x, &u, &lam);
+        let phi = |x: &[f64; NX], u: &[f64; NU]| -> f64 {
+            euler_step(&m, ts, x, u)
+                .iter()
+                .zip(lam.iter())
+                .map(|(a, b)| a * b)
+                .sum()
+        };
+        let h = 1e-6;
+        for i in 0..NX {
+            let (mut xp, mut xm) = (x, x);
+            xp[i] += h;
+            xm[i] -= h;
+            let fd = (phi(&xp, &u) - phi(&xm, &u)) / (2.0 * h);
+            assert!((fd - gx[i]).abs() < 1e-8, "x[{i}]: {fd} vs {}", gx[i]);
+        }
+        for i in 0..NU {
+            let (mut up, mut um) = (u, u);
+            up[i] += h;
+            um[i] -= h;
+            let fd = (phi(&x, &up) - phi(&x, &um)) / (2.0 * h);
+            assert!((fd - gu[i]).abs() < 1e-8, "u[{i}]: {fd} vs {}", gu[i]);
+        }
+    }
+}

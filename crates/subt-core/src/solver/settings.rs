@@ -1,0 +1,131 @@
+//! Solver settings: backend choice, tolerances and budgets, validated once.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{check_positive, ConfigError};
+
+/// Which solver backend runs the NMPC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SolverBackend {
+    /// The paper's solver: OpEn PANOC inside a quadratic penalty method on
+    /// `max(0, g) = 0` (F2 form).
+    OpenPenalty,
+    /// OpEn PANOC inside the augmented Lagrangian method on `g in (-inf, 0]` (F1 form).
+    OpenAlm,
+}
+
+impl SolverBackend {
+    /// Parses a backend name as written in settings and on the command line.
+    pub fn parse(name: &str) -> Result<Self, ConfigError> {
+        match name {
+            "open-penalty" => Ok(SolverBackend::OpenPenalty),
+            "open-alm" => Ok(SolverBackend::OpenAlm),
+            other => Err(ConfigError::bad(
+                "solver.backend",
+                format!("unknown backend `{other}` (expected open-penalty or open-alm)"),
+            )),
+        }
+    }
+
+    /// The name as written in settings.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SolverBackend::OpenPenalty => "open-penalty",
+            SolverBackend::OpenAlm => "open-alm",
+        }
+    }
+}
+
+/// Tolerances and budgets of the solver.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SolverSettings {
+    /// Backend. Default: `open-penalty` (the paper's).
+    pub backend: SolverBackend,
+    /// Final inner (PANOC fixed-point residual) tolerance `epsilon`.
+    pub tolerance: f64,
+    /// Inner tolerance of the first outer iteration.
+    pub initial_tolerance: f64,
+    /// Factor by which the inner tolerance shrinks per outer iteration, in (0, 1).
+    pub tolerance_update_factor: f64,
+    /// Constraint tolerance `delta` [m]: `||max(0, g)|| <= delta` (penalty) or the
+    /// multiplier change test (ALM).
+    pub constraint_tolerance_m: f64,
+    /// Initial penalty parameter `c_0`.
+    pub initial_penalty: f64,
+    /// Penalty growth factor per outer iteration, > 1.
+    pub penalty_update_factor: f64,
+    /// Sufficient-decrease coefficient of the infeasibility that keeps the penalty, in (0, 1).
+    pub sufficient_decrease_coefficient: f64,
+    /// Maximum outer (penalty / ALM) iterations.
+    pub max_outer_iterations: usize,
+    /// Maximum inner (PANOC) iterations per outer iteration.
+    pub max_inner_iterations: usize,
+    /// L-BFGS memory of PANOC.
+    pub lbfgs_memory: usize,
+    /// Time budget of one solve [us]; 0 means none.
+    pub max_time_us: u64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            backend: SolverBackend::OpenPenalty,
+            tolerance: 1e-7,
+            initial_tolerance: 1e-4,
+            tolerance_update_factor: 0.1,
+            constraint_tolerance_m: 1e-6,
+            initial_penalty: 10.0,
+            penalty_update_factor: 5.0,
+            sufficient_decrease_coefficient: 0.1,
+            max_outer_iterations: 30,
+            max_inner_iterations: 2000,
+            lbfgs_memory: 10,
+            max_time_us: 0,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// Checks every field; names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check_positive("solver.tolerance", self.tolerance)?;
+        check_positive("solver.initial_tolerance", self.initial_tolerance)?;
+        if !(self.tolerance_update_factor > 0.0 && self.tolerance_update_factor < 1.0) {
+            return Err(ConfigError::bad(
+                "solver.tolerance_update_factor",
+                "must be in (0, 1)",
+            ));
+        }
+        check_positive("solver.constraint_tolerance_m", self.constraint_tolerance_m)?;
+        if !(self.initial_penalty.is_finite() && self.initial_penalty > 1e-12) {
+            return Err(ConfigError::bad(
+                "solver.initial_penalty",
+                "must be finite and > 1e-12",
+            ));
+        }
+        if !(self.penalty_update_factor.is_finite() && self.penalty_update_factor > 1.0) {
+            return Err(ConfigError::bad(
+                "solver.penalty_update_factor",
+                "must be finite and > 1",
+            ));
+        }
+        if !(self.sufficient_decrease_coefficient > 0.0 && self.sufficient_decrease_coefficient < 1.0) {
+            return Err(ConfigError::bad(
+                "solver.sufficient_decrease_coefficient",
+                "must be in (0, 1)",
+            ));
+        }
+        if self.max_outer_iterations == 0 {
+            return Err(ConfigError::bad("solver.max_outer_iterations", "must be >= 1"));
+        }
+        if self.max_inner_iterations == 0 {
+            return Err(ConfigError::bad("solver.max_inner_iterations", "must be >= 1"));
+        }
+        if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {
+            return Err(ConfigError::bad("solver.lbfgs_memory", "must be in 1..=100"));
+        }
+        Ok(())
+    }
+}
