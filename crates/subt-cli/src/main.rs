@@ -1,1 +1,52 @@
-fn main() {}
+//! `subt`: the command-line front of subt-nmpc.
+//!
+//! * `subt solve`: solve OCP instances (anchors format) and write JSON results;
+//! * `subt replay`: perception and heading correction over a recorded scan log;
+//! * `subt bench`: solve-time and accuracy benchmark over the anchor instances.
+
+mod bench;
+mod replay;
+mod settings_file;
+mod solve;
+
+use clap::{Parser, Subcommand};
+
+/// subt-nmpc: NMPC navigation for MAVs in subterranean tunnels (Mansouri et al., IFAC 2020).
+#[derive(Parser, Debug)]
+#[command(name = "subt", version, about)]
+struct Cli {
+    /// TOML settings file (missing keys take the paper's defaults).
+    #[arg(long, global = true)]
+    config: Option<std::path::PathBuf>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Solve every instance of an instances file and write the results as JSON.
+    Solve(solve::SolveArgs),
+    /// Run perception and heading correction over a recorded scan log; write CSV.
+    Replay(replay::ReplayArgs),
+    /// Benchmark solve time and accuracy over the anchor instances (cold and warm).
+    Bench(bench::BenchArgs),
+    /// Print the effective settings (defaults merged with --config) as TOML.
+    Config,
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = settings_file::load(cli.config.as_deref()).and_then(|settings| match &cli.command {
+        Command::Solve(args) => solve::run(args, &settings),
+        Command::Replay(args) => replay::run(args, &settings),
+        Command::Bench(args) => bench::run(args, &settings),
+        Command::Config => {
+            print!("{}", settings.to_toml_string());
+            Ok(())
+        }
+    });
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
