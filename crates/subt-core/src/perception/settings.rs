@@ -1,0 +1,243 @@
+//! Perception settings: sector geometry and the meaning of special readings.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::ConfigError;
+
+/// What a special reading (NaN, inf, 0, out of the sensor's limits) stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ReadingMeaning {
+    /// Unusable: the beam is skipped, it says nothing about the sector.
+    Invalid,
+    /// No return within range: free space along the beam up to the sensor's `range_max_m`
+    /// (subject to the dropout guard, see [`PerceptionSettings::dropout_guard_deg`]).
+    NoReturn,
+    /// Something closer than the sensor measures: a return at its `range_min_m` (REP-117's
+    /// reading of `-inf`). Allowed only for `negative_infinity_reading` and
+    /// `below_range_min_reading`.
+    ReturnAtRangeMin,
+}
+
+impl ReadingMeaning {
+    /// The name as written in settings.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ReadingMeaning::Invalid => "invalid",
+            ReadingMeaning::NoReturn => "no-return",
+            ReadingMeaning::ReturnAtRangeMin => "return-at-range-min",
+        }
+    }
+}
+
+/// How a beam's range becomes a distance to the plane of its sector's axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SectorProjection {
+    /// `r cos(delta)`, `delta` = the beam's angle from the axis: the exact distance to a wall
+    /// perpendicular to the axis, whichever beam hits it (the OCP's obstacle plane).
+    Projected,
+    /// The raw range `r` (overestimates the plane distance by `1 / cos(delta)`, up to 6 %
+    /// at 20 deg).
+    Raw,
+}
+
+/// Scan -> obstacle distances (paper Section 4): which beams make each axis's sector, how a
+/// beam's range becomes a distance, and what special readings mean.
+///
+/// The rules, in the order they are applied to a reading `r` of a sensor with limits
+/// `[range_min_m, range_max_m)` (REP-117 conventions as defaults):
+/// 1. `NaN` -> [`nan_reading`](Self::nan_reading) (default invalid);
+/// 2. `+inf` -> [`positive_infinity_reading`](Self::positive_infinity_reading) (default no return);
+/// 3. `-inf` -> [`negative_infinity_reading`](Self::negative_infinity_reading) (default invalid);
+/// 4. finite `r < 0` -> always invalid;
+/// 5. `r == 0` -> [`zero_reading`](Self::zero_reading) (default invalid; some sensors write 0 for
+///    no return, set `no-return` for them);
+/// 6. `0 < r < range_min_m` -> [`below_range_min_reading`](Self::below_range_min_reading)
+///    (default invalid);
+/// 7. `r >= range_max_m` -> [`at_or_above_range_max_reading`](Self::at_or_above_range_max_reading)
+///    (default no return; this is how CARMEN's sentinels such as 81.83 m arrive);
+/// 8. otherwise a return at `r`.
+///
+/// Then the **dropout guard**: a no-return beam with a return shorter than
+/// `dropout_guard_range_fraction * range_max_m` within `dropout_guard_deg` of it (counted in
+/// whole beams, `k = floor(dropout_guard_deg / |increment|)`, cyclically for a full-turn
+/// scan) is a dropout (a dark or wet patch of a wall that its neighbours see), and is
+/// skipped like an invalid beam. So a no-return never reads as a wall at 0 m, and never as
+/// free space right next to a wall.
+///
+/// A sector's distance is the minimum over its usable beams (returns at their range, no
+/// returns at `range_max_m`, both projected or not), `None` when it has no usable beam.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PerceptionSettings {
+    /// Half-width of each horizontal axis's sector [deg], in (0, 45]: the sector of `x+` is
+    /// the beams within this angle of body `+x`, and so on for `x-`, `y+`, `y-`. Default 20
+    /// (40 deg sectors: wide enough for a few beams of any common lidar, narrow enough that
+    /// a side wall 1 m away reads as `x+` only beyond 1 / tan(20 deg) = 2.7 m).
+    pub sector_half_width_deg: f64,
+    /// Projected (`r cos(delta)`) or raw ranges. Default `projected`.
+    pub projection: SectorProjection,
+    /// Meaning of a `NaN` reading. Default `invalid` (REP-117: erroneous measurement).
+    pub nan_reading: ReadingMeaning,
+    /// Meaning of `+inf`. Default `no-return` (REP-117: no object within range).
+    pub positive_infinity_reading: ReadingMeaning,
+    /// Meaning of `-inf`. Default `invalid` (REP-117 reads it as "too close to measure";
+    /// `return-at-range-min` takes it so).
+    pub negative_infinity_reading: ReadingMeaning,
+    /// Meaning of a reading of exactly 0. Default `invalid`.
+    pub zero_reading: ReadingMeaning,
+    /// Meaning of `0 < r < range_min_m`. Default `invalid`.
+    pub below_range_min_reading: ReadingMeaning,
+    /// Meaning of `r >= range_max_m` (finite). Default `no-return`.
+    pub at_or_above_range_max_reading: ReadingMeaning,
+    /// Dropout guard half-width [deg], in [0, 45]; 0 turns the guard off. Default 2 (two
+    /// beams of a 1 deg scanner, four of a 0.5 deg one).
+    pub dropout_guard_deg: f64,
+    /// A return guards its neighbours when it is shorter than this fraction of the sensor's
+    /// `range_max_m`, in (0, 1]. Default 0.5.
+    pub dropout_guard_range_fraction: f64,
+}
+
+impl Default for PerceptionSettings {
+    fn default() -> Self {
+        PerceptionSettings {
+            sector_half_width_deg: 20.0,
+            projection: SectorProjection::Projected,
+            nan_reading: ReadingMeaning::Invalid,
+            positive_infinity_reading: ReadingMeaning::NoReturn,
+            negative_infinity_reading: ReadingMeaning::Invalid,
+            zero_reading: ReadingMeaning::Invalid,
+            below_range_min_reading: ReadingMeaning::Invalid,
+            at_or_above_range_max_reading: ReadingMeaning::NoReturn,
+            dropout_guard_deg: 2.0,
+            dropout_guard_range_fraction: 0.5,
+        }
+    }
+}
+
+fn check_meaning(field: &str, value: ReadingMeaning, allowed: &[ReadingMeaning]) -> Result<(), ConfigError> {
+    if allowed.contains(&value) {
+        Ok(())
+    } else {
+        let names: Vec<&str> = allowed.iter().map(|m| m.as_str()).collect();
+        Err(ConfigError::bad(
+            field,
+            format!(
+                "`{}` is not allowed here (expected {})",
+                value.as_str(),
+                names.join(" or ")
+            ),
+        ))
+    }
+}
+
+impl PerceptionSettings {
+    /// Checks every field; names the first bad one.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        use ReadingMeaning::{Invalid, NoReturn, ReturnAtRangeMin};
+        let w = self.sector_half_width_deg;
+        if !(w.is_finite() && w > 0.0 && w <= 45.0) {
+            return Err(ConfigError::bad(
+                "perception.sector_half_width_deg",
+                format!("must be in (0, 45] so that sectors do not overlap, got {w}"),
+            ));
+        }
+        check_meaning("perception.nan_reading", self.nan_reading, &[Invalid, NoReturn])?;
+        check_meaning(
+            "perception.positive_infinity_reading",
+            self.positive_infinity_reading,
+            &[NoReturn, Invalid],
+        )?;
+        check_meaning(
+            "perception.negative_infinity_reading",
+            self.negative_infinity_reading,
+            &[Invalid, ReturnAtRangeMin],
+        )?;
+        check_meaning("perception.zero_reading", self.zero_reading, &[Invalid, NoReturn])?;
+        check_meaning(
+            "perception.below_range_min_reading",
+            self.below_range_min_reading,
+            &[Invalid, ReturnAtRangeMin],
+        )?;
+        check_meaning(
+            "perception.at_or_above_range_max_reading",
+            self.at_or_above_range_max_reading,
+            &[NoReturn, Invalid],
+        )?;
+        let g = self.dropout_guard_deg;
+        if !(g.is_finite() && (0.0..=45.0).contains(&g)) {
+            return Err(ConfigError::bad(
+                "perception.dropout_guard_deg",
+                format!("must be in [0, 45], got {g}"),
+            ));
+        }
+        let f = self.dropout_guard_range_fraction;
+        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(ConfigError::bad(
+                "perception.dropout_guard_range_fraction",
+                format!("must be in (0, 1], got {f}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Settings;
+
+    #[test]
+    fn defaults_are_valid() {
+        PerceptionSettings::default().validate().unwrap();
+    }
+
+    #[test]
+    fn bad_keys_are_named() {
+        let bad = |text: &str, key: &str| {
+            let err = Settings::from_toml_str(text).unwrap_err().to_string();
+            assert!(err.contains(key), "{err} does not name {key}");
+        };
+        bad(
+            "[perception]\nsector_half_width_deg = 0.0\n",
+            "perception.sector_half_width_deg",
+        );
+        bad(
+            "[perception]\nsector_half_width_deg = 60.0\n",
+            "perception.sector_half_width_deg",
+        );
+        bad(
+            "[perception]\ndropout_guard_deg = -1.0\n",
+            "perception.dropout_guard_deg",
+        );
+        bad(
+            "[perception]\ndropout_guard_range_fraction = 1.5\n",
+            "perception.dropout_guard_range_fraction",
+        );
+        bad(
+            "[perception]\npositive_infinity_reading = \"return-at-range-min\"\n",
+            "perception.positive_infinity_reading",
+        );
+        bad(
+            "[perception]\nzero_reading = \"return-at-range-min\"\n",
+            "perception.zero_reading",
+        );
+        bad("[perception]\nprojection = \"sideways\"\n", "projection");
+        bad("[perception]\nsector_width = 3.0\n", "sector_width");
+    }
+
+    #[test]
+    fn meanings_parse_from_toml() {
+        let s = Settings::from_toml_str(
+            "[perception]\nzero_reading = \"no-return\"\nnegative_infinity_reading = \"return-at-range-min\"\nprojection = \"raw\"\n",
+        )
+        .unwrap();
+        assert_eq!(s.perception.zero_reading, ReadingMeaning::NoReturn);
+        assert_eq!(
+            s.perception.negative_infinity_reading,
+            ReadingMeaning::ReturnAtRangeMin
+        );
+        assert_eq!(s.perception.projection, SectorProjection::Raw);
+    }
+}
