@@ -226,7 +226,15 @@ def evaluate_series(series, sets):
     its = [r.get("iterations") for r in recs]
     its = [float(i) for i in its if isinstance(i, (int, float)) and not isinstance(i, bool)]
     set_name = "next" if recs and all(r["id"].endswith("+1") for r in recs) else "base"
+    t_of = {r["id"]: r.get("solve_time_us") for r in recs}
+    groups = {}
+    for gname, pred in GROUPS:
+        sel = [c for c in checks if pred(c, sets.refs[c["id"]])]
+        ts = [t_of.get(c["id"]) for c in sel]
+        groups[gname] = {"n": len(sel), "ok": sum(c["ok"] for c in sel), "t_med": pct(ts, 0.5),
+                         "t_p90": pct(ts, 0.9), "t_max": pct(ts, 1.0)}
     return {
+        "groups": groups,
         "n": len(recs), "ok": sum(c["ok"] for c in checks),
         "n_feas": len(feas), "ok_feas": sum(c["ok"] for c in feas),
         "n_infeas": len(infeas), "ok_infeas": sum(c["ok"] for c in infeas),
@@ -240,6 +248,14 @@ def evaluate_series(series, sets):
 
 MODE_ORDER = ["cold", "warm", "next_cold", "warm_c"]
 
+# the second table: times per group of instances (reference status / active constraints)
+GROUPS = [
+    ("feasible", lambda c, ref: c["feasible"]),
+    ("active", lambda c, ref: c["feasible"] and (ref.get("n_active") or 0) > 0),
+    ("free+tunnel", lambda c, ref: c.get("category") in ("a_free", "b_tunnel")),
+    ("infeasible", lambda c, ref: not c["feasible"]),
+]
+
 
 def build_table(series, sets, modes):
     rows = []
@@ -247,7 +263,11 @@ def build_table(series, sets, modes):
         if modes and s.mode not in modes:
             continue
         rows.append((s, evaluate_series(s, sets)))
-    rows.sort(key=lambda r: (r[0].solver.split("/")[0] != "subt", r[0].solver,
+    # subt first, then solvers in the order given, modes in MODE_ORDER
+    first = {}
+    for s, _ in rows:
+        first.setdefault(s.solver, len(first))
+    rows.sort(key=lambda r: (not r[0].solver.startswith("subt/"), first[r[0].solver],
                              MODE_ORDER.index(r[0].mode) if r[0].mode in MODE_ORDER else 99))
     out = []
     out.append("CPU: %s (%s cores visible); load average now: %s; %s UTC" % (
@@ -263,6 +283,19 @@ def build_table(series, sets, modes):
             st["n_infeas"], fmt_e(st["gap_worst"]), fmt_e(st["viol_worst"]), fmt_time(st["t_med"]),
             fmt_time(st["t_p90"]), fmt_time(st["t_p99"]), fmt_time(st["t_max"]),
             "-" if st["it_med"] is None else "%g" % st["it_med"]))
+    out.append("")
+    out.append("By group (feasible = IPOPT optimal; active = feasible with constraints active at "
+               "the IPOPT optimum, reference n_active > 0): ok / n, time median / p90 / max")
+    out.append("")
+    out.append("| solver | mode | " + " | ".join(g for g, _ in GROUPS) + " |")
+    out.append("|---|---|" + "--:|" * len(GROUPS))
+    for s, st in rows:
+        cells = []
+        for g, _ in GROUPS:
+            x = st["groups"][g]
+            cells.append("%d/%d, %s / %s / %s" % (x["ok"], x["n"], fmt_time(x["t_med"]),
+                                                  fmt_time(x["t_p90"]), fmt_time(x["t_max"])))
+        out.append("| %s | %s | %s |" % (s.solver, s.mode, " | ".join(cells)))
     out.append("")
     out.append("ok: feasible instances (J - J*)/max(1,|J*|) <= 1e-4, violation <= 1e-4 m, box "
                "respected; infeasible ones status `infeasible`; reported cost/violation equal to "
