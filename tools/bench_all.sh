@@ -12,6 +12,7 @@
 #   BENCH_NICE         niceness of both benches (default 10; the same for both, so that they compete
 #                      for the CPU alike)
 #   SKIP_SUBT=1 / SKIP_OPEN=1   leave out one side (the table then uses what is on disk)
+#   OPEN_REUSE=1       keep OpEn bench results already on disk instead of re-running the benches
 # Exit status: non-zero when a step failed; the table is still written from whatever exists.
 set -uo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -55,7 +56,10 @@ fi
 # ---- 3. OpEn -------------------------------------------------------------------------------------
 if [ "${SKIP_OPEN:-0}" != 1 ]; then
   l0="$(load)"; t0=$(date +%s)
-  if OPEN_REF_NICE="$NICE_N" "$REPO/tools/open_ref/run.sh" "${VARIANTS[@]}"; then
+  # the OpEn benches are re-run every time (generation and builds are reused), so that both sides
+  # are measured in the same run, under the same load; OPEN_REUSE=1 keeps earlier OpEn results
+  if OPEN_REF_FORCE="$([ "${OPEN_REUSE:-0}" = 1 ] && echo 0 || echo 1)" OPEN_REF_NICE="$NICE_N" \
+       "$REPO/tools/open_ref/run.sh" "${VARIANTS[@]}"; then
     note "OpEn (tools/open_ref/run.sh ${VARIANTS[*]}): $(( $(date +%s) - t0 )) s incl. any generation/build, load average before $l0, after $(load)"
   else
     log "tools/open_ref/run.sh failed"; note "tools/open_ref/run.sh FAILED"; status=1
