@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::estimator::EstimatorSettings;
 use crate::heading::HeadingSettings;
 use crate::model::ModelSettings;
 use crate::ocp::OcpSettings;
@@ -94,6 +95,8 @@ pub struct Settings {
     pub perception: PerceptionSettings,
     /// Heading correction (paper Section 5).
     pub heading: HeadingSettings,
+    /// State estimator (EKF from IMU, optical flow and downward range).
+    pub estimator: EstimatorSettings,
 }
 
 impl Settings {
@@ -111,6 +114,7 @@ impl Settings {
         self.solver.validate()?;
         self.perception.validate()?;
         self.heading.validate()?;
+        self.estimator.validate()?;
         Ok(())
     }
 

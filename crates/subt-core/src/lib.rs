@@ -7,6 +7,7 @@
 #![deny(missing_docs)]
 
 pub mod config;
+pub mod estimator;
 pub mod heading;
 pub mod model;
 pub mod ocp;

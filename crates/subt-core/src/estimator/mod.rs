@@ -1,0 +1,28 @@
+//! State estimation (issue 3 item 4): an EKF for the NMPC's measured states
+//! `[z, vx, vy, vz, phi, theta]` from an IMU, a downward optical-flow sensor and a downward
+//! single-beam lidar, as on the paper's vehicle (Mansouri et al., IFAC 2020, Section 6).
+//!
+//! - State (9): altitude `z` [m] above the floor under the vehicle, velocity `[vx, vy, vz]`
+//!   [m/s] in the **yaw-aligned body frame** (x forward and y left in the horizontal plane,
+//!   z up: the NMPC model's velocities), roll `phi` and pitch `theta` [rad] (ZYX Euler angles,
+//!   REP-103, counter-clockwise positive), and the biases `b_p, b_q` [rad/s] of the roll and
+//!   pitch rate gyros and `b_az` [m/s^2] of the vertical accelerometer. Yaw is not estimated
+//!   (the model is yaw-free; the yaw rate only rotates the velocity frame). The horizontal
+//!   accelerometer biases are not states: with flow as the only horizontal aid they cannot be
+//!   told apart from tilt (a bias `b` shows as a tilt error `b / g`).
+//! - Prediction ([`Ekf::predict`]): the IMU is the input (strapdown), at its own rate.
+//! - Updates: flow velocity ([`Ekf::update_flow`], body axes by default, per-measurement std),
+//!   downward range ([`Ekf::update_range_down`], tilt-corrected to an altitude, chi-square
+//!   gated, re-initializing `z` after a persistent floor step).
+//! - Every call returns an outcome; bad input is refused, divergence resets to a safe prior.
+//!
+//! Model equations: [`kinematics`]. Settings and defaults: [`EstimatorSettings`].
+
+mod ekf;
+pub mod kinematics;
+pub mod linalg;
+mod settings;
+
+pub use ekf::{Ekf, Estimate, PredictOutcome, Prior, Rejection, ResetReason, UpdateOutcome};
+pub use kinematics::N_STATES;
+pub use settings::{EstimatorSettings, FlowFrame};
