@@ -1,0 +1,16 @@
+//! Worlds: triangle meshes with a BVH, loaders, the tunnel builder and the built-in worlds.
+
+mod builtin;
+mod mesh;
+mod obj;
+mod stl;
+mod world_mesh;
+
+pub use builtin::BUILTIN_WORLD_NAMES;
+pub use mesh::TriangleMesh;
+pub use obj::{parse_obj, read_obj};
+pub use stl::{
+    parse_stl, parse_stl_ascii, parse_stl_binary, read_stl, stl_ascii_string, stl_binary_bytes,
+    write_stl_ascii, write_stl_binary,
+};
+pub use world_mesh::{read_mesh_file, PathProjection, StartPose, World};

@@ -1,0 +1,242 @@
+//! [`World`]: a triangle mesh with its BVH (parry3d) and the metadata metrics need.
+
+use std::path::Path;
+use std::time::Instant;
+
+use parry3d::math::Vector;
+use parry3d::query::{PointQuery, Ray, RayCast};
+use parry3d::shape::TriMesh;
+use serde::{Deserialize, Serialize};
+
+use super::mesh::TriangleMesh;
+use super::{obj, stl};
+use crate::error::SimError;
+
+/// A pose to start a flight from: position (world frame, z up, metres) and yaw (rad,
+/// counter-clockwise from world +x).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartPose {
+    /// Body-centre position, world frame, metres.
+    pub position_world_m: [f64; 3],
+    /// Heading, rad, counter-clockwise from world +x.
+    pub yaw_rad: f64,
+}
+
+/// Where a point lies relative to a [`World`]'s centreline path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathProjection {
+    /// Arc length from the path's first point to the closest point on it, metres.
+    pub along_m: f64,
+    /// Horizontal distance (xy) from the point to the path, metres.
+    pub off_path_m: f64,
+}
+
+/// A tunnel world: the mesh (two-sided triangles), its bounding-volume hierarchy for ray casts
+/// and distance queries, a name, and, when known, a nominal start pose and the centreline
+/// path (a polyline at nominal flight height, for progress and coverage metrics).
+pub struct World {
+    name: String,
+    mesh: TriangleMesh,
+    trimesh: TriMesh,
+    bounds_min_world_m: [f64; 3],
+    bounds_max_world_m: [f64; 3],
+    start: Option<StartPose>,
+    path_world_m: Vec<[f64; 3]>,
+    path_cumulative_m: Vec<f64>,
+    bvh_build_s: f64,
+}
+
+impl std::fmt::Debug for World {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("World")
+            .field("name", &self.name)
+            .field("triangles", &self.mesh.triangle_count())
+            .field("bounds_min_world_m", &self.bounds_min_world_m)
+            .field("bounds_max_world_m", &self.bounds_max_world_m)
+            .field("start", &self.start)
+            .field("path_points", &self.path_world_m.len())
+            .finish()
+    }
+}
+
+fn to_vector(p: [f64; 3]) -> Vector {
+    Vector::new(p[0] as f32, p[1] as f32, p[2] as f32)
+}
+
+impl World {
+    /// Builds the BVH over `mesh`. `start` and `path_world_m` are metadata (`None` / empty
+    /// when unknown). Errors if the mesh has no triangles, a non-finite vertex or a bad index.
+    pub fn from_mesh(
+        name: impl Into<String>,
+        mesh: TriangleMesh,
+        start: Option<StartPose>,
+        path_world_m: Vec<[f64; 3]>,
+    ) -> Result<Self, SimError> {
+        let name = name.into();
+        mesh.check(&name)?;
+        let (bounds_min_world_m, bounds_max_world_m) = mesh.bounds_m().unwrap_or(([0.0; 3], [0.0; 3]));
+        let started = Instant::now();
+        let vertices: Vec<Vector> = mesh.vertices_m.iter().map(|&p| to_vector(p)).collect();
+        let trimesh = TriMesh::new(vertices, mesh.triangles.clone()).map_err(|e| SimError::BadMesh {
+            name: name.clone(),
+            reason: format!("parry3d TriMesh: {e}"),
+        })?;
+        let bvh_build_s = started.elapsed().as_secs_f64();
+        let mut path_cumulative_m = Vec::with_capacity(path_world_m.len());
+        let mut total = 0.0;
+        for (i, p) in path_world_m.iter().enumerate() {
+            if i > 0 {
+                total += dist3(path_world_m[i - 1], *p);
+            }
+            path_cumulative_m.push(total);
+        }
+        Ok(World {
+            name,
+            mesh,
+            trimesh,
+            bounds_min_world_m,
+            bounds_max_world_m,
+            start,
+            path_world_m,
+            path_cumulative_m,
+            bvh_build_s,
+        })
+    }
+
+    /// Loads an `.stl` (binary or ASCII) or `.obj` file in metres; the world is named after
+    /// the file and has no start pose or path.
+    pub fn load(path: &Path) -> Result<Self, SimError> {
+        let mesh = read_mesh_file(path)?;
+        World::from_mesh(path.display().to_string(), mesh, None, Vec::new())
+    }
+
+    /// The world's name (built-in name, file path or builder name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The triangle soup the BVH was built from (for maps and plots).
+    pub fn mesh(&self) -> &TriangleMesh {
+        &self.mesh
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.mesh.triangle_count()
+    }
+
+    /// Axis-aligned bounding box `(min, max)`, world frame, metres.
+    pub fn bounds_world_m(&self) -> ([f64; 3], [f64; 3]) {
+        (self.bounds_min_world_m, self.bounds_max_world_m)
+    }
+
+    /// The nominal start pose, if known.
+    pub fn start_pose(&self) -> Option<StartPose> {
+        self.start
+    }
+
+    /// Sets (or replaces) the nominal start pose.
+    pub fn set_start_pose(&mut self, start: Option<StartPose>) {
+        self.start = start;
+    }
+
+    /// The centreline path (world frame, metres), empty if unknown.
+    pub fn path_world_m(&self) -> &[[f64; 3]] {
+        &self.path_world_m
+    }
+
+    /// Length of the centreline path, metres (0 without one).
+    pub fn path_length_m(&self) -> f64 {
+        self.path_cumulative_m.last().copied().unwrap_or(0.0)
+    }
+
+    /// Wall-clock seconds the BVH took to build.
+    pub fn bvh_build_s(&self) -> f64 {
+        self.bvh_build_s
+    }
+
+    /// Distance along `dir_world` (need not be unit) from `origin_world_m` to the first
+    /// triangle, metres, or `None` if nothing is hit within `max_range_m` (or `dir` is zero).
+    pub fn cast_ray(&self, origin_world_m: [f64; 3], dir_world: [f64; 3], max_range_m: f64) -> Option<f64> {
+        let norm = (dir_world[0].powi(2) + dir_world[1].powi(2) + dir_world[2].powi(2)).sqrt();
+        let usable = norm > 0.0 && norm.is_finite() && max_range_m > 0.0;
+        if !usable {
+            return None;
+        }
+        let dir = [dir_world[0] / norm, dir_world[1] / norm, dir_world[2] / norm];
+        let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
+        self.trimesh
+            .cast_local_ray(&ray, max_range_m as f32, false)
+            .map(f64::from)
+    }
+
+    /// True clearance: the distance from `point_world_m` to the closest point of the mesh,
+    /// metres.
+    pub fn distance_to(&self, point_world_m: [f64; 3]) -> f64 {
+        let p = to_vector(point_world_m);
+        let proj = self.trimesh.project_local_point(p, false);
+        f64::from((proj.point - p).length())
+    }
+
+    /// Whether a ball of `radius_m` around `center_world_m` touches the mesh (a collision
+    /// of a spherical body).
+    pub fn intersects_ball(&self, center_world_m: [f64; 3], radius_m: f64) -> bool {
+        let p = to_vector(center_world_m);
+        self.trimesh
+            .project_local_point_with_max_dist(p, false, radius_m.max(0.0) as f32)
+            .is_some()
+    }
+
+    /// Projects a point onto the centreline path (horizontal distance), `None` without a path.
+    pub fn project_on_path(&self, point_world_m: [f64; 3]) -> Option<PathProjection> {
+        let path = &self.path_world_m;
+        if path.is_empty() {
+            return None;
+        }
+        let mut best = PathProjection {
+            along_m: 0.0,
+            off_path_m: ((point_world_m[0] - path[0][0]).powi(2) + (point_world_m[1] - path[0][1]).powi(2))
+                .sqrt(),
+        };
+        for i in 1..path.len() {
+            let (a, b) = (path[i - 1], path[i]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len2 = dx * dx + dy * dy;
+            let t = if len2 > 0.0 {
+                (((point_world_m[0] - a[0]) * dx + (point_world_m[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (qx, qy) = (a[0] + t * dx, a[1] + t * dy);
+            let off = ((point_world_m[0] - qx).powi(2) + (point_world_m[1] - qy).powi(2)).sqrt();
+            if off < best.off_path_m {
+                let seg_len = self.path_cumulative_m[i] - self.path_cumulative_m[i - 1];
+                best = PathProjection {
+                    along_m: self.path_cumulative_m[i - 1] + t * seg_len,
+                    off_path_m: off,
+                };
+            }
+        }
+        Some(best)
+    }
+}
+
+/// Reads a mesh file by extension: `.stl` (binary or ASCII) or `.obj`.
+pub fn read_mesh_file(path: &Path) -> Result<TriangleMesh, SimError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    match ext.as_deref() {
+        Some("stl") => stl::read_stl(path),
+        Some("obj") => obj::read_obj(path),
+        _ => Err(SimError::UnknownFormat {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+pub(crate) fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
