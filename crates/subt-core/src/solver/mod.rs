@@ -4,10 +4,12 @@
 mod open;
 mod report;
 mod settings;
+pub mod sqp;
 
 pub use open::OpenSolver;
 pub use report::{SolveReport, SolveStatus, SolverError};
 pub use settings::{SolverBackend, SolverSettings};
+pub use sqp::{SqpSettings, SqpSolver};
 
 use crate::ocp::OcpParams;
 
@@ -26,5 +28,6 @@ pub trait Solver {
 pub fn build_solver(settings: &crate::config::Settings) -> Box<dyn Solver + Send> {
     match settings.solver.backend {
         SolverBackend::OpenPenalty | SolverBackend::OpenAlm => Box::new(OpenSolver::new(settings)),
+        SolverBackend::Sqp => Box::new(SqpSolver::new(settings)),
     }
 }

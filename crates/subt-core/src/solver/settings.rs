@@ -13,6 +13,8 @@ pub enum SolverBackend {
     OpenPenalty,
     /// OpEn PANOC inside the augmented Lagrangian method on `g in (-inf, 0]` (F1 form).
     OpenAlm,
+    /// Riccati-based primal-dual interior-point SQP ([`super::SqpSolver`], `[solver.sqp]`).
+    Sqp,
 }
 
 impl SolverBackend {
@@ -21,9 +23,10 @@ impl SolverBackend {
         match name {
             "open-penalty" => Ok(SolverBackend::OpenPenalty),
             "open-alm" => Ok(SolverBackend::OpenAlm),
+            "sqp" => Ok(SolverBackend::Sqp),
             other => Err(ConfigError::bad(
                 "solver.backend",
-                format!("unknown backend `{other}` (expected open-penalty or open-alm)"),
+                format!("unknown backend `{other}` (expected open-penalty, open-alm or sqp)"),
             )),
         }
     }
@@ -33,6 +36,7 @@ impl SolverBackend {
         match self {
             SolverBackend::OpenPenalty => "open-penalty",
             SolverBackend::OpenAlm => "open-alm",
+            SolverBackend::Sqp => "sqp",
         }
     }
 }
@@ -66,6 +70,9 @@ pub struct SolverSettings {
     pub lbfgs_memory: usize,
     /// Time budget of one solve [us]; 0 means none.
     pub max_time_us: u64,
+    /// Settings of the `sqp` backend.
+    #[serde(default)]
+    pub sqp: super::SqpSettings,
 }
 
 impl Default for SolverSettings {
@@ -83,6 +90,7 @@ impl Default for SolverSettings {
             max_inner_iterations: 2000,
             lbfgs_memory: 10,
             max_time_us: 0,
+            sqp: super::SqpSettings::default(),
         }
     }
 }
@@ -126,6 +134,7 @@ impl SolverSettings {
         if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {
             return Err(ConfigError::bad("solver.lbfgs_memory", "must be in 1..=100"));
         }
+        self.sqp.validate()?;
         Ok(())
     }
 }

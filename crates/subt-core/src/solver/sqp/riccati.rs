@@ -1,0 +1,332 @@
+//! Riccati recursion for the stagewise Newton system of the interior-point SQP:
+//! `min sum_j 1/2 [dxi; du]^T [Q S^T; S R] [dxi; du] + q^T dxi + r^T du + 1/2 dxi_N^T Q_N dxi_N
+//! + q_N^T dxi_N` s.t. `dxi_{j+1} = A_j dxi_j + B_j du_j`, `dxi_0 = 0` (the iterate is a rollout,
+//! so the linearized dynamics have no defect).
+//!
+//! The factorization ([`Riccati::factor`]) keeps per stage the feedback `K_j = -Rt^{-1} St` and
+//! the Cholesky factor of `Rt_j = R_j + B^T P B`; the solve ([`Riccati::solve`]) is two
+//! vector sweeps, so the predictor and the corrector share one factorization. The products
+//! with `A = I + E` and `B` use their fixed sparsity (16 and 8 entries).
+
+use super::linear::{StageLin, B_COL, B_ROW, E_COL, E_ROW, NB, NE, NR};
+
+/// One stage's quadratic model (Hessian blocks and gradients) in `(xi_j, u_j)`.
+#[derive(Debug, Clone, Copy)]
+pub struct StageQp {
+    /// `Q_j` (11 x 11, full symmetric storage).
+    pub q: [[f64; NR]; NR],
+    /// `S_j` (3 x 11): the input-state block.
+    pub s: [[f64; NR]; 3],
+    /// `R_j` (3 x 3).
+    pub r: [[f64; 3]; 3],
+    /// State gradient `q_j`.
+    pub qv: [f64; NR],
+    /// Input gradient `r_j`.
+    pub rv: [f64; 3],
+}
+
+impl Default for StageQp {
+    fn default() -> Self {
+        StageQp {
+            q: [[0.0; NR]; NR],
+            s: [[0.0; NR]; 3],
+            r: [[0.0; 3]; 3],
+            qv: [0.0; NR],
+            rv: [0.0; 3],
+        }
+    }
+}
+
+/// Factor of one stage.
+#[derive(Debug, Clone, Copy, Default)]
+struct StageFactor {
+    /// `K_j` (3 x 11).
+    k: [[f64; NR]; 3],
+    /// Lower Cholesky factor of `Rt_j`; the diagonal is stored inverted.
+    l: [[f64; 3]; 3],
+}
+
+/// The recursion's workspace for a horizon of `N` stages (allocated once).
+#[derive(Debug, Clone)]
+pub struct Riccati {
+    factors: Vec<StageFactor>,
+}
+
+/// Which stage's `Rt_j` was not positive definite.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NotPositiveDefinite(pub usize);
+
+#[inline]
+fn chol3(a: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
+    let mut l = [[0.0; 3]; 3];
+    for i in 0..3 {
+        for j in 0..=i {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                if !(s > 1e-12 * (1.0 + a[i][i].abs())) {
+                    return None;
+                }
+                l[i][i] = 1.0 / s.sqrt();
+            } else {
+                l[i][j] = s * l[j][j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// Solves `L L^T y = b` in place (`L` with inverted diagonal).
+#[inline]
+fn chol3_solve(l: &[[f64; 3]; 3], b: &mut [f64; 3]) {
+    for i in 0..3 {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * b[k];
+        }
+        b[i] = s * l[i][i];
+    }
+    for i in (0..3).rev() {
+        let mut s = b[i];
+        for k in i + 1..3 {
+            s -= l[k][i] * b[k];
+        }
+        b[i] = s * l[i][i];
+    }
+}
+
+impl Riccati {
+    /// Workspace for `n` stages.
+    pub fn new(n: usize) -> Self {
+        Riccati {
+            factors: vec![StageFactor::default(); n],
+        }
+    }
+
+    /// Factors the system of stages `qp[0..N]` with terminal Hessian `q_n` (`Q_N`).
+    pub fn factor(
+        &mut self,
+        lin: &[StageLin],
+        qp: &[StageQp],
+        q_n: &[[f64; NR]; NR],
+    ) -> Result<(), NotPositiveDefinite> {
+        let n = self.factors.len();
+        let mut p = *q_n;
+        for j in (0..n).rev() {
+            let (e, b) = (&lin[j].e, &lin[j].b);
+            let st = &qp[j];
+            // B^T P (3 x 11)
+            let mut btp = [[0.0; NR]; 3];
+            for k in 0..NB {
+                let (r, c) = (B_ROW[k], B_COL[k]);
+                for i in 0..NR {
+                    btp[c][i] += b[k] * p[r][i];
+                }
+            }
+            // St = S + B^T P A = S + BtP + BtP E
+            let mut s_t = st.s;
+            for c in 0..3 {
+                for i in 0..NR {
+                    s_t[c][i] += btp[c][i];
+                }
+            }
+            for k in 0..NE {
+                let (r, c) = (E_ROW[k], E_COL[k]);
+                for row in s_t.iter_mut().zip(btp.iter()) {
+                    row.0[c] += e[k] * row.1[r];
+                }
+            }
+            // Rt = R + BtP B
+            let mut r_t = st.r;
+            for k in 0..NB {
+                let (r, c) = (B_ROW[k], B_COL[k]);
+                for i in 0..3 {
+                    r_t[i][c] += b[k] * btp[i][r];
+                }
+            }
+            let l = chol3(&r_t).ok_or(NotPositiveDefinite(j))?;
+            // K = -Rt^{-1} St, column by column
+            let mut kk = [[0.0; NR]; 3];
+            for i in 0..NR {
+                let mut col = [-s_t[0][i], -s_t[1][i], -s_t[2][i]];
+                chol3_solve(&l, &mut col);
+                kk[0][i] = col[0];
+                kk[1][i] = col[1];
+                kk[2][i] = col[2];
+            }
+            self.factors[j] = StageFactor { k: kk, l };
+            if j == 0 {
+                break;
+            }
+            // M = P A = P + P E
+            let mut m = p;
+            for k in 0..NE {
+                let (r, c) = (E_ROW[k], E_COL[k]);
+                for i in 0..NR {
+                    m[i][c] += e[k] * p[i][r];
+                }
+            }
+            // Pn = Q + A^T M + St^T K = Q + M + E^T M + St^T K
+            let mut pn = st.q;
+            for i in 0..NR {
+                for jj in 0..NR {
+                    pn[i][jj] += m[i][jj];
+                }
+            }
+            for k in 0..NE {
+                let (r, c) = (E_ROW[k], E_COL[k]);
+                for jj in 0..NR {
+                    pn[c][jj] += e[k] * m[r][jj];
+                }
+            }
+            for i in 0..NR {
+                for jj in i..NR {
+                    let v = pn[i][jj] + s_t[0][i] * kk[0][jj] + s_t[1][i] * kk[1][jj] + s_t[2][i] * kk[2][jj];
+                    let w = pn[jj][i] + s_t[0][jj] * kk[0][i] + s_t[1][jj] * kk[1][i] + s_t[2][jj] * kk[2][i];
+                    let avg = 0.5 * (v + w);
+                    pn[i][jj] = avg;
+                    pn[jj][i] = avg;
+                }
+            }
+            p = pn;
+        }
+        Ok(())
+    }
+
+    /// Solves with the last factorization for the gradients in `qp` (`qv`, `rv`) and `q_n`;
+    /// writes `du_j` and `dxi_j` (`dxi_0 = 0`).
+    pub fn solve(
+        &self,
+        lin: &[StageLin],
+        qp: &[StageQp],
+        q_n: &[f64; NR],
+        du: &mut [[f64; 3]],
+        dx: &mut [[f64; NR]],
+    ) {
+        let n = self.factors.len();
+        let mut p = *q_n;
+        // backward: k_j = -Rt^{-1} (r + B^T p), p_j = q + A^T p + K^T (r + B^T p)
+        for j in (0..n).rev() {
+            let (atp, btp) = lin[j].apply_transpose(&p);
+            let f = &self.factors[j];
+            let rt = [qp[j].rv[0] + btp[0], qp[j].rv[1] + btp[1], qp[j].rv[2] + btp[2]];
+            let mut kv = [-rt[0], -rt[1], -rt[2]];
+            chol3_solve(&f.l, &mut kv);
+            du[j] = kv;
+            if j == 0 {
+                break;
+            }
+            let mut pn = [0.0; NR];
+            for i in 0..NR {
+                pn[i] = qp[j].qv[i] + atp[i] + f.k[0][i] * rt[0] + f.k[1][i] * rt[1] + f.k[2][i] * rt[2];
+            }
+            p = pn;
+        }
+        // forward: du_j = K_j dxi_j + k_j, dxi_{j+1} = A dxi_j + B du_j
+        dx[0] = [0.0; NR];
+        for j in 0..n {
+            let f = &self.factors[j];
+            let x = dx[j];
+            let mut u = du[j];
+            if j > 0 {
+                for (c, uc) in u.iter_mut().enumerate() {
+                    let mut s = 0.0;
+                    for i in 0..NR {
+                        s += f.k[c][i] * x[i];
+                    }
+                    *uc += s;
+                }
+            }
+            du[j] = u;
+            dx[j + 1] = lin[j].apply(&x, &u);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::linear::{StageLin, StepConstants};
+    use super::*;
+
+    /// Dense check: the Riccati step satisfies the KKT conditions of a small random problem.
+    #[test]
+    fn riccati_matches_condensed_optimality() {
+        let c = StepConstants {
+            ts_s: 0.05,
+            vel_decay: [0.995, 0.995, 0.99],
+            att_decay: [-0.1, -0.1],
+            att_gain: [0.1, 0.1],
+        };
+        let n = 6;
+        let mut seed = 1u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let lin: Vec<StageLin> = (0..n)
+            .map(|_| StageLin::new(&c, rnd(), rnd(), 9.8 + rnd()))
+            .collect();
+        let mut qp = vec![StageQp::default(); n];
+        for st in qp.iter_mut() {
+            for i in 0..NR {
+                st.q[i][i] = 1.0 + rnd().abs();
+                st.qv[i] = rnd();
+            }
+            for i in 0..3 {
+                st.r[i][i] = 2.0 + rnd().abs();
+                st.rv[i] = rnd();
+                st.s[i][RUP_TEST + i] = -0.5;
+            }
+        }
+        let mut qn = [[0.0; NR]; NR];
+        let mut qnv = [0.0; NR];
+        for i in 0..NR {
+            qn[i][i] = 1.0;
+            qnv[i] = rnd();
+        }
+        let mut ric = Riccati::new(n);
+        ric.factor(&lin, &qp, &qn).unwrap();
+        let mut du = vec![[0.0; 3]; n];
+        let mut dx = vec![[0.0; NR]; n + 1];
+        ric.solve(&lin, &qp, &qnv, &mut du, &mut dx);
+        // adjoint check: lam_N = Qn x_N + q_N; lam_j = Q x + S^T u + q + A^T lam_{j+1};
+        // stationarity in u: R u + S x + r + B^T lam_{j+1} = 0
+        let mut lam = [0.0; NR];
+        for i in 0..NR {
+            lam[i] = qnv[i];
+            for k in 0..NR {
+                lam[i] += qn[i][k] * dx[n][k];
+            }
+        }
+        for j in (0..n).rev() {
+            let (atl, btl) = lin[j].apply_transpose(&lam);
+            for c in 0..3 {
+                let mut g = qp[j].rv[c] + btl[c];
+                for k in 0..3 {
+                    g += qp[j].r[c][k] * du[j][k];
+                }
+                for k in 0..NR {
+                    g += qp[j].s[c][k] * dx[j][k];
+                }
+                assert!(g.abs() < 1e-10, "stage {j} input {c}: {g}");
+            }
+            let mut nl = [0.0; NR];
+            for i in 0..NR {
+                nl[i] = qp[j].qv[i] + atl[i];
+                for k in 0..NR {
+                    nl[i] += qp[j].q[i][k] * dx[j][k];
+                }
+                for k in 0..3 {
+                    nl[i] += qp[j].s[k][i] * du[j][k];
+                }
+            }
+            lam = nl;
+        }
+    }
+
+    const RUP_TEST: usize = super::super::linear::RUP;
+}

@@ -1,0 +1,81 @@
+//! Settings of the `sqp` backend (TOML section `[solver.sqp]`), validated with errors that
+//! name `solver.sqp.<field>`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{check_positive, ConfigError};
+
+/// Tolerances, budgets and options of the Riccati interior-point SQP.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SqpSettings {
+    /// Maximum Newton (SQP) iterations per solve; each one is one Riccati factorization.
+    pub max_iterations: usize,
+    /// Time budget of one solve [us]; 0 means none.
+    pub max_time_us: u64,
+    /// Stationarity tolerance: `||grad_u L||_inf <= tol * max(1, |J|) / N`.
+    pub tolerance_stationarity: f64,
+    /// Primal tolerance [m]: `|g + t - s|_inf` of every collision row (bounds it the violation).
+    pub tolerance_constraint_m: f64,
+    /// Complementarity tolerance: the average `z t` at most this, relative to `max(1, |J|)`.
+    pub tolerance_complementarity: f64,
+    /// Exact Hessian of the Lagrangian (the thrust-direction curvature weighted by the costates)
+    /// instead of Gauss-Newton; a stage whose exact factorization is not positive definite falls
+    /// back to Gauss-Newton for that iteration.
+    pub exact_hessian: bool,
+    /// Quadratic penalty `rho` of the soft problem `J + (rho/2) sum s^2` solved when the start is
+    /// already inside the safety distance (or the hard problem fails).
+    pub soft_penalty: f64,
+    /// Initial barrier parameter `mu_0` of a cold start (slacks `t >= 1`, multipliers `mu_0 / t`).
+    pub initial_barrier: f64,
+    /// Fraction-to-the-boundary factor `tau` of the step lengths, in (0, 1).
+    pub fraction_to_boundary: f64,
+    /// Reuse the previous solve's slacks and multipliers, shifted one stage, when the new `u`
+    /// is the shifted previous solution (`ocp::shift_warm_start`).
+    pub warm_start_duals: bool,
+    /// Initial barrier parameter of a warm start.
+    pub warm_barrier: f64,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        SqpSettings {
+            max_iterations: 100,
+            max_time_us: 20_000,
+            tolerance_stationarity: 1e-7,
+            tolerance_constraint_m: 1e-8,
+            tolerance_complementarity: 1e-10,
+            exact_hessian: true,
+            soft_penalty: 1e6,
+            initial_barrier: 1.0,
+            fraction_to_boundary: 0.995,
+            warm_start_duals: true,
+            warm_barrier: 1e-3,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// Checks every field; names the first bad one (`solver.sqp.<field>`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.max_iterations == 0 {
+            return Err(ConfigError::bad("solver.sqp.max_iterations", "must be >= 1"));
+        }
+        check_positive("solver.sqp.tolerance_stationarity", self.tolerance_stationarity)?;
+        check_positive("solver.sqp.tolerance_constraint_m", self.tolerance_constraint_m)?;
+        check_positive(
+            "solver.sqp.tolerance_complementarity",
+            self.tolerance_complementarity,
+        )?;
+        check_positive("solver.sqp.soft_penalty", self.soft_penalty)?;
+        check_positive("solver.sqp.initial_barrier", self.initial_barrier)?;
+        check_positive("solver.sqp.warm_barrier", self.warm_barrier)?;
+        if !(self.fraction_to_boundary > 0.0 && self.fraction_to_boundary < 1.0) {
+            return Err(ConfigError::bad(
+                "solver.sqp.fraction_to_boundary",
+                "must be in (0, 1)",
+            ));
+        }
+        Ok(())
+    }
+}
