@@ -113,9 +113,12 @@ fi
 # The bench's Cargo.toml names all five generated crates as optional path dependencies, and cargo
 # reads every path dependency's manifest even when its feature is off: so all five are generated
 # (generation alone takes ~1 s each); only the requested variants are built and benched.
+# a generated crate is current when the inputs of gen.py are unchanged (hash kept in a stamp)
+inputs_hash() { (cd "$SCRATCH" && cat "$@" | sha256sum | cut -d' ' -f1); }
+GEN_HASH="$(inputs_hash open/gen.py ocp_casadi.py ocp_eval.py requirements.txt)"
 for v in "${ALL_VARIANTS[@]}"; do
   stamp="$SCRATCH/open/build/$v/.open-ref-generated"
-  if [ -f "$stamp" ] && [ -f "$SCRATCH/open/build/$v/Cargo.toml" ]; then
+  if [ -f "$SCRATCH/open/build/$v/Cargo.toml" ] && [ "$(cat "$stamp" 2>/dev/null)" = "$GEN_HASH" ]; then
     log "gen $v: present"
     continue
   fi
@@ -125,7 +128,7 @@ for v in "${ALL_VARIANTS[@]}"; do
   (cd "$SCRATCH/open" && OPEN_GENERATE_ONLY=$gen_only CARGO_TARGET_DIR="$SCRATCH/open/build/target" \
      "${NICE[@]}" ../.venv/bin/python gen.py "$v") || die "gen.py $v failed"
   [ -f "$SCRATCH/open/build/$v/Cargo.toml" ] || die "gen.py $v wrote no open/build/$v/Cargo.toml"
-  date -u +%FT%TZ > "$stamp"
+  echo "$GEN_HASH" > "$stamp"
   log "gen $v: done in $(( $(date +%s) - t0 )) s"
 done
 
@@ -146,8 +149,10 @@ for v in "${VARIANTS[@]}"; do
 
   out="$BENCH/out/$v.json"
   complete="$WORK/out/$v.complete"
-  if [ -z "${BENCH_ARGS:-}" ] && [ "${OPEN_REF_FORCE:-0}" != 1 ] && [ -f "$complete" ] \
-     && [ -f "$WORK/out/$v.json" ] && [ "$WORK/out/$v.json" -nt "$bin" ]; then
+  # results are current for this binary and these instance/reference files
+  RUN_HASH="$( (inputs_hash instances.json instances_next.json reference.json; sha256sum < "$bin") | sha256sum | cut -d' ' -f1)"
+  if [ -z "${BENCH_ARGS:-}" ] && [ "${OPEN_REF_FORCE:-0}" != 1 ] && [ -f "$WORK/out/$v.json" ] \
+     && [ "$(cat "$complete" 2>/dev/null)" = "$RUN_HASH" ]; then
     log "bench $v: results present ($WORK/out/$v.json)"
     continue
   fi
@@ -159,7 +164,7 @@ for v in "${VARIANTS[@]}"; do
   (cd "$BENCH" && "${NICE[@]}" "$bin" ${BENCH_ARGS:-}) || die "bench $v failed"
   [ -f "$out" ] || die "bench $v wrote no $out"
   cp -p "$out" "$WORK/out/$v.json"
-  [ -z "${BENCH_ARGS:-}" ] && date -u +%FT%TZ > "$complete"
+  if [ -z "${BENCH_ARGS:-}" ]; then echo "$RUN_HASH" > "$complete"; fi
   log "bench $v: done in $(( $(date +%s) - t0 )) s; load average after: $(cat /proc/loadavg)"
 done
 
