@@ -365,6 +365,11 @@ def main(argv=None):
                 lines.append("- %s %s (%d): %s" % (s.solver, s.mode, len(st["failures"]),
                                                     ", ".join(i for i, _ in st["failures"])))
     for s, st in rows:
+        expected = "base" if s.mode == "cold" else "next"
+        if st["n"] and s.mode in MODE_ORDER and st["set"] != expected:
+            lines.append("- WARNING %s %s: ids are not all from the %s set (%s)" % (
+                s.solver, s.mode, expected, "instances.json" if expected == "base"
+                else "instances_next.json, ids ending in +1"))
         if st["unknown"]:
             lines.append("- WARNING %s %s: %d ids not in the instance files" % (
                 s.solver, s.mode, len(st["unknown"])))
