@@ -76,15 +76,51 @@ fn sector_of(angle_rad: f64, half_width_rad: f64) -> Option<(usize, f64)> {
     })
 }
 
+/// What one usable beam says about the strip that the vehicle sweeps along its sector's
+/// axis (see [`PerceptionSettings::swept_half_width_m`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum StripEvidence {
+    /// A return inside the strip: an obstacle at this distance along the axis [m].
+    Obstacle(f64),
+    /// No obstacle in the strip along this beam, up to this distance along the axis [m]:
+    /// where the beam leaves the strip, or its range (`range_max_m` for a no-return).
+    FreeUpTo(f64),
+}
+
+/// The evidence of a beam at `offset_rad` from the axis: a return at `range_m`, or no
+/// return (`None`) from a sensor that sees to `range_max_m`.
+fn strip_evidence(
+    range_m: Option<f64>,
+    range_max_m: f64,
+    offset_rad: f64,
+    settings: &PerceptionSettings,
+) -> StripEvidence {
+    let half_m = settings.swept_half_width_m;
+    let (along, across) = match settings.projection {
+        SectorProjection::Projected => (offset_rad.cos(), offset_rad.sin().abs()),
+        SectorProjection::Raw => (1.0, offset_rad.sin().abs()),
+    };
+    // Range at which the beam leaves the strip (inf for a beam on the axis or no strip).
+    let exit_range_m = half_m / offset_rad.sin().abs();
+    match range_m {
+        Some(r) if r * across <= half_m => StripEvidence::Obstacle(r * along),
+        Some(_) => StripEvidence::FreeUpTo(exit_range_m * along),
+        None => StripEvidence::FreeUpTo(range_max_m.min(exit_range_m) * along),
+    }
+}
+
 /// The distances to the five obstacle planes seen by `scan` (x+, x-, y+, y-) and the
 /// upward reading `upward` (z+; `None` when there is no upward sensor).
 ///
 /// Each horizontal sector holds the beams within
 /// [`sector_half_width_deg`](PerceptionSettings::sector_half_width_deg) of its axis; each beam
-/// is classified by [`PerceptionSettings`]' rules (including the dropout guard), and the
-/// sector's distance is the minimum over its usable beams of `r cos(delta)` (or `r`, see
-/// [`SectorProjection`]), a no-return counting as `r = range_max_m`. Works for any number of
-/// beams, any span and any `angle_min`; a sector that the scan does not cover is `None`.
+/// is classified by [`PerceptionSettings`]' rules (including the dropout guard). A sector's
+/// distance is that of the nearest return inside the strip swept along its axis
+/// ([`swept_half_width_m`](PerceptionSettings::swept_half_width_m)), `r cos(delta)` (or `r`,
+/// see [`SectorProjection`]); with no return in the strip, how far the usable beams show
+/// the strip free (the farthest point where one of them leaves the strip, or
+/// `range_max_m` along a no-return). Works for any number of beams, any span and any
+/// `angle_min`; a sector without usable beams, or that the scan does not cover, is `None`.
 ///
 /// No allocation; `O(n k)` for `n` beams and a dropout guard of `k` beams.
 ///
@@ -101,6 +137,9 @@ pub fn obstacle_distances(
         up.validate()?;
     }
     let mut out = ObstacleDistances::default();
+    // Per horizontal axis: nearest obstacle in the strip, and how far the strip is seen free.
+    let mut nearest_m = [f64::INFINITY; 4];
+    let mut free_m = [0.0_f64; 4];
     let half_width_rad = settings.sector_half_width_deg.to_radians() + SECTOR_EDGE_EPS_RAD;
     let guard_beams = dropout_guard_beams(scan, settings);
     for i in 0..scan.ranges.len() {
@@ -111,11 +150,11 @@ pub fn obstacle_distances(
         let range_m = match classify_beam_guarded(scan, i, guard_beams, settings) {
             BeamClass::Return(r) => {
                 count.returns += 1;
-                r
+                Some(r)
             }
             BeamClass::NoReturn => {
                 count.no_returns += 1;
-                scan.range_max_m
+                None
             }
             BeamClass::Invalid => {
                 count.invalid += 1;
@@ -126,12 +165,20 @@ pub fn obstacle_distances(
                 continue;
             }
         };
-        let distance_m = match settings.projection {
-            SectorProjection::Projected => range_m * offset_rad.cos(),
-            SectorProjection::Raw => range_m,
-        };
-        let slot = &mut out.distances_m[axis];
-        *slot = Some(slot.map_or(distance_m, |d| d.min(distance_m)));
+        match strip_evidence(range_m, scan.range_max_m, offset_rad, settings) {
+            StripEvidence::Obstacle(d) => nearest_m[axis] = nearest_m[axis].min(d),
+            StripEvidence::FreeUpTo(d) => free_m[axis] = free_m[axis].max(d),
+        }
+    }
+    for axis in HORIZONTAL_AXES {
+        if out.beams[axis].valid() > 0 {
+            let d = if nearest_m[axis].is_finite() {
+                nearest_m[axis]
+            } else {
+                free_m[axis]
+            };
+            out.distances_m[axis] = Some(d);
+        }
     }
     if let Some(up) = upward {
         let count = &mut out.beams[Z_PLUS];

@@ -66,16 +66,26 @@ pub enum SectorProjection {
 /// skipped like an invalid beam. So a no-return never reads as a wall at 0 m, and never as
 /// free space right next to a wall.
 ///
-/// A sector's distance is the minimum over its usable beams (returns at their range, no
-/// returns at `range_max_m`, both projected or not), `None` when it has no usable beam.
+/// A sector's distance is that of the nearest return inside the **strip** that the vehicle
+/// sweeps along the sector's axis (`|r sin(delta)| <= swept_half_width_m`), projected
+/// (`r cos(delta)`) or raw. Returns outside the strip (a side wall seen by the `x+` sector)
+/// are not obstacles on that axis. With no return in the strip, the distance is how far the
+/// usable beams show the strip free: the farthest point where a beam leaves the strip, or
+/// `range_max_m` along a no-return. `None` when the sector has no usable beam.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PerceptionSettings {
     /// Half-width of each horizontal axis's sector [deg], in (0, 45]: the sector of `x+` is
     /// the beams within this angle of body `+x`, and so on for `x-`, `y+`, `y-`. Default 20
-    /// (40 deg sectors: wide enough for a few beams of any common lidar, narrow enough that
-    /// a side wall 1 m away reads as `x+` only beyond 1 / tan(20 deg) = 2.7 m).
+    /// (40 deg sectors: tens of beams of a common 0.25 to 1 deg lidar, and at 20 deg off
+    /// the axis a beam leaves a 0.5 m strip 1.4 m out, so obstacles nearer than that
+    /// beside the path are still seen; beams between sectors are not used).
     pub sector_half_width_deg: f64,
+    /// Half-width of the strip swept by the vehicle moving along an axis [m], > 0 (`inf`
+    /// = no strip: the nearest return of the sector). Default 0.5 (half a small MAV's width
+    /// plus margin): a corridor's side walls 1 m away do not shorten `x+`, a wall 0.4 m to
+    /// the side does.
+    pub swept_half_width_m: f64,
     /// Projected (`r cos(delta)`) or raw ranges. Default `projected`.
     pub projection: SectorProjection,
     /// Meaning of a `NaN` reading. Default `invalid` (REP-117: erroneous measurement).
@@ -103,6 +113,7 @@ impl Default for PerceptionSettings {
     fn default() -> Self {
         PerceptionSettings {
             sector_half_width_deg: 20.0,
+            swept_half_width_m: 0.5,
             projection: SectorProjection::Projected,
             nan_reading: ReadingMeaning::Invalid,
             positive_infinity_reading: ReadingMeaning::NoReturn,
@@ -141,6 +152,13 @@ impl PerceptionSettings {
             return Err(ConfigError::bad(
                 "perception.sector_half_width_deg",
                 format!("must be in (0, 45] so that sectors do not overlap, got {w}"),
+            ));
+        }
+        let strip = self.swept_half_width_m;
+        if strip.is_nan() || strip <= 0.0 {
+            return Err(ConfigError::bad(
+                "perception.swept_half_width_m",
+                format!("must be > 0 (inf for no strip), got {strip}"),
             ));
         }
         check_meaning("perception.nan_reading", self.nan_reading, &[Invalid, NoReturn])?;
@@ -239,5 +257,8 @@ mod tests {
             ReadingMeaning::ReturnAtRangeMin
         );
         assert_eq!(s.perception.projection, SectorProjection::Raw);
+        let s = Settings::from_toml_str("[perception]\nswept_half_width_m = inf\n").unwrap();
+        assert_eq!(s.perception.swept_half_width_m, f64::INFINITY);
+        Settings::from_toml_str(&s.to_toml_string()).unwrap();
     }
 }
