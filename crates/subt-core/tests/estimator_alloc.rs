@@ -69,7 +69,13 @@ fn predict_and_updates_do_not_allocate() {
         let _ = ekf.predict([f64::NAN, 0.0, 0.0], hover, 0.005);
         let _ = ekf.predict([0.0; 3], hover, -1.0);
         if k.is_multiple_of(4) {
-            tally(ekf.update_flow([wobble, 0.0], 0.05));
+            // A flow that jumps to 2 m/s for a while: gated, then re-initialized (twice).
+            let flow_x = if (12_000..13_000).contains(&k) {
+                2.0
+            } else {
+                wobble
+            };
+            tally(ekf.update_flow([flow_x, 0.0], 0.05));
             tally(ekf.update_flow([f64::NAN, 0.0], 0.05));
             // A floor that rises by 0.5 m half-way: gated, then re-initialized.
             let range = if k < 10_000 { 1.0 } else { 0.5 };
@@ -90,6 +96,6 @@ fn predict_and_updates_do_not_allocate() {
     let allocs = ALLOCS.load(Ordering::SeqCst);
     assert!(sum.is_finite());
     assert_eq!(ekf.estimate().resets, 1);
-    assert!(fused > 1000 && gated > 100 && rejected > 1000 && reinit >= 1 && resets == 0);
+    assert!(fused > 1000 && gated > 100 && rejected > 1000 && reinit >= 3 && resets == 0);
     assert_eq!(allocs, 0, "the filter allocated {allocs} times");
 }

@@ -176,6 +176,8 @@ struct Scenario {
     poison_every: Option<usize>,
     /// At this time, one absurd (but finite and in-range) gyro sample of 30 rad/s over 0.1 s.
     kick_at_s: Option<f64>,
+    /// The IMU stops during `[t0, t1)`: the filter is not propagated (nor told).
+    imu_outage_s: Option<(f64, f64)>,
     flow_frame: FlowFrame,
     prior: Prior,
 }
@@ -212,6 +214,7 @@ impl Default for Scenario {
             range_spike_prob: 0.0,
             poison_every: None,
             kick_at_s: None,
+            imu_outage_s: None,
             flow_frame: FlowFrame::Body,
             prior: Prior {
                 z_m: 1.0,
@@ -248,6 +251,7 @@ struct Counts {
     flow_fused: usize,
     flow_gated: usize,
     flow_rejected: usize,
+    flow_reinit: usize,
     range_fused: usize,
     range_gated: usize,
     range_rejected: usize,
@@ -365,7 +369,12 @@ fn fly(sc: &Scenario, settings: &EstimatorSettings) -> Log {
             assert!(matches!(out, PredictOutcome::Reset(_)), "{out:?}");
             log.reinit_t.push(t);
         }
-        match ekf.predict(gyro, accel, imu_dt_fed) {
+        let in_outage = sc.imu_outage_s.is_some_and(|(t0, t1)| t >= t0 && t < t1);
+        match if in_outage {
+            PredictOutcome::Propagated
+        } else {
+            ekf.predict(gyro, accel, imu_dt_fed)
+        } {
             PredictOutcome::Propagated => {}
             PredictOutcome::Rejected(_) => log.counts.predict_rejected += 1,
             PredictOutcome::Reset(_) => log.counts.resets += 1,
@@ -439,7 +448,7 @@ fn count_flow(c: &mut Counts, o: UpdateOutcome) {
         UpdateOutcome::Fused { .. } => c.flow_fused += 1,
         UpdateOutcome::Gated { .. } => c.flow_gated += 1,
         UpdateOutcome::Rejected(_) => c.flow_rejected += 1,
-        UpdateOutcome::Reinitialized => unreachable!("flow never re-initializes"),
+        UpdateOutcome::Reinitialized => c.flow_reinit += 1,
         UpdateOutcome::Reset(_) => c.resets += 1,
     }
 }
@@ -797,4 +806,41 @@ fn a_diverged_filter_resets_itself_and_recovers() {
             log.rms(i, 12.0, 20.0)
         );
     }
+}
+
+#[test]
+fn velocity_lost_in_an_imu_outage_is_recovered_from_flow() {
+    // The IMU goes silent for 1 s during the pitch-forward acceleration: the filter misses
+    // about 1.4 m/s of vx while its covariance does not grow, so every flow reading is an
+    // outlier until the run of them re-initializes vx, vy. Without the re-init the filter
+    // only creeps back as its covariance grows, several times slower.
+    let mut vx_rms = [0.0; 2];
+    let mut gated = [0; 2];
+    for (n, reinit_after) in [25, 0].into_iter().enumerate() {
+        let sc = Scenario {
+            seed: 13,
+            duration_s: 22.0,
+            profile: pitch_forward_profile,
+            imu_outage_s: Some((5.5, 6.5)),
+            ..Default::default()
+        };
+        let settings = EstimatorSettings {
+            flow_reinit_after_gated: reinit_after,
+            ..Default::default()
+        };
+        let log = fly(&sc, &settings);
+        log.report(
+            &format!("IMU outage, flow re-init after {reinit_after}"),
+            8.0,
+            22.0,
+        );
+        let c = &log.counts;
+        assert_eq!(c.resets, 0);
+        assert_eq!(c.flow_reinit, if reinit_after > 0 { 1 } else { 0 }, "{c:?}");
+        vx_rms[n] = log.rms(VX, 8.0, 22.0);
+        gated[n] = c.flow_gated;
+    }
+    assert!(vx_rms[0] < 0.05, "vx rms with re-init {}", vx_rms[0]);
+    assert!(vx_rms[1] > 3.0 * vx_rms[0], "{vx_rms:?}");
+    assert!(gated[0] <= 26 && gated[1] > 2 * gated[0], "{gated:?}");
 }

@@ -10,7 +10,7 @@
 
 use super::kinematics::{derivative, euler_rate_map, flow_model, jacobian, sidx, N_STATES};
 use super::linalg::{all_finite, cholesky, cholesky_solve, identity, mul, mul_bt, symmetrize, Mat};
-use super::settings::EstimatorSettings;
+use super::settings::{EstimatorSettings, FlowFrame};
 use crate::config::ConfigError;
 
 /// Smallest variance kept on the diagonal of `P` (keeps it positive definite).
@@ -78,8 +78,10 @@ pub enum UpdateOutcome {
     },
     /// The measurement was refused before the test; nothing changed.
     Rejected(Rejection),
-    /// Range only: `estimator.range_reinit_after_gated` consecutive outliers, so the floor
-    /// has moved; `z` was re-initialized to this measurement's altitude.
+    /// Too many consecutive outliers: the measurement is right and the filter is not.
+    /// Range (`estimator.range_reinit_after_gated`): the floor has moved, `z` was set to this
+    /// measurement's altitude. Flow (`estimator.flow_reinit_after_gated`): the velocity was
+    /// lost (e.g. an IMU outage), `vx, vy` were set to reproduce this measurement.
     Reinitialized,
     /// The update diverged; the filter reset itself to its safe prior.
     Reset(ResetReason),
@@ -96,27 +98,27 @@ impl UpdateOutcome {
 /// `estimator.init_std_*` settings. `Default` is level and at rest on the floor.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Prior {
-    /// Altitude `z` [m].
+    /// Altitude `z` \[m\].
     pub z_m: f64,
     /// Velocity `[vx, vy, vz]` in the yaw-aligned body frame [m/s].
     pub v_body_mps: [f64; 3],
-    /// Roll `phi` [rad].
+    /// Roll `phi` \[rad\].
     pub roll_rad: f64,
-    /// Pitch `theta` [rad].
+    /// Pitch `theta` \[rad\].
     pub pitch_rad: f64,
 }
 
 /// The filter's estimate, in the NMPC's vocabulary.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Estimate {
-    /// Altitude above the floor `z` [m].
+    /// Altitude above the floor `z` \[m\].
     pub z_m: f64,
     /// Velocity `[vx, vy, vz]` [m/s] in the yaw-aligned body frame (x forward, y left in the
     /// horizontal plane, z up): the NMPC model's `vx, vy, vz`.
     pub v_body_mps: [f64; 3],
-    /// Roll `phi` [rad] (positive tilts the thrust toward -y).
+    /// Roll `phi` \[rad\] (positive tilts the thrust toward -y).
     pub roll_rad: f64,
-    /// Pitch `theta` [rad] (positive tilts the thrust toward +x).
+    /// Pitch `theta` \[rad\] (positive tilts the thrust toward +x).
     pub pitch_rad: f64,
     /// Gyro biases `[b_p, b_q]` [rad/s] (subtracted from the measured rates).
     pub gyro_bias_rps: [f64; 2],
@@ -162,6 +164,7 @@ pub struct Ekf {
     x: [f64; N_STATES],
     p: Mat<N_STATES, N_STATES>,
     range_gated_run: u32,
+    flow_gated_run: u32,
     last_range_altitude_m: Option<f64>,
     resets: u32,
 }
@@ -176,6 +179,7 @@ impl Ekf {
             x: [0.0; N_STATES],
             p: [[0.0; N_STATES]; N_STATES],
             range_gated_run: 0,
+            flow_gated_run: 0,
             last_range_altitude_m: None,
             resets: 0,
         };
@@ -206,7 +210,7 @@ impl Ekf {
 
     /// Propagates with one IMU sample: body rates `gyro_rps = [p, q, r]` [rad/s] and specific
     /// force `accel_mps2 = [f_x, f_y, f_z]` [m/s^2] (reads `+g` on z at hover), held over
-    /// `dt_s` [s] (the time since the previous sample).
+    /// `dt_s` \[s\] (the time since the previous sample).
     pub fn predict(&mut self, gyro_rps: [f64; 3], accel_mps2: [f64; 3], dt_s: f64) -> PredictOutcome {
         let s = &self.settings;
         if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= s.max_dt_s) {
@@ -230,7 +234,8 @@ impl Ekf {
     /// Fuses an optical-flow velocity `v_body_mps = [vx, vy]` [m/s] in the frame of
     /// `estimator.flow_frame` (default: body axes), with standard deviation `std_mps` [m/s]
     /// per axis (raised to `estimator.flow_std_min_mps`; see [`Ekf::default_flow_std_mps`]).
-    /// Chi-square gated with `estimator.flow_gate_chi2`.
+    /// Chi-square gated with `estimator.flow_gate_chi2`; a run of outliers re-initializes
+    /// `vx, vy` (`estimator.flow_reinit_after_gated`).
     pub fn update_flow(&mut self, v_body_mps: [f64; 2], std_mps: f64) -> UpdateOutcome {
         if !(v_body_mps.iter().all(|v| v.is_finite()) && std_mps.is_finite()) {
             return UpdateOutcome::Rejected(Rejection::NonFinite);
@@ -242,15 +247,26 @@ impl Ekf {
         let (predicted, h) = flow_model(&self.x, self.settings.flow_frame);
         let innovation = [v_body_mps[0] - predicted[0], v_body_mps[1] - predicted[1]];
         let r = [[var, 0.0], [0.0, var]];
+        let reinit_after = self.settings.flow_reinit_after_gated;
         let outcome = match self.fuse(&innovation, &h, &r, self.settings.flow_gate_chi2) {
-            Ok(test_ratio) => UpdateOutcome::Fused { test_ratio },
-            Err(FuseFailure::Gated(test_ratio)) => return UpdateOutcome::Gated { test_ratio },
+            Ok(test_ratio) => {
+                self.flow_gated_run = 0;
+                UpdateOutcome::Fused { test_ratio }
+            }
+            Err(FuseFailure::Gated(test_ratio)) => {
+                self.flow_gated_run = self.flow_gated_run.saturating_add(1);
+                if reinit_after == 0 || self.flow_gated_run < reinit_after {
+                    return UpdateOutcome::Gated { test_ratio };
+                }
+                self.reinit_horizontal_velocity(&v_body_mps, var);
+                UpdateOutcome::Reinitialized
+            }
             Err(FuseFailure::Numerical) => UpdateOutcome::Rejected(Rejection::Numerical),
         };
         self.checked(outcome)
     }
 
-    /// Fuses the downward single-beam range `range_m` [m] (along body -z) as the altitude
+    /// Fuses the downward single-beam range `range_m` \[m\] (along body -z) as the altitude
     /// `z_m = r cos(phi) cos(theta)` with standard deviation `estimator.range_std_m` scaled
     /// by the same factor. Chi-square gated with `estimator.range_gate_chi2`, so a spike or a
     /// short step in the floor is ignored; a persistent one re-initializes `z`
@@ -356,6 +372,7 @@ impl Ekf {
         }
         self.x = x;
         self.range_gated_run = 0;
+        self.flow_gated_run = 0;
     }
 
     /// Euler step of the state, `P <- F P F^T + Q` with `F = I + A dt` and
@@ -452,6 +469,32 @@ impl Ekf {
         self.p = p;
         self.condition_covariance();
         Ok(test_ratio)
+    }
+
+    /// `vx, vy <-` the values that reproduce the flow measurement `m` exactly (given `vz`,
+    /// roll and pitch), decorrelated from the rest, variance `var` each.
+    fn reinit_horizontal_velocity(&mut self, m: &[f64; 2], var: f64) {
+        let (vx, vy) = match self.settings.flow_frame {
+            FlowFrame::Heading => (m[0], m[1]),
+            FlowFrame::Body => {
+                // Inverse of kinematics::flow_model, linear in (vx, vy).
+                let (sp, cp) = self.x[sidx::PHI].sin_cos();
+                let (st, ct) = self.x[sidx::THETA].sin_cos();
+                let vz = self.x[sidx::VZ];
+                let vx = (m[0] + st * vz) / ct;
+                (vx, (m[1] - st * sp * vx - ct * sp * vz) / cp)
+            }
+        };
+        self.x[sidx::VX] = vx;
+        self.x[sidx::VY] = vy;
+        for k in [sidx::VX, sidx::VY] {
+            for i in 0..N_STATES {
+                self.p[k][i] = 0.0;
+                self.p[i][k] = 0.0;
+            }
+            self.p[k][k] = var.max(MIN_VARIANCE);
+        }
+        self.flow_gated_run = 0;
     }
 
     /// `z <- altitude`, decorrelated from the rest, variance `var` (a floor that moved).

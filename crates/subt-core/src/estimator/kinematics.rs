@@ -28,7 +28,7 @@ pub const N_STATES: usize = 9;
 
 /// State indices of the filter.
 pub mod sidx {
-    /// Altitude above the floor under the vehicle `z` [m].
+    /// Altitude above the floor under the vehicle `z` \[m\].
     pub const Z: usize = 0;
     /// Forward velocity `vx`, heading frame [m/s].
     pub const VX: usize = 1;
@@ -36,9 +36,9 @@ pub mod sidx {
     pub const VY: usize = 2;
     /// Vertical velocity `vz` (up) [m/s].
     pub const VZ: usize = 3;
-    /// Roll `phi` [rad].
+    /// Roll `phi` \[rad\].
     pub const PHI: usize = 4;
-    /// Pitch `theta` [rad].
+    /// Pitch `theta` \[rad\].
     pub const THETA: usize = 5;
     /// Roll-rate gyro bias `b_p` [rad/s].
     pub const BP: usize = 6;

@@ -56,15 +56,19 @@ pub struct EstimatorSettings {
     pub flow_frame: FlowFrame,
     /// Chi-square gate of the 2-dof flow innovation `y^T S^-1 y` [-]. Default 13.8 (99.9 %).
     pub flow_gate_chi2: f64,
+    /// After this many consecutive gated flow readings the velocity estimate is taken to be
+    /// lost (an IMU outage, a missed impact): `vx, vy` are re-initialized to the measurement.
+    /// 0 never does. Default 25 (0.5 s at 50 Hz).
+    pub flow_reinit_after_gated: u32,
 
-    /// Standard deviation of the downward range `sigma_r` [m]. Default 0.03.
+    /// Standard deviation of the downward range `sigma_r` \[m\]. Default 0.03.
     pub range_std_m: f64,
-    /// Shortest valid range [m]; shorter readings are refused. Default 0.02.
+    /// Shortest valid range \[m\]; shorter readings are refused. Default 0.02.
     pub range_min_m: f64,
-    /// Longest valid range [m]; longer readings (and `inf`, "no return") are refused.
+    /// Longest valid range \[m\]; longer readings (and `inf`, "no return") are refused.
     /// Default 40.
     pub range_max_m: f64,
-    /// Largest tilt `acos(cos(phi) cos(theta))` [rad] at which the range is used. Default 0.7.
+    /// Largest tilt `acos(cos(phi) cos(theta))` \[rad\] at which the range is used. Default 0.7.
     pub range_max_tilt_rad: f64,
     /// Chi-square gate of the 1-dof range innovation [-]. Default 10.8 (99.9 %).
     pub range_gate_chi2: f64,
@@ -73,24 +77,24 @@ pub struct EstimatorSettings {
     /// Default 50 (1 s at 50 Hz).
     pub range_reinit_after_gated: u32,
 
-    /// Initial standard deviation of `z` [m]. Default 1.0.
+    /// Initial standard deviation of `z` \[m\]. Default 1.0.
     pub init_std_z_m: f64,
     /// Initial standard deviation of each velocity [m/s]. Default 0.5.
     pub init_std_velocity_mps: f64,
-    /// Initial standard deviation of roll and pitch [rad]. Default 0.2.
+    /// Initial standard deviation of roll and pitch \[rad\]. Default 0.2.
     pub init_std_tilt_rad: f64,
     /// Initial standard deviation of the gyro biases `b_p, b_q` [rad/s]. Default 0.02.
     pub init_std_gyro_bias_rps: f64,
     /// Initial standard deviation of the accelerometer z bias `b_az` [m/s^2]. Default 0.3.
     pub init_std_accel_bias_mps2: f64,
 
-    /// Longest accepted prediction step [s]; longer (or `<= 0`) is refused. Default 0.1.
+    /// Longest accepted prediction step \[s\]; longer (or `<= 0`) is refused. Default 0.1.
     pub max_dt_s: f64,
     /// Largest plausible gyro rate per axis [rad/s]; above is refused. Default 35 (2000 deg/s).
     pub gyro_max_rps: f64,
     /// Largest plausible specific force per axis [m/s^2]; above is refused. Default 160 (16 g).
     pub accel_max_mps2: f64,
-    /// A roll or pitch estimate beyond this [rad] counts as divergence (reset). Default 1.2.
+    /// A roll or pitch estimate beyond this \[rad\] counts as divergence (reset). Default 1.2.
     pub diverged_tilt_rad: f64,
     /// A velocity estimate beyond this per axis [m/s] counts as divergence (reset). Default 50.
     pub diverged_speed_mps: f64,
@@ -109,6 +113,7 @@ impl Default for EstimatorSettings {
             flow_std_per_m: 0.05,
             flow_frame: FlowFrame::Body,
             flow_gate_chi2: 13.8,
+            flow_reinit_after_gated: 25,
             range_std_m: 0.03,
             range_min_m: 0.02,
             range_max_m: 40.0,
@@ -219,6 +224,18 @@ mod tests {
     #[test]
     fn defaults_are_valid() {
         EstimatorSettings::default().validate().unwrap();
+    }
+
+    #[test]
+    fn toml_section_parses_with_defaults_and_names_unknown_keys() {
+        let s: EstimatorSettings = toml::from_str("flow_frame = \"heading\"\nrange_std_m = 0.05\n").unwrap();
+        assert_eq!(s.flow_frame, FlowFrame::Heading);
+        assert_eq!(s.range_std_m, 0.05);
+        assert_eq!(s.range_gate_chi2, EstimatorSettings::default().range_gate_chi2);
+        let err = toml::from_str::<EstimatorSettings>("range_stdd_m = 0.05\n").unwrap_err();
+        assert!(err.to_string().contains("range_stdd_m"), "{err}");
+        let back: EstimatorSettings = toml::from_str(&toml::to_string(&s).unwrap()).unwrap();
+        assert_eq!(back, s);
     }
 
     #[test]
