@@ -10,7 +10,7 @@
 //! 3. [`yaw_rate_command`]: `yaw_rate_ref = -k_p h`, saturated (turns toward free space).
 //!
 //! How beams enter `psi_k` **[choice]**: a beam is classified by the perception rules
-//! ([`classify_beam`], including the dropout guard); a return enters with its range, a
+//! ([`beam_classes`](crate::perception::beam_classes), including the dropout guard); a return enters with its range, a
 //! no-return with the sensor's `range_max_m` (it sees at least that far), invalid beams and
 //! dropouts are skipped. With no usable beam `psi_k` is unknown and the filter only predicts.
 //!
@@ -22,7 +22,7 @@ use std::f64::consts::FRAC_PI_2;
 use serde::{Deserialize, Serialize};
 
 use crate::config::{check_positive, ConfigError};
-use crate::perception::{classify_beam, wrap_angle_rad, BeamClass, LaserScan, PerceptionSettings, ScanError};
+use crate::perception::{beam_classes, wrap_angle_rad, BeamClass, LaserScan, PerceptionSettings, ScanError};
 
 /// Half-width of the beams that make `psi_k` [rad]: from body `y-` to `y+` (spec, exact).
 pub const FREE_DIRECTION_HALF_WIDTH_RAD: f64 = FRAC_PI_2;
@@ -93,13 +93,13 @@ pub fn free_direction(scan: &LaserScan, perception: &PerceptionSettings) -> Resu
     scan.validate()?;
     let mut out = FreeDirection::default();
     let (mut sum_r, mut sum_r_xi) = (0.0_f64, 0.0_f64);
-    for i in 0..scan.ranges.len() {
+    for (i, class) in beam_classes(scan, perception) {
         let xi = scan.beam_angle_rad(i);
         if xi.abs() > FREE_DIRECTION_HALF_WIDTH_RAD + EDGE_EPS_RAD {
             continue;
         }
         let xi = xi.clamp(-FREE_DIRECTION_HALF_WIDTH_RAD, FREE_DIRECTION_HALF_WIDTH_RAD);
-        let r = match classify_beam(scan, i, perception) {
+        let r = match class {
             BeamClass::Return(r) => r,
             BeamClass::NoReturn => scan.range_max_m,
             BeamClass::Invalid | BeamClass::Dropout => {

@@ -62,7 +62,7 @@ pub fn classify_reading(
 
 /// Number of neighbours on each side that the dropout guard looks at:
 /// `floor(dropout_guard_deg / |increment|)`, at most `n / 2`.
-pub(crate) fn dropout_guard_beams(scan: &LaserScan, settings: &PerceptionSettings) -> usize {
+fn dropout_guard_beams(scan: &LaserScan, settings: &PerceptionSettings) -> usize {
     let inc = scan.angle_increment_rad.abs();
     let k = settings.dropout_guard_deg.to_radians() / inc + 1e-9;
     if k.is_finite() && k >= 1.0 {
@@ -72,51 +72,181 @@ pub(crate) fn dropout_guard_beams(scan: &LaserScan, settings: &PerceptionSetting
     }
 }
 
-/// Classifies beam `i` of `scan` by every rule of [`PerceptionSettings`], including the
-/// dropout guard. `guard_beams` is `floor(dropout_guard_deg / |increment|)` (see
-/// [`PerceptionSettings::dropout_guard_deg`]); [`classify_beam`] computes it. An index past
-/// the end is [`BeamClass::Invalid`]. No allocation.
-pub(crate) fn classify_beam_guarded(
+fn raw_class(scan: &LaserScan, j: usize, settings: &PerceptionSettings) -> BeamClass {
+    classify_reading(scan.ranges[j], scan.range_min_m, scan.range_max_m, settings)
+}
+
+/// Rule (a) of the dropout guard: a near return within `guard_beams` of no-return beam `i`.
+fn next_to_near_return(
     scan: &LaserScan,
     i: usize,
     guard_beams: usize,
     settings: &PerceptionSettings,
-) -> BeamClass {
+) -> bool {
     let n = scan.ranges.len();
-    let Some(&r) = scan.ranges.get(i) else {
-        return BeamClass::Invalid;
-    };
-    let class = classify_reading(r, scan.range_min_m, scan.range_max_m, settings);
-    if class != BeamClass::NoReturn || guard_beams == 0 {
-        return class;
-    }
     let near_m = settings.dropout_guard_range_fraction * scan.range_max_m;
     let cyclic = scan.is_full_turn();
     for d in 1..=guard_beams {
         for j in [i.checked_sub(d), i.checked_add(d)] {
             let j = match j {
-                Some(j) if j < n => Some(j),
-                // Wrap round only when the scan closes on itself.
-                _ if cyclic => Some(if i < d { i + n - d } else { (i + d) % n }),
-                _ => None,
+                Some(j) if j < n => j,
+                // Wrap round only when the scan closes on itself (d <= n / 2).
+                _ if cyclic => {
+                    if i < d {
+                        i + n - d
+                    } else {
+                        (i + d) % n
+                    }
+                }
+                _ => continue,
             };
-            let Some(j) = j else { continue };
-            if let BeamClass::Return(rj) =
-                classify_reading(scan.ranges[j], scan.range_min_m, scan.range_max_m, settings)
-            {
-                if rj < near_m {
-                    return BeamClass::Dropout;
+            if matches!(raw_class(scan, j, settings), BeamClass::Return(r) if r < near_m) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// Rule (b) of the dropout guard, for the run of beams without return (no-returns and
+/// invalid) that holds beam `i`: returns the last index of the run at or after `i` (before
+/// the end of the array) and whether the run is bridged (bounded on both sides by near
+/// returns whose hit points are at most `dropout_max_gap_m` apart, over less than 180 deg).
+fn no_return_run(scan: &LaserScan, i: usize, settings: &PerceptionSettings) -> (usize, bool) {
+    let n = scan.ranges.len();
+    let cyclic = scan.is_full_turn();
+    let mut end = i;
+    let mut steps = 0; // beams of the run besides `i`
+    let mut after = None;
+    let mut j = i;
+    let mut wrapped = false;
+    while steps + 1 < n {
+        let next = if j + 1 < n {
+            j + 1
+        } else if cyclic {
+            wrapped = true;
+            0
+        } else {
+            break;
+        };
+        match raw_class(scan, next, settings) {
+            BeamClass::Return(r) => {
+                after = Some(r);
+                break;
+            }
+            _ => {
+                j = next;
+                steps += 1;
+                if !wrapped {
+                    end = next;
                 }
             }
         }
     }
-    BeamClass::NoReturn
+    let mut before = None;
+    let mut j = i;
+    while steps + 1 < n {
+        let prev = if j > 0 {
+            j - 1
+        } else if cyclic {
+            n - 1
+        } else {
+            break;
+        };
+        match raw_class(scan, prev, settings) {
+            BeamClass::Return(r) => {
+                before = Some(r);
+                break;
+            }
+            _ => {
+                j = prev;
+                steps += 1;
+            }
+        }
+    }
+    let bridged = match (before, after) {
+        (Some(ra), Some(rb)) => {
+            let near_m = settings.dropout_guard_range_fraction * scan.range_max_m;
+            let angle = (steps + 2) as f64 * scan.angle_increment_rad.abs();
+            let gap_m = (ra * ra + rb * rb - 2.0 * ra * rb * angle.cos()).max(0.0).sqrt();
+            ra < near_m && rb < near_m && angle < std::f64::consts::PI && gap_m <= settings.dropout_max_gap_m
+        }
+        _ => false,
+    };
+    (end, bridged)
+}
+
+/// The classes of every beam of a scan, in index order, by every rule of
+/// [`PerceptionSettings`] including the dropout guard; yields `(index, class)`. One pass:
+/// `O(n k)` for a guard of `k` beams, no allocation. Made by [`beam_classes`].
+#[derive(Debug, Clone)]
+pub struct BeamClasses<'a> {
+    scan: &'a LaserScan,
+    settings: &'a PerceptionSettings,
+    guard_beams: usize,
+    next: usize,
+    /// The current run of beams without return: its last index and whether it is bridged.
+    run: Option<(usize, bool)>,
+}
+
+impl Iterator for BeamClasses<'_> {
+    type Item = (usize, BeamClass);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let i = self.next;
+        if i >= self.scan.ranges.len() {
+            return None;
+        }
+        self.next += 1;
+        let class = raw_class(self.scan, i, self.settings);
+        if class != BeamClass::NoReturn {
+            return Some((i, class));
+        }
+        let bridged = match self.run {
+            Some((end, bridged)) if i <= end => bridged,
+            _ => {
+                let run = no_return_run(self.scan, i, self.settings);
+                self.run = Some(run);
+                run.1
+            }
+        };
+        if bridged || next_to_near_return(self.scan, i, self.guard_beams, self.settings) {
+            Some((i, BeamClass::Dropout))
+        } else {
+            Some((i, BeamClass::NoReturn))
+        }
+    }
+}
+
+/// Every beam of `scan` with its class (see [`BeamClasses`]).
+pub fn beam_classes<'a>(scan: &'a LaserScan, settings: &'a PerceptionSettings) -> BeamClasses<'a> {
+    BeamClasses {
+        scan,
+        settings,
+        guard_beams: dropout_guard_beams(scan, settings),
+        next: 0,
+        run: None,
+    }
 }
 
 /// Classifies beam `i` of `scan` by every rule of [`PerceptionSettings`], including the
-/// dropout guard. An index past the end is [`BeamClass::Invalid`]. No allocation.
+/// dropout guard (which looks at the neighbours: `O(n)` at worst; to classify a whole scan
+/// use [`beam_classes`]). An index past the end is [`BeamClass::Invalid`]. No allocation.
 pub fn classify_beam(scan: &LaserScan, i: usize, settings: &PerceptionSettings) -> BeamClass {
-    classify_beam_guarded(scan, i, dropout_guard_beams(scan, settings), settings)
+    let Some(&r) = scan.ranges.get(i) else {
+        return BeamClass::Invalid;
+    };
+    let class = classify_reading(r, scan.range_min_m, scan.range_max_m, settings);
+    if class != BeamClass::NoReturn {
+        return class;
+    }
+    if no_return_run(scan, i, settings).1
+        || next_to_near_return(scan, i, dropout_guard_beams(scan, settings), settings)
+    {
+        BeamClass::Dropout
+    } else {
+        BeamClass::NoReturn
+    }
 }
 
 #[cfg(test)]
@@ -232,5 +362,73 @@ mod tests {
         half.ranges[3] = f64::INFINITY;
         half.ranges[4] = f64::INFINITY;
         assert_eq!(classify_beam(&half, 0, &s()), BeamClass::NoReturn);
+    }
+
+    #[test]
+    fn gaps_between_near_returns_are_bridged() {
+        let inf = f64::INFINITY;
+        // A wet patch of 10 beams (1 deg) on a wall at 1.2 m: 0.21 m wide, bridged whole.
+        let mut ranges = vec![1.2; 40];
+        for r in &mut ranges[15..25] {
+            *r = inf;
+        }
+        ranges[20] = f64::NAN; // an invalid beam inside does not split the run
+        let sc = scan(ranges, 1.0);
+        for i in 15..25 {
+            let want = if i == 20 {
+                BeamClass::Invalid
+            } else {
+                BeamClass::Dropout
+            };
+            assert_eq!(classify_beam(&sc, i, &s()), want, "beam {i}");
+        }
+        // A 60 deg opening at 1.2 m is 1.2 m wide: a real opening, only its edges guarded.
+        let mut ranges = vec![1.2; 100];
+        for r in &mut ranges[20..79] {
+            *r = inf;
+        }
+        let sc = scan(ranges, 1.0);
+        assert_eq!(classify_beam(&sc, 21, &s()), BeamClass::Dropout);
+        assert_eq!(classify_beam(&sc, 22, &s()), BeamClass::NoReturn);
+        assert_eq!(classify_beam(&sc, 50, &s()), BeamClass::NoReturn);
+        // Far bounds (beyond half of range_max) do not bridge.
+        let mut ranges = vec![12.0; 40];
+        for r in &mut ranges[15..17] {
+            *r = inf;
+        }
+        assert_eq!(classify_beam(&scan(ranges, 1.0), 15, &s()), BeamClass::NoReturn);
+        // A scan without any return: nothing to bridge.
+        assert_eq!(
+            classify_beam(&scan(vec![inf; 10], 1.0), 5, &s()),
+            BeamClass::NoReturn
+        );
+    }
+
+    #[test]
+    fn walker_agrees_with_single_beam_classification() {
+        let inf = f64::INFINITY;
+        let nan = f64::NAN;
+        let patterns: [&[f64]; 3] = [
+            &[
+                inf, inf, 1.0, inf, nan, inf, 1.1, 30.0, inf, inf, inf, inf, inf, 2.0, 0.0, inf,
+            ],
+            &[inf; 12],
+            &[1.0, inf, 1.0, inf, inf, 15.0, inf, nan, nan, 0.5],
+        ];
+        for ranges in patterns {
+            for inc in [1.0, 30.0] {
+                let mut sc = scan(ranges.to_vec(), inc);
+                sc.angle_min_rad = -PI;
+                let walked: Vec<(usize, BeamClass)> = beam_classes(&sc, &s()).collect();
+                assert_eq!(walked.len(), sc.len());
+                for (i, c) in walked {
+                    let single = classify_beam(&sc, i, &s());
+                    assert!(
+                        format!("{c:?}") == format!("{single:?}"),
+                        "beam {i} inc {inc}: {c:?} vs {single:?}"
+                    );
+                }
+            }
+        }
     }
 }

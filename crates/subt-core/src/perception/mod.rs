@@ -12,7 +12,7 @@ mod laser_scan;
 mod obstacle_distances;
 mod settings;
 
-pub use beam_class::{classify_beam, classify_reading, BeamClass};
+pub use beam_class::{beam_classes, classify_beam, classify_reading, BeamClass, BeamClasses};
 pub use laser_scan::{wrap_angle_rad, LaserScan, RangeReading, ScanError};
 pub use obstacle_distances::{
     axis_angle_rad, obstacle_distances, ObstacleDistances, SectorBeams, HORIZONTAL_AXES,

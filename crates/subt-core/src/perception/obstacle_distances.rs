@@ -2,7 +2,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
-use super::beam_class::{classify_beam_guarded, classify_reading, dropout_guard_beams, BeamClass};
+use super::beam_class::{beam_classes, classify_reading, BeamClass};
 use super::laser_scan::{wrap_angle_rad, LaserScan, RangeReading, ScanError};
 use super::settings::{PerceptionSettings, SectorProjection};
 use crate::model::N_OBSTACLES;
@@ -122,7 +122,8 @@ fn strip_evidence(
 /// `range_max_m` along a no-return). Works for any number of beams, any span and any
 /// `angle_min`; a sector without usable beams, or that the scan does not cover, is `None`.
 ///
-/// No allocation; `O(n k)` for `n` beams and a dropout guard of `k` beams.
+/// One pass over the beams, no allocation: `O(n k)` for `n` beams and a dropout guard of
+/// `k` beams.
 ///
 /// # Errors
 /// [`ScanError`] when the scan (no beams, non-finite or zero angles, bad range limits) or
@@ -141,13 +142,12 @@ pub fn obstacle_distances(
     let mut nearest_m = [f64::INFINITY; 4];
     let mut free_m = [0.0_f64; 4];
     let half_width_rad = settings.sector_half_width_deg.to_radians() + SECTOR_EDGE_EPS_RAD;
-    let guard_beams = dropout_guard_beams(scan, settings);
-    for i in 0..scan.ranges.len() {
+    for (i, class) in beam_classes(scan, settings) {
         let Some((axis, offset_rad)) = sector_of(scan.beam_angle_rad(i), half_width_rad) else {
             continue;
         };
         let count = &mut out.beams[axis];
-        let range_m = match classify_beam_guarded(scan, i, guard_beams, settings) {
+        let range_m = match class {
             BeamClass::Return(r) => {
                 count.returns += 1;
                 Some(r)

@@ -59,12 +59,17 @@ pub enum SectorProjection {
 ///    (default no return; this is how CARMEN's sentinels such as 81.83 m arrive);
 /// 8. otherwise a return at `r`.
 ///
-/// Then the **dropout guard**: a no-return beam with a return shorter than
-/// `dropout_guard_range_fraction * range_max_m` within `dropout_guard_deg` of it (counted in
-/// whole beams, `k = floor(dropout_guard_deg / |increment|)`, cyclically for a full-turn
-/// scan) is a dropout (a dark or wet patch of a wall that its neighbours see), and is
-/// skipped like an invalid beam. So a no-return never reads as a wall at 0 m, and never as
-/// free space right next to a wall.
+/// Then the **dropout guard** (a dark or wet patch of a wall that its neighbours see). Call
+/// a return *near* when it is shorter than `dropout_guard_range_fraction * range_max_m`. A
+/// no-return beam is a dropout, skipped like an invalid beam, when
+/// * (a) a near return lies within `dropout_guard_deg` of it (counted in whole beams,
+///   `k = floor(dropout_guard_deg / |increment|)`), or
+/// * (b) it lies in a run of beams without return (no-returns and invalid beams) bounded on
+///   both sides by near returns whose hit points are at most `dropout_max_gap_m` apart
+///   (and less than 180 deg): a gap too narrow to fly through is not free space.
+///
+/// Neighbours wrap round for a full-turn scan. So a no-return never reads as a wall at 0 m,
+/// and never as free space right next to, or between, beams that see a wall.
 ///
 /// A sector's distance is that of the nearest return inside the **strip** that the vehicle
 /// sweeps along the sector's axis (`|r sin(delta)| <= swept_half_width_m`), projected
@@ -104,9 +109,13 @@ pub struct PerceptionSettings {
     /// Dropout guard half-width [deg], in [0, 45]; 0 turns the guard off. Default 2 (two
     /// beams of a 1 deg scanner, four of a 0.5 deg one).
     pub dropout_guard_deg: f64,
-    /// A return guards its neighbours when it is shorter than this fraction of the sensor's
-    /// `range_max_m`, in (0, 1]. Default 0.5.
+    /// A return guards its neighbours (is *near*) when it is shorter than this fraction of
+    /// the sensor's `range_max_m`, in (0, 1]. Default 0.5.
     pub dropout_guard_range_fraction: f64,
+    /// Widest gap between two near returns whose no-return beams are all dropouts [m], >= 0
+    /// (0 turns rule (b) off). Default 1.0 (twice `swept_half_width_m`: a gap the vehicle
+    /// cannot pass through; a 10 deg wet patch on a wall 1.2 m away is 0.21 m wide).
+    pub dropout_max_gap_m: f64,
 }
 
 impl Default for PerceptionSettings {
@@ -123,6 +132,7 @@ impl Default for PerceptionSettings {
             at_or_above_range_max_reading: ReadingMeaning::NoReturn,
             dropout_guard_deg: 2.0,
             dropout_guard_range_fraction: 0.5,
+            dropout_max_gap_m: 1.0,
         }
     }
 }
@@ -195,6 +205,13 @@ impl PerceptionSettings {
             return Err(ConfigError::bad(
                 "perception.dropout_guard_range_fraction",
                 format!("must be in (0, 1], got {f}"),
+            ));
+        }
+        let gap = self.dropout_max_gap_m;
+        if !(gap.is_finite() && gap >= 0.0) {
+            return Err(ConfigError::bad(
+                "perception.dropout_max_gap_m",
+                format!("must be finite and >= 0, got {gap}"),
             ));
         }
         Ok(())
