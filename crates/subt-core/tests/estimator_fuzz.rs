@@ -92,7 +92,7 @@ fn random_and_hostile_input_never_breaks_the_filter() {
             }
         }
         // Good data afterwards: hover at 1 m, level, at rest.
-        for k in 0..4000 {
+        for k in 0..4000u32 {
             let _ = ekf.predict([0.0; 3], [0.0, 0.0, 9.8], 0.005);
             if k.is_multiple_of(4) {
                 let _ = ekf.update_flow([0.0, 0.0], 0.05);
