@@ -4,6 +4,7 @@ mod builtin;
 mod mesh;
 mod obj;
 mod stl;
+mod tunnel_builder;
 mod world_mesh;
 
 pub use builtin::BUILTIN_WORLD_NAMES;
@@ -12,5 +13,8 @@ pub use obj::{parse_obj, read_obj};
 pub use stl::{
     parse_stl, parse_stl_ascii, parse_stl_binary, read_stl, stl_ascii_string, stl_binary_bytes,
     write_stl_ascii, write_stl_binary,
+};
+pub use tunnel_builder::{
+    Blockage, CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelGeometry, TunnelSpec,
 };
 pub use world_mesh::{read_mesh_file, PathProjection, StartPose, World};

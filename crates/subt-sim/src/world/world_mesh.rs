@@ -4,7 +4,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use parry3d::math::Vector;
-use parry3d::query::{PointQuery, Ray, RayCast};
+use parry3d::query::{PointQuery, Ray};
 use parry3d::shape::TriMesh;
 use serde::{Deserialize, Serialize};
 
@@ -166,9 +166,16 @@ impl World {
         }
         let dir = [dir_world[0] / norm, dir_world[1] / norm, dir_world[2] / norm];
         let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
-        self.trimesh
-            .cast_local_ray(&ray, max_range_m as f32, false)
-            .map(f64::from)
+        // The BVH (f32) finds the candidates; each triangle is tested in f64 with a tiny
+        // barycentric tolerance, so a ray through the shared edge of two triangles cannot leak
+        // between them (parry's own f32 test rejects both sides of an edge now and then).
+        let test = |triangle: u32, best: f32| {
+            let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
+            ray_triangle_m(origin_world_m, dir, a, b, c, f64::from(best).min(max_range_m)).map(|t| t as f32)
+        };
+        let (triangle, _) = self.trimesh.bvh().cast_ray(&ray, max_range_m as f32, test)?;
+        let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
+        ray_triangle_m(origin_world_m, dir, a, b, c, max_range_m * (1.0 + 1e-6)).map(|t| t.min(max_range_m))
     }
 
     /// True clearance: the distance from `point_world_m` to the closest point of the mesh,
@@ -239,4 +246,48 @@ pub fn read_mesh_file(path: &Path) -> Result<TriangleMesh, SimError> {
 
 pub(crate) fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Barycentric tolerance of [`ray_triangle_m`]: rays through an edge hit both triangles.
+const BARYCENTRIC_TOLERANCE: f64 = 1e-9;
+
+/// Two-sided Moller-Trumbore ray-triangle test in f64: the distance along the unit `dir` from
+/// `origin` to triangle `abc`, if within `[0, max_m]`.
+fn ray_triangle_m(
+    origin: [f64; 3],
+    dir: [f64; 3],
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+    max_m: f64,
+) -> Option<f64> {
+    let sub = |p: [f64; 3], q: [f64; 3]| [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+    let cross = |p: [f64; 3], q: [f64; 3]| {
+        [
+            p[1] * q[2] - p[2] * q[1],
+            p[2] * q[0] - p[0] * q[2],
+            p[0] * q[1] - p[1] * q[0],
+        ]
+    };
+    let dot = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
+    let e1 = sub(b, a);
+    let e2 = sub(c, a);
+    let pvec = cross(dir, e2);
+    let det = dot(e1, pvec);
+    if det.abs() < 1e-300 {
+        return None;
+    }
+    let inv_det = 1.0 / det;
+    let tvec = sub(origin, a);
+    let u = dot(tvec, pvec) * inv_det;
+    if !(-BARYCENTRIC_TOLERANCE..=1.0 + BARYCENTRIC_TOLERANCE).contains(&u) {
+        return None;
+    }
+    let qvec = cross(tvec, e1);
+    let v = dot(dir, qvec) * inv_det;
+    if v < -BARYCENTRIC_TOLERANCE || u + v > 1.0 + BARYCENTRIC_TOLERANCE {
+        return None;
+    }
+    let t = dot(e2, qvec) * inv_det;
+    (t >= 0.0 && t <= max_m).then_some(t)
 }
