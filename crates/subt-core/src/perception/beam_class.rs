@@ -382,9 +382,9 @@ mod tests {
             };
             assert_eq!(classify_beam(&sc, i, &s()), want, "beam {i}");
         }
-        // A 60 deg opening at 1.2 m is 1.2 m wide: a real opening, only its edges guarded.
-        let mut ranges = vec![1.2; 100];
-        for r in &mut ranges[20..79] {
+        // A 90 deg opening at 1.2 m is 1.7 m wide: a real opening, only its edges guarded.
+        let mut ranges = vec![1.2; 130];
+        for r in &mut ranges[20..109] {
             *r = inf;
         }
         let sc = scan(ranges, 1.0);

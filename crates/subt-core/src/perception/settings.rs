@@ -113,8 +113,10 @@ pub struct PerceptionSettings {
     /// the sensor's `range_max_m`, in (0, 1]. Default 0.5.
     pub dropout_guard_range_fraction: f64,
     /// Widest gap between two near returns whose no-return beams are all dropouts [m], >= 0
-    /// (0 turns rule (b) off). Default 1.0 (twice `swept_half_width_m`: a gap the vehicle
-    /// cannot pass through; a 10 deg wet patch on a wall 1.2 m away is 0.21 m wide).
+    /// (0 turns rule (b) off). Default 1.5 (three times `swept_half_width_m`: narrower than
+    /// the vehicle plus a margin on each side, so not an opening to fly through). It must
+    /// exceed `2 swept_half_width_m` to catch a dropout that blanks the whole strip ahead;
+    /// a 10 deg wet patch on a wall 1.2 m away is 0.21 m wide.
     pub dropout_max_gap_m: f64,
 }
 
@@ -132,7 +134,7 @@ impl Default for PerceptionSettings {
             at_or_above_range_max_reading: ReadingMeaning::NoReturn,
             dropout_guard_deg: 2.0,
             dropout_guard_range_fraction: 0.5,
-            dropout_max_gap_m: 1.0,
+            dropout_max_gap_m: 1.5,
         }
     }
 }
