@@ -9,9 +9,11 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod plant;
 pub mod rng;
 pub mod world;
 
 pub use error::SimError;
+pub use plant::{AttitudeCommand, Plant, PlantSettings, PlantState};
 pub use rng::SimRng;
 pub use world::{StartPose, TriangleMesh, World};
