@@ -95,15 +95,18 @@ struct Row {
     iters: usize,
 }
 
+/// Picks the rows of a group from (category, feasible).
+type Selector = fn(&str, bool) -> bool;
+
 fn summary(label: &str, rows: &[(&str, bool, Row)], refs_viol: &[f64]) {
-    let mut groups: Vec<(&str, Box<dyn Fn(&str, bool) -> bool>)> = vec![
-        ("all", Box::new(|_, _| true)),
-        ("feasible", Box::new(|_, f| f)),
-        ("free+tunnel", Box::new(|c, _| c == "a_free" || c == "b_tunnel")),
-        ("c_active", Box::new(|c, _| c == "c_active")),
-        ("d_infeas", Box::new(|c, _| c == "d_infeas")),
+    let groups: [(&str, Selector); 5] = [
+        ("all", |_, _| true),
+        ("feasible", |_, f| f),
+        ("free+tunnel", |c, _| c == "a_free" || c == "b_tunnel"),
+        ("c_active", |c, _| c == "c_active"),
+        ("d_infeas", |c, _| c == "d_infeas"),
     ];
-    for (name, sel) in groups.drain(..) {
+    for (name, sel) in groups {
         let picked: Vec<(usize, &Row, bool)> = rows
             .iter()
             .enumerate()

@@ -16,7 +16,7 @@
 
 use std::time::Instant;
 
-use super::linear::{StageLin, StepConstants, NR, RPHI, RTH, RUP, RV, RZ};
+use super::linear::{StageLin, StepConstants, NR, RP, RPHI, RTH, RUP, RV, RZ};
 use super::riccati::{Riccati, StageQp};
 use super::settings::SqpSettings;
 use crate::config::Settings;
@@ -24,51 +24,51 @@ use crate::model::{euler_step, idx, ModelSettings, NU, NX, N_OBSTACLES, OBSTACLE
 use crate::ocp::{project_to_box, Ocp, OcpParams, OcpSettings};
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 
-/// Axis (0 = x, 1 = y, 2 = z) of each obstacle row.
+/// Rows per stage: five collision rows, then the box rows `lo_0..lo_2, hi_0..hi_2`.
+const NROW: usize = N_OBSTACLES + 2 * NU;
+/// Axis (0 = x, 1 = y, 2 = z) of each collision row.
 const AXIS: [usize; N_OBSTACLES] = [0, 0, 1, 1, 2];
-/// Number of box rows per stage: `lo_0..lo_2, hi_0..hi_2`.
-const NBOX: usize = 2 * NU;
+/// `-s_a`: collision row `a` is `const + (-s_a) h_c`.
+const ROW_SIGN: [f64; N_OBSTACLES] = [1.0, -1.0, 1.0, -1.0, 1.0];
+/// The (at most) four reduced-state entries of each axis row `h_c`.
+const AXIS_IDX: [[usize; 4]; 3] = [
+    [RP, RV, RPHI, RTH],
+    [RP + 1, RV + 1, RPHI, RTH],
+    [RZ, RV + 2, RPHI, RTH],
+];
 
-/// Slacks and multipliers of all rows (one entry per stage).
-#[derive(Debug, Clone)]
+/// Slacks `t` and multipliers `z` of the rows of one stage.
+#[derive(Debug, Clone, Copy, Default)]
 struct Duals {
-    t: Vec<[f64; N_OBSTACLES]>,
-    z: Vec<[f64; N_OBSTACLES]>,
-    tb: Vec<[f64; NBOX]>,
-    zb: Vec<[f64; NBOX]>,
+    t: [f64; NROW],
+    z: [f64; NROW],
 }
 
-impl Duals {
-    fn new(n: usize) -> Self {
-        Duals {
-            t: vec![[0.0; N_OBSTACLES]; n],
-            z: vec![[0.0; N_OBSTACLES]; n],
-            tb: vec![[0.0; NBOX]; n],
-            zb: vec![[0.0; NBOX]; n],
-        }
-    }
-
-    fn copy_from(&mut self, o: &Duals) {
-        self.t.copy_from_slice(&o.t);
-        self.z.copy_from_slice(&o.z);
-        self.tb.copy_from_slice(&o.tb);
-        self.zb.copy_from_slice(&o.zb);
-    }
-
-    /// Shifts one stage earlier; the last stage is repeated.
-    fn shift(&mut self) {
-        fn sh<T: Copy>(v: &mut [T]) {
-            if v.len() >= 2 {
-                v.copy_within(1.., 0);
-                let n = v.len();
-                v[n - 1] = v[n - 2];
-            }
-        }
-        sh(&mut self.t);
-        sh(&mut self.z);
-        sh(&mut self.tb);
-        sh(&mut self.zb);
-    }
+/// Per-stage work data of one iteration.
+#[derive(Debug, Clone, Copy, Default)]
+struct Work {
+    /// Values of the axis rows' four entries, and their thrust coefficients.
+    hv: [[f64; 4]; 3],
+    hu: [f64; 3],
+    /// Partial gradients of the Lagrangian (state, input).
+    lq: [f64; NR],
+    lr: [f64; NU],
+    /// Costate `lambda_{j+1}`.
+    lam: [f64; NR],
+    /// Row values (`g`, `lo - u`, `u - hi`) and primal residuals `g + t - z / rho`.
+    g: [f64; NROW],
+    rp: [f64; NROW],
+    /// Elimination weights `D = 1 / (t / z + 1 / rho)`.
+    d: [f64; NROW],
+    /// `1 / z` and `1 / t`.
+    iz: [f64; NROW],
+    it: [f64; NROW],
+    /// Affine (predictor) step of the rows.
+    dta: [f64; NROW],
+    dza: [f64; NROW],
+    /// Final step of the rows.
+    dt: [f64; NROW],
+    dz: [f64; NROW],
 }
 
 /// How one run of the interior-point loop ended.
@@ -93,32 +93,23 @@ pub struct SqpSolver {
     hi: [f64; NU],
     u_ref: [f64; NU],
     xs: Vec<[f64; NX]>,
-    g: Vec<[f64; N_OBSTACLES]>,
     lin: Vec<StageLin>,
-    /// Axis rows `h_c` (state part) and their thrust coefficients, per stage.
-    hx: Vec<[[f64; NR]; 3]>,
-    hu: Vec<[f64; 3]>,
-    /// Partial gradients of the Lagrangian at each stage (state, input).
-    lq: Vec<[f64; NR]>,
-    lr: Vec<[f64; 3]>,
-    lq_n: [f64; NR],
+    work: Vec<Work>,
     qp: Vec<StageQp>,
+    /// Cost Hessian blocks of stages `1..N` (stage 0 has no state term).
+    base: StageQp,
+    base0: StageQp,
     q_n: [[f64; NR]; NR],
-    /// Elimination weights `D` of the rows.
-    d: Vec<[f64; N_OBSTACLES]>,
-    db: Vec<[f64; NBOX]>,
+    lq_n: [f64; NR],
     ric: Riccati,
     du: Vec<[f64; NU]>,
     dx: Vec<[f64; NR]>,
-    cur: Duals,
-    step: Duals,
-    aff: Duals,
-    prev: Duals,
+    cur: Vec<Duals>,
+    prev: Vec<Duals>,
     have_prev: bool,
     u_entry: Vec<f64>,
-    /// Soft mode's `1 / rho` (0 in the hard mode).
-    inv_rho: f64,
-    last_iterations: usize,
+    /// `1 / rho` per row (soft mode: the collision rows; 0 otherwise).
+    irho: [f64; NROW],
 }
 
 impl SqpSolver {
@@ -143,6 +134,16 @@ impl SqpSolver {
         for i in 0..3 {
             q_n[RV + i][RV + i] = 2.0 * o.weight_velocity[i];
         }
+        let mut base0 = StageQp::default();
+        for i in 0..NU {
+            base0.q[RUP + i][RUP + i] = 2.0 * o.weight_input_rate[i];
+            base0.s[i][RUP + i] = -2.0 * o.weight_input_rate[i];
+            base0.r[i][i] = 2.0 * (o.weight_input[i] + o.weight_input_rate[i]);
+        }
+        let mut base = base0;
+        for i in 0..RUP {
+            base.q[i][i] = q_n[i][i];
+        }
         SqpSolver {
             settings: settings.solver.sqp.clone(),
             model: m.clone(),
@@ -154,28 +155,21 @@ impl SqpSolver {
             hi: o.input_max(),
             u_ref: [0.0, 0.0, m.gravity_mps2],
             xs: vec![[0.0; NX]; n + 1],
-            g: vec![[0.0; N_OBSTACLES]; n],
             lin: vec![StageLin::default(); n],
-            hx: vec![[[0.0; NR]; 3]; n],
-            hu: vec![[0.0; 3]; n],
-            lq: vec![[0.0; NR]; n],
-            lr: vec![[0.0; 3]; n],
-            lq_n: [0.0; NR],
+            work: vec![Work::default(); n],
             qp: vec![StageQp::default(); n],
+            base,
+            base0,
             q_n,
-            d: vec![[0.0; N_OBSTACLES]; n],
-            db: vec![[0.0; NBOX]; n],
+            lq_n: [0.0; NR],
             ric: Riccati::new(n),
             du: vec![[0.0; NU]; n],
             dx: vec![[0.0; NR]; n + 1],
-            cur: Duals::new(n),
-            step: Duals::new(n),
-            aff: Duals::new(n),
-            prev: Duals::new(n),
+            cur: vec![Duals::default(); n],
+            prev: vec![Duals::default(); n],
             have_prev: false,
             u_entry: vec![0.0; NU * n],
-            inv_rho: 0.0,
-            last_iterations: 0,
+            irho: [0.0; NROW],
         }
     }
 
@@ -184,88 +178,78 @@ impl SqpSolver {
         self.have_prev = false;
     }
 
-    /// Rolls out `u` from `p.x0` and evaluates the collision rows `g`.
+    /// Rolls out `u` from `p.x0` and evaluates all rows `g` (collision and box).
     fn rollout(&mut self, p: &OcpParams, u: &[f64]) {
         let ts = self.consts.ts_s;
         self.xs[0] = p.x0;
         for j in 0..self.n {
             let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
-            self.xs[j + 1] = euler_step(&self.model, ts, &self.xs[j], &uj);
+            let next = euler_step(&self.model, ts, &self.xs[j], &uj);
+            let x = &self.xs[j];
+            let g = &mut self.work[j].g;
             for a in 0..N_OBSTACLES {
                 let (comp, sign) = OBSTACLE_RATE[a];
-                self.g[j][a] =
-                    p.safety_distance_m - self.xs[j][idx::D0 + a] - sign * self.xs[j + 1][comp] * ts;
+                g[a] = p.safety_distance_m - x[idx::D0 + a] - sign * next[comp] * ts;
             }
+            for i in 0..NU {
+                g[N_OBSTACLES + i] = self.lo[i] - uj[i];
+                g[N_OBSTACLES + NU + i] = uj[i] - self.hi[i];
+            }
+            self.xs[j + 1] = next;
         }
-    }
-
-    /// Box row values `lo - u` and `u - hi` of stage `j`.
-    #[inline]
-    fn box_rows(&self, u: &[f64], j: usize) -> [f64; NBOX] {
-        let mut r = [0.0; NBOX];
-        for i in 0..NU {
-            r[i] = self.lo[i] - u[NU * j + i];
-            r[NU + i] = u[NU * j + i] - self.hi[i];
-        }
-        r
     }
 
     /// Cold slacks and multipliers at the current rollout.
-    fn init_cold(&mut self, u: &[f64]) {
+    fn init_cold(&mut self) {
         let mu0 = self.settings.initial_barrier;
-        for j in 0..self.n {
-            for a in 0..N_OBSTACLES {
-                let t = (-self.g[j][a]).max(1.0);
-                self.cur.t[j][a] = t;
-                self.cur.z[j][a] = mu0 / t;
-            }
-            let b = self.box_rows(u, j);
-            for k in 0..NBOX {
-                let t = (-b[k]).max(1e-3);
-                self.cur.tb[j][k] = t;
-                self.cur.zb[j][k] = mu0 / t;
+        for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
+            for r in 0..NROW {
+                let tmin = if r < N_OBSTACLES { 1.0 } else { 1e-3 };
+                let t = (-w.g[r]).max(tmin);
+                c.t[r] = t;
+                c.z[r] = mu0 / t;
             }
         }
     }
 
     /// Warm slacks and multipliers: the previous ones shifted a stage, slacks re-fitted to the
     /// new rollout where it is strictly feasible.
-    fn init_warm(&mut self, u: &[f64]) {
-        self.cur.copy_from(&self.prev);
-        self.cur.shift();
+    fn init_warm(&mut self) {
+        let n = self.n;
+        self.cur[..n - 1].copy_from_slice(&self.prev[1..]);
+        self.cur[n - 1] = self.prev[n - 1];
         let mu = self.settings.warm_barrier;
         let tmin = mu.sqrt();
-        for j in 0..self.n {
-            for a in 0..N_OBSTACLES {
-                let t = (-self.g[j][a]).max(tmin);
-                self.cur.t[j][a] = t;
-                self.cur.z[j][a] = self.cur.z[j][a].max(mu / t);
-            }
-            let b = self.box_rows(u, j);
-            for k in 0..NBOX {
-                let t = (-b[k]).max(1e-3 * tmin);
-                self.cur.tb[j][k] = t;
-                self.cur.zb[j][k] = self.cur.zb[j][k].max(mu / t);
+        for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
+            for r in 0..NROW {
+                let t = (-w.g[r]).max(if r < N_OBSTACLES { tmin } else { 1e-3 * tmin });
+                c.t[r] = t;
+                c.z[r] = c.z[r].max(mu / t);
             }
         }
     }
 
-    /// Linearizes at the current rollout, fills the Lagrangian's partial gradients, the
-    /// costates and the reduced gradient; returns `(||grad_u L||_inf, J)`.
-    fn linearize(&mut self, p: &OcpParams, u: &[f64]) -> (f64, f64) {
+    /// Linearizes at the current rollout: stage Jacobians, the Lagrangian's partial gradients,
+    /// primal residuals, costates. Returns `(||grad_u L||_inf, J, mean z t, max |rp|)`.
+    fn evaluate(&mut self, p: &OcpParams, u: &[f64]) -> (f64, f64, f64, f64) {
         let s = &self.ocp_settings;
         let n = self.n;
+        let ts = self.consts.ts_s;
         let vr = [p.vx_ref_mps, p.vy_ref_mps, 0.0];
-        let mut cost = 0.0;
+        let (mut cost, mut comp, mut rpmax) = (0.0, 0.0, 0.0f64);
         for j in 0..n {
             let x = &self.xs[j];
             let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
-            self.lin[j] = StageLin::new(&self.consts, x[idx::PHI], x[idx::THETA], uj[2]);
-            for c in 0..3 {
-                let (h, hu) = self.lin[j].axis_row(&self.consts, c);
-                self.hx[j][c] = h;
-                self.hu[j][c] = hu;
-            }
+            let lin = StageLin::new(&self.consts, x[idx::PHI], x[idx::THETA], uj[2]);
+            let w = &mut self.work[j];
+            let du_ = &self.consts.vel_decay;
+            w.hv = [
+                [1.0, ts * du_[0], ts * lin.e[2], ts * lin.e[3]],
+                [1.0, ts * du_[1], ts * lin.e[5], 0.0],
+                [1.0, ts * du_[2], ts * lin.e[7], ts * lin.e[8]],
+            ];
+            w.hu = [ts * lin.b[0], ts * lin.b[1], ts * lin.b[2]];
+            self.lin[j] = lin;
             let up = if j == 0 {
                 p.u_prev
             } else {
@@ -283,26 +267,30 @@ impl SqpSolver {
                     cost += s.weight_velocity[i] * dv * dv;
                 }
             }
+            let c = &self.cur[j];
             for i in 0..NU {
-                let du = uj[i] - up[i];
+                let dd = uj[i] - up[i];
                 let dr = uj[i] - self.u_ref[i];
-                lq[RUP + i] = -2.0 * s.weight_input_rate[i] * du;
-                lr[i] = 2.0 * s.weight_input[i] * dr + 2.0 * s.weight_input_rate[i] * du;
-                cost += s.weight_input[i] * dr * dr + s.weight_input_rate[i] * du * du;
-                lr[i] += self.cur.zb[j][NU + i] - self.cur.zb[j][i];
+                lq[RUP + i] = -2.0 * s.weight_input_rate[i] * dd;
+                lr[i] = 2.0 * s.weight_input[i] * dr + 2.0 * s.weight_input_rate[i] * dd;
+                cost += s.weight_input[i] * dr * dr + s.weight_input_rate[i] * dd * dd;
+                lr[i] += c.z[N_OBSTACLES + NU + i] - c.z[N_OBSTACLES + i];
             }
-            let z = &self.cur.z[j];
-            let zsum = [z[1] - z[0], z[3] - z[2], -z[4]];
-            for c in 0..3 {
-                // g_a = const - s_a h_c, s_a = +-1, so grad g_a = -s_a h_c
-                let w = -zsum[c];
-                for i in 0..NR {
-                    lq[i] += w * self.hx[j][c][i];
+            let wz = [c.z[0] - c.z[1], c.z[2] - c.z[3], c.z[4]];
+            for ax in 0..3 {
+                for k in 0..4 {
+                    lq[AXIS_IDX[ax][k]] += wz[ax] * w.hv[ax][k];
                 }
-                lr[2] += w * self.hu[j][c];
+                lr[2] += wz[ax] * w.hu[ax];
             }
-            self.lq[j] = lq;
-            self.lr[j] = lr;
+            w.lq = lq;
+            w.lr = lr;
+            for r in 0..NROW {
+                let rp = w.g[r] + c.t[r] - self.irho[r] * c.z[r];
+                w.rp[r] = rp;
+                rpmax = rpmax.max(rp.abs());
+                comp += c.t[r] * c.z[r];
+            }
         }
         let x = &self.xs[n];
         let mut lqn = [0.0; NR];
@@ -315,80 +303,78 @@ impl SqpSolver {
             cost += s.weight_velocity[i] * dv * dv;
         }
         self.lq_n = lqn;
-        // reduced gradient by the adjoint sweep (dx uses as costate storage)
         let mut lam = lqn;
         let mut gmax: f64 = 0.0;
         for j in (0..n).rev() {
-            self.dx[j + 1] = lam;
+            let w = &mut self.work[j];
+            w.lam = lam;
             let (atl, btl) = self.lin[j].apply_transpose(&lam);
             for i in 0..NU {
-                gmax = gmax.max((self.lr[j][i] + btl[i]).abs());
+                gmax = gmax.max((w.lr[i] + btl[i]).abs());
             }
-            let mut nl = [0.0; NR];
             for i in 0..NR {
-                nl[i] = self.lq[j][i] + atl[i];
+                lam[i] = w.lq[i] + atl[i];
             }
-            lam = nl;
         }
-        (gmax, cost)
+        (gmax, cost, comp / (NROW * n) as f64, rpmax)
     }
 
-    /// Builds the stage Hessians (cost, curvature, rows' `C^T D C`) and the weights `D`.
-    /// Needs the costates of [`Self::linearize`] in `dx`.
-    fn build_hessians(&mut self, exact: bool) {
-        let s = &self.ocp_settings;
-        let n = self.n;
-        for j in 0..n {
+    /// Builds the stage Hessians (cost, curvature, rows' `C^T D C`), the weights `D` and the
+    /// predictor's gradients.
+    fn assemble(&mut self, exact: bool) {
+        let ts = self.consts.ts_s;
+        for j in 0..self.n {
             let qp = &mut self.qp[j];
-            qp.q = [[0.0; NR]; NR];
-            qp.s = [[0.0; NR]; 3];
-            qp.r = [[0.0; 3]; 3];
-            if j > 0 {
-                qp.q[RZ][RZ] = 2.0 * s.weight_altitude;
-                for i in 0..3 {
-                    qp.q[RV + i][RV + i] = 2.0 * s.weight_velocity[i];
-                }
-            }
-            for i in 0..NU {
-                qp.q[RUP + i][RUP + i] = 2.0 * s.weight_input_rate[i];
-                qp.s[i][RUP + i] = -2.0 * s.weight_input_rate[i];
-                qp.r[i][i] = 2.0 * (s.weight_input[i] + s.weight_input_rate[i]);
-            }
-            let t = &self.cur.t[j];
-            let z = &self.cur.z[j];
+            let src = if j == 0 { &self.base0 } else { &self.base };
+            qp.q = src.q;
+            qp.s = src.s;
+            qp.r = src.r;
+            let w = &mut self.work[j];
+            let c = &self.cur[j];
             let mut dsum = [0.0; 3];
-            for a in 0..N_OBSTACLES {
-                let d = 1.0 / (t[a] / z[a] + self.inv_rho);
-                self.d[j][a] = d;
-                dsum[AXIS[a]] += d;
+            let mut wsum = [0.0; 3];
+            for r in 0..NROW {
+                w.iz[r] = 1.0 / c.z[r];
+                w.it[r] = 1.0 / c.t[r];
             }
-            for (c, &dc) in dsum.iter().enumerate() {
-                let h = &self.hx[j][c];
-                let hu = self.hu[j][c];
-                for i in 0..NR {
-                    if h[i] == 0.0 {
-                        continue;
+            for a in 0..N_OBSTACLES {
+                let d = c.z[a] / (c.t[a] + self.irho[a] * c.z[a]);
+                w.d[a] = d;
+                dsum[AXIS[a]] += d;
+                wsum[AXIS[a]] += ROW_SIGN[a] * d * (w.rp[a] - c.t[a]);
+            }
+            let mut qv = w.lq;
+            let mut rv = w.lr;
+            for ax in 0..3 {
+                let (hv, hu, dc) = (&w.hv[ax], w.hu[ax], dsum[ax]);
+                let id = &AXIS_IDX[ax];
+                for k in 0..4 {
+                    let wk = dc * hv[k];
+                    for l in 0..4 {
+                        qp.q[id[k]][id[l]] += wk * hv[l];
                     }
-                    let w = dc * h[i];
-                    for k in 0..NR {
-                        qp.q[i][k] += w * h[k];
-                    }
-                    qp.s[2][i] += dc * hu * h[i];
+                    qp.s[2][id[k]] += wk * hu;
+                    qv[id[k]] += wsum[ax] * hv[k];
                 }
                 qp.r[2][2] += dc * hu * hu;
+                rv[2] += wsum[ax] * hu;
             }
-            for k in 0..NBOX {
-                let d = self.cur.zb[j][k] / self.cur.tb[j][k];
-                self.db[j][k] = d;
+            for k in 0..2 * NU {
+                let r = N_OBSTACLES + k;
+                let d = c.z[r] * w.it[r];
+                w.d[r] = d;
                 qp.r[k % NU][k % NU] += d;
+                let sign = if k < NU { -1.0 } else { 1.0 };
+                rv[k % NU] += sign * d * (w.rp[r] - c.t[r]);
             }
+            qp.qv = qv;
+            qp.rv = rv;
             if exact && j > 0 {
-                let lam = &self.dx[j + 1];
-                let ts = self.consts.ts_s;
+                let lam = &w.lam;
                 let mu = [
-                    lam[RV] + ts * (z[0] - z[1]),
-                    lam[RV + 1] + ts * (z[2] - z[3]),
-                    lam[RV + 2] + ts * z[4],
+                    lam[RV] + ts * (c.z[0] - c.z[1]),
+                    lam[RV + 1] + ts * (c.z[2] - c.z[3]),
+                    lam[RV + 2] + ts * c.z[4],
                 ];
                 let hc = self.lin[j].curvature(ts, &mu);
                 qp.q[RPHI][RPHI] += hc[0];
@@ -401,168 +387,100 @@ impl SqpSolver {
         }
     }
 
-    /// Fills the gradients of the Newton system for complementarity targets `target` (rows
-    /// `z t - target`), with the affine products added when `corrector`.
-    fn build_rhs(&mut self, u: &[f64], sigma_mu: f64, corrector: bool) {
-        let n = self.n;
-        for j in 0..n {
-            let mut qv = self.lq[j];
-            let mut rv = self.lr[j];
-            let t = &self.cur.t[j];
-            let z = &self.cur.z[j];
+    /// The corrector's gradients: complementarity targets `sigma_mu - dt_aff dz_aff`.
+    fn corrector_rhs(&mut self, sigma_mu: f64) {
+        for j in 0..self.n {
+            let w = &self.work[j];
+            let c = &self.cur[j];
+            let mut rt = [0.0; NROW];
+            for r in 0..NROW {
+                rt[r] = w.rp[r] - c.t[r] + (sigma_mu - w.dta[r] * w.dza[r]) * w.iz[r];
+            }
             let mut wsum = [0.0; 3];
             for a in 0..N_OBSTACLES {
-                let rp = self.g[j][a] + t[a] - self.inv_rho * z[a];
-                let mut rc = z[a] * t[a] - sigma_mu;
-                if corrector {
-                    rc += self.aff.t[j][a] * self.aff.z[j][a];
-                }
-                let rt = rp - rc / z[a];
-                // C_a = -s_a h_c; s_a = OBSTACLE_RATE sign
-                wsum[AXIS[a]] += -OBSTACLE_RATE[a].1 * self.d[j][a] * rt;
+                wsum[AXIS[a]] += ROW_SIGN[a] * w.d[a] * rt[a];
             }
-            for c in 0..3 {
-                for i in 0..NR {
-                    qv[i] += wsum[c] * self.hx[j][c][i];
+            let mut qv = w.lq;
+            let mut rv = w.lr;
+            for ax in 0..3 {
+                let id = &AXIS_IDX[ax];
+                for k in 0..4 {
+                    qv[id[k]] += wsum[ax] * w.hv[ax][k];
                 }
-                rv[2] += wsum[c] * self.hu[j][c];
+                rv[2] += wsum[ax] * w.hu[ax];
             }
-            let b = self.box_rows(u, j);
-            for k in 0..NBOX {
-                let (tb, zb) = (self.cur.tb[j][k], self.cur.zb[j][k]);
-                let rp = b[k] + tb;
-                let mut rc = zb * tb - sigma_mu;
-                if corrector {
-                    rc += self.aff.tb[j][k] * self.aff.zb[j][k];
-                }
-                let rt = rp - rc / zb;
-                let sign = if k < NU { -1.0 } else { 1.0 };
-                rv[k % NU] += sign * self.db[j][k] * rt;
+            for k in 0..NU {
+                let (rl, rh) = (N_OBSTACLES + k, N_OBSTACLES + NU + k);
+                rv[k] += w.d[rh] * rt[rh] - w.d[rl] * rt[rl];
             }
             self.qp[j].qv = qv;
             self.qp[j].rv = rv;
         }
     }
 
-    /// Recovers the row steps from `du`, `dx` into `out`.
-    fn recover(&mut self, u: &[f64], sigma_mu: f64, corrector: bool, into_aff: bool) {
-        let n = self.n;
-        for j in 0..n {
+    /// Recovers the row steps from `du`, `dx` for complementarity targets `sigma_mu` (minus
+    /// the affine products when `corrector`), into the affine or the final step; returns the
+    /// primal and dual step lengths with fraction-to-the-boundary `tau`.
+    fn recover(&mut self, sigma_mu: f64, corrector: bool, tau: f64) -> (f64, f64) {
+        // largest relative decrease -dt / t (resp. -dz / z) over the rows
+        let (mut qp, mut qd) = (0.0f64, 0.0f64);
+        for j in 0..self.n {
+            let w = &mut self.work[j];
+            let c = &self.cur[j];
+            let (dx, du) = (&self.dx[j], &self.du[j]);
             let mut hd = [0.0; 3];
-            for (c, h) in hd.iter_mut().enumerate() {
-                let mut v = self.hu[j][c] * self.du[j][2];
-                for i in 0..NR {
-                    v += self.hx[j][c][i] * self.dx[j][i];
+            for ax in 0..3 {
+                let id = &AXIS_IDX[ax];
+                let mut v = w.hu[ax] * du[2];
+                for k in 0..4 {
+                    v += w.hv[ax][k] * dx[id[k]];
                 }
-                *h = v;
+                hd[ax] = v;
             }
-            let t = self.cur.t[j];
-            let z = self.cur.z[j];
-            let aff_t = self.aff.t[j];
-            let aff_z = self.aff.z[j];
-            let out = if into_aff { &mut self.aff } else { &mut self.step };
+            let mut cd = [0.0; NROW];
             for a in 0..N_OBSTACLES {
-                let cd = -OBSTACLE_RATE[a].1 * hd[AXIS[a]];
-                let rp = self.g[j][a] + t[a] - self.inv_rho * z[a];
-                let mut rc = z[a] * t[a] - sigma_mu;
-                if corrector {
-                    rc += aff_t[a] * aff_z[a];
-                }
-                let dz = self.d[j][a] * (cd + rp - rc / z[a]);
-                out.z[j][a] = dz;
-                out.t[j][a] = -rp - cd + self.inv_rho * dz;
+                cd[a] = ROW_SIGN[a] * hd[AXIS[a]];
             }
-            let b = {
-                let mut r = [0.0; NBOX];
-                for i in 0..NU {
-                    r[i] = self.lo[i] - u[NU * j + i];
-                    r[NU + i] = u[NU * j + i] - self.hi[i];
-                }
-                r
-            };
-            let aff_tb = self.aff.tb[j];
-            let aff_zb = self.aff.zb[j];
-            let out = if into_aff { &mut self.aff } else { &mut self.step };
-            for k in 0..NBOX {
-                let (tb, zb) = (self.cur.tb[j][k], self.cur.zb[j][k]);
-                let cd = if k < NU {
-                    -self.du[j][k]
-                } else {
-                    self.du[j][k - NU]
-                };
-                let rp = b[k] + tb;
-                let mut rc = zb * tb - sigma_mu;
+            for i in 0..NU {
+                cd[N_OBSTACLES + i] = -du[i];
+                cd[N_OBSTACLES + NU + i] = du[i];
+            }
+            let mut dt = [0.0; NROW];
+            let mut dz = [0.0; NROW];
+            for r in 0..NROW {
+                let mut target = sigma_mu;
                 if corrector {
-                    rc += aff_tb[k] * aff_zb[k];
+                    target -= w.dta[r] * w.dza[r];
                 }
-                let dz = self.db[j][k] * (cd + rp - rc / zb);
-                out.zb[j][k] = dz;
-                out.tb[j][k] = -rp - cd;
+                let rt = w.rp[r] - c.t[r] + target * w.iz[r];
+                dz[r] = w.d[r] * (cd[r] + rt);
+                dt[r] = -w.rp[r] - cd[r] + self.irho[r] * dz[r];
+            }
+            for r in 0..NROW {
+                qp = qp.max(-dt[r] * w.it[r]);
+                qd = qd.max(-dz[r] * w.iz[r]);
+            }
+            if corrector {
+                w.dt = dt;
+                w.dz = dz;
+            } else {
+                w.dta = dt;
+                w.dza = dz;
             }
         }
+        let len = |q: f64| if q * 1.0 > tau { tau / q } else { 1.0 };
+        (len(qp), len(qd))
     }
 
-    /// Largest steps in (0, 1] keeping slacks and multipliers at `(1 - tau)` of their value.
-    fn step_lengths(&self, st: &Duals, tau: f64) -> (f64, f64) {
-        let (mut ap, mut ad) = (1.0f64, 1.0f64);
-        for j in 0..self.n {
-            for a in 0..N_OBSTACLES {
-                if st.t[j][a] < 0.0 {
-                    ap = ap.min(-tau * self.cur.t[j][a] / st.t[j][a]);
-                }
-                if st.z[j][a] < 0.0 {
-                    ad = ad.min(-tau * self.cur.z[j][a] / st.z[j][a]);
-                }
-            }
-            for k in 0..NBOX {
-                if st.tb[j][k] < 0.0 {
-                    ap = ap.min(-tau * self.cur.tb[j][k] / st.tb[j][k]);
-                }
-                if st.zb[j][k] < 0.0 {
-                    ad = ad.min(-tau * self.cur.zb[j][k] / st.zb[j][k]);
-                }
-            }
-        }
-        (ap, ad)
-    }
-
-    /// Average complementarity, optionally after steps `(ap, ad)` along `st`.
-    fn complementarity(&self, st: Option<(&Duals, f64, f64)>) -> f64 {
+    /// Mean complementarity after the affine step `(ap, ad)`.
+    fn affine_complementarity(&self, ap: f64, ad: f64) -> f64 {
         let mut sum = 0.0;
-        for j in 0..self.n {
-            for a in 0..N_OBSTACLES {
-                let (mut t, mut z) = (self.cur.t[j][a], self.cur.z[j][a]);
-                if let Some((s, ap, ad)) = st {
-                    t += ap * s.t[j][a];
-                    z += ad * s.z[j][a];
-                }
-                sum += t * z;
-            }
-            for k in 0..NBOX {
-                let (mut t, mut z) = (self.cur.tb[j][k], self.cur.zb[j][k]);
-                if let Some((s, ap, ad)) = st {
-                    t += ap * s.tb[j][k];
-                    z += ad * s.zb[j][k];
-                }
-                sum += t * z;
+        for (w, c) in self.work.iter().zip(self.cur.iter()) {
+            for r in 0..NROW {
+                sum += (c.t[r] + ap * w.dta[r]) * (c.z[r] + ad * w.dza[r]);
             }
         }
-        sum / ((N_OBSTACLES + NBOX) * self.n) as f64
-    }
-
-    /// Largest primal residual of the rows [m, or input units for the box].
-    fn primal_residual(&self, u: &[f64]) -> f64 {
-        let mut r: f64 = 0.0;
-        for j in 0..self.n {
-            for a in 0..N_OBSTACLES {
-                r = r.max((self.g[j][a] + self.cur.t[j][a] - self.inv_rho * self.cur.z[j][a]).abs());
-            }
-            let b = self.box_rows(u, j);
-            for k in 0..NBOX {
-                r = r.max((b[k] + self.cur.tb[j][k]).abs());
-            }
-        }
-        r
+        sum / (NROW * self.n) as f64
     }
 
     /// One run of the interior-point loop from the current `u` and `cur`.
@@ -571,10 +489,8 @@ impl SqpSolver {
         let n = self.n;
         let tau = st.fraction_to_boundary;
         loop {
-            let (gmax, cost) = self.linearize(p, u);
+            let (gmax, cost, mu, rp) = self.evaluate(p, u);
             let scale = cost.abs().max(1.0);
-            let mu = self.complementarity(None);
-            let rp = self.primal_residual(u);
             if !(gmax.is_finite() && mu.is_finite() && rp.is_finite()) {
                 return RunEnd::Failed;
             }
@@ -591,44 +507,34 @@ impl SqpSolver {
                 return RunEnd::OutOfTime;
             }
             *iters += 1;
-            self.build_hessians(st.exact_hessian);
+            self.assemble(st.exact_hessian);
             if self.ric.factor(&self.lin, &self.qp, &self.q_n).is_err() {
-                self.build_hessians(false);
+                self.assemble(false);
                 if self.ric.factor(&self.lin, &self.qp, &self.q_n).is_err() {
                     return RunEnd::Failed;
                 }
             }
             // predictor
-            self.build_rhs(u, 0.0, false);
             self.ric
                 .solve(&self.lin, &self.qp, &self.lq_n, &mut self.du, &mut self.dx);
-            self.recover(u, 0.0, false, true);
-            let aff = std::mem::replace(&mut self.aff, Duals::new(0));
-            let (ap, ad) = self.step_lengths(&aff, 1.0);
-            let mu_aff = self.complementarity(Some((&aff, ap, ad)));
-            self.aff = aff;
+            let (ap, ad) = self.recover(0.0, false, 1.0);
+            let mu_aff = self.affine_complementarity(ap, ad);
             let sigma = (mu_aff / mu).powi(3).min(1.0);
             // corrector
-            self.build_rhs(u, sigma * mu, true);
+            self.corrector_rhs(sigma * mu);
             self.ric
                 .solve(&self.lin, &self.qp, &self.lq_n, &mut self.du, &mut self.dx);
-            self.recover(u, sigma * mu, true, false);
-            let step = std::mem::replace(&mut self.step, Duals::new(0));
-            let (ap, ad) = self.step_lengths(&step, tau);
+            let (ap, ad) = self.recover(sigma * mu, true, tau);
             for j in 0..n {
                 for i in 0..NU {
                     u[NU * j + i] += ap * self.du[j][i];
                 }
-                for a in 0..N_OBSTACLES {
-                    self.cur.t[j][a] += ap * step.t[j][a];
-                    self.cur.z[j][a] += ad * step.z[j][a];
-                }
-                for k in 0..NBOX {
-                    self.cur.tb[j][k] += ap * step.tb[j][k];
-                    self.cur.zb[j][k] += ad * step.zb[j][k];
+                let (w, c) = (&self.work[j], &mut self.cur[j]);
+                for r in 0..NROW {
+                    c.t[r] += ap * w.dt[r];
+                    c.z[r] += ad * w.dz[r];
                 }
             }
-            self.step = step;
             self.rollout(p, u);
         }
     }
@@ -666,23 +572,24 @@ impl Solver for SqpSolver {
             }
         }
         let soft = Self::starts_inside(p);
-        self.inv_rho = if soft {
+        let inv_rho = if soft {
             1.0 / self.settings.soft_penalty
         } else {
             0.0
         };
+        self.irho = [0.0; NROW];
+        self.irho[..N_OBSTACLES].fill(inv_rho);
         self.rollout(p, u);
         if self.have_prev && self.settings.warm_start_duals {
-            self.init_warm(u);
+            self.init_warm();
         } else {
-            self.init_cold(u);
+            self.init_cold();
         }
         let mut iters = 0;
         let mut end = self.run(p, u, started, &mut iters);
         if end == RunEnd::Failed {
             u.copy_from_slice(&self.u_entry);
         }
-        self.last_iterations = iters;
         let (cost, max_violation_m) = self.ocp.cost_and_violation(p, u);
         if !(cost.is_finite() && max_violation_m.is_finite()) {
             u.copy_from_slice(&self.u_entry);
@@ -695,7 +602,7 @@ impl Solver for SqpSolver {
                 reason: format!("non-finite or indefinite Newton system after {iters} iterations"),
             });
         }
-        self.prev.copy_from(&self.cur);
+        self.prev.copy_from_slice(&self.cur);
         self.have_prev = true;
         let status = match end {
             RunEnd::Converged if soft && max_violation_m > self.settings.tolerance_constraint_m.max(1e-6) => {

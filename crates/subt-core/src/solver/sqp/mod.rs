@@ -10,6 +10,9 @@
 //!   `J + (rho/2) sum s^2` when the start is inside the safety distance);
 //! * [`settings`]: [`SqpSettings`] (`[solver.sqp]`).
 
+// Index loops over small fixed-size blocks are the clearest form of these kernels.
+#![allow(clippy::needless_range_loop)]
+
 pub mod ipm;
 pub mod linear;
 pub mod riccati;

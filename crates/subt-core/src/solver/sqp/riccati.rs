@@ -1,14 +1,21 @@
-//! Riccati recursion for the stagewise Newton system of the interior-point SQP:
-//! `min sum_j 1/2 [dxi; du]^T [Q S^T; S R] [dxi; du] + q^T dxi + r^T du + 1/2 dxi_N^T Q_N dxi_N
-//! + q_N^T dxi_N` s.t. `dxi_{j+1} = A_j dxi_j + B_j du_j`, `dxi_0 = 0` (the iterate is a rollout,
-//! so the linearized dynamics have no defect).
+//! Riccati recursion for the stagewise Newton system of the interior-point SQP: minimize
+//! `sum_j 1/2 [dxi; du]^T [Q S^T; S R] [dxi; du] + q^T dxi + r^T du` plus the terminal
+//! `1/2 dxi_N^T Q_N dxi_N + q_N^T dxi_N`, subject to `dxi_{j+1} = A_j dxi_j + B_j du_j` and
+//! `dxi_0 = 0` (the iterate is a rollout, so the linearized dynamics have no defect).
 //!
 //! The factorization ([`Riccati::factor`]) keeps per stage the feedback `K_j = -Rt^{-1} St` and
 //! the Cholesky factor of `Rt_j = R_j + B^T P B`; the solve ([`Riccati::solve`]) is two
 //! vector sweeps, so the predictor and the corrector share one factorization. The products
 //! with `A = I + E` and `B` use their fixed sparsity (16 and 8 entries).
 
-use super::linear::{StageLin, B_COL, B_ROW, E_COL, E_ROW, NB, NE, NR};
+use super::linear::{StageLin, B_COL, B_ROW, E_COL, E_ROW, NR, RUP};
+
+/// Physical part of the reduced state (without `u_prev`).
+const NPHYS: usize = RUP;
+/// Entries of `E` in the physical block (the pattern lists them first).
+const NE_PHYS: usize = 13;
+/// Entries of `B` in the physical rows (listed first).
+const NB_PHYS: usize = 5;
 
 /// One stage's quadratic model (Hessian blocks and gradients) in `(xi_j, u_j)`.
 #[derive(Debug, Clone, Copy)]
@@ -66,7 +73,7 @@ fn chol3(a: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
                 s -= l[i][k] * l[j][k];
             }
             if i == j {
-                if !(s > 1e-12 * (1.0 + a[i][i].abs())) {
+                if s.is_nan() || s <= 1e-12 * (1.0 + a[i][i].abs()) {
                     return None;
                 }
                 l[i][i] = 1.0 / s.sqrt();
@@ -106,6 +113,9 @@ impl Riccati {
     }
 
     /// Factors the system of stages `qp[0..N]` with terminal Hessian `q_n` (`Q_N`).
+    ///
+    /// Uses `A = diag(I_8 + E_phys, 0_3)` (the `u_prev` block of `A` is zero) and
+    /// `B = [B_phys; I_3]`; `P_j = Q_j + A^T P A - V^T V` with `V = L^{-1} St`, `Rt = L L^T`.
     pub fn factor(
         &mut self,
         lin: &[StageLin],
@@ -117,77 +127,100 @@ impl Riccati {
         for j in (0..n).rev() {
             let (e, b) = (&lin[j].e, &lin[j].b);
             let st = &qp[j];
-            // B^T P (3 x 11)
-            let mut btp = [[0.0; NR]; 3];
-            for k in 0..NB {
+            // B^T P (3 x 11): identity part (u_prev rows) plus the 5 physical entries
+            let mut btp = [p[RUP], p[RUP + 1], p[RUP + 2]];
+            for k in 0..NB_PHYS {
                 let (r, c) = (B_ROW[k], B_COL[k]);
+                let bk = b[k];
+                let pr = &p[r];
+                let row = &mut btp[c];
                 for i in 0..NR {
-                    btp[c][i] += b[k] * p[r][i];
+                    row[i] += bk * pr[i];
                 }
             }
-            // St = S + B^T P A = S + BtP + BtP E
+            // St = S + B^T P A; A has zero u_prev columns
             let mut s_t = st.s;
             for c in 0..3 {
-                for i in 0..NR {
+                for i in 0..NPHYS {
                     s_t[c][i] += btp[c][i];
                 }
             }
-            for k in 0..NE {
+            for k in 0..NE_PHYS {
                 let (r, c) = (E_ROW[k], E_COL[k]);
-                for row in s_t.iter_mut().zip(btp.iter()) {
-                    row.0[c] += e[k] * row.1[r];
+                let ek = e[k];
+                for row in 0..3 {
+                    s_t[row][c] += ek * btp[row][r];
                 }
             }
-            // Rt = R + BtP B
+            // Rt = R + B^T P B
             let mut r_t = st.r;
-            for k in 0..NB {
+            for c in 0..3 {
+                for cc in 0..3 {
+                    r_t[c][cc] += btp[c][RUP + cc];
+                }
+            }
+            for k in 0..NB_PHYS {
                 let (r, c) = (B_ROW[k], B_COL[k]);
-                for i in 0..3 {
-                    r_t[i][c] += b[k] * btp[i][r];
+                for row in 0..3 {
+                    r_t[row][c] += b[k] * btp[row][r];
                 }
             }
             let l = chol3(&r_t).ok_or(NotPositiveDefinite(j))?;
-            // K = -Rt^{-1} St, column by column
+            // V = L^{-1} St (rows), K = -L^{-T} V
+            let mut v = [[0.0; NR]; 3];
+            for i in 0..NR {
+                let v0 = s_t[0][i] * l[0][0];
+                let v1 = (s_t[1][i] - l[1][0] * v0) * l[1][1];
+                let v2 = (s_t[2][i] - l[2][0] * v0 - l[2][1] * v1) * l[2][2];
+                v[0][i] = v0;
+                v[1][i] = v1;
+                v[2][i] = v2;
+            }
             let mut kk = [[0.0; NR]; 3];
             for i in 0..NR {
-                let mut col = [-s_t[0][i], -s_t[1][i], -s_t[2][i]];
-                chol3_solve(&l, &mut col);
-                kk[0][i] = col[0];
-                kk[1][i] = col[1];
-                kk[2][i] = col[2];
+                let k2 = -v[2][i] * l[2][2];
+                let k1 = (-v[1][i] - l[2][1] * k2) * l[1][1];
+                let k0 = (-v[0][i] - l[1][0] * k1 - l[2][0] * k2) * l[0][0];
+                kk[0][i] = k0;
+                kk[1][i] = k1;
+                kk[2][i] = k2;
             }
             self.factors[j] = StageFactor { k: kk, l };
             if j == 0 {
                 break;
             }
-            // M = P A = P + P E
-            let mut m = p;
-            for k in 0..NE {
+            // physical block: M = P_pp (I + E), Y = (I + E)^T M
+            let mut m = [[0.0; NPHYS]; NPHYS];
+            for i in 0..NPHYS {
+                m[i].copy_from_slice(&p[i][..NPHYS]);
+            }
+            for k in 0..NE_PHYS {
                 let (r, c) = (E_ROW[k], E_COL[k]);
-                for i in 0..NR {
-                    m[i][c] += e[k] * p[i][r];
+                let ek = e[k];
+                for i in 0..NPHYS {
+                    m[i][c] += ek * p[i][r];
                 }
             }
-            // Pn = Q + A^T M + St^T K = Q + M + E^T M + St^T K
+            let mut y = m;
+            for k in 0..NE_PHYS {
+                let (r, c) = (E_ROW[k], E_COL[k]);
+                let ek = e[k];
+                let mr = m[r];
+                for i in 0..NPHYS {
+                    y[c][i] += ek * mr[i];
+                }
+            }
             let mut pn = st.q;
-            for i in 0..NR {
-                for jj in 0..NR {
-                    pn[i][jj] += m[i][jj];
-                }
-            }
-            for k in 0..NE {
-                let (r, c) = (E_ROW[k], E_COL[k]);
-                for jj in 0..NR {
-                    pn[c][jj] += e[k] * m[r][jj];
+            for i in 0..NPHYS {
+                for jj in 0..NPHYS {
+                    pn[i][jj] += y[i][jj];
                 }
             }
             for i in 0..NR {
-                for jj in i..NR {
-                    let v = pn[i][jj] + s_t[0][i] * kk[0][jj] + s_t[1][i] * kk[1][jj] + s_t[2][i] * kk[2][jj];
-                    let w = pn[jj][i] + s_t[0][jj] * kk[0][i] + s_t[1][jj] * kk[1][i] + s_t[2][jj] * kk[2][i];
-                    let avg = 0.5 * (v + w);
-                    pn[i][jj] = avg;
-                    pn[jj][i] = avg;
+                let (a0, a1, a2) = (v[0][i], v[1][i], v[2][i]);
+                let row = &mut pn[i];
+                for jj in 0..NR {
+                    row[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
                 }
             }
             p = pn;

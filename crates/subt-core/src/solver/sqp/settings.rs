@@ -42,9 +42,9 @@ impl Default for SqpSettings {
         SqpSettings {
             max_iterations: 100,
             max_time_us: 20_000,
-            tolerance_stationarity: 1e-7,
-            tolerance_constraint_m: 1e-8,
-            tolerance_complementarity: 1e-10,
+            tolerance_stationarity: 1e-4,
+            tolerance_constraint_m: 1e-6,
+            tolerance_complementarity: 1e-9,
             exact_hessian: true,
             soft_penalty: 1e6,
             initial_barrier: 1.0,

@@ -1,0 +1,62 @@
+//! `SqpSolver::solve` allocates nothing after the first call (a counting global allocator;
+//! this file holds only this test so that no other test allocates concurrently).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
+use subt_core::solver::{Solver, SqpSolver};
+use subt_core::Settings;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn solve_does_not_allocate_after_the_first_call() {
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
+    let mut solver = SqpSolver::new(&settings);
+    let ocp = Ocp::new(&settings.model, &settings.ocp);
+    let free = OcpParams::from_vector(&[
+        1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 8.0, 8.0, 3.0, 3.0, 4.0, 1.2, 0.8, 0.0, 0.0, 0.0, 9.8, 1.0,
+    ]);
+    let wall = OcpParams::from_vector(&[
+        1.0, 0.8, 0.0, 0.0, 0.0, 0.0, 2.0, 8.0, 3.0, 3.0, 4.0, 1.0, 1.2, 0.0, 0.0, 0.0, 9.8, 1.0,
+    ]);
+    // already inside the safety distance: the soft problem
+    let inside = OcpParams::from_vector(&[
+        1.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.8, 8.0, 3.0, 3.0, 4.0, 1.0, 1.0, 0.0, 0.0, 0.0, 9.8, 1.0,
+    ]);
+    let mut u = vec![0.0; settings.ocp.n_decision()];
+    ocp.hover_guess(&mut u);
+    solver.solve(&free, &mut u).unwrap();
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for p in [&free, &wall, &inside, &wall] {
+        solver.reset();
+        ocp.hover_guess(&mut u);
+        let r = solver.solve(p, &mut u).unwrap();
+        shift_warm_start(&mut u);
+        let r2 = solver.solve(p, &mut u).unwrap();
+        assert!(r.iterations > 0 && r2.iterations > 0);
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert_eq!(after - before, 0, "solve allocated {} times", after - before);
+}

@@ -1,0 +1,145 @@
+//! The `sqp` backend on every shared anchor instance (`data/anchors/`), checked with the
+//! crate's own `Ocp::cost_and_violation` against IPOPT's `reference.json`:
+//! * feasible: `(J - J*) / max(1, |J*|) <= 1e-4`, violation <= 1e-4 m, status `Converged`;
+//! * infeasible (`d_infeas`): status `Infeasible`, violation and soft objective
+//!   `J + (rho/2) sum max(0, g)^2` as the soft reference's;
+//! * warm start: the successor instances from the shifted cold solution, same criteria.
+
+use serde_json::Value;
+use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
+use subt_core::solver::{SolveStatus, Solver, SolverBackend, SqpSolver};
+use subt_core::Settings;
+
+fn anchors(name: &str) -> Value {
+    let path = format!("{}/../../data/anchors/{name}", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(&path).expect(&path)).unwrap()
+}
+
+fn params(r: &Value) -> OcpParams {
+    let arr = |k: &str| -> Vec<f64> {
+        r[k].as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let mut x0 = [0.0; 11];
+    x0.copy_from_slice(&arr("x0"));
+    let up = arr("u_prev");
+    OcpParams {
+        x0,
+        z_ref_m: r["z_r"].as_f64().unwrap(),
+        vx_ref_mps: r["vx_r"].as_f64().unwrap(),
+        vy_ref_mps: r["vy_r"].as_f64().unwrap(),
+        u_prev: [up[0], up[1], up[2]],
+        safety_distance_m: r["d_s"].as_f64().unwrap(),
+    }
+}
+
+/// Soft objective `J + (rho/2) sum max(0, g)^2` of `u`.
+fn soft_objective(ocp: &mut Ocp, p: &OcpParams, u: &[f64], rho: f64) -> f64 {
+    let mut g = vec![0.0; ocp.settings.n_constraints()];
+    ocp.constraints(p, u, &mut g);
+    let j = ocp.cost(p, u);
+    j + 0.5 * rho * g.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>()
+}
+
+/// Checks one answer; returns a failure description.
+fn check(
+    ocp: &mut Ocp,
+    id: &str,
+    p: &OcpParams,
+    u: &[f64],
+    status: SolveStatus,
+    r: &Value,
+) -> Option<String> {
+    assert!(u.iter().all(|v| v.is_finite()), "{id}: non-finite u");
+    let (j, viol) = ocp.cost_and_violation(p, u);
+    let j_ref = r["J"].as_f64().unwrap();
+    if r["status"].as_str() == Some("optimal") {
+        let gap = (j - j_ref) / j_ref.abs().max(1.0);
+        if gap > 1e-4 || viol > 1e-4 || status != SolveStatus::Converged {
+            return Some(format!("{id}: {status:?} gap {gap:.2e} viol {viol:.2e}"));
+        }
+    } else {
+        let rho = 1e6;
+        let soft = soft_objective(ocp, p, u, rho);
+        let soft_ref = r["soft_obj"].as_f64().unwrap();
+        let viol_ref = r["max_viol"].as_f64().unwrap();
+        let soft_gap = (soft - soft_ref) / soft_ref.abs().max(1.0);
+        if status != SolveStatus::Infeasible || (viol - viol_ref).abs() > 1e-3 || soft_gap > 1e-4 {
+            return Some(format!(
+                "{id}: {status:?} viol {viol:.4e} (soft ref {viol_ref:.4e}) soft objective gap {soft_gap:.2e}"
+            ));
+        }
+    }
+    None
+}
+
+#[test]
+fn every_anchor_instance_cold_and_warm() {
+    let inst = anchors("instances.json");
+    let next = anchors("instances_next.json");
+    let refs = anchors("reference.json");
+    let mut settings = Settings::default();
+    settings.solver.backend = SolverBackend::Sqp;
+    let mut solver = SqpSolver::new(&settings);
+    let mut ocp = Ocp::new(&settings.model, &settings.ocp);
+    let mut u = vec![0.0; settings.ocp.n_decision()];
+    let mut failures = Vec::new();
+    let (mut n_feasible, mut n_infeasible) = (0, 0);
+    let (mut iters_cold, mut iters_warm) = (0, 0);
+    let base = inst["instances"].as_array().unwrap();
+    let succ = next["instances"].as_array().unwrap();
+    let res = refs["results"].as_array().unwrap();
+    let res_next = refs["results_next"].as_array().unwrap();
+    assert_eq!(base.len(), 200);
+    for i in 0..base.len() {
+        let id = base[i]["id"].as_str().unwrap();
+        assert_eq!(res[i]["id"].as_str().unwrap(), id);
+        let p = params(&base[i]);
+        solver.reset();
+        ocp.hover_guess(&mut u);
+        let rep = solver.solve(&p, &mut u).unwrap_or_else(|e| panic!("{id}: {e}"));
+        if res[i]["status"].as_str() == Some("optimal") {
+            n_feasible += 1;
+        } else {
+            n_infeasible += 1;
+        }
+        failures.extend(check(&mut ocp, id, &p, &u, rep.status, &res[i]));
+        let (j, viol) = ocp.cost_and_violation(&p, &u);
+        assert!(
+            (rep.cost - j).abs() <= 1e-12 * j.abs().max(1.0),
+            "{id}: reported cost"
+        );
+        assert_eq!(rep.max_violation_m, viol, "{id}: reported violation");
+
+        // warm: the successor from the shifted solution (and the solver's shifted multipliers)
+        let idn = succ[i]["id"].as_str().unwrap();
+        assert_eq!(res_next[i]["id"].as_str().unwrap(), idn);
+        let pn = params(&succ[i]);
+        shift_warm_start(&mut u);
+        let rep_w = solver.solve(&pn, &mut u).unwrap_or_else(|e| panic!("{idn}: {e}"));
+        failures.extend(check(&mut ocp, idn, &pn, &u, rep_w.status, &res_next[i]));
+        assert!(
+            rep_w.iterations <= rep.iterations + 3,
+            "{idn}: warm start took {} iterations, cold {}",
+            rep_w.iterations,
+            rep.iterations
+        );
+        iters_cold += rep.iterations;
+        iters_warm += rep_w.iterations;
+    }
+    assert_eq!((n_feasible, n_infeasible), (188, 12));
+    // the warm start pays: far fewer Newton iterations in total
+    assert!(
+        2 * iters_warm < iters_cold,
+        "warm {iters_warm} vs cold {iters_cold} iterations"
+    );
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
