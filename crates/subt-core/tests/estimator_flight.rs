@@ -178,6 +178,8 @@ struct Scenario {
     kick_at_s: Option<f64>,
     /// The IMU stops during `[t0, t1)`: the filter is not propagated (nor told).
     imu_outage_s: Option<(f64, f64)>,
+    /// `(truth steps per IMU sample, IMU samples per flow/range reading)`.
+    rates: (usize, usize),
     flow_frame: FlowFrame,
     prior: Prior,
 }
@@ -215,6 +217,7 @@ impl Default for Scenario {
             poison_every: None,
             kick_at_s: None,
             imu_outage_s: None,
+            rates: (IMU_DIV, AIDING_DIV),
             flow_frame: FlowFrame::Body,
             prior: Prior {
                 z_m: 1.0,
@@ -231,8 +234,8 @@ const GYRO_DENSITY: f64 = 0.001;
 const ACCEL_DENSITY: f64 = 0.05;
 const RANGE_STD: f64 = 0.02;
 const TRUTH_HZ: usize = 1000;
-const IMU_DIV: usize = 5; // 200 Hz
-const AIDING_DIV: usize = 4; // flow and range at 50 Hz (every 4th IMU sample)
+const IMU_DIV: usize = 5; // 200 Hz by default
+const AIDING_DIV: usize = 4; // flow and range every 4th IMU sample (50 Hz) by default
 
 /// One row of the log, at the IMU rate.
 #[derive(Clone, Copy)]
@@ -324,10 +327,11 @@ fn fly(sc: &Scenario, settings: &EstimatorSettings) -> Log {
     let mut ekf = Ekf::new(settings).unwrap();
     ekf.reset(&sc.prior).unwrap();
     let dt = 1.0 / TRUTH_HZ as f64;
-    let imu_dt = dt * IMU_DIV as f64;
+    let (imu_div, aiding_div) = sc.rates;
+    let imu_dt = dt * imu_div as f64;
     let steps = (sc.duration_s * TRUTH_HZ as f64).round() as usize;
     let mut log = Log {
-        rows: Vec::with_capacity(steps / IMU_DIV + 1),
+        rows: Vec::with_capacity(steps / imu_div + 1),
         counts: Counts::default(),
         reinit_t: Vec::new(),
     };
@@ -340,11 +344,11 @@ fn fly(sc: &Scenario, settings: &EstimatorSettings) -> Log {
         let (w, thrust) = truth.control(&cmd);
         let f_b = truth.specific_force(thrust);
         for i in 0..3 {
-            w_acc[i] += w[i] / IMU_DIV as f64;
-            f_acc[i] += f_b[i] / IMU_DIV as f64;
+            w_acc[i] += w[i] / imu_div as f64;
+            f_acc[i] += f_b[i] / imu_div as f64;
         }
         truth.step(&w, &f_b, dt);
-        if (k + 1) % IMU_DIV != 0 {
+        if !(k + 1).is_multiple_of(imu_div) {
             continue;
         }
         // IMU sample over the last interval.
@@ -380,8 +384,8 @@ fn fly(sc: &Scenario, settings: &EstimatorSettings) -> Log {
             PredictOutcome::Reset(_) => log.counts.resets += 1,
         }
         let floor = (sc.floor)(truth.p[0], truth.p[1]);
-        if imu_count.is_multiple_of(AIDING_DIV) {
-            let aid_k = imu_count / AIDING_DIV;
+        if imu_count.is_multiple_of(aiding_div) {
+            let aid_k = imu_count / aiding_div;
             // Flow.
             let v_b = mat_t_vec(&truth.r, &truth.v);
             let (_, _, psi) = euler(&truth.r);
@@ -843,4 +847,39 @@ fn velocity_lost_in_an_imu_outage_is_recovered_from_flow() {
     assert!(vx_rms[0] < 0.05, "vx rms with re-init {}", vx_rms[0]);
     assert!(vx_rms[1] > 3.0 * vx_rms[0], "{vx_rms:?}");
     assert!(gated[0] <= 26 && gated[1] > 2 * gated[0], "{gated:?}");
+}
+
+#[test]
+fn tuning_holds_at_a_100_hz_imu_and_25_hz_aiding() {
+    // The noise settings are densities, so the same defaults fit another rate.
+    let sc = Scenario {
+        seed: 17,
+        duration_s: 22.0,
+        profile: pitch_forward_profile,
+        rates: (10, 4),
+        prior: Prior {
+            z_m: 0.5,
+            roll_rad: 0.1,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let log = fly(&sc, &EstimatorSettings::default());
+    log.report("100 Hz IMU, 25 Hz flow and range, pitch-forward", 5.0, 22.0);
+    assert_eq!(log.counts.resets, 0);
+    assert!(log.rms(Z, 5.0, 22.0) < 0.02, "z rms {}", log.rms(Z, 5.0, 22.0));
+    for i in [VX, VY, VZ] {
+        assert!(
+            log.rms(i, 5.0, 22.0) < 0.08,
+            "v[{i}] rms {}",
+            log.rms(i, 5.0, 22.0)
+        );
+    }
+    for i in [PHI, THETA] {
+        assert!(
+            log.rms(i, 5.0, 22.0) < 0.015,
+            "att[{i}] rms {}",
+            log.rms(i, 5.0, 22.0)
+        );
+    }
 }
