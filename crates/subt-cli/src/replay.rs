@@ -9,9 +9,9 @@
 //! | --- | --- |
 //! | `index` | scan number in message order, from 0 |
 //! | `line` | line of the log the scan came from |
-//! | `t_s` | the log's time stamp [s] (empty when it has none: CARMEN) |
+//! | `t_s` | the log's time stamp \[s\] (empty when it has none: CARMEN) |
 //! | `x_m`, `y_m`, `yaw_rad` | the logged pose (empty when none) |
-//! | `d_x_plus_m`, `d_x_minus_m`, `d_y_plus_m`, `d_y_minus_m`, `d_z_plus_m` | obstacle distances [m]; empty = unknown (no usable beam, sector not covered, no upward sensor) |
+//! | `d_x_plus_m`, `d_x_minus_m`, `d_y_plus_m`, `d_y_minus_m`, `d_z_plus_m` | obstacle distances \[m\]; empty = unknown (no usable beam, sector not covered, no upward sensor) |
 //! | `psi_rad` | free direction `psi_k` (empty when no usable beam) |
 //! | `h_rad` | filtered heading relative to the free direction |
 //! | `yaw_rate_ref_rps` | yaw-rate command (counter-clockwise positive) |
@@ -47,7 +47,7 @@ pub struct ReplayArgs {
     /// Where to write the per-scan results (CSV).
     #[arg(long, value_name = "FILE.csv")]
     pub output: PathBuf,
-    /// CARMEN only: no-return threshold = the scans' range_max [m] (default: found per
+    /// CARMEN only: no-return threshold = the scans' range_max \[m\] (default: found per
     /// file, the no-return sentinel or 50 m).
     #[arg(long, value_name = "M", requires = "carmen")]
     pub range_max_m: Option<f64>,

@@ -9,8 +9,8 @@
 //!    direction (hence the minus sign);
 //! 3. [`yaw_rate_command`]: `yaw_rate_ref = -k_p h`, saturated (turns toward free space).
 //!
-//! How beams enter `psi_k` **[choice]**: a beam is classified by the perception rules
-//! ([`beam_classes`](crate::perception::beam_classes), including the dropout guard); a return enters with its range, a
+//! How beams enter `psi_k` **\[choice\]**: a beam is classified by the perception rules
+//! ([`beam_classes`], including the dropout guard); a return enters with its range, a
 //! no-return with the sensor's `range_max_m` (it sees at least that far), invalid beams and
 //! dropouts are skipped. With no usable beam `psi_k` is unknown and the filter only predicts.
 //!
@@ -24,10 +24,10 @@ use serde::{Deserialize, Serialize};
 use crate::config::{check_positive, ConfigError};
 use crate::perception::{beam_classes, wrap_angle_rad, BeamClass, LaserScan, PerceptionSettings, ScanError};
 
-/// Half-width of the beams that make `psi_k` [rad]: from body `y-` to `y+` (spec, exact).
+/// Half-width of the beams that make `psi_k` \[rad\]: from body `y-` to `y+` (spec, exact).
 pub const FREE_DIRECTION_HALF_WIDTH_RAD: f64 = FRAC_PI_2;
 
-/// Tolerance on the `+-90 deg` edges [rad] (a CARMEN beam at `-pi/2` is inside).
+/// Tolerance on the `+-90 deg` edges \[rad\] (a CARMEN beam at `-pi/2` is inside).
 const EDGE_EPS_RAD: f64 = 1e-9;
 
 /// Heading-correction settings (paper Section 5).
@@ -40,7 +40,7 @@ pub struct HeadingSettings {
     /// Yaw-rate gain `k_p` [(rad/s)/rad]. Paper: 0.03 with angles in degrees, i.e.
     /// `0.03 * 180 / pi = 1.7189` (the spec's reading, from the plotted -0.71 rad/s peak).
     pub yaw_rate_gain_per_s: f64,
-    /// Saturation of the command, `|yaw_rate_ref| <= yaw_rate_max_rps` [rad/s]. Default 1.0
+    /// Saturation of the command, `|yaw_rate_ref| <= yaw_rate_max_rps` \[rad/s\]. Default 1.0
     /// (above the paper's plotted 0.71 rad/s peak, so the paper's runs are unsaturated).
     pub yaw_rate_max_rps: f64,
 }
@@ -73,7 +73,7 @@ impl HeadingSettings {
 /// The direction of free space of one scan, `psi_k`, and the beams it rests on.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct FreeDirection {
-    /// `psi_k` [rad] in `[-pi/2, pi/2]`, body frame, counter-clockwise positive; `None` when
+    /// `psi_k` \[rad\] in `[-pi/2, pi/2]`, body frame, counter-clockwise positive; `None` when
     /// no beam in `[-90 deg, +90 deg]` is usable.
     pub psi_rad: Option<f64>,
     /// Beams in the front half that entered the sum (returns and no-returns).
@@ -116,7 +116,7 @@ pub fn free_direction(scan: &LaserScan, perception: &PerceptionSettings) -> Resu
     Ok(out)
 }
 
-/// `yaw_rate_ref = -k_p h`, saturated at `yaw_rate_max_rps` [rad/s]; the flag says whether
+/// `yaw_rate_ref = -k_p h`, saturated at `yaw_rate_max_rps` \[rad/s\]; the flag says whether
 /// it saturated. A non-finite `h` gives 0 (and no saturation).
 pub fn yaw_rate_command(heading_rad: f64, settings: &HeadingSettings) -> (f64, bool) {
     let raw = -settings.yaw_rate_gain_per_s * heading_rad;
@@ -130,13 +130,13 @@ pub fn yaw_rate_command(heading_rad: f64, settings: &HeadingSettings) -> (f64, b
 /// The outcome of one filter update.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeadingStep {
-    /// Prediction `h_pred = h_prev + yaw increment` [rad], wrapped to `[-pi, pi)`.
+    /// Prediction `h_pred = h_prev + yaw increment` \[rad\], wrapped to `[-pi, pi)`.
     pub predicted_rad: f64,
-    /// Filtered heading relative to the free direction, `h` [rad].
+    /// Filtered heading relative to the free direction, `h` \[rad\].
     pub heading_rad: f64,
-    /// The `psi_k` that corrected the prediction [rad]; `None` = prediction only.
+    /// The `psi_k` that corrected the prediction \[rad\]; `None` = prediction only.
     pub free_direction_rad: Option<f64>,
-    /// The command `yaw_rate_ref` [rad/s], counter-clockwise positive (turns left).
+    /// The command `yaw_rate_ref` \[rad/s\], counter-clockwise positive (turns left).
     pub yaw_rate_ref_rps: f64,
     /// True when the command hit `yaw_rate_max_rps`.
     pub saturated: bool,
@@ -162,7 +162,7 @@ impl HeadingFilter {
         })
     }
 
-    /// The current `h` [rad].
+    /// The current `h` \[rad\].
     pub fn heading_rad(&self) -> f64 {
         self.heading_rad
     }
@@ -177,7 +177,7 @@ impl HeadingFilter {
         self.heading_rad = 0.0;
     }
 
-    /// One update with the gyro's z rate `w_z` [rad/s] over `dt_s` [s]: the increment is
+    /// One update with the gyro's z rate `w_z` \[rad/s\] over `dt_s` \[s\]: the increment is
     /// `w_z dt`. See [`HeadingFilter::update_with_increment`].
     pub fn update_with_rate(&mut self, yaw_rate_rps: f64, dt_s: f64, psi_rad: Option<f64>) -> HeadingStep {
         let increment = if dt_s >= 0.0 {
@@ -188,7 +188,7 @@ impl HeadingFilter {
         self.update_with_increment(increment, psi_rad)
     }
 
-    /// One update with a yaw increment [rad] since the last update (counter-clockwise
+    /// One update with a yaw increment \[rad\] since the last update (counter-clockwise
     /// positive; e.g. the change of a logged pose's yaw when there is no gyro) and this
     /// scan's `psi_k` ([`free_direction`]; `None` = prediction only):
     /// `h_pred = h_prev + increment`, `h = beta h_pred - (1 - beta) psi_k`, then the command.

@@ -29,7 +29,7 @@ use std::path::Path;
 use crate::error::{parse_f64, parse_finite};
 use crate::{read_text, LaserScan, LogError, LoggedScan, Pose2, ScanLog};
 
-/// No-return threshold when the file has no sentinel [m].
+/// No-return threshold when the file has no sentinel \[m\].
 pub const DEFAULT_RANGE_MAX_M: f64 = 50.0;
 
 /// How often the largest reading of a file must occur to be taken as its no-return
@@ -52,14 +52,14 @@ const TRAILING_FIELDS: [&str; 9] = [
 /// How to read a CARMEN log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CarmenOptions {
-    /// No-return threshold = the scans' `range_max_m` [m]; `None` (default) finds it per
+    /// No-return threshold = the scans' `range_max_m` \[m\]; `None` (default) finds it per
     /// file (see [`RangeMaxSource`]).
     pub range_max_m: Option<f64>,
-    /// The scans' `range_min_m` [m]. Default 0 (the logs hold nothing below 0.2 m).
+    /// The scans' `range_min_m` \[m\]. Default 0 (the logs hold nothing below 0.2 m).
     pub range_min_m: f64,
-    /// Angle of beam 0 [rad]; `None` (default) = `-pi/2`.
+    /// Angle of beam 0 \[rad\]; `None` (default) = `-pi/2`.
     pub angle_min_rad: Option<f64>,
-    /// Angle between beams [rad]; `None` (default) = `pi / n` (even `n`) or `pi / (n - 1)`
+    /// Angle between beams \[rad\]; `None` (default) = `pi / n` (even `n`) or `pi / (n - 1)`
     /// (odd `n`).
     pub angle_increment_rad: Option<f64>,
 }
@@ -91,7 +91,7 @@ pub enum RangeMaxSource {
 pub struct CarmenLog {
     /// The scans, with the pose of each.
     pub log: ScanLog,
-    /// The no-return threshold = every scan's `range_max_m` [m].
+    /// The no-return threshold = every scan's `range_max_m` \[m\].
     pub range_max_m: f64,
     /// Where it came from.
     pub range_max_source: RangeMaxSource,

@@ -8,7 +8,7 @@
 //!   `t_s,x_m,y_m,yaw_rad,yaw_rate_rps,up_range_m,up_range_min_m,up_range_max_m,angle_min_rad,angle_increment_rad,range_min_m,range_max_m`;
 //!   the names after them label the ranges (`r_0,r_1,...` by convention, not checked).
 //! * Then one line per scan: those twelve fields, then the `n >= 1` readings
-//!   `r_0 ... r_{n-1}` [m] (`n` may change from line to line).
+//!   `r_0 ... r_{n-1}` \[m\] (`n` may change from line to line).
 //!
 //! | field | unit | meaning | empty means |
 //! | --- | --- | --- | --- |

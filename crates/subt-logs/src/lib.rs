@@ -28,11 +28,11 @@ pub use subt_core::perception::{LaserScan, RangeReading};
 /// A planar pose in the log's world frame (counter-clockwise positive yaw).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pose2 {
-    /// x [m].
+    /// x \[m\].
     pub x_m: f64,
-    /// y [m].
+    /// y \[m\].
     pub y_m: f64,
-    /// Yaw [rad], counter-clockwise from world x.
+    /// Yaw \[rad\], counter-clockwise from world x.
     pub yaw_rad: f64,
 }
 
@@ -41,11 +41,11 @@ pub struct Pose2 {
 pub struct LoggedScan {
     /// Line of the log it came from (1-based).
     pub line: usize,
-    /// Time stamp [s], when the log has a reliable one (CARMEN's are not: `None`).
+    /// Time stamp \[s\], when the log has a reliable one (CARMEN's are not: `None`).
     pub time_s: Option<f64>,
     /// Pose of the sensor, when logged.
     pub pose: Option<Pose2>,
-    /// Gyro z rate [rad/s] at the scan, when logged (may be non-finite: a gyro glitch
+    /// Gyro z rate \[rad/s\] at the scan, when logged (may be non-finite: a gyro glitch
     /// that the heading filter must survive).
     pub yaw_rate_rps: Option<f64>,
     /// Upward range reading (for `z+`), when logged.

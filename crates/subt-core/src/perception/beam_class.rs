@@ -6,7 +6,7 @@ use super::settings::{PerceptionSettings, ReadingMeaning};
 /// What one beam says, after the rules of [`PerceptionSettings`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BeamClass {
-    /// An echo at this range [m] (`range_min_m <= r < range_max_m`, or `range_min_m` for a
+    /// An echo at this range \[m\] (`range_min_m <= r < range_max_m`, or `range_min_m` for a
     /// "too close" reading read as [`ReadingMeaning::ReturnAtRangeMin`]).
     Return(f64),
     /// No echo within range: free along the beam up to the sensor's `range_max_m`.

@@ -12,17 +12,17 @@ use std::f64::consts::{PI, TAU};
 /// Ranges are `f64` (ROS uses `f32`; converting from it is lossless).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct LaserScan {
-    /// Angle of beam 0 [rad], counter-clockwise from body x.
+    /// Angle of beam 0 \[rad\], counter-clockwise from body x.
     pub angle_min_rad: f64,
-    /// Angle between consecutive beams [rad]; negative for a clockwise sweep, never 0.
+    /// Angle between consecutive beams \[rad\]; negative for a clockwise sweep, never 0.
     pub angle_increment_rad: f64,
-    /// Shortest range the sensor measures [m]; shorter readings follow
+    /// Shortest range the sensor measures \[m\]; shorter readings follow
     /// [`PerceptionSettings::below_range_min_reading`](super::PerceptionSettings).
     pub range_min_m: f64,
-    /// Longest range the sensor measures [m]; readings at or above it are "no return
+    /// Longest range the sensor measures \[m\]; readings at or above it are "no return
     /// within range" by default.
     pub range_max_m: f64,
-    /// One reading per beam [m]; may hold `inf`, `NaN`, 0, ... (see the settings).
+    /// One reading per beam \[m\]; may hold `inf`, `NaN`, 0, ... (see the settings).
     pub ranges: Vec<f64>,
 }
 
@@ -30,11 +30,11 @@ pub struct LaserScan {
 /// `sensor_msgs/Range` without its radiation type and field of view.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RangeReading {
-    /// The reading [m]; may be `inf`, `NaN`, 0, ... (classified like a scan beam).
+    /// The reading \[m\]; may be `inf`, `NaN`, 0, ... (classified like a scan beam).
     pub range_m: f64,
-    /// Shortest range the sensor measures [m].
+    /// Shortest range the sensor measures \[m\].
     pub range_min_m: f64,
-    /// Longest range the sensor measures [m].
+    /// Longest range the sensor measures \[m\].
     pub range_max_m: f64,
 }
 
@@ -104,7 +104,7 @@ impl LaserScan {
         self.ranges.is_empty()
     }
 
-    /// Angle of beam `i` [rad], wrapped to `[-pi, pi)`.
+    /// Angle of beam `i` \[rad\], wrapped to `[-pi, pi)`.
     pub fn beam_angle_rad(&self, i: usize) -> f64 {
         wrap_angle_rad(self.angle_min_rad + i as f64 * self.angle_increment_rad)
     }
@@ -131,7 +131,7 @@ impl RangeReading {
     }
 }
 
-/// Wraps an angle to `[-pi, pi)` [rad]. Non-finite input stays non-finite.
+/// Wraps an angle to `[-pi, pi)` \[rad\]. Non-finite input stays non-finite.
 pub fn wrap_angle_rad(angle_rad: f64) -> f64 {
     (angle_rad + PI).rem_euclid(TAU) - PI
 }

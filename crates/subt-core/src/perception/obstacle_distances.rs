@@ -14,11 +14,11 @@ pub const HORIZONTAL_AXES: [usize; 4] = [0, 1, 2, 3];
 /// Index of `z+` in the obstacle order.
 const Z_PLUS: usize = 4;
 
-/// Tolerance on a sector's edge [rad], so that a beam at exactly the half-width is inside
+/// Tolerance on a sector's edge \[rad\], so that a beam at exactly the half-width is inside
 /// despite rounding (`-pi/2 + 70 * pi/180` is 20 deg from `+y` up to a few ulps).
 const SECTOR_EDGE_EPS_RAD: f64 = 1e-9;
 
-/// Direction of horizontal axis `axis` in the body frame [rad] (x+: 0, x-: pi, y+: pi/2,
+/// Direction of horizontal axis `axis` in the body frame \[rad\] (x+: 0, x-: pi, y+: pi/2,
 /// y-: -pi/2); `None` for z+ or an index out of range.
 pub fn axis_angle_rad(axis: usize) -> Option<f64> {
     match axis {
@@ -58,7 +58,7 @@ impl SectorBeams {
 /// The five obstacle distances and what they rest on.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ObstacleDistances {
-    /// Distance to each obstacle plane `[x+, x-, y+, y-, z+]` [m] (the OCP's `d^a`), body
+    /// Distance to each obstacle plane `[x+, x-, y+, y-, z+]` \[m\] (the OCP's `d^a`), body
     /// frame; `None` = unknown (the sector has no usable beam, the scan does not cover it,
     /// or there is no upward reading). A sector whose usable beams are all no-returns reads
     /// `range_max_m` (projected): "free at least that far".
@@ -80,9 +80,9 @@ fn sector_of(angle_rad: f64, half_width_rad: f64) -> Option<(usize, f64)> {
 /// axis (see [`PerceptionSettings::swept_half_width_m`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum StripEvidence {
-    /// A return inside the strip: an obstacle at this distance along the axis [m].
+    /// A return inside the strip: an obstacle at this distance along the axis \[m\].
     Obstacle(f64),
-    /// No obstacle in the strip along this beam, up to this distance along the axis [m]:
+    /// No obstacle in the strip along this beam, up to this distance along the axis \[m\]:
     /// where the beam leaves the strip, or its range (`range_max_m` for a no-return).
     FreeUpTo(f64),
 }

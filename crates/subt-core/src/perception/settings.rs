@@ -80,13 +80,13 @@ pub enum SectorProjection {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PerceptionSettings {
-    /// Half-width of each horizontal axis's sector [deg], in (0, 45]: the sector of `x+` is
+    /// Half-width of each horizontal axis's sector \[deg\], in (0, 45]: the sector of `x+` is
     /// the beams within this angle of body `+x`, and so on for `x-`, `y+`, `y-`. Default 20
     /// (40 deg sectors: tens of beams of a common 0.25 to 1 deg lidar, and at 20 deg off
     /// the axis a beam leaves a 0.5 m strip 1.4 m out, so obstacles nearer than that
     /// beside the path are still seen; beams between sectors are not used).
     pub sector_half_width_deg: f64,
-    /// Half-width of the strip swept by the vehicle moving along an axis [m], > 0 (`inf`
+    /// Half-width of the strip swept by the vehicle moving along an axis \[m\], > 0 (`inf`
     /// = no strip: the nearest return of the sector). Default 0.5 (half a small MAV's width
     /// plus margin): a corridor's side walls 1 m away do not shorten `x+`, a wall 0.4 m to
     /// the side does.
@@ -106,13 +106,13 @@ pub struct PerceptionSettings {
     pub below_range_min_reading: ReadingMeaning,
     /// Meaning of `r >= range_max_m` (finite). Default `no-return`.
     pub at_or_above_range_max_reading: ReadingMeaning,
-    /// Dropout guard half-width [deg], in [0, 45]; 0 turns the guard off. Default 2 (two
+    /// Dropout guard half-width \[deg\], in [0, 45]; 0 turns the guard off. Default 2 (two
     /// beams of a 1 deg scanner, four of a 0.5 deg one).
     pub dropout_guard_deg: f64,
     /// A return guards its neighbours (is *near*) when it is shorter than this fraction of
     /// the sensor's `range_max_m`, in (0, 1]. Default 0.5.
     pub dropout_guard_range_fraction: f64,
-    /// Widest gap between two near returns whose no-return beams are all dropouts [m], >= 0
+    /// Widest gap between two near returns whose no-return beams are all dropouts \[m\], >= 0
     /// (0 turns rule (b) off). Default 1.5 (three times `swept_half_width_m`: narrower than
     /// the vehicle plus a margin on each side, so not an opening to fly through). It must
     /// exceed `2 swept_half_width_m` to catch a dropout that blanks the whole strip ahead;
