@@ -14,6 +14,9 @@
 //! no-return with the sensor's `range_max_m` (it sees at least that far), invalid beams and
 //! dropouts are skipped. With no usable beam `psi_k` is unknown and the filter only predicts.
 //!
+//! `h_pred` is wrapped to `[-pi, pi)` **\[choice\]** (`h` is an angle; this only differs from
+//! the spec's sum after more than half a turn).
+//!
 //! No NaN ever comes out: a non-finite gyro rate, increment or `dt` holds the prediction
 //! (`h_pred = h_prev`) and is reported; a non-finite `psi_k` is treated as unknown.
 

@@ -106,8 +106,8 @@ pub struct PerceptionSettings {
     pub below_range_min_reading: ReadingMeaning,
     /// Meaning of `r >= range_max_m` (finite). Default `no-return`.
     pub at_or_above_range_max_reading: ReadingMeaning,
-    /// Dropout guard half-width \[deg\], in [0, 45]; 0 turns the guard off. Default 2 (two
-    /// beams of a 1 deg scanner, four of a 0.5 deg one).
+    /// Half-width of rule (a) of the dropout guard \[deg\], in [0, 45]; 0 turns rule (a)
+    /// off. Default 2 (two beams of a 1 deg scanner, four of a 0.5 deg one).
     pub dropout_guard_deg: f64,
     /// A return guards its neighbours (is *near*) when it is shorter than this fraction of
     /// the sensor's `range_max_m`, in (0, 1]. Default 0.5.
