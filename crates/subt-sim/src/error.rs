@@ -81,7 +81,6 @@ impl SimError {
 }
 
 /// Checks that `value` is finite and strictly positive.
-#[allow(dead_code)]
 pub(crate) fn check_positive(field: &str, value: f64) -> Result<(), SimError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
@@ -94,7 +93,6 @@ pub(crate) fn check_positive(field: &str, value: f64) -> Result<(), SimError> {
 }
 
 /// Checks that `value` is finite and >= 0.
-#[allow(dead_code)]
 pub(crate) fn check_non_negative(field: &str, value: f64) -> Result<(), SimError> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
@@ -107,7 +105,6 @@ pub(crate) fn check_non_negative(field: &str, value: f64) -> Result<(), SimError
 }
 
 /// Checks that `value` is finite.
-#[allow(dead_code)]
 pub(crate) fn check_finite(field: &str, value: f64) -> Result<(), SimError> {
     if value.is_finite() {
         Ok(())
@@ -117,7 +114,6 @@ pub(crate) fn check_finite(field: &str, value: f64) -> Result<(), SimError> {
 }
 
 /// Checks `0 <= value <= 1`.
-#[allow(dead_code)]
 pub(crate) fn check_probability(field: &str, value: f64) -> Result<(), SimError> {
     if (0.0..=1.0).contains(&value) {
         Ok(())

@@ -11,9 +11,11 @@
 pub mod error;
 pub mod plant;
 pub mod rng;
+pub mod sensors;
 pub mod world;
 
 pub use error::SimError;
 pub use plant::{AttitudeCommand, Plant, PlantSettings, PlantState};
 pub use rng::SimRng;
+pub use sensors::{SensorSuite, SensorSuiteSettings};
 pub use world::{StartPose, TriangleMesh, World};

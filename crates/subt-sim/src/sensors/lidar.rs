@@ -1,0 +1,246 @@
+//! The 2D lidar: a fan of beams in the body's x-y plane (so it tilts with roll and pitch),
+//! ray-cast against the world; produces `subt_core::perception::LaserScan`.
+
+use serde::{Deserialize, Serialize};
+use subt_core::perception::LaserScan;
+
+use super::timing::{DelayLine, Schedule};
+use crate::error::{check_finite, check_non_negative, check_positive, check_probability, SimError};
+use crate::plant::{mat_vec, Plant};
+use crate::rng::SimRng;
+use crate::world::World;
+
+/// 2D lidar settings (`[sensors.lidar]`). Defaults: the paper's 360 beams of 1 deg, 15 m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LidarSettings {
+    /// Scans per second, Hz. Default 10.
+    pub rate_hz: f64,
+    /// Delay from measurement to delivery, s. Default 0.
+    pub latency_s: f64,
+    /// Number of beams. Default 360.
+    pub beam_count: usize,
+    /// Angle of beam 0, degrees counter-clockwise from body x. Default -180.
+    pub angle_min_deg: f64,
+    /// Angle between beams, degrees. Default 1.
+    pub angle_increment_deg: f64,
+    /// Shortest measurable range, m; closer returns read `-inf` (REP-117). Default 0.1.
+    pub range_min_m: f64,
+    /// Longest range, m; no return within it reads `+inf`. Default 15.
+    pub range_max_m: f64,
+    /// Gaussian range noise, m (standard deviation). Default 0.02.
+    pub range_noise_std_m: f64,
+    /// Additional range noise proportional to the range (standard deviation / range).
+    /// Default 0.
+    pub range_noise_fraction: f64,
+    /// Probability that a beam returns nothing (`+inf`), as on wet or black walls. Default 0.
+    pub dropout_probability: f64,
+    /// Sensor origin in the body frame, m. Default at the body centre.
+    pub mount_offset_body_m: [f64; 3],
+}
+
+impl Default for LidarSettings {
+    fn default() -> Self {
+        LidarSettings {
+            rate_hz: 10.0,
+            latency_s: 0.0,
+            beam_count: 360,
+            angle_min_deg: -180.0,
+            angle_increment_deg: 1.0,
+            range_min_m: 0.1,
+            range_max_m: 15.0,
+            range_noise_std_m: 0.02,
+            range_noise_fraction: 0.0,
+            dropout_probability: 0.0,
+            mount_offset_body_m: [0.0; 3],
+        }
+    }
+}
+
+impl LidarSettings {
+    /// No noise, no dropouts, no latency (geometry only).
+    pub fn ideal() -> Self {
+        LidarSettings {
+            range_noise_std_m: 0.0,
+            range_noise_fraction: 0.0,
+            dropout_probability: 0.0,
+            latency_s: 0.0,
+            ..LidarSettings::default()
+        }
+    }
+
+    /// Checks every field; errors name it as `sensors.lidar.<field>`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        check_positive("sensors.lidar.rate_hz", self.rate_hz)?;
+        check_non_negative("sensors.lidar.latency_s", self.latency_s)?;
+        if self.beam_count == 0 || self.beam_count > 100_000 {
+            return Err(SimError::bad(
+                "sensors.lidar.beam_count",
+                format!("must be in 1..=100000, got {}", self.beam_count),
+            ));
+        }
+        check_finite("sensors.lidar.angle_min_deg", self.angle_min_deg)?;
+        check_finite("sensors.lidar.angle_increment_deg", self.angle_increment_deg)?;
+        if self.angle_increment_deg == 0.0 {
+            return Err(SimError::bad(
+                "sensors.lidar.angle_increment_deg",
+                "must not be 0",
+            ));
+        }
+        check_non_negative("sensors.lidar.range_min_m", self.range_min_m)?;
+        check_positive("sensors.lidar.range_max_m", self.range_max_m)?;
+        if self.range_min_m >= self.range_max_m {
+            return Err(SimError::bad(
+                "sensors.lidar.range_max_m",
+                format!("must exceed range_min_m = {}", self.range_min_m),
+            ));
+        }
+        check_non_negative("sensors.lidar.range_noise_std_m", self.range_noise_std_m)?;
+        check_non_negative("sensors.lidar.range_noise_fraction", self.range_noise_fraction)?;
+        check_probability("sensors.lidar.dropout_probability", self.dropout_probability)?;
+        for (k, v) in self.mount_offset_body_m.iter().enumerate() {
+            check_finite(&format!("sensors.lidar.mount_offset_body_m[{k}]"), *v)?;
+        }
+        Ok(())
+    }
+}
+
+/// One scan and the time it was measured.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LidarScanSample {
+    /// Simulated time of the measurement, s (delivery is `latency_s` later).
+    pub stamp_s: f64,
+    /// The scan (ROS `sensor_msgs/LaserScan` shape, body frame).
+    pub scan: LaserScan,
+}
+
+/// The 2D lidar. The scan buffers are allocated in [`Lidar2d::new`] and reused.
+#[derive(Debug, Clone)]
+pub struct Lidar2d {
+    settings: LidarSettings,
+    schedule: Schedule,
+    pending: DelayLine<LidarScanSample>,
+    rng: SimRng,
+    /// Beam directions in the body frame (cos, sin), precomputed.
+    directions_body: Vec<[f64; 2]>,
+    delivered: LidarScanSample,
+}
+
+impl Lidar2d {
+    /// A lidar drawing its noise from `seed` (stream `stream`).
+    pub fn new(settings: LidarSettings, seed: u64, stream: u64) -> Result<Self, SimError> {
+        settings.validate()?;
+        let template = LidarScanSample {
+            stamp_s: 0.0,
+            scan: LaserScan {
+                angle_min_rad: settings.angle_min_deg.to_radians(),
+                angle_increment_rad: settings.angle_increment_deg.to_radians(),
+                range_min_m: settings.range_min_m,
+                range_max_m: settings.range_max_m,
+                ranges: vec![f64::INFINITY; settings.beam_count],
+            },
+        };
+        let directions_body = (0..settings.beam_count)
+            .map(|i| {
+                let a = (settings.angle_min_deg + i as f64 * settings.angle_increment_deg).to_radians();
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        Ok(Lidar2d {
+            schedule: Schedule::new(settings.rate_hz),
+            pending: DelayLine::new(settings.latency_s, settings.rate_hz, template.clone()),
+            rng: SimRng::new(seed, stream),
+            directions_body,
+            delivered: template,
+            settings,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &LidarSettings {
+        &self.settings
+    }
+
+    /// Measures if a scan is due at `time_s` (the plant's state is the truth at that time).
+    pub fn update(&mut self, time_s: f64, plant: &Plant, world: &World) {
+        if !self.schedule.take_due(time_s) {
+            return;
+        }
+        let slot = self.pending.push_slot(time_s);
+        slot.stamp_s = time_s;
+        scan_into(
+            &self.settings,
+            &self.directions_body,
+            &mut self.rng,
+            plant,
+            world,
+            &mut slot.scan.ranges,
+        );
+    }
+
+    /// The oldest scan whose latency has passed at `time_s`, if any (call until `None`).
+    pub fn poll(&mut self, time_s: f64) -> Option<&LidarScanSample> {
+        let (_, sample) = self.pending.poll(time_s)?;
+        self.delivered.stamp_s = sample.stamp_s;
+        self.delivered.scan.ranges.copy_from_slice(&sample.scan.ranges);
+        Some(&self.delivered)
+    }
+
+    /// The last scan [`Lidar2d::poll`] returned.
+    pub fn last_delivered(&self) -> &LidarScanSample {
+        &self.delivered
+    }
+
+    /// Scans delivered late were dropped because nobody polled in time.
+    pub fn overflows(&self) -> u64 {
+        self.pending.overflows()
+    }
+
+    /// Measures a scan now, bypassing rate and latency, into `out` (resized only if its length
+    /// differs from the beam count).
+    pub fn scan_now(&mut self, plant: &Plant, world: &World, out: &mut Vec<f64>) {
+        out.resize(self.settings.beam_count, f64::INFINITY);
+        scan_into(
+            &self.settings,
+            &self.directions_body,
+            &mut self.rng,
+            plant,
+            world,
+            out,
+        );
+    }
+}
+
+fn scan_into(
+    s: &LidarSettings,
+    directions_body: &[[f64; 2]],
+    rng: &mut SimRng,
+    plant: &Plant,
+    world: &World,
+    ranges: &mut [f64],
+) {
+    let state = plant.state();
+    let r = state.r_world_body();
+    let offset = mat_vec(&r, s.mount_offset_body_m);
+    let p = state.position_world_m;
+    let origin = [p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]];
+    for (range, d) in ranges.iter_mut().zip(directions_body) {
+        let dir_world = mat_vec(&r, [d[0], d[1], 0.0]);
+        *range = match world.cast_ray(origin, dir_world, s.range_max_m) {
+            None => f64::INFINITY,
+            Some(t) if t < s.range_min_m => f64::NEG_INFINITY,
+            Some(t) => {
+                let std = s.range_noise_std_m + s.range_noise_fraction * t;
+                let noisy = (t + rng.normal(std)).max(s.range_min_m);
+                if noisy >= s.range_max_m {
+                    f64::INFINITY
+                } else {
+                    noisy
+                }
+            }
+        };
+        if rng.chance(s.dropout_probability) {
+            *range = f64::INFINITY;
+        }
+    }
+}

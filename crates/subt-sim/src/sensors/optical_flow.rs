@@ -1,0 +1,154 @@
+//! The optical-flow sensor: horizontal velocity in the body frame, with noise growing with the
+//! height above the floor (measured along body -z).
+
+use serde::{Deserialize, Serialize};
+
+use super::timing::{DelayLine, Schedule};
+use crate::error::{check_non_negative, check_positive, check_probability, SimError};
+use crate::plant::{mat_vec, Plant};
+use crate::rng::SimRng;
+use crate::world::World;
+
+/// Optical-flow settings (`[sensors.flow]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OpticalFlowSettings {
+    /// Samples per second, Hz. Default 20.
+    pub rate_hz: f64,
+    /// Delay from measurement to delivery, s. Default 0.
+    pub latency_s: f64,
+    /// Velocity noise at zero height, m/s (standard deviation per axis). Default 0.02.
+    pub noise_std_mps: f64,
+    /// Growth of the noise with the height above the floor, (m/s) per m. Default 0.03.
+    pub noise_std_per_height_mps_per_m: f64,
+    /// Lowest height the sensor works at, m (closer: no sample). Default 0.05.
+    pub min_height_m: f64,
+    /// Highest height the sensor works at, m (farther, or no floor: no sample). Default 8.
+    pub max_height_m: f64,
+    /// Probability that a sample is lost. Default 0.
+    pub dropout_probability: f64,
+}
+
+impl Default for OpticalFlowSettings {
+    fn default() -> Self {
+        OpticalFlowSettings {
+            rate_hz: 20.0,
+            latency_s: 0.0,
+            noise_std_mps: 0.02,
+            noise_std_per_height_mps_per_m: 0.03,
+            min_height_m: 0.05,
+            max_height_m: 8.0,
+            dropout_probability: 0.0,
+        }
+    }
+}
+
+impl OpticalFlowSettings {
+    /// No noise, no dropouts, no latency.
+    pub fn ideal() -> Self {
+        OpticalFlowSettings {
+            latency_s: 0.0,
+            noise_std_mps: 0.0,
+            noise_std_per_height_mps_per_m: 0.0,
+            dropout_probability: 0.0,
+            ..OpticalFlowSettings::default()
+        }
+    }
+
+    /// Checks every field; errors name it as `sensors.flow.<field>`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        check_positive("sensors.flow.rate_hz", self.rate_hz)?;
+        check_non_negative("sensors.flow.latency_s", self.latency_s)?;
+        check_non_negative("sensors.flow.noise_std_mps", self.noise_std_mps)?;
+        check_non_negative(
+            "sensors.flow.noise_std_per_height_mps_per_m",
+            self.noise_std_per_height_mps_per_m,
+        )?;
+        check_non_negative("sensors.flow.min_height_m", self.min_height_m)?;
+        check_positive("sensors.flow.max_height_m", self.max_height_m)?;
+        if self.min_height_m >= self.max_height_m {
+            return Err(SimError::bad(
+                "sensors.flow.max_height_m",
+                format!("must exceed min_height_m = {}", self.min_height_m),
+            ));
+        }
+        check_probability("sensors.flow.dropout_probability", self.dropout_probability)?;
+        Ok(())
+    }
+
+    /// The noise standard deviation at `height_m`, m/s.
+    pub fn noise_std_at_mps(&self, height_m: f64) -> f64 {
+        self.noise_std_mps + self.noise_std_per_height_mps_per_m * height_m
+    }
+}
+
+/// One optical-flow sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FlowSample {
+    /// Simulated time of the measurement, s.
+    pub stamp_s: f64,
+    /// Velocity `[vx, vy]` in the body frame (x forward, y left, tilted with the body), m/s.
+    pub v_body_mps: [f64; 2],
+    /// The noise standard deviation of this sample (what the sensor's quality reports), m/s.
+    pub std_mps: f64,
+}
+
+/// The optical-flow sensor.
+#[derive(Debug, Clone)]
+pub struct OpticalFlow {
+    settings: OpticalFlowSettings,
+    schedule: Schedule,
+    pending: DelayLine<FlowSample>,
+    rng: SimRng,
+}
+
+impl OpticalFlow {
+    /// A flow sensor drawing its noise from `seed` (stream `stream`).
+    pub fn new(settings: OpticalFlowSettings, seed: u64, stream: u64) -> Result<Self, SimError> {
+        settings.validate()?;
+        Ok(OpticalFlow {
+            schedule: Schedule::new(settings.rate_hz),
+            pending: DelayLine::new(settings.latency_s, settings.rate_hz, FlowSample::default()),
+            rng: SimRng::new(seed, stream),
+            settings,
+        })
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &OpticalFlowSettings {
+        &self.settings
+    }
+
+    /// Measures if a sample is due at `time_s` (none if the floor is out of the sensor's
+    /// height range, or on a dropout).
+    pub fn update(&mut self, time_s: f64, plant: &Plant, world: &World) {
+        if !self.schedule.take_due(time_s) {
+            return;
+        }
+        let s = &self.settings;
+        let state = plant.state();
+        let down_world = mat_vec(&state.r_world_body(), [0.0, 0.0, -1.0]);
+        let Some(height) = world.cast_ray(state.position_world_m, down_world, s.max_height_m) else {
+            return;
+        };
+        if height < s.min_height_m {
+            return;
+        }
+        let std = s.noise_std_at_mps(height);
+        let v = state.v_body_mps();
+        let sample = FlowSample {
+            stamp_s: time_s,
+            v_body_mps: [v[0] + self.rng.normal(std), v[1] + self.rng.normal(std)],
+            std_mps: std,
+        };
+        if self.rng.chance(s.dropout_probability) {
+            return;
+        }
+        *self.pending.push_slot(time_s) = sample;
+    }
+
+    /// The oldest sample whose latency has passed at `time_s`, if any.
+    pub fn poll(&mut self, time_s: f64) -> Option<FlowSample> {
+        self.pending.poll(time_s).map(|(_, s)| *s)
+    }
+}
