@@ -332,10 +332,12 @@ fn sensor_noise_is_deterministic_per_seed() {
 
 #[test]
 fn bad_sensor_settings_name_the_field() {
-    let mut settings = SensorSuiteSettings::default();
-    settings.range_down = RangeFinderSettings {
-        range_max_m: 0.05,
-        ..RangeFinderSettings::default()
+    let settings = SensorSuiteSettings {
+        range_down: RangeFinderSettings {
+            range_max_m: 0.05,
+            ..RangeFinderSettings::default()
+        },
+        ..SensorSuiteSettings::default()
     };
     let err = SensorSuite::new(&settings, 1).unwrap_err().to_string();
     assert!(err.contains("sensors.range_down.range_max_m"), "{err}");
