@@ -19,6 +19,18 @@
 //!
 //! No NaN ever comes out: a non-finite gyro rate, increment or `dt` holds the prediction
 //! (`h_pred = h_prev`) and is reported; a non-finite `psi_k` is treated as unknown.
+//!
+//! ```
+//! use subt_core::heading::{HeadingFilter, HeadingSettings};
+//!
+//! let mut filter = HeadingFilter::new(&HeadingSettings::default()).unwrap();
+//! // Free space to the left (psi_k > 0): the command turns left (positive yaw rate).
+//! let step = filter.update_with_rate(0.0, 0.05, Some(0.3));
+//! assert!(step.yaw_rate_ref_rps > 0.0);
+//! // A NaN gyro sample holds the prediction; nothing non-finite comes out.
+//! let step = filter.update_with_rate(f64::NAN, 0.05, Some(0.3));
+//! assert!(step.gyro_rejected && step.yaw_rate_ref_rps.is_finite());
+//! ```
 
 use std::f64::consts::FRAC_PI_2;
 

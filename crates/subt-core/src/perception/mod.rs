@@ -6,6 +6,35 @@
 //! one class ([`classify_beam`]): a return, "no return within range" or invalid; the rules
 //! are settings ([`PerceptionSettings`]), written down there. Absence is not failure: a
 //! sector without a usable beam has distance `None`; a malformed scan is a [`ScanError`].
+//!
+//! ```
+//! use std::f64::consts::{FRAC_PI_2, PI};
+//! use subt_core::perception::{obstacle_distances, LaserScan, PerceptionSettings, RangeReading};
+//!
+//! // A 180-beam SICK-style scan (right to left) in a corridor 2 m wide, a wet patch ahead.
+//! let mut ranges: Vec<f64> = (0..180)
+//!     .map(|i| {
+//!         let a = -FRAC_PI_2 + i as f64 * PI / 180.0;
+//!         (1.0 / a.sin().abs()).min(25.0)
+//!     })
+//!     .collect();
+//! ranges[90] = f64::NAN;
+//! let scan = LaserScan {
+//!     angle_min_rad: -FRAC_PI_2,
+//!     angle_increment_rad: PI / 180.0,
+//!     range_min_m: 0.1,
+//!     range_max_m: 30.0,
+//!     ranges,
+//! };
+//! let up = RangeReading { range_m: 1.8, range_min_m: 0.1, range_max_m: 8.0 };
+//! let d = obstacle_distances(&scan, Some(&up), &PerceptionSettings::default()).unwrap();
+//! let [x_plus, x_minus, y_plus, y_minus, z_plus] = d.distances_m;
+//! assert!(x_plus.unwrap() > 20.0); // the side walls are outside the swept strip
+//! assert_eq!(x_minus, None); // no beam looks back
+//! assert!((y_plus.unwrap() - 1.0).abs() < 1e-9 && (y_minus.unwrap() - 1.0).abs() < 1e-9);
+//! assert_eq!(z_plus, Some(1.8));
+//! assert_eq!(d.beams[0].invalid, 1);
+//! ```
 
 mod beam_class;
 mod laser_scan;
