@@ -350,3 +350,39 @@ fn bad_sensor_settings_name_the_field() {
     assert_eq!(parsed.lidar.beam_count, 720);
     assert!(toml::from_str::<SensorSuiteSettings>("[lidar]\nbeams = 3\n").is_err());
 }
+
+#[test]
+fn lidar_bursts_blank_a_contiguous_sector() {
+    let plant = plant_at([10.0, 0.0, 1.5], 0.0, 0.0, 0.0);
+    let settings = LidarSettings {
+        burst_probability: 1.0,
+        burst_width_deg: 30.0,
+        range_max_m: 100.0,
+        ..LidarSettings::ideal()
+    };
+    // Capped at both ends so that every beam would hit.
+    let world_closed = TunnelSpec {
+        end_capped: true,
+        ..TunnelSpec::straight(60.0, CrossSection::rectangular(4.0, 3.0))
+    }
+    .build_world()
+    .unwrap();
+    let mut lidar = Lidar2d::new(settings, 2, 1).unwrap();
+    let mut out = Vec::new();
+    lidar.scan_now(&plant, &world_closed, &mut out);
+    let blank: Vec<usize> = (0..360).filter(|&i| out[i].is_infinite()).collect();
+    assert_eq!(blank.len(), 30, "{blank:?}");
+    // Contiguous (modulo the wrap at -180 deg).
+    let breaks = (0..360)
+        .filter(|&i| out[i].is_infinite() != out[(i + 1) % 360].is_infinite())
+        .count();
+    assert_eq!(breaks, 2);
+}
+
+#[test]
+fn floor_height_below_finds_the_floor() {
+    let world = tunnel();
+    let h = world.floor_height_below_m([20.0, 0.3, 1.7], 10.0).unwrap();
+    assert!(h.abs() < 1e-9, "{h}");
+    assert_eq!(world.floor_height_below_m([20.0, 0.3, 1.7], 1.0), None);
+}

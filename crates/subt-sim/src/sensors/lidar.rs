@@ -35,6 +35,11 @@ pub struct LidarSettings {
     pub range_noise_fraction: f64,
     /// Probability that a beam returns nothing (`+inf`), as on wet or black walls. Default 0.
     pub dropout_probability: f64,
+    /// Probability per scan of a burst: a contiguous run of beams that all return nothing
+    /// (`+inf`), as a wet wall or a dust cloud does. Default 0.
+    pub burst_probability: f64,
+    /// Angular width of a burst, degrees (placed uniformly at random). Default 20.
+    pub burst_width_deg: f64,
     /// Sensor origin in the body frame, m. Default at the body centre.
     pub mount_offset_body_m: [f64; 3],
 }
@@ -52,6 +57,8 @@ impl Default for LidarSettings {
             range_noise_std_m: 0.02,
             range_noise_fraction: 0.0,
             dropout_probability: 0.0,
+            burst_probability: 0.0,
+            burst_width_deg: 20.0,
             mount_offset_body_m: [0.0; 3],
         }
     }
@@ -64,6 +71,7 @@ impl LidarSettings {
             range_noise_std_m: 0.0,
             range_noise_fraction: 0.0,
             dropout_probability: 0.0,
+            burst_probability: 0.0,
             latency_s: 0.0,
             ..LidarSettings::default()
         }
@@ -98,6 +106,8 @@ impl LidarSettings {
         check_non_negative("sensors.lidar.range_noise_std_m", self.range_noise_std_m)?;
         check_non_negative("sensors.lidar.range_noise_fraction", self.range_noise_fraction)?;
         check_probability("sensors.lidar.dropout_probability", self.dropout_probability)?;
+        check_probability("sensors.lidar.burst_probability", self.burst_probability)?;
+        check_non_negative("sensors.lidar.burst_width_deg", self.burst_width_deg)?;
         for (k, v) in self.mount_offset_body_m.iter().enumerate() {
             check_finite(&format!("sensors.lidar.mount_offset_body_m[{k}]"), *v)?;
         }
@@ -241,6 +251,14 @@ fn scan_into(
         };
         if rng.chance(s.dropout_probability) {
             *range = f64::INFINITY;
+        }
+    }
+    if rng.chance(s.burst_probability) {
+        let n = ranges.len();
+        let width = ((s.burst_width_deg / s.angle_increment_deg.abs()).round() as usize).min(n);
+        let first = ((rng.uniform() * n as f64) as usize).min(n - 1);
+        for k in 0..width {
+            ranges[(first + k) % n] = f64::INFINITY;
         }
     }
 }

@@ -81,6 +81,22 @@ impl TriangleMesh {
         ]
     }
 
+    /// Removes triangles whose area is below `min_area_m2` (vertices are kept).
+    pub fn remove_degenerate_triangles(&mut self, min_area_m2: f64) {
+        let vertices = &self.vertices_m;
+        self.triangles.retain(|t| {
+            let [a, b, c] = t.map(|i| vertices[i as usize]);
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() >= min_area_m2
+        });
+    }
+
     /// Checks that there is at least one triangle, every index is in range and every vertex is
     /// finite; `name` goes into the error.
     pub fn check(&self, name: &str) -> Result<(), SimError> {

@@ -65,8 +65,9 @@ fn to_vector(p: [f64; 3]) -> Vector {
 }
 
 impl World {
-    /// Builds the BVH over `mesh`. `start` and `path_world_m` are metadata (`None` / empty
-    /// when unknown). Errors if the mesh has no triangles, a non-finite vertex or a bad index.
+    /// Builds the BVH over `mesh` (zero-area triangles are dropped). `start` and
+    /// `path_world_m` are metadata (`None` / empty when unknown). Errors if the mesh has no
+    /// triangles of non-zero area, a non-finite vertex or a bad index.
     pub fn from_mesh(
         name: impl Into<String>,
         mesh: TriangleMesh,
@@ -74,7 +75,16 @@ impl World {
         path_world_m: Vec<[f64; 3]>,
     ) -> Result<Self, SimError> {
         let name = name.into();
+        let mut mesh = mesh;
         mesh.check(&name)?;
+        let before = mesh.triangle_count();
+        mesh.remove_degenerate_triangles(1e-12);
+        if mesh.triangle_count() == 0 {
+            return Err(SimError::BadMesh {
+                name,
+                reason: format!("all {before} triangles have zero area"),
+            });
+        }
         let (bounds_min_world_m, bounds_max_world_m) = mesh.bounds_m().unwrap_or(([0.0; 3], [0.0; 3]));
         let started = Instant::now();
         let vertices: Vec<Vector> = mesh.vertices_m.iter().map(|&p| to_vector(p)).collect();
@@ -193,6 +203,13 @@ impl World {
         self.trimesh
             .project_local_point_with_max_dist(p, false, radius_m.max(0.0) as f32)
             .is_some()
+    }
+
+    /// Height (world z, m) of the first surface straight below `point_world_m` within
+    /// `max_depth_m`: the floor under the vehicle, for ground contact.
+    pub fn floor_height_below_m(&self, point_world_m: [f64; 3], max_depth_m: f64) -> Option<f64> {
+        self.cast_ray(point_world_m, [0.0, 0.0, -1.0], max_depth_m)
+            .map(|d| point_world_m[2] - d)
     }
 
     /// Projects a point onto the centreline path (horizontal distance), `None` without a path.
