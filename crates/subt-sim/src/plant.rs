@@ -35,7 +35,8 @@ pub struct AttitudeCommand {
     pub roll_rad: f64,
     /// Desired pitch `theta_d`, rad (positive: nose down, thrust toward +x).
     pub pitch_rad: f64,
-    /// Desired yaw rate, rad/s (positive: turn left).
+    /// Desired yaw rate, rad/s (positive: turn left). Taken as the rate of the yaw angle
+    /// (about world z); at the small tilts of this vehicle it equals the body z rate.
     pub yaw_rate_radps: f64,
     /// Mass-normalized thrust `T`, m/s^2 (hover is `g`).
     pub thrust_mps2: f64,
@@ -165,6 +166,10 @@ pub struct PlantSettings {
     pub gravity_mps2: f64,
     /// Radius of the body sphere used for collisions, m. Default 0.3.
     pub body_radius_m: f64,
+    /// Height of the landing gear below the body sphere, m: resting on the ground, the body
+    /// centre is `body_radius_m + landing_gear_m` above the floor, so a landed vehicle does
+    /// not count as touching the mesh. Default 0.05.
+    pub landing_gear_m: f64,
     /// Throttle (0..1) that hovers the nominal vehicle; the command map uses it. Default 0.5.
     pub hover_throttle: f64,
     /// Actual thrust / nominal thrust at the same throttle (1: no mismatch). Default 1.
@@ -189,6 +194,7 @@ impl Default for PlantSettings {
             integrator: Integrator::Rk4,
             gravity_mps2: 9.8,
             body_radius_m: 0.3,
+            landing_gear_m: 0.05,
             hover_throttle: 0.5,
             thrust_mismatch: 1.0,
             thrust_time_constant_s: 0.05,
@@ -211,6 +217,7 @@ impl PlantSettings {
         }
         check_positive("plant.gravity_mps2", self.gravity_mps2)?;
         check_positive("plant.body_radius_m", self.body_radius_m)?;
+        check_non_negative("plant.landing_gear_m", self.landing_gear_m)?;
         if !(self.hover_throttle > 0.0 && self.hover_throttle < 1.0) {
             return Err(SimError::bad(
                 "plant.hover_throttle",
@@ -427,7 +434,8 @@ impl Plant {
     }
 
     /// Sets the floor height under the vehicle (world z, m) for ground contact, or `None` for
-    /// free flight. The body centre does not go below `floor + body_radius_m`.
+    /// free flight. The body centre does not go below `floor + body_radius_m +
+    /// landing_gear_m`.
     pub fn set_ground_height(&mut self, ground_height_m: Option<f64>) {
         self.ground_height_m = ground_height_m.filter(|h| h.is_finite());
     }
@@ -641,7 +649,7 @@ impl Plant {
         next[12] = next[12].clamp(0.0, 1.0);
         self.on_ground = false;
         if let Some(floor) = self.ground_height_m {
-            let lowest = floor + self.settings.body_radius_m;
+            let lowest = floor + self.settings.body_radius_m + self.settings.landing_gear_m;
             if next[2] <= lowest {
                 next[2] = lowest;
                 if next[5] <= 0.0 {

@@ -63,3 +63,24 @@ fn unknown_builtin_is_a_named_error() {
         "{err}"
     );
 }
+
+#[test]
+fn lidar_in_the_straight_tile_sees_both_walls() {
+    use subt_sim::sensors::{Lidar2d, LidarSettings};
+    use subt_sim::{Plant, PlantSettings};
+    let world = World::builtin("subt_tunnel_tile_5").unwrap();
+    let plant = Plant::new(PlantSettings::default(), &world.start_pose().unwrap(), 1).unwrap();
+    let mut lidar = Lidar2d::new(LidarSettings::ideal(), 1, 1).unwrap();
+    let mut ranges = Vec::new();
+    lidar.scan_now(&plant, &world, &mut ranges);
+    // Facing +y in a drift 5.4-5.6 m wide at 1.5 m: left and right walls at about 2.7 m.
+    for beam in [90, 270] {
+        assert!(
+            (2.5..3.0).contains(&ranges[beam]),
+            "beam {beam}: {}",
+            ranges[beam]
+        );
+    }
+    // The tile ends 18 m ahead and 2 m behind the start: ahead is open (beyond 15 m).
+    assert_eq!(ranges[180], f64::INFINITY);
+}

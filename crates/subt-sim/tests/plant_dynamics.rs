@@ -235,16 +235,21 @@ fn ground_contact_holds_the_vehicle_until_it_lifts_off() {
     let mut plant = Plant::new(
         PlantSettings::default(),
         &StartPose {
-            position_world_m: [0.0, 0.0, 0.3],
+            position_world_m: [10.0, 0.0, 0.5],
             yaw_rad: 0.0,
         },
         1,
     )
     .unwrap();
-    plant.set_ground_height(Some(0.0));
+    let world = TunnelSpec::straight(20.0, CrossSection::rectangular(4.0, 3.0))
+        .build_world()
+        .unwrap();
+    plant.set_ground_height(world.floor_height_below_m(plant.state().position_world_m, 5.0));
     fly(&mut plant, AttitudeCommand::default(), 1.0);
     assert!(plant.on_ground());
-    assert!((plant.state().position_world_m[2] - 0.3).abs() < 1e-12);
+    // Resting on its landing gear: the body sphere does not touch the floor.
+    assert!((plant.state().position_world_m[2] - 0.35).abs() < 1e-12);
+    assert!(!plant.collides(&world));
     let f = plant.specific_force_body_mps2();
     assert!((f[2] - G).abs() < 1e-9, "resting accelerometer {f:?}");
     fly(&mut plant, AttitudeCommand::hover(1.2 * G), 1.0);
@@ -271,4 +276,25 @@ fn body_sphere_collides_with_the_wall() {
     assert!(!at(0.0).collides(&world));
     assert!(!at(1.65).collides(&world));
     assert!(at(1.75).collides(&world));
+}
+
+#[test]
+fn simulator_types_can_go_to_worker_threads() {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<subt_sim::World>();
+    send_sync::<Plant>();
+    send_sync::<subt_sim::SensorSuite>();
+}
+
+#[test]
+fn plant_settings_read_from_toml() {
+    let text = "thrust_mismatch = 0.92\n[attitude]\nresponse = \"second-order\"\nmax_tilt_deg = 25.0\n[wind]\ngust_std_mps = 0.5\n";
+    let s: PlantSettings = toml::from_str(text).unwrap();
+    assert_eq!(s.thrust_mismatch, 0.92);
+    assert_eq!(s.attitude.response, AttitudeResponse::SecondOrder);
+    s.validate().unwrap();
+    let err = toml::from_str::<PlantSettings>("[attitude]\ntau = 1.0\n")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("tau"), "{err}");
 }

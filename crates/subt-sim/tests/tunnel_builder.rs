@@ -321,3 +321,24 @@ fn closed_tunnel_is_watertight_for_rays_from_inside() {
     }
     assert!(rays > 1000);
 }
+
+#[test]
+fn tunnel_can_start_anywhere_in_any_heading() {
+    let spec = TunnelSpec {
+        origin_world_m: [5.0, -3.0, 2.0],
+        heading_deg: 90.0,
+        ..TunnelSpec::straight(30.0, CrossSection::rectangular(4.0, 3.0))
+    };
+    let world = spec.build_world().unwrap();
+    let start = world.start_pose().unwrap();
+    assert!((start.position_world_m[0] - 5.0).abs() < 1e-9);
+    assert!((start.position_world_m[1] - -1.0).abs() < 1e-9);
+    assert!((start.position_world_m[2] - 3.5).abs() < 1e-9);
+    assert!((start.yaw_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    let o = [5.0, 10.0, 3.0];
+    assert!((hit(&world, o, [1.0, 0.0, 0.0]) - 2.0).abs() < TOL_M);
+    assert!((hit(&world, o, [0.0, 0.0, -1.0]) - 1.0).abs() < TOL_M);
+    assert!((hit(&world, o, [0.0, -1.0, 0.0]) - 13.0).abs() < TOL_M);
+    let along = world.project_on_path([5.5, 10.0, 3.0]).unwrap();
+    assert!((along.along_m - 13.0).abs() < 1e-9 && (along.off_path_m - 0.5).abs() < 1e-9);
+}
