@@ -294,7 +294,7 @@ fn closed_tunnel_is_watertight_for_rays_from_inside() {
     let mut rng = subt_sim::SimRng::new(5, 0);
     let path = world.path_world_m().to_vec();
     let mut rays = 0;
-    for p in path.iter().skip(1) {
+    for p in &path[1..path.len() - 1] {
         // Axis-aligned rays (the worst case for edges) and random ones.
         let mut dirs = vec![
             [1.0, 0.0, 0.0],
@@ -341,4 +341,84 @@ fn tunnel_can_start_anywhere_in_any_heading() {
     assert!((hit(&world, o, [0.0, -1.0, 0.0]) - 13.0).abs() < TOL_M);
     let along = world.project_on_path([5.5, 10.0, 3.0]).unwrap();
     assert!((along.along_m - 13.0).abs() < 1e-9 && (along.off_path_m - 0.5).abs() < 1e-9);
+}
+
+#[test]
+fn random_tunnels_build_and_leave_room_along_their_path() {
+    use subt_sim::world::RandomTunnelSettings;
+    let settings = RandomTunnelSettings::default();
+    let mut junctions = 0;
+    for seed in 0..40 {
+        let spec = TunnelSpec::random(seed, &settings).unwrap();
+        assert_eq!(
+            spec,
+            TunnelSpec::random(seed, &settings).unwrap(),
+            "seed {seed} not deterministic"
+        );
+        junctions += spec
+            .segments
+            .iter()
+            .filter(|s| matches!(s, Segment::Junction { .. }))
+            .count();
+        let world = spec.build_world().unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert!(world.path_length_m() >= settings.length_m, "seed {seed}");
+        assert!(
+            world.triangle_count() < 20_000,
+            "seed {seed}: {}",
+            world.triangle_count()
+        );
+        let cs = spec.cross_section;
+        let expected = (0.5 * cs.width_m).min(0.5 * cs.height_m) - spec.roughness.amplitude_m - 0.05;
+        for p in world.path_world_m().iter().skip(2) {
+            let clearance = world.distance_to(*p);
+            assert!(
+                clearance > expected,
+                "seed {seed}: clearance {clearance:.2} at {p:?}, expected > {expected:.2}"
+            );
+        }
+        let start = world.start_pose().unwrap();
+        assert!(!world.intersects_ball(start.position_world_m, 0.3));
+        let d = world.true_axis_distances_m(start.position_world_m, start.yaw_rad, 15.0);
+        assert!((d[1] - 2.0).abs() < 1e-3, "seed {seed}: behind {d:?}");
+        if cs.shape == subt_sim::world::CrossSectionShape::Rectangular {
+            let w = d[2] + d[3];
+            assert!(
+                w > cs.width_m - 2.0 * spec.roughness.amplitude_m - 1e-3,
+                "seed {seed}: {d:?}"
+            );
+        }
+    }
+    assert!(junctions > 0, "no junction drawn in 40 seeds");
+}
+
+#[test]
+fn random_tunnels_closed_at_both_ends_are_watertight() {
+    use subt_sim::world::RandomTunnelSettings;
+    let settings = RandomTunnelSettings {
+        junction_probability: 0.3,
+        ..RandomTunnelSettings::default()
+    };
+    let mut rng = subt_sim::SimRng::new(1, 1);
+    for seed in 0..20 {
+        let spec = TunnelSpec {
+            end_capped: true,
+            ..TunnelSpec::random(seed, &settings).unwrap()
+        };
+        let world = spec.build_world().unwrap();
+        // Every path point but the first and the last (they lie on the end caps).
+        let path = world.path_world_m();
+        for p in &path[1..path.len() - 1] {
+            for _ in 0..20 {
+                let d = [
+                    rng.standard_normal(),
+                    rng.standard_normal(),
+                    rng.standard_normal(),
+                ];
+                assert!(
+                    world.cast_ray(*p, d, 1000.0).is_some(),
+                    "seed {seed}: ray from {p:?} along {d:?} escaped"
+                );
+            }
+        }
+    }
 }

@@ -205,6 +205,30 @@ impl World {
             .is_some()
     }
 
+    /// The true distances to the five obstacle directions of the OCP, `[x+, x-, y+, y-, z+]`,
+    /// m: rays from `position_world_m` along the heading frame (horizontal, rotated by
+    /// `yaw_rad`: x forward, y left) and straight up; `inf` beyond `max_range_m`. What a
+    /// perfect, level sensor set would measure (for logs and metrics).
+    pub fn true_axis_distances_m(
+        &self,
+        position_world_m: [f64; 3],
+        yaw_rad: f64,
+        max_range_m: f64,
+    ) -> [f64; 5] {
+        let (s, c) = yaw_rad.sin_cos();
+        let dirs = [
+            [c, s, 0.0],
+            [-c, -s, 0.0],
+            [-s, c, 0.0],
+            [s, -c, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        dirs.map(|d| {
+            self.cast_ray(position_world_m, d, max_range_m)
+                .unwrap_or(f64::INFINITY)
+        })
+    }
+
     /// Height (world z, m) of the first surface straight below `point_world_m` within
     /// `max_depth_m`: the floor under the vehicle, for ground contact.
     pub fn floor_height_below_m(&self, point_world_m: [f64; 3], max_depth_m: f64) -> Option<f64> {
