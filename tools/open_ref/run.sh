@@ -122,7 +122,7 @@ for v in "${ALL_VARIANTS[@]}"; do
     log "gen $v: present"
     continue
   fi
-  log "gen $v: opengen (a few minutes)"
+  log "gen $v: opengen$([ "${OPEN_REF_GEN_BUILD:-0}" = 1 ] && echo " + cargo build (minutes)")"
   t0=$(date +%s)
   if [ "${OPEN_REF_GEN_BUILD:-0}" = 1 ]; then gen_only=0; else gen_only=1; fi
   (cd "$SCRATCH/open" && OPEN_GENERATE_ONLY=$gen_only CARGO_TARGET_DIR="$SCRATCH/open/build/target" \
