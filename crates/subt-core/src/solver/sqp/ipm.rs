@@ -95,7 +95,6 @@ pub struct SqpSolver {
     xs: Vec<[f64; NX]>,
     lin: Vec<StageLin>,
     work: Vec<Work>,
-    qp: Vec<StageQp>,
     /// Cost Hessian blocks of stages `1..N` (stage 0 has no state term).
     base: StageQp,
     base0: StageQp,
@@ -157,7 +156,6 @@ impl SqpSolver {
             xs: vec![[0.0; NX]; n + 1],
             lin: vec![StageLin::default(); n],
             work: vec![Work::default(); n],
-            qp: vec![StageQp::default(); n],
             base,
             base0,
             q_n,
@@ -312,164 +310,50 @@ impl SqpSolver {
             for i in 0..NU {
                 gmax = gmax.max((w.lr[i] + btl[i]).abs());
             }
+            let mut next = [0.0; NR];
             for i in 0..NR {
-                lam[i] = w.lq[i] + atl[i];
+                next[i] = w.lq[i] + atl[i];
             }
+            lam = next;
         }
         (gmax, cost, comp / (NROW * n) as f64, rpmax)
     }
 
-    /// Builds the stage Hessians (cost, curvature, rows' `C^T D C`), the weights `D` and the
-    /// predictor's gradients.
-    fn assemble(&mut self, exact: bool) {
+    /// Factors the Newton system (stage Hessians by [`build_stage`]).
+    fn factor(&mut self, exact: bool) -> bool {
         let ts = self.consts.ts_s;
-        for j in 0..self.n {
-            let qp = &mut self.qp[j];
-            let src = if j == 0 { &self.base0 } else { &self.base };
-            qp.q = src.q;
-            qp.s = src.s;
-            qp.r = src.r;
-            let w = &mut self.work[j];
-            let c = &self.cur[j];
-            let mut dsum = [0.0; 3];
-            let mut wsum = [0.0; 3];
-            for r in 0..NROW {
-                w.iz[r] = 1.0 / c.z[r];
-                w.it[r] = 1.0 / c.t[r];
-            }
-            for a in 0..N_OBSTACLES {
-                let d = c.z[a] / (c.t[a] + self.irho[a] * c.z[a]);
-                w.d[a] = d;
-                dsum[AXIS[a]] += d;
-                wsum[AXIS[a]] += ROW_SIGN[a] * d * (w.rp[a] - c.t[a]);
-            }
-            let mut qv = w.lq;
-            let mut rv = w.lr;
-            for ax in 0..3 {
-                let (hv, hu, dc) = (&w.hv[ax], w.hu[ax], dsum[ax]);
-                let id = &AXIS_IDX[ax];
-                for k in 0..4 {
-                    let wk = dc * hv[k];
-                    for l in 0..4 {
-                        qp.q[id[k]][id[l]] += wk * hv[l];
-                    }
-                    qp.s[2][id[k]] += wk * hu;
-                    qv[id[k]] += wsum[ax] * hv[k];
-                }
-                qp.r[2][2] += dc * hu * hu;
-                rv[2] += wsum[ax] * hu;
-            }
-            for k in 0..2 * NU {
-                let r = N_OBSTACLES + k;
-                let d = c.z[r] * w.it[r];
-                w.d[r] = d;
-                qp.r[k % NU][k % NU] += d;
-                let sign = if k < NU { -1.0 } else { 1.0 };
-                rv[k % NU] += sign * d * (w.rp[r] - c.t[r]);
-            }
-            qp.qv = qv;
-            qp.rv = rv;
-            if exact && j > 0 {
-                let lam = &w.lam;
-                let mu = [
-                    lam[RV] + ts * (c.z[0] - c.z[1]),
-                    lam[RV + 1] + ts * (c.z[2] - c.z[3]),
-                    lam[RV + 2] + ts * c.z[4],
-                ];
-                let hc = self.lin[j].curvature(ts, &mu);
-                qp.q[RPHI][RPHI] += hc[0];
-                qp.q[RPHI][RTH] += hc[1];
-                qp.q[RTH][RPHI] += hc[1];
-                qp.q[RTH][RTH] += hc[2];
-                qp.s[2][RPHI] += hc[3];
-                qp.s[2][RTH] += hc[4];
-            }
-        }
+        let (work, cur, lin, irho) = (&mut self.work, &self.cur, &self.lin, &self.irho);
+        let (base, base0) = (&self.base, &self.base0);
+        self.ric
+            .factor_with(lin, &self.q_n, |j, qp| {
+                let src = if j == 0 { base0 } else { base };
+                build_stage(&mut work[j], &cur[j], &lin[j], src, irho, ts, exact && j > 0, qp);
+            })
+            .is_ok()
     }
 
-    /// The corrector's gradients: complementarity targets `sigma_mu - dt_aff dz_aff`.
-    fn corrector_rhs(&mut self, sigma_mu: f64) {
-        for j in 0..self.n {
-            let w = &self.work[j];
-            let c = &self.cur[j];
-            let mut rt = [0.0; NROW];
-            for r in 0..NROW {
-                rt[r] = w.rp[r] - c.t[r] + (sigma_mu - w.dta[r] * w.dza[r]) * w.iz[r];
-            }
-            let mut wsum = [0.0; 3];
-            for a in 0..N_OBSTACLES {
-                wsum[AXIS[a]] += ROW_SIGN[a] * w.d[a] * rt[a];
-            }
-            let mut qv = w.lq;
-            let mut rv = w.lr;
-            for ax in 0..3 {
-                let id = &AXIS_IDX[ax];
-                for k in 0..4 {
-                    qv[id[k]] += wsum[ax] * w.hv[ax][k];
-                }
-                rv[2] += wsum[ax] * w.hu[ax];
-            }
-            for k in 0..NU {
-                let (rl, rh) = (N_OBSTACLES + k, N_OBSTACLES + NU + k);
-                rv[k] += w.d[rh] * rt[rh] - w.d[rl] * rt[rl];
-            }
-            self.qp[j].qv = qv;
-            self.qp[j].rv = rv;
-        }
-    }
-
-    /// Recovers the row steps from `du`, `dx` for complementarity targets `sigma_mu` (minus
-    /// the affine products when `corrector`), into the affine or the final step; returns the
-    /// primal and dual step lengths with fraction-to-the-boundary `tau`.
-    fn recover(&mut self, sigma_mu: f64, corrector: bool, tau: f64) -> (f64, f64) {
-        // largest relative decrease -dt / t (resp. -dz / z) over the rows
+    /// Forward sweep with row recovery into the affine (`corrector = false`) or the final
+    /// step; returns the primal and dual step lengths with fraction-to-the-boundary `tau`.
+    fn forward(&mut self, sigma_mu: f64, corrector: bool, tau: f64) -> (f64, f64) {
+        let (work, cur, irho) = (&mut self.work, &self.cur, &self.irho);
         let (mut qp, mut qd) = (0.0f64, 0.0f64);
-        for j in 0..self.n {
-            let w = &mut self.work[j];
-            let c = &self.cur[j];
-            let (dx, du) = (&self.dx[j], &self.du[j]);
-            let mut hd = [0.0; 3];
-            for ax in 0..3 {
-                let id = &AXIS_IDX[ax];
-                let mut v = w.hu[ax] * du[2];
-                for k in 0..4 {
-                    v += w.hv[ax][k] * dx[id[k]];
-                }
-                hd[ax] = v;
-            }
-            let mut cd = [0.0; NROW];
-            for a in 0..N_OBSTACLES {
-                cd[a] = ROW_SIGN[a] * hd[AXIS[a]];
-            }
-            for i in 0..NU {
-                cd[N_OBSTACLES + i] = -du[i];
-                cd[N_OBSTACLES + NU + i] = du[i];
-            }
-            let mut dt = [0.0; NROW];
-            let mut dz = [0.0; NROW];
-            for r in 0..NROW {
-                let mut target = sigma_mu;
-                if corrector {
-                    target -= w.dta[r] * w.dza[r];
-                }
-                let rt = w.rp[r] - c.t[r] + target * w.iz[r];
-                dz[r] = w.d[r] * (cd[r] + rt);
-                dt[r] = -w.rp[r] - cd[r] + self.irho[r] * dz[r];
-            }
-            for r in 0..NROW {
-                qp = qp.max(-dt[r] * w.it[r]);
-                qd = qd.max(-dz[r] * w.iz[r]);
-            }
-            if corrector {
-                w.dt = dt;
-                w.dz = dz;
-            } else {
-                w.dta = dt;
-                w.dza = dz;
-            }
-        }
-        let len = |q: f64| if q * 1.0 > tau { tau / q } else { 1.0 };
+        self.ric
+            .forward_with(&self.lin, &mut self.du, &mut self.dx, |j, dx, du| {
+                let (a, b) = recover_stage(&mut work[j], &cur[j], irho, dx, du, sigma_mu, corrector);
+                qp = qp.max(a);
+                qd = qd.max(b);
+            });
+        let len = |q: f64| if q > tau { tau / q } else { 1.0 };
         (len(qp), len(qd))
+    }
+
+    /// Backward sweep for complementarity targets `sigma_mu` (minus `dt_aff dz_aff` in the
+    /// corrector).
+    fn backward(&mut self, sigma_mu: f64, corrector: bool) {
+        let (work, cur) = (&self.work, &self.cur);
+        self.ric.backward_with(&self.lin, &self.lq_n, |j| {
+            rhs_stage(&work[j], &cur[j], sigma_mu, corrector)
+        });
     }
 
     /// Mean complementarity after the affine step `(ap, ad)`.
@@ -507,24 +391,17 @@ impl SqpSolver {
                 return RunEnd::OutOfTime;
             }
             *iters += 1;
-            self.assemble(st.exact_hessian);
-            if self.ric.factor(&self.lin, &self.qp, &self.q_n).is_err() {
-                self.assemble(false);
-                if self.ric.factor(&self.lin, &self.qp, &self.q_n).is_err() {
-                    return RunEnd::Failed;
-                }
+            if !self.factor(st.exact_hessian) && !self.factor(false) {
+                return RunEnd::Failed;
             }
             // predictor
-            self.ric
-                .solve(&self.lin, &self.qp, &self.lq_n, &mut self.du, &mut self.dx);
-            let (ap, ad) = self.recover(0.0, false, 1.0);
+            self.backward(0.0, false);
+            let (ap, ad) = self.forward(0.0, false, 1.0);
             let mu_aff = self.affine_complementarity(ap, ad);
             let sigma = (mu_aff / mu).powi(3).min(1.0);
             // corrector
-            self.corrector_rhs(sigma * mu);
-            self.ric
-                .solve(&self.lin, &self.qp, &self.lq_n, &mut self.du, &mut self.dx);
-            let (ap, ad) = self.recover(sigma * mu, true, tau);
+            self.backward(sigma * mu, true);
+            let (ap, ad) = self.forward(sigma * mu, true, tau);
             for j in 0..n {
                 for i in 0..NU {
                     u[NU * j + i] += ap * self.du[j][i];
@@ -542,6 +419,152 @@ impl SqpSolver {
     fn starts_inside(p: &OcpParams) -> bool {
         (0..N_OBSTACLES).any(|a| p.x0[idx::D0 + a] < p.safety_distance_m)
     }
+}
+
+/// Stage `j`'s Hessian blocks into `qp`: cost Hessian `src`, rows' `C^T D C`, curvature
+/// (`exact`); stores `D`, `1/z`, `1/t` in `w`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn build_stage(
+    w: &mut Work,
+    c: &Duals,
+    lin: &StageLin,
+    src: &StageQp,
+    irho: &[f64; NROW],
+    ts: f64,
+    exact: bool,
+    qp: &mut StageQp,
+) {
+    qp.q = src.q;
+    qp.s = src.s;
+    qp.r = src.r;
+    for r in 0..NROW {
+        w.iz[r] = 1.0 / c.z[r];
+        w.it[r] = 1.0 / c.t[r];
+    }
+    let mut dsum = [0.0; 3];
+    for a in 0..N_OBSTACLES {
+        let d = c.z[a] / (c.t[a] + irho[a] * c.z[a]);
+        w.d[a] = d;
+        dsum[AXIS[a]] += d;
+    }
+    for ax in 0..3 {
+        let (hv, hu, dc) = (&w.hv[ax], w.hu[ax], dsum[ax]);
+        let id = &AXIS_IDX[ax];
+        for k in 0..4 {
+            let wk = dc * hv[k];
+            for l in 0..4 {
+                qp.q[id[k]][id[l]] += wk * hv[l];
+            }
+            qp.s[2][id[k]] += wk * hu;
+        }
+        qp.r[2][2] += dc * hu * hu;
+    }
+    for k in 0..2 * NU {
+        let r = N_OBSTACLES + k;
+        let d = c.z[r] * w.it[r];
+        w.d[r] = d;
+        qp.r[k % NU][k % NU] += d;
+    }
+    if exact {
+        let lam = &w.lam;
+        let mu = [
+            lam[RV] + ts * (c.z[0] - c.z[1]),
+            lam[RV + 1] + ts * (c.z[2] - c.z[3]),
+            lam[RV + 2] + ts * c.z[4],
+        ];
+        let hc = lin.curvature(ts, &mu);
+        qp.q[RPHI][RPHI] += hc[0];
+        qp.q[RPHI][RTH] += hc[1];
+        qp.q[RTH][RPHI] += hc[1];
+        qp.q[RTH][RTH] += hc[2];
+        qp.s[2][RPHI] += hc[3];
+        qp.s[2][RTH] += hc[4];
+    }
+}
+
+/// The Newton system's gradients of one stage for complementarity targets `sigma_mu` (minus
+/// the affine products in the corrector).
+#[inline(always)]
+fn rhs_stage(w: &Work, c: &Duals, sigma_mu: f64, corrector: bool) -> ([f64; NR], [f64; NU]) {
+    let mut rt = [0.0; NROW];
+    for r in 0..NROW {
+        let mut target = sigma_mu;
+        if corrector {
+            target -= w.dta[r] * w.dza[r];
+        }
+        rt[r] = w.rp[r] - c.t[r] + target * w.iz[r];
+    }
+    let mut wsum = [0.0; 3];
+    for a in 0..N_OBSTACLES {
+        wsum[AXIS[a]] += ROW_SIGN[a] * w.d[a] * rt[a];
+    }
+    let mut qv = w.lq;
+    let mut rv = w.lr;
+    for ax in 0..3 {
+        let id = &AXIS_IDX[ax];
+        for k in 0..4 {
+            qv[id[k]] += wsum[ax] * w.hv[ax][k];
+        }
+        rv[2] += wsum[ax] * w.hu[ax];
+    }
+    for k in 0..NU {
+        let (rl, rh) = (N_OBSTACLES + k, N_OBSTACLES + NU + k);
+        rv[k] += w.d[rh] * rt[rh] - w.d[rl] * rt[rl];
+    }
+    (qv, rv)
+}
+
+/// Row steps of one stage from `(dxi_j, du_j)`; returns the largest `-dt / t` and `-dz / z`.
+#[inline(always)]
+fn recover_stage(
+    w: &mut Work,
+    c: &Duals,
+    irho: &[f64; NROW],
+    dx: &[f64; NR],
+    du: &[f64; NU],
+    sigma_mu: f64,
+    corrector: bool,
+) -> (f64, f64) {
+    let mut hd = [0.0; 3];
+    for ax in 0..3 {
+        let id = &AXIS_IDX[ax];
+        let mut v = w.hu[ax] * du[2];
+        for k in 0..4 {
+            v += w.hv[ax][k] * dx[id[k]];
+        }
+        hd[ax] = v;
+    }
+    let mut cd = [0.0; NROW];
+    for a in 0..N_OBSTACLES {
+        cd[a] = ROW_SIGN[a] * hd[AXIS[a]];
+    }
+    for i in 0..NU {
+        cd[N_OBSTACLES + i] = -du[i];
+        cd[N_OBSTACLES + NU + i] = du[i];
+    }
+    let mut dt = [0.0; NROW];
+    let mut dz = [0.0; NROW];
+    let (mut qp, mut qd) = (0.0f64, 0.0f64);
+    for r in 0..NROW {
+        let mut target = sigma_mu;
+        if corrector {
+            target -= w.dta[r] * w.dza[r];
+        }
+        let rt = w.rp[r] - c.t[r] + target * w.iz[r];
+        dz[r] = w.d[r] * (cd[r] + rt);
+        dt[r] = -w.rp[r] - cd[r] + irho[r] * dz[r];
+        qp = qp.max(-dt[r] * w.it[r]);
+        qd = qd.max(-dz[r] * w.iz[r]);
+    }
+    if corrector {
+        w.dt = dt;
+        w.dz = dz;
+    } else {
+        w.dta = dt;
+        w.dza = dz;
+    }
+    (qp, qd)
 }
 
 impl Solver for SqpSolver {

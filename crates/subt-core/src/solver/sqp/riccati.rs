@@ -51,6 +51,8 @@ struct StageFactor {
     k: [[f64; NR]; 3],
     /// Lower Cholesky factor of `Rt_j`; the diagonal is stored inverted.
     l: [[f64; 3]; 3],
+    /// Feedforward `k_j = -Rt^{-1} (r_j + B^T p_{j+1})` of the last backward sweep.
+    kv: [f64; 3],
 }
 
 /// The recursion's workspace for a horizon of `N` stages (allocated once).
@@ -112,21 +114,34 @@ impl Riccati {
         }
     }
 
-    /// Factors the system of stages `qp[0..N]` with terminal Hessian `q_n` (`Q_N`).
+    /// Factors the system whose stage `j` Hessian blocks `stage(j, &mut qp)` writes (into a
+    /// zeroed [`StageQp`]; its gradients are not used here), with terminal Hessian `q_n`.
+    ///
+    /// (A backward vector sweep fused into this loop was miscompiled by rustc 1.95 at
+    /// `opt-level = 3`, giving wrong steps that the unit test below caught; opt-levels 1 and 2
+    /// were correct. The vector sweep is therefore always the separate [`Riccati::backward_with`].)
     ///
     /// Uses `A = diag(I_8 + E_phys, 0_3)` (the `u_prev` block of `A` is zero) and
     /// `B = [B_phys; I_3]`; `P_j = Q_j + A^T P A - V^T V` with `V = L^{-1} St`, `Rt = L L^T`.
-    pub fn factor(
+    pub fn factor_with<F: FnMut(usize, &mut StageQp)>(
         &mut self,
         lin: &[StageLin],
-        qp: &[StageQp],
         q_n: &[[f64; NR]; NR],
+        mut stage: F,
     ) -> Result<(), NotPositiveDefinite> {
         let n = self.factors.len();
         let mut p = *q_n;
         for j in (0..n).rev() {
             let (e, b) = (&lin[j].e, &lin[j].b);
-            let st = &qp[j];
+            let mut qp = StageQp {
+                q: [[0.0; NR]; NR],
+                s: [[0.0; NR]; 3],
+                r: [[0.0; 3]; 3],
+                qv: [0.0; NR],
+                rv: [0.0; 3],
+            };
+            stage(j, &mut qp);
+            let st = &qp;
             // B^T P (3 x 11): identity part (u_prev rows) plus the 5 physical entries
             let mut btp = [p[RUP], p[RUP + 1], p[RUP + 2]];
             for k in 0..NB_PHYS {
@@ -185,7 +200,8 @@ impl Riccati {
                 kk[1][i] = k1;
                 kk[2][i] = k2;
             }
-            self.factors[j] = StageFactor { k: kk, l };
+            self.factors[j].k = kk;
+            self.factors[j].l = l;
             if j == 0 {
                 break;
             }
@@ -228,41 +244,48 @@ impl Riccati {
         Ok(())
     }
 
-    /// Solves with the last factorization for the gradients in `qp` (`qv`, `rv`) and `q_n`;
-    /// writes `du_j` and `dxi_j` (`dxi_0 = 0`).
-    pub fn solve(
-        &self,
+    /// Backward vector sweep with the last factorization for the gradients `rhs(j) = (q_j, r_j)`
+    /// and the terminal gradient `qv_n`.
+    pub fn backward_with<F: FnMut(usize) -> ([f64; NR], [f64; 3])>(
+        &mut self,
         lin: &[StageLin],
-        qp: &[StageQp],
-        q_n: &[f64; NR],
-        du: &mut [[f64; 3]],
-        dx: &mut [[f64; NR]],
+        qv_n: &[f64; NR],
+        mut rhs: F,
     ) {
         let n = self.factors.len();
-        let mut p = *q_n;
-        // backward: k_j = -Rt^{-1} (r + B^T p), p_j = q + A^T p + K^T (r + B^T p)
+        let mut p = *qv_n;
         for j in (0..n).rev() {
+            let (qv, rv) = rhs(j);
             let (atp, btp) = lin[j].apply_transpose(&p);
-            let f = &self.factors[j];
-            let rt = [qp[j].rv[0] + btp[0], qp[j].rv[1] + btp[1], qp[j].rv[2] + btp[2]];
+            let f = &mut self.factors[j];
+            let rt = [rv[0] + btp[0], rv[1] + btp[1], rv[2] + btp[2]];
             let mut kv = [-rt[0], -rt[1], -rt[2]];
             chol3_solve(&f.l, &mut kv);
-            du[j] = kv;
+            f.kv = kv;
             if j == 0 {
                 break;
             }
             let mut pn = [0.0; NR];
             for i in 0..NR {
-                pn[i] = qp[j].qv[i] + atp[i] + f.k[0][i] * rt[0] + f.k[1][i] * rt[1] + f.k[2][i] * rt[2];
+                pn[i] = qv[i] + atp[i] + f.k[0][i] * rt[0] + f.k[1][i] * rt[1] + f.k[2][i] * rt[2];
             }
             p = pn;
         }
-        // forward: du_j = K_j dxi_j + k_j, dxi_{j+1} = A dxi_j + B du_j
+    }
+
+    /// Forward sweep: `du_j = K_j dxi_j + k_j`, `dxi_{j+1} = A dxi_j + B du_j` (`dxi_0 = 0`),
+    /// calling `visit(j, dxi_j, du_j)` at every stage.
+    pub fn forward_with<F: FnMut(usize, &[f64; NR], &[f64; 3])>(
+        &self,
+        lin: &[StageLin],
+        du: &mut [[f64; 3]],
+        dx: &mut [[f64; NR]],
+        mut visit: F,
+    ) {
         dx[0] = [0.0; NR];
-        for j in 0..n {
-            let f = &self.factors[j];
+        for (j, f) in self.factors.iter().enumerate() {
             let x = dx[j];
-            let mut u = du[j];
+            let mut u = f.kv;
             if j > 0 {
                 for (c, uc) in u.iter_mut().enumerate() {
                     let mut s = 0.0;
@@ -273,6 +296,7 @@ impl Riccati {
                 }
             }
             du[j] = u;
+            visit(j, &x, &u);
             dx[j + 1] = lin[j].apply(&x, &u);
         }
     }
@@ -313,7 +337,11 @@ mod tests {
                 st.r[i][i] = 2.0 + rnd().abs();
                 st.rv[i] = rnd();
                 st.s[i][RUP_TEST + i] = -0.5;
+                st.s[i][i + 3] = 0.1 * rnd();
             }
+            let off = 0.1 * rnd();
+            st.q[4][5] += off;
+            st.q[5][4] += off;
         }
         let mut qn = [[0.0; NR]; NR];
         let mut qnv = [0.0; NR];
@@ -322,43 +350,50 @@ mod tests {
             qnv[i] = rnd();
         }
         let mut ric = Riccati::new(n);
-        ric.factor(&lin, &qp, &qn).unwrap();
+        ric.factor_with(&lin, &qn, |j, st| *st = qp[j]).unwrap();
         let mut du = vec![[0.0; 3]; n];
         let mut dx = vec![[0.0; NR]; n + 1];
-        ric.solve(&lin, &qp, &qnv, &mut du, &mut dx);
-        // adjoint check: lam_N = Qn x_N + q_N; lam_j = Q x + S^T u + q + A^T lam_{j+1};
+        // KKT residual of a step: lam_N = Qn x_N + q_N; lam_j = Q x + S^T u + q + A^T lam_{j+1};
         // stationarity in u: R u + S x + r + B^T lam_{j+1} = 0
-        let mut lam = [0.0; NR];
-        for i in 0..NR {
-            lam[i] = qnv[i];
-            for k in 0..NR {
-                lam[i] += qn[i][k] * dx[n][k];
-            }
-        }
-        for j in (0..n).rev() {
-            let (atl, btl) = lin[j].apply_transpose(&lam);
-            for c in 0..3 {
-                let mut g = qp[j].rv[c] + btl[c];
-                for k in 0..3 {
-                    g += qp[j].r[c][k] * du[j][k];
-                }
-                for k in 0..NR {
-                    g += qp[j].s[c][k] * dx[j][k];
-                }
-                assert!(g.abs() < 1e-10, "stage {j} input {c}: {g}");
-            }
-            let mut nl = [0.0; NR];
+        let kkt = |du: &[[f64; 3]], dx: &[[f64; NR]]| -> f64 {
+            let mut worst: f64 = 0.0;
+            let mut lam = [0.0; NR];
             for i in 0..NR {
-                nl[i] = qp[j].qv[i] + atl[i];
+                lam[i] = qnv[i];
                 for k in 0..NR {
-                    nl[i] += qp[j].q[i][k] * dx[j][k];
-                }
-                for k in 0..3 {
-                    nl[i] += qp[j].s[k][i] * du[j][k];
+                    lam[i] += qn[i][k] * dx[n][k];
                 }
             }
-            lam = nl;
-        }
+            for j in (0..n).rev() {
+                let (atl, btl) = lin[j].apply_transpose(&lam);
+                for c in 0..3 {
+                    let mut g = qp[j].rv[c] + btl[c];
+                    for k in 0..3 {
+                        g += qp[j].r[c][k] * du[j][k];
+                    }
+                    for k in 0..NR {
+                        g += qp[j].s[c][k] * dx[j][k];
+                    }
+                    worst = worst.max(g.abs());
+                }
+                let mut nl = [0.0; NR];
+                for i in 0..NR {
+                    nl[i] = qp[j].qv[i] + atl[i];
+                    for k in 0..NR {
+                        nl[i] += qp[j].q[i][k] * dx[j][k];
+                    }
+                    for k in 0..3 {
+                        nl[i] += qp[j].s[k][i] * du[j][k];
+                    }
+                }
+                lam = nl;
+            }
+            worst
+        };
+        ric.backward_with(&lin, &qnv, |j| (qp[j].qv, qp[j].rv));
+        ric.forward_with(&lin, &mut du, &mut dx, |_, _, _| {});
+        let residual = kkt(&du, &dx);
+        assert!(residual < 1e-10, "KKT residual {residual:e}");
     }
 
     const RUP_TEST: usize = super::super::linear::RUP;
