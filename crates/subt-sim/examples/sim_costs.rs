@@ -40,18 +40,19 @@ fn report(world: &World, build_s: f64) {
     }
     let clearance_us = t.elapsed().as_secs_f64() / queries as f64 * 1e6;
     println!(
-        "| `{}` | {} | {:.1} | {:.1} | {:.2} |",
+        "| `{}` | {} | {:.1} | {:.1} | {:.1} | {:.2} |",
         world.name(),
         world.triangle_count(),
         build_s * 1e3,
+        world.bvh_build_s() * 1e3,
         scan_us,
         clearance_us + 0.0 * acc
     );
 }
 
 fn main() {
-    println!("| world | triangles | load + BVH build (ms) | 360-beam scan (us) | clearance query (us) |");
-    println!("| --- | --- | --- | --- | --- |");
+    println!("| world | triangles | make world (ms) | of which BVH (ms) | 360-beam scan (us) | clearance query (us) |");
+    println!("| --- | --- | --- | --- | --- | --- |");
     for name in BUILTIN_WORLD_NAMES {
         let (s, world) = best_of(3, || World::builtin(name).expect("builtin"));
         report(&world, s);
