@@ -5,7 +5,9 @@
 //! * `subt bench`: solve-time and accuracy benchmark over the anchor instances.
 
 mod bench;
+mod instances;
 mod replay;
+mod runner;
 mod settings_file;
 mod solve;
 

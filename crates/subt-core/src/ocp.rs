@@ -5,7 +5,7 @@
 //! workspace (allocated once in [`Ocp::new`]) and evaluates
 //! * the cost `J(u)` (four terms: altitude, velocity, actuation, actuation rate),
 //! * the 5N constraint values `g_{j,a} = d_s - d^a_j - ddot^a_{j+1} Ts` (`g <= 0` is safe),
-//! * the augmented cost `psi(u) = J(u) + (c/2) sum max(0, g + y/c)^2` (penalty form for
+//! * the augmented cost `psi(u) = J(u) + (c/2) sum max(0, w g + y/c)^2` (penalty form for
 //!   `y = 0`, OpEn's ALM form otherwise) and its exact gradient by a reverse (adjoint) sweep.
 
 use serde::{Deserialize, Serialize};
@@ -195,6 +195,9 @@ pub struct Ocp {
     pub settings: OcpSettings,
     /// States `x_0..x_N` of the last rollout.
     xs: Vec<[f64; NX]>,
+    /// Per-constraint scale `w_i > 0` used in the penalty terms (`w_i g_i`); all ones unless
+    /// set by [`Ocp::set_constraint_scale`].
+    scale: Vec<f64>,
 }
 
 impl Ocp {
@@ -204,7 +207,47 @@ impl Ocp {
             model: model.clone(),
             settings: settings.clone(),
             xs: vec![[0.0; NX]; settings.horizon + 1],
+            scale: vec![1.0; settings.n_constraints()],
         }
+    }
+
+    /// Jacobian `d g / d u` (5N x 3N, row-major) at `u` by central differences.
+    /// Allocates: for set-up (preconditioning), not for the solve loop.
+    pub fn constraint_jacobian(&mut self, p: &OcpParams, u: &[f64]) -> Vec<f64> {
+        let n = self.settings.n_decision();
+        let m = self.settings.n_constraints();
+        let mut u = u.to_vec();
+        let (mut g_plus, mut g_minus) = (vec![0.0; m], vec![0.0; m]);
+        let mut jac = vec![0.0; m * n];
+        let h = 1e-6;
+        for k in 0..n {
+            let u_k = u[k];
+            u[k] = u_k + h;
+            self.constraints(p, &u, &mut g_plus);
+            u[k] = u_k - h;
+            self.constraints(p, &u, &mut g_minus);
+            u[k] = u_k;
+            for i in 0..m {
+                jac[i * n + k] = (g_plus[i] - g_minus[i]) / (2.0 * h);
+            }
+        }
+        jac
+    }
+
+    /// Sets the per-constraint scales `w_i > 0` used in the penalty terms (`w_i g_i`).
+    /// Scaling a constraint by a positive number changes neither the feasible set nor the
+    /// optimum: it is a preconditioner. Values that are not finite and positive are ignored.
+    pub fn set_constraint_scale(&mut self, scale: &[f64]) {
+        for (w, s) in self.scale.iter_mut().zip(scale) {
+            if s.is_finite() && *s > 0.0 {
+                *w = *s;
+            }
+        }
+    }
+
+    /// The per-constraint scales `w` (5N).
+    pub fn constraint_scale(&self) -> &[f64] {
+        &self.scale
     }
 
     /// Horizon `N`.
@@ -299,7 +342,7 @@ impl Ocp {
         (cost, viol)
     }
 
-    /// Augmented cost `psi(u) = J(u) + (c/2) sum_i max(0, g_i + y_i/c)^2` and its exact
+    /// Augmented cost `psi(u) = J(u) + (c/2) sum_i max(0, w_i g_i + y_i/c)^2` and its exact
     /// gradient into `grad` (reverse sweep through the Euler rollout).
     ///
     /// `y = None` is the penalty method's `J + (c/2) ||max(0, g)||^2` (OpEn's F2 form);
@@ -340,12 +383,13 @@ impl Ocp {
         value
     }
 
-    /// `g_{j,a} + y_{j,a} / c`.
+    /// `w_{j,a} g_{j,a} + y_{j,a} / c`.
     #[inline]
     fn shifted_g(&self, p: &OcpParams, j: usize, a: usize, penalty: f64, multipliers: Option<&[f64]>) -> f64 {
-        let g = self.g_at(p, j, a);
+        let i = N_OBSTACLES * j + a;
+        let g = self.scale[i] * self.g_at(p, j, a);
         match multipliers {
-            Some(y) => g + y[N_OBSTACLES * j + a] / penalty,
+            Some(y) => g + y[i] / penalty,
             None => g,
         }
     }
@@ -376,7 +420,9 @@ impl Ocp {
             let mut dist_part = [0.0; N_OBSTACLES];
             if penalty > 0.0 {
                 for (a, part) in dist_part.iter_mut().enumerate() {
-                    let m = penalty * self.shifted_g(p, j, a, penalty, multipliers).max(0.0);
+                    let m = penalty
+                        * self.shifted_g(p, j, a, penalty, multipliers).max(0.0)
+                        * self.scale[N_OBSTACLES * j + a];
                     if m > 0.0 {
                         let (comp, sign) = OBSTACLE_RATE[a];
                         lam[comp] -= ts * sign * m;

@@ -2,10 +2,12 @@
 //! constructor; `solve` allocates nothing.
 
 mod open;
+mod precondition;
 mod report;
 mod settings;
 
 pub use open::OpenSolver;
+pub use precondition::Preconditioner;
 pub use report::{SolveReport, SolveStatus, SolverError};
 pub use settings::{SolverBackend, SolverSettings};
 

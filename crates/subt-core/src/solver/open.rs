@@ -1,41 +1,88 @@
-//! The paper's solver: OpEn's PANOC (crate `optimization_engine`) on the inner problems
-//! of a quadratic-penalty method (`max(0, g) = 0`, OpEn's F2 form, as the paper) or of an
+//! The paper's solver: OpEn's PANOC (crate `optimization_engine`) on the inner problems of
+//! a quadratic-penalty method (`max(0, g) = 0`, OpEn's F2 form, as the paper) or of an
 //! augmented Lagrangian method (`g <= 0`, OpEn's F1 form).
 //!
 //! The outer loop is written here rather than taken from OpEn's `AlmOptimizer`, because that
 //! one allocates on every solve (`PANOCCache::set_akkt_tolerance` and the multiplier copy in
 //! its status); the inner PANOC works out of one `PANOCCache` built in [`OpenSolver::new`].
 //! Outer iteration `nu` (OpEn's ALM/PM scheme, Sathya et al. 2021, Alg. 2):
-//! 1. PANOC on `psi(u) = J(u) + (c/2) sum max(0, g + y/c)^2` over the input box, to `eps_nu`;
-//! 2. ALM: `y <- max(0, y + c g)`; penalty: `y = 0` always;
-//! 3. stop when the infeasibility (`||max(0, g)||`, or `||y+ - y|| / c` for ALM) is at most
-//!    `delta` and `eps_nu = eps`; otherwise grow `c` unless the infeasibility fell by the
-//!    sufficient-decrease factor, and shrink `eps_nu`.
+//! 1. PANOC on `psi(u) = J(u) + (c/2) sum max(0, w g + y/c)^2`, to tolerance `eps_nu`;
+//! 2. ALM: `y <- max(0, y + c w g)`; penalty method: `y = 0` always;
+//! 3. stop when the largest violation (and for ALM the largest multiplier change `|dy|/(c w)`)
+//!    is at most `delta` and `eps_nu = eps`; otherwise grow `c` unless the infeasibility fell
+//!    by the sufficient-decrease factor, and shrink `eps_nu`.
+//!
+//! Two preconditioners, both settings (neither changes the solution):
+//! * `constraint_scaling`: each constraint row is scaled to unit gradient norm (`w_i`);
+//! * `preconditioning`: PANOC runs in the variables `w` of [`Preconditioner`] (`u = u_bar +
+//!   L^{-T} w`, unit cost Hessian at hover). The input box is then no longer a box in `w`, so
+//!   it joins the penalty/ALM terms (two rows per input) and the answer is projected onto
+//!   the box at the end. Off, PANOC projects onto the box itself (the paper's form).
 
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
-use optimization_engine::constraints::Rectangle;
+use optimization_engine::constraints::{NoConstraints, Rectangle};
 use optimization_engine::core::ExitStatus;
 use optimization_engine::panoc::{PANOCCache, PANOCOptimizer};
 use optimization_engine::{Problem, SolverError as OpenError};
 
+use super::precondition::{hover_params, Preconditioner};
 use super::{SolveReport, SolveStatus, Solver, SolverBackend, SolverError, SolverSettings};
 use crate::config::Settings;
 use crate::model::{idx, N_OBSTACLES};
 use crate::ocp::{project_to_box, Ocp, OcpParams};
 
+/// What the cost closures need, behind one `RefCell` (OpEn takes `Fn` closures).
+struct Workspace {
+    ocp: Ocp,
+    /// `u` of the current `w` (preconditioned mode).
+    u: Vec<f64>,
+    /// Gradient in `u` before the change of variables.
+    grad_u: Vec<f64>,
+}
+
+/// The input box as penalty rows: bounds, row scales and multipliers.
+struct BoxRows {
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    scale: Vec<f64>,
+    y_lower: Vec<f64>,
+    y_upper: Vec<f64>,
+}
+
+impl BoxRows {
+    /// `(c/2) sum max(0, s (u - hi) + y/c)^2 + max(0, s (lo - u) + y/c)^2`, gradient added.
+    fn penalty(&self, u: &[f64], c: f64, alm: bool, grad: Option<&mut [f64]>) -> f64 {
+        let mut value = 0.0;
+        let mut grad = grad;
+        for i in 0..u.len() {
+            let s = self.scale[i];
+            let (yh, yl) = if alm { (self.y_upper[i], self.y_lower[i]) } else { (0.0, 0.0) };
+            let rh = (s * (u[i] - self.upper[i]) + yh / c).max(0.0);
+            let rl = (s * (self.lower[i] - u[i]) + yl / c).max(0.0);
+            value += 0.5 * c * (rh * rh + rl * rl);
+            if let Some(g) = grad.as_deref_mut() {
+                g[i] += c * s * (rh - rl);
+            }
+        }
+        value
+    }
+}
+
 /// OpEn PANOC inside a penalty or augmented Lagrangian method. Workspace built once.
 pub struct OpenSolver {
     settings: SolverSettings,
-    ocp: RefCell<Ocp>,
+    ws: RefCell<Workspace>,
+    precond: Option<Preconditioner>,
     panoc: PANOCCache,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
-    /// ALM multipliers `y` (5N), zero for the penalty method.
+    bounds: BoxRows,
+    /// ALM multipliers `y` of the collision rows (5N), zero for the penalty method.
     multipliers: Vec<f64>,
     /// Constraint values `g` (5N) of the current iterate.
     g: Vec<f64>,
+    /// PANOC's decision vector (`w`, or `u` without preconditioning).
+    z: Vec<f64>,
     /// The entry guess, kept to fall back on.
     u_entry: Vec<f64>,
 }
@@ -43,7 +90,8 @@ pub struct OpenSolver {
 impl OpenSolver {
     /// Builds the solver and its workspace for `settings` (assumed validated).
     pub fn new(settings: &Settings) -> Self {
-        let ocp = Ocp::new(&settings.model, &settings.ocp);
+        let s = &settings.solver;
+        let mut ocp = Ocp::new(&settings.model, &settings.ocp);
         let n = settings.ocp.n_decision();
         let m = settings.ocp.n_constraints();
         let mut lower = Vec::with_capacity(n);
@@ -52,14 +100,38 @@ impl OpenSolver {
             lower.extend_from_slice(&settings.ocp.input_min());
             upper.extend_from_slice(&settings.ocp.input_max());
         }
+        let precond = s.preconditioning.then(|| Preconditioner::at_hover(&mut ocp));
+        let box_scale = match &precond {
+            Some(pc) => pc.input_gradient_norms().iter().map(|v| (1.0 / v).min(s.constraint_scale_max)).collect(),
+            None => vec![1.0; n],
+        };
+        if s.constraint_scaling {
+            let p = hover_params(&ocp);
+            let mut u = vec![0.0; n];
+            ocp.hover_guess(&mut u);
+            let jac = ocp.constraint_jacobian(&p, &u);
+            let mut row = vec![0.0; n];
+            let scale: Vec<f64> = (0..m)
+                .map(|i| {
+                    row.copy_from_slice(&jac[i * n..(i + 1) * n]);
+                    if let Some(pc) = &precond {
+                        pc.gradient_to_w(&mut row);
+                    }
+                    let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    (1.0 / norm.max(1e-300)).min(s.constraint_scale_max)
+                })
+                .collect();
+            ocp.set_constraint_scale(&scale);
+        }
         OpenSolver {
-            settings: settings.solver.clone(),
-            ocp: RefCell::new(ocp),
-            panoc: PANOCCache::new(n, settings.solver.tolerance, settings.solver.lbfgs_memory),
-            lower,
-            upper,
+            settings: s.clone(),
+            ws: RefCell::new(Workspace { ocp, u: vec![0.0; n], grad_u: vec![0.0; n] }),
+            precond,
+            panoc: PANOCCache::new(n, s.tolerance, s.lbfgs_memory),
+            bounds: BoxRows { lower, upper, scale: box_scale, y_lower: vec![0.0; n], y_upper: vec![0.0; n] },
             multipliers: vec![0.0; m],
             g: vec![0.0; m],
+            z: vec![0.0; n],
             u_entry: vec![0.0; n],
         }
     }
@@ -68,56 +140,101 @@ impl OpenSolver {
         self.settings.backend == SolverBackend::OpenAlm
     }
 
-    /// One PANOC solve of the inner problem at penalty `c`.
+    /// One PANOC solve of the inner problem at penalty `c`, over `self.z`.
     fn inner_solve(
         &mut self,
         p: &OcpParams,
-        u: &mut [f64],
         penalty: f64,
         tolerance: f64,
         time_left: Option<Duration>,
     ) -> Result<(ExitStatus, usize), OpenError> {
-        let ocp = &self.ocp;
-        let y = if self.settings.backend == SolverBackend::OpenAlm {
-            Some(&self.multipliers[..])
-        } else {
-            None
-        };
-        let cost = |u: &[f64], c: &mut f64| -> Result<(), OpenError> {
-            *c = ocp.borrow_mut().augmented_cost(p, u, penalty, y);
-            Ok(())
-        };
-        let grad = |u: &[f64], g: &mut [f64]| -> Result<(), OpenError> {
-            ocp.borrow_mut().augmented_cost_grad(p, u, penalty, y, g);
-            Ok(())
-        };
-        let bounds = Rectangle::new(Some(&self.lower), Some(&self.upper));
-        let problem = Problem::new(&bounds, grad, cost);
+        let alm = self.is_alm();
+        let ws = &self.ws;
+        let y = if alm { Some(&self.multipliers[..]) } else { None };
+        let max_iter = self.settings.max_inner_iterations;
         self.panoc.reset();
-        let mut optimizer = PANOCOptimizer::new(problem, &mut self.panoc)
-            .with_tolerance(tolerance)
-            .with_max_iter(self.settings.max_inner_iterations);
-        if let Some(t) = time_left {
-            optimizer = optimizer.with_max_duration(t);
-        }
-        let status = optimizer.solve(u)?;
-        Ok((status.exit_status(), status.iterations()))
+        let status = match &self.precond {
+            Some(pc) => {
+                let bounds = &self.bounds;
+                let cost = |w: &[f64], c: &mut f64| -> Result<(), OpenError> {
+                    let mut guard = ws.borrow_mut();
+                    let Workspace { ocp, u, .. } = &mut *guard;
+                    pc.to_u(w, u);
+                    *c = ocp.augmented_cost(p, u, penalty, y) + bounds.penalty(u, penalty, alm, None);
+                    Ok(())
+                };
+                let grad = |w: &[f64], g: &mut [f64]| -> Result<(), OpenError> {
+                    let mut guard = ws.borrow_mut();
+                    let Workspace { ocp, u, grad_u } = &mut *guard;
+                    pc.to_u(w, u);
+                    ocp.augmented_cost_grad(p, u, penalty, y, grad_u);
+                    bounds.penalty(u, penalty, alm, Some(grad_u));
+                    g.copy_from_slice(grad_u);
+                    pc.gradient_to_w(g);
+                    Ok(())
+                };
+                let free = NoConstraints::new();
+                let problem = Problem::new(&free, grad, cost);
+                run_panoc(problem, &mut self.panoc, &mut self.z, tolerance, max_iter, time_left)?
+            }
+            None => {
+                let cost = |u: &[f64], c: &mut f64| -> Result<(), OpenError> {
+                    *c = ws.borrow_mut().ocp.augmented_cost(p, u, penalty, y);
+                    Ok(())
+                };
+                let grad = |u: &[f64], g: &mut [f64]| -> Result<(), OpenError> {
+                    ws.borrow_mut().ocp.augmented_cost_grad(p, u, penalty, y, g);
+                    Ok(())
+                };
+                let rect = Rectangle::new(Some(&self.bounds.lower), Some(&self.bounds.upper));
+                let problem = Problem::new(&rect, grad, cost);
+                run_panoc(problem, &mut self.panoc, &mut self.z, tolerance, max_iter, time_left)?
+            }
+        };
+        Ok(status)
     }
 
-    /// The infeasibility measure of the outer loop, after updating the ALM multipliers.
+    /// Writes the `u` of the current `z` into `u`.
+    fn current_u(&self, u: &mut [f64]) {
+        match &self.precond {
+            Some(pc) => pc.to_u(&self.z, u),
+            None => u.copy_from_slice(&self.z),
+        }
+    }
+
+    /// Updates the ALM multipliers (`y <- max(0, y + c w g)`) and returns the outer loop's
+    /// infeasibility: the largest violation `max(0, g)` [m] (and of the box, where it is a
+    /// penalty row), and for ALM also the largest multiplier change `|y+ - y| / (c w)`.
     fn update_multipliers(&mut self, p: &OcpParams, u: &[f64], penalty: f64) -> f64 {
-        self.ocp.borrow_mut().constraints(p, u, &mut self.g);
-        if self.is_alm() {
-            let mut change_sq = 0.0;
-            for (y, g) in self.multipliers.iter_mut().zip(self.g.iter()) {
-                let y_next = (*y + penalty * g).max(0.0);
-                change_sq += (y_next - *y) * (y_next - *y);
+        let alm = self.is_alm();
+        let mut ws = self.ws.borrow_mut();
+        ws.ocp.constraints(p, u, &mut self.g);
+        let mut infeasibility = self.g.iter().fold(0.0f64, |m, g| m.max(*g));
+        if alm {
+            for ((y, g), w) in self.multipliers.iter_mut().zip(self.g.iter()).zip(ws.ocp.constraint_scale()) {
+                let y_next = (*y + penalty * w * g).max(0.0);
+                infeasibility = infeasibility.max((y_next - *y).abs() / (penalty * w));
                 *y = y_next;
             }
-            change_sq.sqrt() / penalty
-        } else {
-            self.g.iter().map(|g| g.max(0.0).powi(2)).sum::<f64>().sqrt()
         }
+        if self.precond.is_some() {
+            let b = &mut self.bounds;
+            for i in 0..u.len() {
+                let (over, under) = (u[i] - b.upper[i], b.lower[i] - u[i]);
+                infeasibility = infeasibility.max(over).max(under);
+                if alm {
+                    let s = b.scale[i];
+                    let yh = (b.y_upper[i] + penalty * s * over).max(0.0);
+                    let yl = (b.y_lower[i] + penalty * s * under).max(0.0);
+                    infeasibility = infeasibility
+                        .max((yh - b.y_upper[i]).abs() / (penalty * s))
+                        .max((yl - b.y_lower[i]).abs() / (penalty * s));
+                    b.y_upper[i] = yh;
+                    b.y_lower[i] = yl;
+                }
+            }
+        }
+        infeasibility
     }
 
     /// Whether `x0` is already inside the safety distance on some axis.
@@ -126,26 +243,52 @@ impl OpenSolver {
     }
 }
 
+/// Runs PANOC from `z` and returns its exit status and iteration count.
+fn run_panoc<G, C, S>(
+    problem: Problem<'_, G, S, C>,
+    cache: &mut PANOCCache,
+    z: &mut [f64],
+    tolerance: f64,
+    max_iter: usize,
+    time_left: Option<Duration>,
+) -> Result<(ExitStatus, usize), OpenError>
+where
+    G: Fn(&[f64], &mut [f64]) -> Result<(), OpenError>,
+    C: Fn(&[f64], &mut f64) -> Result<(), OpenError>,
+    S: optimization_engine::constraints::Constraint,
+{
+    let mut optimizer = PANOCOptimizer::new(problem, cache).with_tolerance(tolerance).with_max_iter(max_iter);
+    if let Some(t) = time_left {
+        optimizer = optimizer.with_max_duration(t);
+    }
+    let status = optimizer.solve(z)?;
+    Ok((status.exit_status(), status.iterations()))
+}
+
 impl Solver for OpenSolver {
     fn solve(&mut self, p: &OcpParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
         let started = Instant::now();
         let backend = self.name();
-        if u.len() != self.lower.len() {
-            return Err(SolverError::WrongDimension {
-                got: u.len(),
-                expected: self.lower.len(),
-            });
+        let n = self.z.len();
+        if u.len() != n {
+            return Err(SolverError::WrongDimension { got: u.len(), expected: n });
         }
         if let Some(field) = p.first_non_finite() {
-            self.ocp.borrow().hover_guess(u);
+            self.ws.borrow().ocp.hover_guess(u);
             return Err(SolverError::NonFiniteParameter(field));
         }
         if u.iter().any(|v| !v.is_finite()) {
-            self.ocp.borrow().hover_guess(u);
+            self.ws.borrow().ocp.hover_guess(u);
         }
-        project_to_box(&self.ocp.borrow().settings, u);
+        project_to_box(&self.ws.borrow().ocp.settings, u);
         self.u_entry.copy_from_slice(u);
+        match &self.precond {
+            Some(pc) => pc.to_w(u, &mut self.z),
+            None => self.z.copy_from_slice(u),
+        }
         self.multipliers.fill(0.0);
+        self.bounds.y_lower.fill(0.0);
+        self.bounds.y_upper.fill(0.0);
 
         let s = self.settings.clone();
         let budget = (s.max_time_us > 0).then(|| Duration::from_micros(s.max_time_us));
@@ -156,42 +299,36 @@ impl Solver for OpenSolver {
         let (mut inner_total, mut outer) = (0usize, 0usize);
         let mut failure = None;
         while outer < s.max_outer_iterations {
-            let time_left = match budget {
-                Some(b) => match b.checked_sub(started.elapsed()) {
-                    Some(t) => Some(t),
-                    None => {
-                        status = SolveStatus::OutOfTime;
-                        break;
-                    }
-                },
+            let time_left = match budget.map(|b| b.checked_sub(started.elapsed())) {
+                Some(None) => {
+                    status = SolveStatus::OutOfTime;
+                    break;
+                }
+                Some(t) => t,
                 None => None,
             };
             outer += 1;
-            let (exit, iters) = match self.inner_solve(p, u, penalty, tolerance, time_left) {
+            let (exit, iters) = match self.inner_solve(p, penalty, tolerance, time_left) {
                 Ok(r) => r,
                 Err(e) => {
-                    failure = Some(format!(
-                        "{e:?} in outer iteration {outer} (penalty {penalty:.3e})"
-                    ));
+                    failure = Some(format!("{e:?} in outer iteration {outer} (penalty {penalty:.3e})"));
                     break;
                 }
             };
             inner_total += iters;
+            self.current_u(u);
             let infeasibility = self.update_multipliers(p, u, penalty);
             if exit == ExitStatus::NotConvergedOutOfTime {
                 status = SolveStatus::OutOfTime;
                 break;
             }
-            if infeasibility <= s.constraint_tolerance_m
-                && tolerance <= s.tolerance
-                && exit == ExitStatus::Converged
-            {
+            if infeasibility <= s.constraint_tolerance_m && tolerance <= s.tolerance && exit == ExitStatus::Converged {
                 status = SolveStatus::Converged;
                 break;
             }
-            if outer > 1 && infeasibility > s.sufficient_decrease_coefficient * infeasibility_prev {
-                penalty *= s.penalty_update_factor;
-            } else if outer == 1 && infeasibility > s.constraint_tolerance_m {
+            if infeasibility > s.constraint_tolerance_m
+                && infeasibility > s.sufficient_decrease_coefficient * infeasibility_prev
+            {
                 penalty *= s.penalty_update_factor;
             }
             infeasibility_prev = infeasibility;
@@ -200,7 +337,9 @@ impl Solver for OpenSolver {
         if failure.is_some() || u.iter().any(|v| !v.is_finite()) {
             u.copy_from_slice(&self.u_entry);
         }
-        let (cost, max_violation_m) = self.ocp.borrow_mut().cost_and_violation(p, u);
+        let mut ws = self.ws.borrow_mut();
+        project_to_box(&ws.ocp.settings, u);
+        let (cost, max_violation_m) = ws.ocp.cost_and_violation(p, u);
         if let Some(reason) = failure {
             return Err(SolverError::Backend { backend, reason });
         }
@@ -210,14 +349,7 @@ impl Solver for OpenSolver {
         {
             status = SolveStatus::Infeasible;
         }
-        Ok(SolveReport {
-            status,
-            cost,
-            max_violation_m,
-            iterations: inner_total,
-            outer_iterations: outer,
-            penalty,
-        })
+        Ok(SolveReport { status, cost, max_violation_m, iterations: inner_total, outer_iterations: outer, penalty })
     }
 
     fn name(&self) -> &'static str {
@@ -255,18 +387,22 @@ mod tests {
     }
 
     #[test]
-    fn wall_ahead_is_respected() {
+    fn wall_ahead_is_respected_by_every_variant() {
         for backend in [SolverBackend::OpenPenalty, SolverBackend::OpenAlm] {
-            let mut settings = Settings::default();
-            settings.solver.backend = backend;
-            let mut solver = OpenSolver::new(&settings);
-            let mut u = vec![0.0; settings.ocp.n_decision()];
-            for uj in u.chunks_exact_mut(NU) {
-                uj[2] = 9.8;
+            for preconditioning in [false, true] {
+                let mut settings = Settings::default();
+                settings.solver.backend = backend;
+                settings.solver.preconditioning = preconditioning;
+                let mut solver = OpenSolver::new(&settings);
+                let mut u = vec![0.0; settings.ocp.n_decision()];
+                for uj in u.chunks_exact_mut(NU) {
+                    uj[2] = 9.8;
+                }
+                let report = solver.solve(&params(), &mut u).unwrap();
+                let tag = format!("{backend:?} preconditioning={preconditioning}: {report:?}");
+                assert_eq!(report.status, SolveStatus::Converged, "{tag}");
+                assert!(report.max_violation_m <= 1e-5, "{tag}");
             }
-            let report = solver.solve(&params(), &mut u).unwrap();
-            assert_eq!(report.status, SolveStatus::Converged, "{backend:?}: {report:?}");
-            assert!(report.max_violation_m <= 1e-5, "{backend:?}: {report:?}");
         }
     }
 }

@@ -41,7 +41,7 @@ impl SolverBackend {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
-    /// Backend. Default: `open-penalty` (the paper's).
+    /// Backend. Default: `open-alm` (accurate where the paper's penalty form stalls).
     pub backend: SolverBackend,
     /// Final inner (PANOC fixed-point residual) tolerance `epsilon`.
     pub tolerance: f64,
@@ -66,23 +66,34 @@ pub struct SolverSettings {
     pub lbfgs_memory: usize,
     /// Time budget of one solve [us]; 0 means none.
     pub max_time_us: u64,
+    /// Scale each collision constraint (and box row) by the inverse norm of its gradient at
+    /// hover, so that all have unit gradient in the penalty terms. Does not change the answer.
+    pub constraint_scaling: bool,
+    /// Largest scale factor of `constraint_scaling`.
+    pub constraint_scale_max: f64,
+    /// Run PANOC in the variables `w` with `u = u_bar + L^{-T} w`, `L L^T` the cost Hessian
+    /// at hover; the input box then joins the penalty/ALM terms. Does not change the answer.
+    pub preconditioning: bool,
 }
 
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
-            backend: SolverBackend::OpenPenalty,
-            tolerance: 1e-7,
+            backend: SolverBackend::OpenAlm,
+            tolerance: 1e-8,
             initial_tolerance: 1e-4,
             tolerance_update_factor: 0.1,
             constraint_tolerance_m: 1e-6,
-            initial_penalty: 10.0,
+            initial_penalty: 1000.0,
             penalty_update_factor: 5.0,
             sufficient_decrease_coefficient: 0.1,
             max_outer_iterations: 30,
-            max_inner_iterations: 2000,
-            lbfgs_memory: 10,
+            max_inner_iterations: 5000,
+            lbfgs_memory: 40,
             max_time_us: 0,
+            constraint_scaling: true,
+            constraint_scale_max: 1e4,
+            preconditioning: false,
         }
     }
 }
@@ -123,6 +134,7 @@ impl SolverSettings {
         if self.max_inner_iterations == 0 {
             return Err(ConfigError::bad("solver.max_inner_iterations", "must be >= 1"));
         }
+        check_positive("solver.constraint_scale_max", self.constraint_scale_max)?;
         if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {
             return Err(ConfigError::bad("solver.lbfgs_memory", "must be in 1..=100"));
         }
