@@ -13,15 +13,17 @@ use subt_core::ocp::OcpParams;
 pub struct Instance {
     /// Instance id, e.g. `043_b_tunnel`.
     pub id: String,
-    /// Category, when given.
-    pub category: Option<String>,
     /// Parameters of the OCP.
     pub params: OcpParams,
 }
 
 fn number(obj: &Value, id: &str, field: &str) -> anyhow::Result<f64> {
-    let v = obj.get(field).ok_or_else(|| anyhow!("instance `{id}`: missing field `{field}`"))?;
-    let x = v.as_f64().ok_or_else(|| anyhow!("instance `{id}`: field `{field}` must be a number, got {v}"))?;
+    let v = obj
+        .get(field)
+        .ok_or_else(|| anyhow!("instance `{id}`: missing field `{field}`"))?;
+    let x = v
+        .as_f64()
+        .ok_or_else(|| anyhow!("instance `{id}`: field `{field}` must be a number, got {v}"))?;
     if !x.is_finite() {
         bail!("instance `{id}`: field `{field}` is not finite");
     }
@@ -29,10 +31,17 @@ fn number(obj: &Value, id: &str, field: &str) -> anyhow::Result<f64> {
 }
 
 fn array<const K: usize>(obj: &Value, id: &str, field: &str) -> anyhow::Result<[f64; K]> {
-    let v = obj.get(field).ok_or_else(|| anyhow!("instance `{id}`: missing field `{field}`"))?;
-    let a = v.as_array().ok_or_else(|| anyhow!("instance `{id}`: field `{field}` must be an array"))?;
+    let v = obj
+        .get(field)
+        .ok_or_else(|| anyhow!("instance `{id}`: missing field `{field}`"))?;
+    let a = v
+        .as_array()
+        .ok_or_else(|| anyhow!("instance `{id}`: field `{field}` must be an array"))?;
     if a.len() != K {
-        bail!("instance `{id}`: field `{field}` has {} numbers, expected {K}", a.len());
+        bail!(
+            "instance `{id}`: field `{field}` has {} numbers, expected {K}",
+            a.len()
+        );
     }
     let mut out = [0.0; K];
     for (i, e) in a.iter().enumerate() {
@@ -67,8 +76,7 @@ pub fn parse(text: &str) -> anyhow::Result<Vec<Instance>> {
             u_prev: array::<NU>(obj, &id, "u_prev")?,
             safety_distance_m: number(obj, &id, "d_s")?,
         };
-        let category = obj.get("category").and_then(Value::as_str).map(str::to_string);
-        out.push(Instance { id, category, params });
+        out.push(Instance { id, params });
     }
     Ok(out)
 }
@@ -82,8 +90,13 @@ pub fn load(path: &Path) -> anyhow::Result<Vec<Instance>> {
 /// Writes `text` to `path` through a temporary file in the same directory, so that a
 /// failure leaves nothing half-written.
 pub fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| anyhow!("output path {} has no file name", path.display()))?;
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("output path {} has no file name", path.display()))?;
     let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
     std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
     std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
@@ -107,9 +120,15 @@ mod tests {
     #[test]
     fn errors_name_instance_and_field() {
         let e = parse(&GOOD.replace("\"d_s\": 1", "\"d_s\": \"one\"")).unwrap_err();
-        assert!(format!("{e:#}").contains("`a`") && format!("{e:#}").contains("d_s"), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("`a`") && format!("{e:#}").contains("d_s"),
+            "{e:#}"
+        );
         let e = parse(&GOOD.replace("[1,0,0,0,0,0,5,5,5,5,5]", "[1,0,0,0,0,0,5,5,5,5]")).unwrap_err();
-        assert!(format!("{e:#}").contains("x0") && format!("{e:#}").contains("10 numbers"), "{e:#}");
+        assert!(
+            format!("{e:#}").contains("x0") && format!("{e:#}").contains("10 numbers"),
+            "{e:#}"
+        );
         let e = parse(&GOOD.replace("\"x0\": [1,0,0,0,0,0,5,5,5,5,5],", "")).unwrap_err();
         assert!(format!("{e:#}").contains("missing field `x0`"), "{e:#}");
     }

@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 use subt_core::ocp::OcpParams;
-use subt_core::solver::{SolveStatus, Solver};
+use subt_core::solver::Solver;
 
 /// One solved instance, as written by `subt solve` and `subt bench`.
 #[derive(Debug, Clone, Serialize)]
@@ -32,7 +32,13 @@ pub struct SolveRecord {
 
 /// Solves `p` from the initial guess `u0` `repeats` times (each from a fresh copy of `u0`)
 /// and returns the last answer with the median time.
-pub fn solve_timed(solver: &mut dyn Solver, id: &str, p: &OcpParams, u0: &[f64], repeats: usize) -> SolveRecord {
+pub fn solve_timed(
+    solver: &mut dyn Solver,
+    id: &str,
+    p: &OcpParams,
+    u0: &[f64],
+    repeats: usize,
+) -> SolveRecord {
     let mut times = Vec::with_capacity(repeats.max(1));
     let mut u = u0.to_vec();
     let mut last = None;
@@ -69,9 +75,4 @@ pub fn solve_timed(solver: &mut dyn Solver, id: &str, p: &OcpParams, u0: &[f64],
             error: Some(e.to_string()),
         },
     }
-}
-
-/// Whether a status string is the converged one.
-pub fn is_converged(status: &str) -> bool {
-    status == SolveStatus::Converged.as_str()
 }

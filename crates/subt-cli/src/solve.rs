@@ -42,7 +42,13 @@ pub fn run(args: &SolveArgs, settings: &Settings) -> anyhow::Result<()> {
     }
     let mut results = Vec::with_capacity(instances.len());
     for inst in &instances {
-        results.push(solve_timed(solver.as_mut(), &inst.id, &inst.params, &u0, args.repeats));
+        results.push(solve_timed(
+            solver.as_mut(),
+            &inst.id,
+            &inst.params,
+            &u0,
+            args.repeats,
+        ));
     }
     let converged = results.iter().filter(|r| r.status == "converged").count();
     let out = json!({

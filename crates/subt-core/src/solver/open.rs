@@ -58,7 +58,11 @@ impl BoxRows {
         let mut grad = grad;
         for i in 0..u.len() {
             let s = self.scale[i];
-            let (yh, yl) = if alm { (self.y_upper[i], self.y_lower[i]) } else { (0.0, 0.0) };
+            let (yh, yl) = if alm {
+                (self.y_upper[i], self.y_lower[i])
+            } else {
+                (0.0, 0.0)
+            };
             let rh = (s * (u[i] - self.upper[i]) + yh / c).max(0.0);
             let rl = (s * (self.lower[i] - u[i]) + yl / c).max(0.0);
             value += 0.5 * c * (rh * rh + rl * rl);
@@ -102,7 +106,11 @@ impl OpenSolver {
         }
         let precond = s.preconditioning.then(|| Preconditioner::at_hover(&mut ocp));
         let box_scale = match &precond {
-            Some(pc) => pc.input_gradient_norms().iter().map(|v| (1.0 / v).min(s.constraint_scale_max)).collect(),
+            Some(pc) => pc
+                .input_gradient_norms()
+                .iter()
+                .map(|v| (1.0 / v).min(s.constraint_scale_max))
+                .collect(),
             None => vec![1.0; n],
         };
         if s.constraint_scaling {
@@ -125,10 +133,20 @@ impl OpenSolver {
         }
         OpenSolver {
             settings: s.clone(),
-            ws: RefCell::new(Workspace { ocp, u: vec![0.0; n], grad_u: vec![0.0; n] }),
+            ws: RefCell::new(Workspace {
+                ocp,
+                u: vec![0.0; n],
+                grad_u: vec![0.0; n],
+            }),
             precond,
             panoc: PANOCCache::new(n, s.tolerance, s.lbfgs_memory),
-            bounds: BoxRows { lower, upper, scale: box_scale, y_lower: vec![0.0; n], y_upper: vec![0.0; n] },
+            bounds: BoxRows {
+                lower,
+                upper,
+                scale: box_scale,
+                y_lower: vec![0.0; n],
+                y_upper: vec![0.0; n],
+            },
             multipliers: vec![0.0; m],
             g: vec![0.0; m],
             z: vec![0.0; n],
@@ -175,7 +193,14 @@ impl OpenSolver {
                 };
                 let free = NoConstraints::new();
                 let problem = Problem::new(&free, grad, cost);
-                run_panoc(problem, &mut self.panoc, &mut self.z, tolerance, max_iter, time_left)?
+                run_panoc(
+                    problem,
+                    &mut self.panoc,
+                    &mut self.z,
+                    tolerance,
+                    max_iter,
+                    time_left,
+                )?
             }
             None => {
                 let cost = |u: &[f64], c: &mut f64| -> Result<(), OpenError> {
@@ -188,7 +213,14 @@ impl OpenSolver {
                 };
                 let rect = Rectangle::new(Some(&self.bounds.lower), Some(&self.bounds.upper));
                 let problem = Problem::new(&rect, grad, cost);
-                run_panoc(problem, &mut self.panoc, &mut self.z, tolerance, max_iter, time_left)?
+                run_panoc(
+                    problem,
+                    &mut self.panoc,
+                    &mut self.z,
+                    tolerance,
+                    max_iter,
+                    time_left,
+                )?
             }
         };
         Ok(status)
@@ -211,7 +243,12 @@ impl OpenSolver {
         ws.ocp.constraints(p, u, &mut self.g);
         let mut infeasibility = self.g.iter().fold(0.0f64, |m, g| m.max(*g));
         if alm {
-            for ((y, g), w) in self.multipliers.iter_mut().zip(self.g.iter()).zip(ws.ocp.constraint_scale()) {
+            for ((y, g), w) in self
+                .multipliers
+                .iter_mut()
+                .zip(self.g.iter())
+                .zip(ws.ocp.constraint_scale())
+            {
                 let y_next = (*y + penalty * w * g).max(0.0);
                 infeasibility = infeasibility.max((y_next - *y).abs() / (penalty * w));
                 *y = y_next;
@@ -257,7 +294,9 @@ where
     C: Fn(&[f64], &mut f64) -> Result<(), OpenError>,
     S: optimization_engine::constraints::Constraint,
 {
-    let mut optimizer = PANOCOptimizer::new(problem, cache).with_tolerance(tolerance).with_max_iter(max_iter);
+    let mut optimizer = PANOCOptimizer::new(problem, cache)
+        .with_tolerance(tolerance)
+        .with_max_iter(max_iter);
     if let Some(t) = time_left {
         optimizer = optimizer.with_max_duration(t);
     }
@@ -271,7 +310,10 @@ impl Solver for OpenSolver {
         let backend = self.name();
         let n = self.z.len();
         if u.len() != n {
-            return Err(SolverError::WrongDimension { got: u.len(), expected: n });
+            return Err(SolverError::WrongDimension {
+                got: u.len(),
+                expected: n,
+            });
         }
         if let Some(field) = p.first_non_finite() {
             self.ws.borrow().ocp.hover_guess(u);
@@ -311,7 +353,9 @@ impl Solver for OpenSolver {
             let (exit, iters) = match self.inner_solve(p, penalty, tolerance, time_left) {
                 Ok(r) => r,
                 Err(e) => {
-                    failure = Some(format!("{e:?} in outer iteration {outer} (penalty {penalty:.3e})"));
+                    failure = Some(format!(
+                        "{e:?} in outer iteration {outer} (penalty {penalty:.3e})"
+                    ));
                     break;
                 }
             };
@@ -322,7 +366,10 @@ impl Solver for OpenSolver {
                 status = SolveStatus::OutOfTime;
                 break;
             }
-            if infeasibility <= s.constraint_tolerance_m && tolerance <= s.tolerance && exit == ExitStatus::Converged {
+            if infeasibility <= s.constraint_tolerance_m
+                && tolerance <= s.tolerance
+                && exit == ExitStatus::Converged
+            {
                 status = SolveStatus::Converged;
                 break;
             }
@@ -349,7 +396,14 @@ impl Solver for OpenSolver {
         {
             status = SolveStatus::Infeasible;
         }
-        Ok(SolveReport { status, cost, max_violation_m, iterations: inner_total, outer_iterations: outer, penalty })
+        Ok(SolveReport {
+            status,
+            cost,
+            max_violation_m,
+            iterations: inner_total,
+            outer_iterations: outer,
+            penalty,
+        })
     }
 
     fn name(&self) -> &'static str {

@@ -63,7 +63,12 @@ impl Preconditioner {
                 upper[k * n + i] = lower[i * n + k];
             }
         }
-        Preconditioner { n, lower, upper, centre }
+        Preconditioner {
+            n,
+            lower,
+            upper,
+            centre,
+        }
     }
 
     /// Number of variables.
@@ -198,6 +203,10 @@ mod tests {
         let t = 1e-3;
         let curv = (f(t, &mut ocp) - 2.0 * f(0.0, &mut ocp) + f(-t, &mut ocp)) / (t * t);
         let norm_sq: f64 = w.iter().map(|v| v * v).sum();
-        assert!((curv / norm_sq - 1.0).abs() < 1e-3, "curvature ratio {}", curv / norm_sq);
+        assert!(
+            (curv / norm_sq - 1.0).abs() < 1e-3,
+            "curvature ratio {}",
+            curv / norm_sq
+        );
     }
 }

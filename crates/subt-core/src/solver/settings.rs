@@ -28,6 +28,11 @@ impl SolverBackend {
         }
     }
 
+    /// Every backend, in the order benchmarks list them.
+    pub fn all() -> &'static [SolverBackend] {
+        &[SolverBackend::OpenPenalty, SolverBackend::OpenAlm]
+    }
+
     /// The name as written in settings.
     pub fn as_str(&self) -> &'static str {
         match self {
