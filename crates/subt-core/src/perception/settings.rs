@@ -59,23 +59,38 @@ pub enum SectorProjection {
 ///    (default no return; this is how CARMEN's sentinels such as 81.83 m arrive);
 /// 8. otherwise a return at `r`.
 ///
-/// Then the **dropout guard**: a no-return beam with a return shorter than
-/// `dropout_guard_range_fraction * range_max_m` within `dropout_guard_deg` of it (counted in
-/// whole beams, `k = floor(dropout_guard_deg / |increment|)`, cyclically for a full-turn
-/// scan) is a dropout (a dark or wet patch of a wall that its neighbours see), and is
-/// skipped like an invalid beam. So a no-return never reads as a wall at 0 m, and never as
-/// free space right next to a wall.
+/// Then the **dropout guard** (a dark or wet patch of a wall that its neighbours see). Call
+/// a return *near* when it is shorter than `dropout_guard_range_fraction * range_max_m`. A
+/// no-return beam is a dropout, skipped like an invalid beam, when
+/// * (a) a near return lies within `dropout_guard_deg` of it (counted in whole beams,
+///   `k = floor(dropout_guard_deg / |increment|)`), or
+/// * (b) it lies in a run of beams without return (no-returns and invalid beams) bounded on
+///   both sides by near returns whose hit points are at most `dropout_max_gap_m` apart
+///   (and less than 180 deg): a gap too narrow to fly through is not free space.
 ///
-/// A sector's distance is the minimum over its usable beams (returns at their range, no
-/// returns at `range_max_m`, both projected or not), `None` when it has no usable beam.
+/// Neighbours wrap round for a full-turn scan. So a no-return never reads as a wall at 0 m,
+/// and never as free space right next to, or between, beams that see a wall.
+///
+/// A sector's distance is that of the nearest return inside the **strip** that the vehicle
+/// sweeps along the sector's axis (`|r sin(delta)| <= swept_half_width_m`), projected
+/// (`r cos(delta)`) or raw. Returns outside the strip (a side wall seen by the `x+` sector)
+/// are not obstacles on that axis. With no return in the strip, the distance is how far the
+/// usable beams show the strip free: the farthest point where a beam leaves the strip, or
+/// `range_max_m` along a no-return. `None` when the sector has no usable beam.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PerceptionSettings {
-    /// Half-width of each horizontal axis's sector [deg], in (0, 45]: the sector of `x+` is
+    /// Half-width of each horizontal axis's sector \[deg\], in (0, 45]: the sector of `x+` is
     /// the beams within this angle of body `+x`, and so on for `x-`, `y+`, `y-`. Default 20
-    /// (40 deg sectors: wide enough for a few beams of any common lidar, narrow enough that
-    /// a side wall 1 m away reads as `x+` only beyond 1 / tan(20 deg) = 2.7 m).
+    /// (40 deg sectors: tens of beams of a common 0.25 to 1 deg lidar, and at 20 deg off
+    /// the axis a beam leaves a 0.5 m strip 1.4 m out, so obstacles nearer than that
+    /// beside the path are still seen; beams between sectors are not used).
     pub sector_half_width_deg: f64,
+    /// Half-width of the strip swept by the vehicle moving along an axis \[m\], > 0 (`inf`
+    /// = no strip: the nearest return of the sector). Default 0.5 (half a small MAV's width
+    /// plus margin): a corridor's side walls 1 m away do not shorten `x+`, a wall 0.4 m to
+    /// the side does.
+    pub swept_half_width_m: f64,
     /// Projected (`r cos(delta)`) or raw ranges. Default `projected`.
     pub projection: SectorProjection,
     /// Meaning of a `NaN` reading. Default `invalid` (REP-117: erroneous measurement).
@@ -91,18 +106,25 @@ pub struct PerceptionSettings {
     pub below_range_min_reading: ReadingMeaning,
     /// Meaning of `r >= range_max_m` (finite). Default `no-return`.
     pub at_or_above_range_max_reading: ReadingMeaning,
-    /// Dropout guard half-width [deg], in [0, 45]; 0 turns the guard off. Default 2 (two
-    /// beams of a 1 deg scanner, four of a 0.5 deg one).
+    /// Half-width of rule (a) of the dropout guard \[deg\], in [0, 45]; 0 turns rule (a)
+    /// off. Default 2 (two beams of a 1 deg scanner, four of a 0.5 deg one).
     pub dropout_guard_deg: f64,
-    /// A return guards its neighbours when it is shorter than this fraction of the sensor's
-    /// `range_max_m`, in (0, 1]. Default 0.5.
+    /// A return guards its neighbours (is *near*) when it is shorter than this fraction of
+    /// the sensor's `range_max_m`, in (0, 1]. Default 0.5.
     pub dropout_guard_range_fraction: f64,
+    /// Widest gap between two near returns whose no-return beams are all dropouts \[m\], >= 0
+    /// (0 turns rule (b) off). Default 1.5 (three times `swept_half_width_m`: narrower than
+    /// the vehicle plus a margin on each side, so not an opening to fly through). It must
+    /// exceed `2 swept_half_width_m` to catch a dropout that blanks the whole strip ahead;
+    /// a 10 deg wet patch on a wall 1.2 m away is 0.21 m wide.
+    pub dropout_max_gap_m: f64,
 }
 
 impl Default for PerceptionSettings {
     fn default() -> Self {
         PerceptionSettings {
             sector_half_width_deg: 20.0,
+            swept_half_width_m: 0.5,
             projection: SectorProjection::Projected,
             nan_reading: ReadingMeaning::Invalid,
             positive_infinity_reading: ReadingMeaning::NoReturn,
@@ -112,6 +134,7 @@ impl Default for PerceptionSettings {
             at_or_above_range_max_reading: ReadingMeaning::NoReturn,
             dropout_guard_deg: 2.0,
             dropout_guard_range_fraction: 0.5,
+            dropout_max_gap_m: 1.5,
         }
     }
 }
@@ -141,6 +164,13 @@ impl PerceptionSettings {
             return Err(ConfigError::bad(
                 "perception.sector_half_width_deg",
                 format!("must be in (0, 45] so that sectors do not overlap, got {w}"),
+            ));
+        }
+        let strip = self.swept_half_width_m;
+        if strip.is_nan() || strip <= 0.0 {
+            return Err(ConfigError::bad(
+                "perception.swept_half_width_m",
+                format!("must be > 0 (inf for no strip), got {strip}"),
             ));
         }
         check_meaning("perception.nan_reading", self.nan_reading, &[Invalid, NoReturn])?;
@@ -177,6 +207,13 @@ impl PerceptionSettings {
             return Err(ConfigError::bad(
                 "perception.dropout_guard_range_fraction",
                 format!("must be in (0, 1], got {f}"),
+            ));
+        }
+        let gap = self.dropout_max_gap_m;
+        if !(gap.is_finite() && gap >= 0.0) {
+            return Err(ConfigError::bad(
+                "perception.dropout_max_gap_m",
+                format!("must be finite and >= 0, got {gap}"),
             ));
         }
         Ok(())
@@ -239,5 +276,8 @@ mod tests {
             ReadingMeaning::ReturnAtRangeMin
         );
         assert_eq!(s.perception.projection, SectorProjection::Raw);
+        let s = Settings::from_toml_str("[perception]\nswept_half_width_m = inf\n").unwrap();
+        assert_eq!(s.perception.swept_half_width_m, f64::INFINITY);
+        Settings::from_toml_str(&s.to_toml_string()).unwrap();
     }
 }

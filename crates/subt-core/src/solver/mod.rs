@@ -5,11 +5,13 @@ mod open;
 mod precondition;
 mod report;
 mod settings;
+pub mod sqp;
 
 pub use open::OpenSolver;
 pub use precondition::Preconditioner;
 pub use report::{SolveReport, SolveStatus, SolverError};
 pub use settings::{SolverBackend, SolverSettings};
+pub use sqp::{SqpSettings, SqpSolver};
 
 use crate::ocp::OcpParams;
 
@@ -28,5 +30,6 @@ pub trait Solver {
 pub fn build_solver(settings: &crate::config::Settings) -> Box<dyn Solver + Send> {
     match settings.solver.backend {
         SolverBackend::OpenPenalty | SolverBackend::OpenAlm => Box::new(OpenSolver::new(settings)),
+        SolverBackend::Sqp => Box::new(SqpSolver::new(settings)),
     }
 }

@@ -13,6 +13,8 @@ pub enum SolverBackend {
     OpenPenalty,
     /// OpEn PANOC inside the augmented Lagrangian method on `g in (-inf, 0]` (F1 form).
     OpenAlm,
+    /// Riccati-based primal-dual interior-point SQP ([`super::SqpSolver`], `[solver.sqp]`).
+    Sqp,
 }
 
 impl SolverBackend {
@@ -21,16 +23,21 @@ impl SolverBackend {
         match name {
             "open-penalty" => Ok(SolverBackend::OpenPenalty),
             "open-alm" => Ok(SolverBackend::OpenAlm),
+            "sqp" => Ok(SolverBackend::Sqp),
             other => Err(ConfigError::bad(
                 "solver.backend",
-                format!("unknown backend `{other}` (expected open-penalty or open-alm)"),
+                format!("unknown backend `{other}` (expected open-penalty, open-alm or sqp)"),
             )),
         }
     }
 
     /// Every backend, in the order benchmarks list them.
     pub fn all() -> &'static [SolverBackend] {
-        &[SolverBackend::OpenPenalty, SolverBackend::OpenAlm]
+        &[
+            SolverBackend::OpenPenalty,
+            SolverBackend::OpenAlm,
+            SolverBackend::Sqp,
+        ]
     }
 
     /// The name as written in settings.
@@ -38,6 +45,7 @@ impl SolverBackend {
         match self {
             SolverBackend::OpenPenalty => "open-penalty",
             SolverBackend::OpenAlm => "open-alm",
+            SolverBackend::Sqp => "sqp",
         }
     }
 }
@@ -79,6 +87,9 @@ pub struct SolverSettings {
     /// Run PANOC in the variables `w` with `u = u_bar + L^{-T} w`, `L L^T` the cost Hessian
     /// at hover; the input box then joins the penalty/ALM terms. Does not change the answer.
     pub preconditioning: bool,
+    /// Settings of the `sqp` backend.
+    #[serde(default)]
+    pub sqp: super::SqpSettings,
 }
 
 impl Default for SolverSettings {
@@ -99,6 +110,7 @@ impl Default for SolverSettings {
             constraint_scaling: true,
             constraint_scale_max: 1e4,
             preconditioning: false,
+            sqp: super::SqpSettings::default(),
         }
     }
 }
@@ -143,6 +155,7 @@ impl SolverSettings {
         if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {
             return Err(ConfigError::bad("solver.lbfgs_memory", "must be in 1..=100"));
         }
+        self.sqp.validate()?;
         Ok(())
     }
 }

@@ -1,0 +1,628 @@
+//! The outer loop: a primal-dual interior-point SQP on the single-shooting OCP, one Riccati
+//! factorization per iteration (each SQP step takes one Mehrotra predictor-corrector step of
+//! its QP, then re-linearizes at the rolled-out iterate).
+//!
+//! Rows, per stage `j`: the five collision constraints `g_{j,a}(u) + t_{j,a} = 0`, `t >= 0`,
+//! with multipliers `z_{j,a}`, and the six input bounds `lo - u_j + t = 0`, `u_j - hi + t = 0`.
+//! In the soft mode (start already inside `d_s`) a collision row is `g + t - z / rho = 0`,
+//! which is the KKT system of the anchors' soft problem `J + (rho/2) sum s^2, g <= s` with the
+//! soft slack `s = z / rho` eliminated.
+//!
+//! Newton step: the rows are eliminated stage by stage (`dz = D (C d + r~)`,
+//! `D = 1 / (t / z + 1 / rho)`), which adds `C^T D C` to the stage Hessians; every collision row
+//! of axis `c` is `+-h_c` ([`super::linear::StageLin::axis_row`]), so this is three rank-one
+//! updates per stage. The Hessian is the cost's (exact: the cost is quadratic in `(xi, u)`)
+//! plus, with `exact_hessian`, the thrust-direction curvature weighted by the costates.
+
+use std::time::Instant;
+
+use super::linear::{StageLin, StepConstants, NR, RP, RPHI, RTH, RUP, RV, RZ};
+use super::riccati::{Riccati, StageQp};
+use super::settings::SqpSettings;
+use crate::config::Settings;
+use crate::model::{euler_step, idx, ModelSettings, NU, NX, N_OBSTACLES, OBSTACLE_RATE};
+use crate::ocp::{project_to_box, Ocp, OcpParams, OcpSettings};
+use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
+
+/// Rows per stage: five collision rows, then the box rows `lo_0..lo_2, hi_0..hi_2`.
+const NROW: usize = N_OBSTACLES + 2 * NU;
+/// Axis (0 = x, 1 = y, 2 = z) of each collision row.
+const AXIS: [usize; N_OBSTACLES] = [0, 0, 1, 1, 2];
+/// `-s_a`: collision row `a` is `const + (-s_a) h_c`.
+const ROW_SIGN: [f64; N_OBSTACLES] = [1.0, -1.0, 1.0, -1.0, 1.0];
+/// The (at most) four reduced-state entries of each axis row `h_c`.
+const AXIS_IDX: [[usize; 4]; 3] = [
+    [RP, RV, RPHI, RTH],
+    [RP + 1, RV + 1, RPHI, RTH],
+    [RZ, RV + 2, RPHI, RTH],
+];
+
+/// Slacks `t` and multipliers `z` of the rows of one stage.
+#[derive(Debug, Clone, Copy, Default)]
+struct Duals {
+    t: [f64; NROW],
+    z: [f64; NROW],
+}
+
+/// Per-stage work data of one iteration.
+#[derive(Debug, Clone, Copy, Default)]
+struct Work {
+    /// Values of the axis rows' four entries, and their thrust coefficients.
+    hv: [[f64; 4]; 3],
+    hu: [f64; 3],
+    /// Partial gradients of the Lagrangian (state, input).
+    lq: [f64; NR],
+    lr: [f64; NU],
+    /// Costate `lambda_{j+1}`.
+    lam: [f64; NR],
+    /// Row values (`g`, `lo - u`, `u - hi`) and primal residuals `g + t - z / rho`.
+    g: [f64; NROW],
+    rp: [f64; NROW],
+    /// Elimination weights `D = 1 / (t / z + 1 / rho)`.
+    d: [f64; NROW],
+    /// `1 / z` and `1 / t`.
+    iz: [f64; NROW],
+    it: [f64; NROW],
+    /// Affine (predictor) step of the rows.
+    dta: [f64; NROW],
+    dza: [f64; NROW],
+    /// Final step of the rows.
+    dt: [f64; NROW],
+    dz: [f64; NROW],
+}
+
+/// How one run of the interior-point loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RunEnd {
+    Converged,
+    MaxIterations,
+    OutOfTime,
+    Failed,
+}
+
+/// The `sqp` backend: Riccati-based primal-dual interior-point SQP (see the module docs).
+/// Workspace built once in [`SqpSolver::new`]; `solve` allocates nothing.
+pub struct SqpSolver {
+    settings: SqpSettings,
+    model: ModelSettings,
+    ocp_settings: OcpSettings,
+    consts: StepConstants,
+    n: usize,
+    ocp: Ocp,
+    lo: [f64; NU],
+    hi: [f64; NU],
+    u_ref: [f64; NU],
+    xs: Vec<[f64; NX]>,
+    lin: Vec<StageLin>,
+    work: Vec<Work>,
+    qp: Vec<StageQp>,
+    /// Cost Hessian blocks of stages `1..N` (stage 0 has no state term).
+    base: StageQp,
+    base0: StageQp,
+    q_n: [[f64; NR]; NR],
+    lq_n: [f64; NR],
+    ric: Riccati,
+    du: Vec<[f64; NU]>,
+    dx: Vec<[f64; NR]>,
+    cur: Vec<Duals>,
+    prev: Vec<Duals>,
+    have_prev: bool,
+    u_entry: Vec<f64>,
+    /// `1 / rho` per row (soft mode: the collision rows; 0 otherwise).
+    irho: [f64; NROW],
+}
+
+impl SqpSolver {
+    /// Builds the solver and its workspace for `settings` (assumed validated).
+    pub fn new(settings: &Settings) -> Self {
+        let n = settings.ocp.horizon;
+        let m = &settings.model;
+        let o = &settings.ocp;
+        let ts = o.sample_time_s;
+        let consts = StepConstants {
+            ts_s: ts,
+            vel_decay: [
+                1.0 - ts * m.drag_per_s[0],
+                1.0 - ts * m.drag_per_s[1],
+                1.0 - ts * m.drag_per_s[2],
+            ],
+            att_decay: [-ts / m.tau_roll_s, -ts / m.tau_pitch_s],
+            att_gain: [ts * m.gain_roll / m.tau_roll_s, ts * m.gain_pitch / m.tau_pitch_s],
+        };
+        let mut q_n = [[0.0; NR]; NR];
+        q_n[RZ][RZ] = 2.0 * o.weight_altitude;
+        for i in 0..3 {
+            q_n[RV + i][RV + i] = 2.0 * o.weight_velocity[i];
+        }
+        let mut base0 = StageQp::default();
+        for i in 0..NU {
+            base0.q[RUP + i][RUP + i] = 2.0 * o.weight_input_rate[i];
+            base0.s[i][RUP + i] = -2.0 * o.weight_input_rate[i];
+            base0.r[i][i] = 2.0 * (o.weight_input[i] + o.weight_input_rate[i]);
+        }
+        let mut base = base0;
+        for i in 0..RUP {
+            base.q[i][i] = q_n[i][i];
+        }
+        SqpSolver {
+            settings: settings.solver.sqp.clone(),
+            model: m.clone(),
+            ocp_settings: o.clone(),
+            consts,
+            n,
+            ocp: Ocp::new(m, o),
+            lo: o.input_min(),
+            hi: o.input_max(),
+            u_ref: [0.0, 0.0, m.gravity_mps2],
+            xs: vec![[0.0; NX]; n + 1],
+            lin: vec![StageLin::default(); n],
+            work: vec![Work::default(); n],
+            qp: vec![StageQp::default(); n],
+            base,
+            base0,
+            q_n,
+            lq_n: [0.0; NR],
+            ric: Riccati::new(n),
+            du: vec![[0.0; NU]; n],
+            dx: vec![[0.0; NR]; n + 1],
+            cur: vec![Duals::default(); n],
+            prev: vec![Duals::default(); n],
+            have_prev: false,
+            u_entry: vec![0.0; NU * n],
+            irho: [0.0; NROW],
+        }
+    }
+
+    /// Forgets the previous solve's multipliers: the next solve starts cold.
+    pub fn reset(&mut self) {
+        self.have_prev = false;
+    }
+
+    /// Rolls out `u` from `p.x0` and evaluates all rows `g` (collision and box).
+    fn rollout(&mut self, p: &OcpParams, u: &[f64]) {
+        let ts = self.consts.ts_s;
+        self.xs[0] = p.x0;
+        for j in 0..self.n {
+            let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
+            let next = euler_step(&self.model, ts, &self.xs[j], &uj);
+            let x = &self.xs[j];
+            let g = &mut self.work[j].g;
+            for a in 0..N_OBSTACLES {
+                let (comp, sign) = OBSTACLE_RATE[a];
+                g[a] = p.safety_distance_m - x[idx::D0 + a] - sign * next[comp] * ts;
+            }
+            for i in 0..NU {
+                g[N_OBSTACLES + i] = self.lo[i] - uj[i];
+                g[N_OBSTACLES + NU + i] = uj[i] - self.hi[i];
+            }
+            self.xs[j + 1] = next;
+        }
+    }
+
+    /// Cold slacks and multipliers at the current rollout.
+    fn init_cold(&mut self) {
+        let mu0 = self.settings.initial_barrier;
+        for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
+            for r in 0..NROW {
+                let tmin = if r < N_OBSTACLES { 1.0 } else { 1e-3 };
+                let t = (-w.g[r]).max(tmin);
+                c.t[r] = t;
+                c.z[r] = mu0 / t;
+            }
+        }
+    }
+
+    /// Warm slacks and multipliers: the previous ones shifted a stage, slacks re-fitted to the
+    /// new rollout where it is strictly feasible.
+    fn init_warm(&mut self) {
+        let n = self.n;
+        self.cur[..n - 1].copy_from_slice(&self.prev[1..]);
+        self.cur[n - 1] = self.prev[n - 1];
+        let mu = self.settings.warm_barrier;
+        let tmin = mu.sqrt();
+        for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
+            for r in 0..NROW {
+                let t = (-w.g[r]).max(if r < N_OBSTACLES { tmin } else { 1e-3 * tmin });
+                c.t[r] = t;
+                c.z[r] = c.z[r].max(mu / t);
+            }
+        }
+    }
+
+    /// Linearizes at the current rollout: stage Jacobians, the Lagrangian's partial gradients,
+    /// primal residuals, costates. Returns `(||grad_u L||_inf, J, mean z t, max |rp|)`.
+    fn evaluate(&mut self, p: &OcpParams, u: &[f64]) -> (f64, f64, f64, f64) {
+        let s = &self.ocp_settings;
+        let n = self.n;
+        let ts = self.consts.ts_s;
+        let vr = [p.vx_ref_mps, p.vy_ref_mps, 0.0];
+        let (mut cost, mut comp, mut rpmax) = (0.0, 0.0, 0.0f64);
+        for j in 0..n {
+            let x = &self.xs[j];
+            let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
+            let lin = StageLin::new(&self.consts, x[idx::PHI], x[idx::THETA], uj[2]);
+            let w = &mut self.work[j];
+            let du_ = &self.consts.vel_decay;
+            w.hv = [
+                [1.0, ts * du_[0], ts * lin.e[2], ts * lin.e[3]],
+                [1.0, ts * du_[1], ts * lin.e[5], 0.0],
+                [1.0, ts * du_[2], ts * lin.e[7], ts * lin.e[8]],
+            ];
+            w.hu = [ts * lin.b[0], ts * lin.b[1], ts * lin.b[2]];
+            self.lin[j] = lin;
+            let up = if j == 0 {
+                p.u_prev
+            } else {
+                [u[NU * (j - 1)], u[NU * (j - 1) + 1], u[NU * (j - 1) + 2]]
+            };
+            let mut lq = [0.0; NR];
+            let mut lr = [0.0; NU];
+            if j > 0 {
+                let dz = x[idx::Z] - p.z_ref_m;
+                lq[RZ] = 2.0 * s.weight_altitude * dz;
+                cost += s.weight_altitude * dz * dz;
+                for i in 0..3 {
+                    let dv = x[idx::VX + i] - vr[i];
+                    lq[RV + i] = 2.0 * s.weight_velocity[i] * dv;
+                    cost += s.weight_velocity[i] * dv * dv;
+                }
+            }
+            let c = &self.cur[j];
+            for i in 0..NU {
+                let dd = uj[i] - up[i];
+                let dr = uj[i] - self.u_ref[i];
+                lq[RUP + i] = -2.0 * s.weight_input_rate[i] * dd;
+                lr[i] = 2.0 * s.weight_input[i] * dr + 2.0 * s.weight_input_rate[i] * dd;
+                cost += s.weight_input[i] * dr * dr + s.weight_input_rate[i] * dd * dd;
+                lr[i] += c.z[N_OBSTACLES + NU + i] - c.z[N_OBSTACLES + i];
+            }
+            let wz = [c.z[0] - c.z[1], c.z[2] - c.z[3], c.z[4]];
+            for ax in 0..3 {
+                for k in 0..4 {
+                    lq[AXIS_IDX[ax][k]] += wz[ax] * w.hv[ax][k];
+                }
+                lr[2] += wz[ax] * w.hu[ax];
+            }
+            w.lq = lq;
+            w.lr = lr;
+            for r in 0..NROW {
+                let rp = w.g[r] + c.t[r] - self.irho[r] * c.z[r];
+                w.rp[r] = rp;
+                rpmax = rpmax.max(rp.abs());
+                comp += c.t[r] * c.z[r];
+            }
+        }
+        let x = &self.xs[n];
+        let mut lqn = [0.0; NR];
+        let dz = x[idx::Z] - p.z_ref_m;
+        lqn[RZ] = 2.0 * s.weight_altitude * dz;
+        cost += s.weight_altitude * dz * dz;
+        for i in 0..3 {
+            let dv = x[idx::VX + i] - vr[i];
+            lqn[RV + i] = 2.0 * s.weight_velocity[i] * dv;
+            cost += s.weight_velocity[i] * dv * dv;
+        }
+        self.lq_n = lqn;
+        let mut lam = lqn;
+        let mut gmax: f64 = 0.0;
+        for j in (0..n).rev() {
+            let w = &mut self.work[j];
+            w.lam = lam;
+            let (atl, btl) = self.lin[j].apply_transpose(&lam);
+            for i in 0..NU {
+                gmax = gmax.max((w.lr[i] + btl[i]).abs());
+            }
+            for i in 0..NR {
+                lam[i] = w.lq[i] + atl[i];
+            }
+        }
+        (gmax, cost, comp / (NROW * n) as f64, rpmax)
+    }
+
+    /// Builds the stage Hessians (cost, curvature, rows' `C^T D C`), the weights `D` and the
+    /// predictor's gradients.
+    fn assemble(&mut self, exact: bool) {
+        let ts = self.consts.ts_s;
+        for j in 0..self.n {
+            let qp = &mut self.qp[j];
+            let src = if j == 0 { &self.base0 } else { &self.base };
+            qp.q = src.q;
+            qp.s = src.s;
+            qp.r = src.r;
+            let w = &mut self.work[j];
+            let c = &self.cur[j];
+            let mut dsum = [0.0; 3];
+            let mut wsum = [0.0; 3];
+            for r in 0..NROW {
+                w.iz[r] = 1.0 / c.z[r];
+                w.it[r] = 1.0 / c.t[r];
+            }
+            for a in 0..N_OBSTACLES {
+                let d = c.z[a] / (c.t[a] + self.irho[a] * c.z[a]);
+                w.d[a] = d;
+                dsum[AXIS[a]] += d;
+                wsum[AXIS[a]] += ROW_SIGN[a] * d * (w.rp[a] - c.t[a]);
+            }
+            let mut qv = w.lq;
+            let mut rv = w.lr;
+            for ax in 0..3 {
+                let (hv, hu, dc) = (&w.hv[ax], w.hu[ax], dsum[ax]);
+                let id = &AXIS_IDX[ax];
+                for k in 0..4 {
+                    let wk = dc * hv[k];
+                    for l in 0..4 {
+                        qp.q[id[k]][id[l]] += wk * hv[l];
+                    }
+                    qp.s[2][id[k]] += wk * hu;
+                    qv[id[k]] += wsum[ax] * hv[k];
+                }
+                qp.r[2][2] += dc * hu * hu;
+                rv[2] += wsum[ax] * hu;
+            }
+            for k in 0..2 * NU {
+                let r = N_OBSTACLES + k;
+                let d = c.z[r] * w.it[r];
+                w.d[r] = d;
+                qp.r[k % NU][k % NU] += d;
+                let sign = if k < NU { -1.0 } else { 1.0 };
+                rv[k % NU] += sign * d * (w.rp[r] - c.t[r]);
+            }
+            qp.qv = qv;
+            qp.rv = rv;
+            if exact && j > 0 {
+                let lam = &w.lam;
+                let mu = [
+                    lam[RV] + ts * (c.z[0] - c.z[1]),
+                    lam[RV + 1] + ts * (c.z[2] - c.z[3]),
+                    lam[RV + 2] + ts * c.z[4],
+                ];
+                let hc = self.lin[j].curvature(ts, &mu);
+                qp.q[RPHI][RPHI] += hc[0];
+                qp.q[RPHI][RTH] += hc[1];
+                qp.q[RTH][RPHI] += hc[1];
+                qp.q[RTH][RTH] += hc[2];
+                qp.s[2][RPHI] += hc[3];
+                qp.s[2][RTH] += hc[4];
+            }
+        }
+    }
+
+    /// The corrector's gradients: complementarity targets `sigma_mu - dt_aff dz_aff`.
+    fn corrector_rhs(&mut self, sigma_mu: f64) {
+        for j in 0..self.n {
+            let w = &self.work[j];
+            let c = &self.cur[j];
+            let mut rt = [0.0; NROW];
+            for r in 0..NROW {
+                rt[r] = w.rp[r] - c.t[r] + (sigma_mu - w.dta[r] * w.dza[r]) * w.iz[r];
+            }
+            let mut wsum = [0.0; 3];
+            for a in 0..N_OBSTACLES {
+                wsum[AXIS[a]] += ROW_SIGN[a] * w.d[a] * rt[a];
+            }
+            let mut qv = w.lq;
+            let mut rv = w.lr;
+            for ax in 0..3 {
+                let id = &AXIS_IDX[ax];
+                for k in 0..4 {
+                    qv[id[k]] += wsum[ax] * w.hv[ax][k];
+                }
+                rv[2] += wsum[ax] * w.hu[ax];
+            }
+            for k in 0..NU {
+                let (rl, rh) = (N_OBSTACLES + k, N_OBSTACLES + NU + k);
+                rv[k] += w.d[rh] * rt[rh] - w.d[rl] * rt[rl];
+            }
+            self.qp[j].qv = qv;
+            self.qp[j].rv = rv;
+        }
+    }
+
+    /// Recovers the row steps from `du`, `dx` for complementarity targets `sigma_mu` (minus
+    /// the affine products when `corrector`), into the affine or the final step; returns the
+    /// primal and dual step lengths with fraction-to-the-boundary `tau`.
+    fn recover(&mut self, sigma_mu: f64, corrector: bool, tau: f64) -> (f64, f64) {
+        // largest relative decrease -dt / t (resp. -dz / z) over the rows
+        let (mut qp, mut qd) = (0.0f64, 0.0f64);
+        for j in 0..self.n {
+            let w = &mut self.work[j];
+            let c = &self.cur[j];
+            let (dx, du) = (&self.dx[j], &self.du[j]);
+            let mut hd = [0.0; 3];
+            for ax in 0..3 {
+                let id = &AXIS_IDX[ax];
+                let mut v = w.hu[ax] * du[2];
+                for k in 0..4 {
+                    v += w.hv[ax][k] * dx[id[k]];
+                }
+                hd[ax] = v;
+            }
+            let mut cd = [0.0; NROW];
+            for a in 0..N_OBSTACLES {
+                cd[a] = ROW_SIGN[a] * hd[AXIS[a]];
+            }
+            for i in 0..NU {
+                cd[N_OBSTACLES + i] = -du[i];
+                cd[N_OBSTACLES + NU + i] = du[i];
+            }
+            let mut dt = [0.0; NROW];
+            let mut dz = [0.0; NROW];
+            for r in 0..NROW {
+                let mut target = sigma_mu;
+                if corrector {
+                    target -= w.dta[r] * w.dza[r];
+                }
+                let rt = w.rp[r] - c.t[r] + target * w.iz[r];
+                dz[r] = w.d[r] * (cd[r] + rt);
+                dt[r] = -w.rp[r] - cd[r] + self.irho[r] * dz[r];
+            }
+            for r in 0..NROW {
+                qp = qp.max(-dt[r] * w.it[r]);
+                qd = qd.max(-dz[r] * w.iz[r]);
+            }
+            if corrector {
+                w.dt = dt;
+                w.dz = dz;
+            } else {
+                w.dta = dt;
+                w.dza = dz;
+            }
+        }
+        let len = |q: f64| if q * 1.0 > tau { tau / q } else { 1.0 };
+        (len(qp), len(qd))
+    }
+
+    /// Mean complementarity after the affine step `(ap, ad)`.
+    fn affine_complementarity(&self, ap: f64, ad: f64) -> f64 {
+        let mut sum = 0.0;
+        for (w, c) in self.work.iter().zip(self.cur.iter()) {
+            for r in 0..NROW {
+                sum += (c.t[r] + ap * w.dta[r]) * (c.z[r] + ad * w.dza[r]);
+            }
+        }
+        sum / (NROW * self.n) as f64
+    }
+
+    /// One run of the interior-point loop from the current `u` and `cur`.
+    fn run(&mut self, p: &OcpParams, u: &mut [f64], started: Instant, iters: &mut usize) -> RunEnd {
+        let st = self.settings.clone();
+        let n = self.n;
+        let tau = st.fraction_to_boundary;
+        loop {
+            let (gmax, cost, mu, rp) = self.evaluate(p, u);
+            let scale = cost.abs().max(1.0);
+            if !(gmax.is_finite() && mu.is_finite() && rp.is_finite()) {
+                return RunEnd::Failed;
+            }
+            if gmax <= st.tolerance_stationarity * scale / n as f64
+                && rp <= st.tolerance_constraint_m
+                && mu <= st.tolerance_complementarity * scale
+            {
+                return RunEnd::Converged;
+            }
+            if *iters >= st.max_iterations {
+                return RunEnd::MaxIterations;
+            }
+            if st.max_time_us > 0 && started.elapsed().as_micros() as u64 >= st.max_time_us {
+                return RunEnd::OutOfTime;
+            }
+            *iters += 1;
+            self.assemble(st.exact_hessian);
+            if self.ric.factor(&self.lin, &self.qp, &self.q_n).is_err() {
+                self.assemble(false);
+                if self.ric.factor(&self.lin, &self.qp, &self.q_n).is_err() {
+                    return RunEnd::Failed;
+                }
+            }
+            // predictor
+            self.ric
+                .solve(&self.lin, &self.qp, &self.lq_n, &mut self.du, &mut self.dx);
+            let (ap, ad) = self.recover(0.0, false, 1.0);
+            let mu_aff = self.affine_complementarity(ap, ad);
+            let sigma = (mu_aff / mu).powi(3).min(1.0);
+            // corrector
+            self.corrector_rhs(sigma * mu);
+            self.ric
+                .solve(&self.lin, &self.qp, &self.lq_n, &mut self.du, &mut self.dx);
+            let (ap, ad) = self.recover(sigma * mu, true, tau);
+            for j in 0..n {
+                for i in 0..NU {
+                    u[NU * j + i] += ap * self.du[j][i];
+                }
+                let (w, c) = (&self.work[j], &mut self.cur[j]);
+                for r in 0..NROW {
+                    c.t[r] += ap * w.dt[r];
+                    c.z[r] += ad * w.dz[r];
+                }
+            }
+            self.rollout(p, u);
+        }
+    }
+
+    fn starts_inside(p: &OcpParams) -> bool {
+        (0..N_OBSTACLES).any(|a| p.x0[idx::D0 + a] < p.safety_distance_m)
+    }
+}
+
+impl Solver for SqpSolver {
+    fn solve(&mut self, p: &OcpParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+        let started = Instant::now();
+        let nd = NU * self.n;
+        if u.len() != nd {
+            return Err(SolverError::WrongDimension {
+                got: u.len(),
+                expected: nd,
+            });
+        }
+        if let Some(field) = p.first_non_finite() {
+            self.ocp.hover_guess(u);
+            self.have_prev = false;
+            return Err(SolverError::NonFiniteParameter(field));
+        }
+        if u.iter().any(|v| !v.is_finite()) {
+            self.ocp.hover_guess(u);
+        }
+        project_to_box(&self.ocp_settings, u);
+        self.u_entry.copy_from_slice(u);
+        // keep the iterate strictly inside the box
+        for j in 0..self.n {
+            for i in 0..NU {
+                let m = 1e-6 * (self.hi[i] - self.lo[i]);
+                u[NU * j + i] = u[NU * j + i].clamp(self.lo[i] + m, self.hi[i] - m);
+            }
+        }
+        let soft = Self::starts_inside(p);
+        let inv_rho = if soft {
+            1.0 / self.settings.soft_penalty
+        } else {
+            0.0
+        };
+        self.irho = [0.0; NROW];
+        self.irho[..N_OBSTACLES].fill(inv_rho);
+        self.rollout(p, u);
+        if self.have_prev && self.settings.warm_start_duals {
+            self.init_warm();
+        } else {
+            self.init_cold();
+        }
+        let mut iters = 0;
+        let mut end = self.run(p, u, started, &mut iters);
+        if end == RunEnd::Failed {
+            u.copy_from_slice(&self.u_entry);
+        }
+        let (cost, max_violation_m) = self.ocp.cost_and_violation(p, u);
+        if !(cost.is_finite() && max_violation_m.is_finite()) {
+            u.copy_from_slice(&self.u_entry);
+            end = RunEnd::Failed;
+        }
+        if end == RunEnd::Failed {
+            self.have_prev = false;
+            return Err(SolverError::Backend {
+                backend: "sqp",
+                reason: format!("non-finite or indefinite Newton system after {iters} iterations"),
+            });
+        }
+        self.prev.copy_from_slice(&self.cur);
+        self.have_prev = true;
+        let status = match end {
+            RunEnd::Converged if soft && max_violation_m > self.settings.tolerance_constraint_m.max(1e-6) => {
+                SolveStatus::Infeasible
+            }
+            RunEnd::Converged => SolveStatus::Converged,
+            RunEnd::MaxIterations => SolveStatus::NotConverged,
+            _ => SolveStatus::OutOfTime,
+        };
+        Ok(SolveReport {
+            status,
+            cost,
+            max_violation_m,
+            iterations: iters,
+            outer_iterations: iters,
+            penalty: if soft { self.settings.soft_penalty } else { 0.0 },
+        })
+    }
+
+    fn name(&self) -> &'static str {
+        "sqp"
+    }
+}
