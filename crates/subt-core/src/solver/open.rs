@@ -237,6 +237,7 @@ impl OpenSolver {
     /// Updates the ALM multipliers (`y <- max(0, y + c w g)`) and returns the outer loop's
     /// infeasibility: the largest violation `max(0, g)` [m] (and of the box, where it is a
     /// penalty row), and for ALM also the largest multiplier change `|y+ - y| / (c w)`.
+    #[allow(clippy::needless_range_loop)] // u, bounds and multipliers share the index
     fn update_multipliers(&mut self, p: &OcpParams, u: &[f64], penalty: f64) -> f64 {
         let alm = self.is_alm();
         let mut ws = self.ws.borrow_mut();

@@ -98,6 +98,7 @@ impl Preconditioner {
     }
 
     /// `w = L^T (u - u_bar)`.
+    #[allow(clippy::needless_range_loop)]
     pub fn to_w(&self, u: &[f64], w: &mut [f64]) {
         let n = self.n;
         for i in 0..n {
