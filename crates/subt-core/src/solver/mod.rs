@@ -2,11 +2,13 @@
 //! constructor; `solve` allocates nothing.
 
 mod open;
+mod precondition;
 mod report;
 mod settings;
 pub mod sqp;
 
 pub use open::OpenSolver;
+pub use precondition::Preconditioner;
 pub use report::{SolveReport, SolveStatus, SolverError};
 pub use settings::{SolverBackend, SolverSettings};
 pub use sqp::{SqpSettings, SqpSolver};
