@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::estimator::EstimatorSettings;
 use crate::heading::HeadingSettings;
 use crate::model::ModelSettings;
+use crate::navigator::NavigatorSettings;
 use crate::ocp::OcpSettings;
 use crate::perception::PerceptionSettings;
 use crate::solver::SolverSettings;
@@ -97,6 +98,8 @@ pub struct Settings {
     pub heading: HeadingSettings,
     /// State estimator (EKF from IMU, optical flow and downward range).
     pub estimator: EstimatorSettings,
+    /// The loop around them: safety distance, unknown sectors, fallback command.
+    pub navigator: NavigatorSettings,
 }
 
 impl Settings {
@@ -114,6 +117,7 @@ impl Settings {
         self.solver.validate()?;
         self.perception.validate()?;
         self.heading.validate()?;
+        self.navigator.validate()?;
         self.estimator.validate()?;
         Ok(())
     }

@@ -10,6 +10,7 @@ pub mod config;
 pub mod estimator;
 pub mod heading;
 pub mod model;
+pub mod navigator;
 pub mod ocp;
 pub mod perception;
 pub mod solver;
