@@ -121,3 +121,30 @@ pub(crate) fn check_probability(field: &str, value: f64) -> Result<(), SimError>
         Err(SimError::bad(field, format!("must be in [0, 1], got {value}")))
     }
 }
+
+/// Longest latency a sensor may have, s (the delay line holds `latency * rate` samples).
+pub(crate) const MAX_LATENCY_S: f64 = 10.0;
+
+/// Checks `0 <= latency <= MAX_LATENCY_S`.
+pub(crate) fn check_latency(field: &str, value: f64) -> Result<(), SimError> {
+    if (0.0..=MAX_LATENCY_S).contains(&value) {
+        Ok(())
+    } else {
+        Err(SimError::bad(
+            field,
+            format!("must be in [0, {MAX_LATENCY_S}] s, got {value}"),
+        ))
+    }
+}
+
+/// Checks `0 < rate <= 100 kHz`.
+pub(crate) fn check_rate(field: &str, value: f64) -> Result<(), SimError> {
+    if value > 0.0 && value <= 1e5 {
+        Ok(())
+    } else {
+        Err(SimError::bad(
+            field,
+            format!("must be in (0, 100000] Hz, got {value}"),
+        ))
+    }
+}

@@ -361,6 +361,9 @@ pub struct Plant {
 type Vector13 = [f64; 13];
 
 impl Plant {
+    /// Longest `dt_s` one [`Plant::step`] accepts, s.
+    pub const MAX_STEP_S: f64 = 10.0;
+
     /// A plant at rest at `start` (level, throttle at hover), with `seed` for the gusts.
     pub fn new(settings: PlantSettings, start: &StartPose, seed: u64) -> Result<Self, SimError> {
         settings.validate()?;
@@ -448,14 +451,14 @@ impl Plant {
     /// Sets the command and integrates `dt_s` seconds (split into sub-steps of at most
     /// `1 / integration_rate_hz`). A command with a non-finite field is refused: the previous
     /// one stays in force (counted in [`Plant::rejected_commands`]). A `dt_s` that is not
-    /// finite and positive does nothing.
+    /// finite and positive, or longer than [`Plant::MAX_STEP_S`], does nothing.
     pub fn step(&mut self, command: &AttitudeCommand, dt_s: f64) {
         if command.is_finite() {
             self.command = *command;
         } else {
             self.rejected_commands += 1;
         }
-        if !(dt_s.is_finite() && dt_s > 0.0) {
+        if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= Self::MAX_STEP_S) {
             return;
         }
         let h_max = 1.0 / self.settings.integration_rate_hz;

@@ -244,6 +244,12 @@ fn bad_specs_are_named_errors() {
     };
     let err = spec.build().unwrap_err().to_string();
     assert!(err.contains("tunnel.segments[0].left_branch_m"), "{err}");
+    let spec = TunnelSpec {
+        ring_spacing_m: 1e-6,
+        ..TunnelSpec::default()
+    };
+    let err = spec.build().unwrap_err().to_string();
+    assert!(err.contains("tunnel.ring_spacing_m"), "{err}");
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::timing::{DelayLine, Schedule};
-use crate::error::{check_non_negative, check_positive, check_probability, SimError};
+use crate::error::{check_latency, check_non_negative, check_probability, check_rate, SimError};
 use crate::plant::Plant;
 use crate::rng::SimRng;
 
@@ -66,8 +66,8 @@ impl ImuSettings {
 
     /// Checks every field; errors name it as `sensors.imu.<field>`.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_positive("sensors.imu.rate_hz", self.rate_hz)?;
-        check_non_negative("sensors.imu.latency_s", self.latency_s)?;
+        check_rate("sensors.imu.rate_hz", self.rate_hz)?;
+        check_latency("sensors.imu.latency_s", self.latency_s)?;
         check_non_negative("sensors.imu.gyro_noise_std_radps", self.gyro_noise_std_radps)?;
         check_non_negative("sensors.imu.accel_noise_std_mps2", self.accel_noise_std_mps2)?;
         check_non_negative(

@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 use subt_core::perception::LaserScan;
 
 use super::timing::{DelayLine, Schedule};
-use crate::error::{check_finite, check_non_negative, check_positive, check_probability, SimError};
+use crate::error::{
+    check_finite, check_latency, check_non_negative, check_positive, check_probability, check_rate, SimError,
+};
 use crate::plant::{mat_vec, Plant};
 use crate::rng::SimRng;
 use crate::world::World;
@@ -79,8 +81,8 @@ impl LidarSettings {
 
     /// Checks every field; errors name it as `sensors.lidar.<field>`.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_positive("sensors.lidar.rate_hz", self.rate_hz)?;
-        check_non_negative("sensors.lidar.latency_s", self.latency_s)?;
+        check_rate("sensors.lidar.rate_hz", self.rate_hz)?;
+        check_latency("sensors.lidar.latency_s", self.latency_s)?;
         if self.beam_count == 0 || self.beam_count > 100_000 {
             return Err(SimError::bad(
                 "sensors.lidar.beam_count",

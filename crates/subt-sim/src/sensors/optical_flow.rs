@@ -4,7 +4,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::timing::{DelayLine, Schedule};
-use crate::error::{check_non_negative, check_positive, check_probability, SimError};
+use crate::error::{
+    check_latency, check_non_negative, check_positive, check_probability, check_rate, SimError,
+};
 use crate::plant::{mat_vec, Plant};
 use crate::rng::SimRng;
 use crate::world::World;
@@ -57,8 +59,8 @@ impl OpticalFlowSettings {
 
     /// Checks every field; errors name it as `sensors.flow.<field>`.
     pub fn validate(&self) -> Result<(), SimError> {
-        check_positive("sensors.flow.rate_hz", self.rate_hz)?;
-        check_non_negative("sensors.flow.latency_s", self.latency_s)?;
+        check_rate("sensors.flow.rate_hz", self.rate_hz)?;
+        check_latency("sensors.flow.latency_s", self.latency_s)?;
         check_non_negative("sensors.flow.noise_std_mps", self.noise_std_mps)?;
         check_non_negative(
             "sensors.flow.noise_std_per_height_mps_per_m",

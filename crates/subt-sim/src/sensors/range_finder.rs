@@ -5,7 +5,9 @@ use serde::{Deserialize, Serialize};
 use subt_core::perception::RangeReading;
 
 use super::timing::{DelayLine, Schedule};
-use crate::error::{check_finite, check_non_negative, check_positive, check_probability, SimError};
+use crate::error::{
+    check_finite, check_latency, check_non_negative, check_positive, check_probability, check_rate, SimError,
+};
 use crate::plant::{mat_vec, Plant};
 use crate::rng::SimRng;
 use crate::world::World;
@@ -77,8 +79,8 @@ impl RangeFinderSettings {
     /// Checks every field; errors name it as `<section>.<field>`.
     pub fn validate(&self, section: &str) -> Result<(), SimError> {
         let f = |name: &str| format!("{section}.{name}");
-        check_positive(&f("rate_hz"), self.rate_hz)?;
-        check_non_negative(&f("latency_s"), self.latency_s)?;
+        check_rate(&f("rate_hz"), self.rate_hz)?;
+        check_latency(&f("latency_s"), self.latency_s)?;
         check_non_negative(&f("range_min_m"), self.range_min_m)?;
         check_positive(&f("range_max_m"), self.range_max_m)?;
         if self.range_min_m >= self.range_max_m {

@@ -20,7 +20,7 @@ impl Schedule {
     /// Whether a sample is due at `time_s`; if so the next one is scheduled one period later
     /// (or one period after `time_s` if the caller fell behind by more than a period).
     pub(crate) fn take_due(&mut self, time_s: f64) -> bool {
-        if time_s + 1e-9 < self.next_s {
+        if !time_s.is_finite() || time_s + 1e-9 < self.next_s {
             return false;
         }
         self.next_s += self.period_s;

@@ -20,6 +20,13 @@ use super::mesh::TriangleMesh;
 use super::world_mesh::{StartPose, World};
 use crate::error::{check_finite, check_non_negative, check_positive, SimError};
 
+/// Most cross-section rings a tunnel may have: a guard against a mistyped length or spacing
+/// (a million rings of 20 edges are already 40 M triangles).
+const MAX_RINGS: f64 = 1e6;
+
+/// Most vertices around a cross-section.
+const MAX_PROFILE_POINTS: f64 = 1e4;
+
 /// Shape of the tunnel's cross-section.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -504,6 +511,41 @@ impl TunnelSpec {
                     }
                 }
             }
+        }
+        let total_length_m: f64 = self
+            .segments
+            .iter()
+            .map(|seg| match *seg {
+                Segment::Straight { length_m } | Segment::SCurve { length_m, .. } => length_m,
+                Segment::Arc { radius_m, turn_deg } => radius_m * turn_deg.abs().to_radians(),
+                Segment::Junction {
+                    forward_branch_m,
+                    left_branch_m,
+                    right_branch_m,
+                    ..
+                } => {
+                    cs.width_m
+                        + forward_branch_m.unwrap_or(0.0)
+                        + left_branch_m.unwrap_or(0.0)
+                        + right_branch_m.unwrap_or(0.0)
+                }
+            })
+            .sum();
+        let rings = total_length_m / self.ring_spacing_m;
+        if rings > MAX_RINGS {
+            return Err(SimError::bad(
+                "tunnel.ring_spacing_m",
+                format!("{total_length_m:.0} m of tunnel would need {rings:.0} rings (at most {MAX_RINGS})"),
+            ));
+        }
+        let perimeter_m = 2.0 * (cs.width_m + cs.height_m);
+        if perimeter_m / self.profile_spacing_m > MAX_PROFILE_POINTS {
+            return Err(SimError::bad(
+                "tunnel.profile_spacing_m",
+                format!(
+                    "a {perimeter_m:.1} m cross-section would need more than {MAX_PROFILE_POINTS} points"
+                ),
+            ));
         }
         for (i, b) in self.blockages.iter().enumerate() {
             let field = |f: &str| format!("tunnel.blockages[{i}].{f}");
