@@ -196,6 +196,22 @@ fn main() {
 
     let mut settings = Settings::default();
     settings.solver.backend = subt_core::solver::SolverBackend::Sqp;
+    let argf = |name: &str| -> Option<f64> {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|s| s.parse().ok())
+    };
+    if let Some(v) = argf("--warm-barrier") {
+        settings.solver.sqp.warm_barrier = v;
+    }
+    if let Some(v) = argf("--initial-barrier") {
+        settings.solver.sqp.initial_barrier = v;
+    }
+    if args.iter().any(|a| a == "--gauss-newton") {
+        settings.solver.sqp.exact_hessian = false;
+    }
+    println!("settings: {:?}", settings.solver.sqp);
     let mut solver = SqpSolver::new(&settings);
     let mut ocp = Ocp::new(&settings.model, &settings.ocp);
     let nd = settings.ocp.n_decision();

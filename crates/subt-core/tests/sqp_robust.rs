@@ -127,3 +127,22 @@ fn bad_values_are_named() {
     let err = Settings::from_toml_str("[solver.sqp]\nmax_iteration = 3\n").unwrap_err();
     assert!(err.to_string().contains("max_iteration"), "{err}");
 }
+
+#[test]
+fn infeasible_although_outside_the_safety_distance() {
+    // 3 m/s toward a wall 1.3 m ahead: braking to d_s = 1 m is impossible, yet x0 is outside d_s
+    let p = OcpParams::from_vector(&[
+        1.0, 3.0, 0.0, 0.0, 0.0, 0.0, 1.3, 8.0, 3.0, 3.0, 4.0, 1.0, 1.0, 0.0, 0.0, 0.0, 9.8, 1.0,
+    ]);
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
+    let mut solver = SqpSolver::new(&settings);
+    let mut u = vec![0.0; settings.ocp.n_decision()];
+    Ocp::new(&settings.model, &settings.ocp).hover_guess(&mut u);
+    let r = solver.solve(&p, &mut u).unwrap();
+    assert_eq!(r.status, SolveStatus::Infeasible, "{r:?}");
+    assert!(r.max_violation_m > 1e-3 && r.max_violation_m < 2.0, "{r:?}");
+    assert!(u.iter().all(|x| x.is_finite()) && in_box(&settings, &u));
+    // it brakes as hard as it can: full pitch back at the start
+    assert!(u[1] < -0.39, "theta_d_0 = {}", u[1]);
+}

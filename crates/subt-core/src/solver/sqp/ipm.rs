@@ -17,7 +17,7 @@
 use std::time::Instant;
 
 use super::linear::{StageLin, StepConstants, NR, RP, RPHI, RTH, RUP, RV, RZ};
-use super::riccati::{Riccati, StageQp};
+use super::riccati::{Riccati, StageHessian, StageQp};
 use super::settings::SqpSettings;
 use crate::config::Settings;
 use crate::model::{euler_step, idx, ModelSettings, NU, NX, N_OBSTACLES, OBSTACLE_RATE};
@@ -325,9 +325,9 @@ impl SqpSolver {
         let (work, cur, lin, irho) = (&mut self.work, &self.cur, &self.lin, &self.irho);
         let (base, base0) = (&self.base, &self.base0);
         self.ric
-            .factor_with(lin, &self.q_n, |j, qp| {
+            .factor_with(lin, &self.q_n, |j, h| {
                 let src = if j == 0 { base0 } else { base };
-                build_stage(&mut work[j], &cur[j], &lin[j], src, irho, ts, exact && j > 0, qp);
+                build_stage(&mut work[j], &cur[j], &lin[j], src, irho, ts, exact && j > 0, h);
             })
             .is_ok()
     }
@@ -368,7 +368,15 @@ impl SqpSolver {
     }
 
     /// One run of the interior-point loop from the current `u` and `cur`.
-    fn run(&mut self, p: &OcpParams, u: &mut [f64], started: Instant, iters: &mut usize) -> RunEnd {
+    fn run(
+        &mut self,
+        p: &OcpParams,
+        u: &mut [f64],
+        started: Instant,
+        iters: &mut usize,
+        limit: usize,
+    ) -> RunEnd {
+        let first = *iters;
         let st = self.settings.clone();
         let n = self.n;
         let tau = st.fraction_to_boundary;
@@ -384,7 +392,7 @@ impl SqpSolver {
             {
                 return RunEnd::Converged;
             }
-            if *iters >= st.max_iterations {
+            if *iters - first >= limit {
                 return RunEnd::MaxIterations;
             }
             if st.max_time_us > 0 && started.elapsed().as_micros() as u64 >= st.max_time_us {
@@ -416,6 +424,27 @@ impl SqpSolver {
         }
     }
 
+    /// Moves `u` strictly inside the box (by 1e-6 of each range).
+    fn keep_inside_box(&self, u: &mut [f64]) {
+        for j in 0..self.n {
+            for i in 0..NU {
+                let m = 1e-6 * (self.hi[i] - self.lo[i]);
+                u[NU * j + i] = u[NU * j + i].clamp(self.lo[i] + m, self.hi[i] - m);
+            }
+        }
+    }
+
+    /// Hard (`g + t = 0`) or soft (`g + t - z / rho = 0`) collision rows.
+    fn set_soft(&mut self, soft: bool) {
+        let inv_rho = if soft {
+            1.0 / self.settings.soft_penalty
+        } else {
+            0.0
+        };
+        self.irho = [0.0; NROW];
+        self.irho[..N_OBSTACLES].fill(inv_rho);
+    }
+
     fn starts_inside(p: &OcpParams) -> bool {
         (0..N_OBSTACLES).any(|a| p.x0[idx::D0 + a] < p.safety_distance_m)
     }
@@ -433,9 +462,9 @@ fn build_stage(
     irho: &[f64; NROW],
     ts: f64,
     exact: bool,
-    qp: &mut StageQp,
+    qp: &mut StageHessian,
 ) {
-    qp.q = src.q;
+    *qp.q = src.q;
     qp.s = src.s;
     qp.r = src.r;
     for r in 0..NROW {
@@ -587,21 +616,9 @@ impl Solver for SqpSolver {
         }
         project_to_box(&self.ocp_settings, u);
         self.u_entry.copy_from_slice(u);
-        // keep the iterate strictly inside the box
-        for j in 0..self.n {
-            for i in 0..NU {
-                let m = 1e-6 * (self.hi[i] - self.lo[i]);
-                u[NU * j + i] = u[NU * j + i].clamp(self.lo[i] + m, self.hi[i] - m);
-            }
-        }
-        let soft = Self::starts_inside(p);
-        let inv_rho = if soft {
-            1.0 / self.settings.soft_penalty
-        } else {
-            0.0
-        };
-        self.irho = [0.0; NROW];
-        self.irho[..N_OBSTACLES].fill(inv_rho);
+        self.keep_inside_box(u);
+        let mut soft = Self::starts_inside(p);
+        self.set_soft(soft);
         self.rollout(p, u);
         if self.have_prev && self.settings.warm_start_duals {
             self.init_warm();
@@ -609,10 +626,29 @@ impl Solver for SqpSolver {
             self.init_cold();
         }
         let mut iters = 0;
-        let mut end = self.run(p, u, started, &mut iters);
+        let hard_limit = if soft {
+            self.settings.max_iterations
+        } else {
+            self.settings.max_iterations / 2
+        };
+        let mut end = self.run(p, u, started, &mut iters, hard_limit.max(1));
+        if !soft && matches!(end, RunEnd::MaxIterations | RunEnd::Failed) {
+            // the hard problem was not solved (it may have no feasible point although the start
+            // is outside d_s): the soft problem, cold from the entry guess
+            soft = true;
+            self.set_soft(true);
+            u.copy_from_slice(&self.u_entry);
+            self.keep_inside_box(u);
+            self.rollout(p, u);
+            self.init_cold();
+            let left = self.settings.max_iterations.saturating_sub(iters);
+            end = self.run(p, u, started, &mut iters, left);
+        }
         if end == RunEnd::Failed {
             u.copy_from_slice(&self.u_entry);
         }
+        // the box rows hold `u` inside the box up to their primal residual: clamp it away
+        project_to_box(&self.ocp_settings, u);
         let (cost, max_violation_m) = self.ocp.cost_and_violation(p, u);
         if !(cost.is_finite() && max_violation_m.is_finite()) {
             u.copy_from_slice(&self.u_entry);

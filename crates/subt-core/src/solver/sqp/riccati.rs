@@ -44,6 +44,17 @@ impl Default for StageQp {
     }
 }
 
+/// The Hessian blocks of one stage as the factorization's callback writes them: `Q_j` into
+/// the recursion's own buffer (every entry must be written), `S_j` and `R_j` (zeroed).
+pub struct StageHessian<'a> {
+    /// `Q_j` (11 x 11, full symmetric storage).
+    pub q: &'a mut [[f64; NR]; NR],
+    /// `S_j` (3 x 11).
+    pub s: [[f64; NR]; 3],
+    /// `R_j` (3 x 3).
+    pub r: [[f64; 3]; 3],
+}
+
 /// Factor of one stage.
 #[derive(Debug, Clone, Copy, Default)]
 struct StageFactor {
@@ -114,8 +125,8 @@ impl Riccati {
         }
     }
 
-    /// Factors the system whose stage `j` Hessian blocks `stage(j, &mut qp)` writes (into a
-    /// zeroed [`StageQp`]; its gradients are not used here), with terminal Hessian `q_n`.
+    /// Factors the system whose stage `j` Hessian blocks `stage(j, &mut h)` writes (see
+    /// [`StageHessian`]), with terminal Hessian `q_n`.
     ///
     /// (A backward vector sweep fused into this loop was miscompiled by rustc 1.95 at
     /// `opt-level = 3`, giving wrong steps that the unit test below caught; opt-levels 1 and 2
@@ -123,25 +134,30 @@ impl Riccati {
     ///
     /// Uses `A = diag(I_8 + E_phys, 0_3)` (the `u_prev` block of `A` is zero) and
     /// `B = [B_phys; I_3]`; `P_j = Q_j + A^T P A - V^T V` with `V = L^{-1} St`, `Rt = L L^T`.
-    pub fn factor_with<F: FnMut(usize, &mut StageQp)>(
+    pub fn factor_with<F: FnMut(usize, &mut StageHessian)>(
         &mut self,
         lin: &[StageLin],
         q_n: &[[f64; NR]; NR],
         mut stage: F,
     ) -> Result<(), NotPositiveDefinite> {
         let n = self.factors.len();
-        let mut p = *q_n;
+        // P_{j+1} and the stage buffer (Q_j, becoming P_j) alternate between two buffers
+        let mut bufs = [*q_n, [[0.0; NR]; NR]];
+        let mut cur = 0usize;
         for j in (0..n).rev() {
             let (e, b) = (&lin[j].e, &lin[j].b);
-            let mut qp = StageQp {
-                q: [[0.0; NR]; NR],
+            let (lo, hi) = bufs.split_at_mut(1);
+            let (p, q) = if cur == 0 {
+                (&lo[0], &mut hi[0])
+            } else {
+                (&hi[0], &mut lo[0])
+            };
+            let mut h = StageHessian {
+                q,
                 s: [[0.0; NR]; 3],
                 r: [[0.0; 3]; 3],
-                qv: [0.0; NR],
-                rv: [0.0; 3],
             };
-            stage(j, &mut qp);
-            let st = &qp;
+            stage(j, &mut h);
             // B^T P (3 x 11): identity part (u_prev rows) plus the 5 physical entries
             let mut btp = [p[RUP], p[RUP + 1], p[RUP + 2]];
             for k in 0..NB_PHYS {
@@ -154,7 +170,7 @@ impl Riccati {
                 }
             }
             // St = S + B^T P A; A has zero u_prev columns
-            let mut s_t = st.s;
+            let mut s_t = h.s;
             for c in 0..3 {
                 for i in 0..NPHYS {
                     s_t[c][i] += btp[c][i];
@@ -168,7 +184,7 @@ impl Riccati {
                 }
             }
             // Rt = R + B^T P B
-            let mut r_t = st.r;
+            let mut r_t = h.r;
             for c in 0..3 {
                 for cc in 0..3 {
                     r_t[c][cc] += btp[c][RUP + cc];
@@ -205,7 +221,9 @@ impl Riccati {
             if j == 0 {
                 break;
             }
-            // physical block: M = P_pp (I + E), Y = (I + E)^T M
+            // P_j = Q + A^T P A - V^T V in the stage buffer; physical block of A^T P A:
+            // M = P_pp (I + E), A^T P A = M + E^T M
+            let q = h.q;
             let mut m = [[0.0; NPHYS]; NPHYS];
             for i in 0..NPHYS {
                 m[i].copy_from_slice(&p[i][..NPHYS]);
@@ -217,29 +235,27 @@ impl Riccati {
                     m[i][c] += ek * p[i][r];
                 }
             }
-            let mut y = m;
+            for i in 0..NPHYS {
+                for jj in 0..NPHYS {
+                    q[i][jj] += m[i][jj];
+                }
+            }
             for k in 0..NE_PHYS {
                 let (r, c) = (E_ROW[k], E_COL[k]);
                 let ek = e[k];
-                let mr = m[r];
+                let mr = &m[r];
                 for i in 0..NPHYS {
-                    y[c][i] += ek * mr[i];
-                }
-            }
-            let mut pn = st.q;
-            for i in 0..NPHYS {
-                for jj in 0..NPHYS {
-                    pn[i][jj] += y[i][jj];
+                    q[c][i] += ek * mr[i];
                 }
             }
             for i in 0..NR {
                 let (a0, a1, a2) = (v[0][i], v[1][i], v[2][i]);
-                let row = &mut pn[i];
+                let row = &mut q[i];
                 for jj in 0..NR {
                     row[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
                 }
             }
-            p = pn;
+            cur = 1 - cur;
         }
         Ok(())
     }
@@ -350,7 +366,12 @@ mod tests {
             qnv[i] = rnd();
         }
         let mut ric = Riccati::new(n);
-        ric.factor_with(&lin, &qn, |j, st| *st = qp[j]).unwrap();
+        ric.factor_with(&lin, &qn, |j, h| {
+            *h.q = qp[j].q;
+            h.s = qp[j].s;
+            h.r = qp[j].r;
+        })
+        .unwrap();
         let mut du = vec![[0.0; 3]; n];
         let mut dx = vec![[0.0; NR]; n + 1];
         // KKT residual of a step: lam_N = Qn x_N + q_N; lam_j = Q x + S^T u + q + A^T lam_{j+1};

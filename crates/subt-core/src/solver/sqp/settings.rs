@@ -50,7 +50,7 @@ impl Default for SqpSettings {
             initial_barrier: 1.0,
             fraction_to_boundary: 0.995,
             warm_start_duals: true,
-            warm_barrier: 1e-3,
+            warm_barrier: 1e-5,
         }
     }
 }
