@@ -380,7 +380,13 @@ impl Solver for OpenSolver {
                 penalty *= s.penalty_update_factor;
             }
             infeasibility_prev = infeasibility;
-            tolerance = (tolerance * s.tolerance_update_factor).max(s.tolerance);
+            // Shrink the inner tolerance (OpEn's schedule); once the constraints hold, go
+            // straight to the final one: the remaining work is optimality alone.
+            tolerance = if infeasibility <= s.constraint_tolerance_m {
+                s.tolerance
+            } else {
+                (tolerance * s.tolerance_update_factor).max(s.tolerance)
+            };
         }
         if failure.is_some() || u.iter().any(|v| !v.is_finite()) {
             u.copy_from_slice(&self.u_entry);
