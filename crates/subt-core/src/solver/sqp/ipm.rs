@@ -109,6 +109,8 @@ pub struct SqpSolver {
     u_entry: Vec<f64>,
     /// `1 / rho` per row (soft mode: the collision rows; 0 otherwise).
     irho: [f64; NROW],
+    /// `(J, max violation)` of the last evaluated iterate.
+    last_eval: (f64, f64),
 }
 
 impl SqpSolver {
@@ -168,6 +170,7 @@ impl SqpSolver {
             have_prev: false,
             u_entry: vec![0.0; NU * n],
             irho: [0.0; NROW],
+            last_eval: (f64::NAN, f64::NAN),
         }
     }
 
@@ -316,6 +319,13 @@ impl SqpSolver {
             }
             lam = next;
         }
+        let mut viol: f64 = 0.0;
+        for w in self.work.iter() {
+            for a in 0..N_OBSTACLES {
+                viol = viol.max(w.g[a]);
+            }
+        }
+        self.last_eval = (cost, viol);
         (gmax, cost, comp / (NROW * n) as f64, rpmax)
     }
 
@@ -648,8 +658,21 @@ impl Solver for SqpSolver {
             u.copy_from_slice(&self.u_entry);
         }
         // the box rows hold `u` inside the box up to their primal residual: clamp it away
-        project_to_box(&self.ocp_settings, u);
-        let (cost, max_violation_m) = self.ocp.cost_and_violation(p, u);
+        let mut clamped = false;
+        for j in 0..self.n {
+            for i in 0..NU {
+                let v = u[NU * j + i].clamp(self.lo[i], self.hi[i]);
+                clamped |= v != u[NU * j + i];
+                u[NU * j + i] = v;
+            }
+        }
+        // a converged run ends with the evaluation of the returned u (the same Euler rollout
+        // and constraint formula as `Ocp`); otherwise evaluate it
+        let (cost, max_violation_m) = if end == RunEnd::Converged && !clamped {
+            self.last_eval
+        } else {
+            self.ocp.cost_and_violation(p, u)
+        };
         if !(cost.is_finite() && max_violation_m.is_finite()) {
             u.copy_from_slice(&self.u_entry);
             end = RunEnd::Failed;
