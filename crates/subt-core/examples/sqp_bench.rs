@@ -217,6 +217,11 @@ fn main() {
     let nd = settings.ocp.n_decision();
     let mut u = vec![0.0; nd];
     let mut u_cold = vec![vec![0.0; nd]; insts.len()];
+    let dump: Option<String> = args
+        .iter()
+        .position(|a| a == "--dump")
+        .map(|i| args[i + 1].clone());
+    let mut dumped: Vec<Value> = Vec::new();
     let mut cold_rows = Vec::new();
     let mut warm_rows = Vec::new();
     let mut refs_viol = Vec::new();
@@ -314,6 +319,15 @@ fn main() {
                 viol
             );
         }
+        if dump.is_some() {
+            let st = |s: SolveStatus| s.as_str();
+            dumped.push(serde_json::json!({
+                "id": inst.id, "cold_status": st(cold_rows.last().map(|r: &(&str, bool, Row)| r.2.status).unwrap()),
+                "cold_t_ms": cold_rows.last().map(|r: &(&str, bool, Row)| r.2.t_ms).unwrap(),
+                "u_cold": u_cold[i], "id_next": nx.id, "warm_status": st(status),
+                "warm_t_ms": median(&mut times.clone()), "u_warm": uw,
+            }));
+        }
         warm_rows.push((
             cat_static(cat),
             rn.feasible,
@@ -327,6 +341,10 @@ fn main() {
         ));
     }
     let _ = NU;
+    if let Some(path) = &dump {
+        std::fs::write(path, serde_json::to_string(&dumped).unwrap()).expect("write --dump file");
+        println!("wrote {path}");
+    }
     println!();
     summary("sqp cold", &cold_rows, &refs_viol);
     summary("sqp warm", &warm_rows, &refs_viol);
