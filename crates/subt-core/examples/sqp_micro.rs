@@ -28,6 +28,17 @@ fn main() {
         ),
     ];
     let mut u = vec![0.0; settings.ocp.n_decision()];
+    // SQP_P="p0, p1, ..., p17" (the anchors' parameter vector): solve that one from hover
+    if let Ok(v) = std::env::var("SQP_P") {
+        let x: Vec<f64> = v.split(',').map(|t| t.trim().parse().unwrap()).collect();
+        let mut a = [0.0; 18];
+        a.copy_from_slice(&x);
+        solver.reset();
+        ocp.hover_guess(&mut u);
+        let r = solver.solve(&OcpParams::from_vector(&a), &mut u);
+        println!("{r:?}");
+        return;
+    }
     for (name, p) in cases.iter() {
         let mut best = f64::INFINITY;
         let mut its = 0;

@@ -77,6 +77,8 @@ enum RunEnd {
     Converged,
     MaxIterations,
     OutOfTime,
+    /// Hard mode only: the collision multipliers grew beyond the soft penalty.
+    Diverged,
     Failed,
 }
 
@@ -111,6 +113,8 @@ pub struct SqpSolver {
     irho: [f64; NROW],
     /// `(J, max violation)` of the last evaluated iterate.
     last_eval: (f64, f64),
+    /// Largest collision multiplier of the last evaluated iterate.
+    zmax: f64,
 }
 
 impl SqpSolver {
@@ -171,6 +175,7 @@ impl SqpSolver {
             u_entry: vec![0.0; NU * n],
             irho: [0.0; NROW],
             last_eval: (f64::NAN, f64::NAN),
+            zmax: 0.0,
         }
     }
 
@@ -319,13 +324,15 @@ impl SqpSolver {
             }
             lam = next;
         }
-        let mut viol: f64 = 0.0;
-        for w in self.work.iter() {
+        let (mut viol, mut zmax) = (0.0f64, 0.0f64);
+        for (w, c) in self.work.iter().zip(self.cur.iter()) {
             for a in 0..N_OBSTACLES {
                 viol = viol.max(w.g[a]);
+                zmax = zmax.max(c.z[a]);
             }
         }
         self.last_eval = (cost, viol);
+        self.zmax = zmax;
         (gmax, cost, comp / (NROW * n) as f64, rpmax)
     }
 
@@ -404,6 +411,11 @@ impl SqpSolver {
             }
             if *iters - first >= limit {
                 return RunEnd::MaxIterations;
+            }
+            if self.irho[0] == 0.0 && self.zmax > st.soft_penalty {
+                // hard multipliers beyond rho (per metre of violation): no feasible point
+                // in sight, the soft problem takes over
+                return RunEnd::Diverged;
             }
             if st.max_time_us > 0 && started.elapsed().as_micros() as u64 >= st.max_time_us {
                 return RunEnd::OutOfTime;
@@ -642,7 +654,7 @@ impl Solver for SqpSolver {
             self.settings.max_iterations / 2
         };
         let mut end = self.run(p, u, started, &mut iters, hard_limit.max(1));
-        if !soft && matches!(end, RunEnd::MaxIterations | RunEnd::Failed) {
+        if !soft && matches!(end, RunEnd::MaxIterations | RunEnd::Diverged | RunEnd::Failed) {
             // the hard problem was not solved (it may have no feasible point although the start
             // is outside d_s): the soft problem, cold from the entry guess
             soft = true;
@@ -691,7 +703,7 @@ impl Solver for SqpSolver {
                 SolveStatus::Infeasible
             }
             RunEnd::Converged => SolveStatus::Converged,
-            RunEnd::MaxIterations => SolveStatus::NotConverged,
+            RunEnd::MaxIterations | RunEnd::Diverged => SolveStatus::NotConverged,
             _ => SolveStatus::OutOfTime,
         };
         Ok(SolveReport {
