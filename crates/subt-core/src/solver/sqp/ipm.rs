@@ -77,6 +77,8 @@ enum RunEnd {
     Converged,
     MaxIterations,
     OutOfTime,
+    /// Hard mode only: the collision multipliers grew beyond the soft penalty.
+    Diverged,
     Failed,
 }
 
@@ -109,6 +111,10 @@ pub struct SqpSolver {
     u_entry: Vec<f64>,
     /// `1 / rho` per row (soft mode: the collision rows; 0 otherwise).
     irho: [f64; NROW],
+    /// `(J, max violation)` of the last evaluated iterate.
+    last_eval: (f64, f64),
+    /// Largest collision multiplier of the last evaluated iterate.
+    zmax: f64,
 }
 
 impl SqpSolver {
@@ -168,6 +174,8 @@ impl SqpSolver {
             have_prev: false,
             u_entry: vec![0.0; NU * n],
             irho: [0.0; NROW],
+            last_eval: (f64::NAN, f64::NAN),
+            zmax: 0.0,
         }
     }
 
@@ -316,6 +324,15 @@ impl SqpSolver {
             }
             lam = next;
         }
+        let (mut viol, mut zmax) = (0.0f64, 0.0f64);
+        for (w, c) in self.work.iter().zip(self.cur.iter()) {
+            for a in 0..N_OBSTACLES {
+                viol = viol.max(w.g[a]);
+                zmax = zmax.max(c.z[a]);
+            }
+        }
+        self.last_eval = (cost, viol);
+        self.zmax = zmax;
         (gmax, cost, comp / (NROW * n) as f64, rpmax)
     }
 
@@ -394,6 +411,11 @@ impl SqpSolver {
             }
             if *iters - first >= limit {
                 return RunEnd::MaxIterations;
+            }
+            if self.irho[0] == 0.0 && self.zmax > st.soft_penalty {
+                // hard multipliers beyond rho (per metre of violation): no feasible point
+                // in sight, the soft problem takes over
+                return RunEnd::Diverged;
             }
             if st.max_time_us > 0 && started.elapsed().as_micros() as u64 >= st.max_time_us {
                 return RunEnd::OutOfTime;
@@ -632,7 +654,7 @@ impl Solver for SqpSolver {
             self.settings.max_iterations / 2
         };
         let mut end = self.run(p, u, started, &mut iters, hard_limit.max(1));
-        if !soft && matches!(end, RunEnd::MaxIterations | RunEnd::Failed) {
+        if !soft && matches!(end, RunEnd::MaxIterations | RunEnd::Diverged | RunEnd::Failed) {
             // the hard problem was not solved (it may have no feasible point although the start
             // is outside d_s): the soft problem, cold from the entry guess
             soft = true;
@@ -648,8 +670,21 @@ impl Solver for SqpSolver {
             u.copy_from_slice(&self.u_entry);
         }
         // the box rows hold `u` inside the box up to their primal residual: clamp it away
-        project_to_box(&self.ocp_settings, u);
-        let (cost, max_violation_m) = self.ocp.cost_and_violation(p, u);
+        let mut clamped = false;
+        for j in 0..self.n {
+            for i in 0..NU {
+                let v = u[NU * j + i].clamp(self.lo[i], self.hi[i]);
+                clamped |= v != u[NU * j + i];
+                u[NU * j + i] = v;
+            }
+        }
+        // a converged run ends with the evaluation of the returned u (the same Euler rollout
+        // and constraint formula as `Ocp`); otherwise evaluate it
+        let (cost, max_violation_m) = if end == RunEnd::Converged && !clamped {
+            self.last_eval
+        } else {
+            self.ocp.cost_and_violation(p, u)
+        };
         if !(cost.is_finite() && max_violation_m.is_finite()) {
             u.copy_from_slice(&self.u_entry);
             end = RunEnd::Failed;
@@ -668,7 +703,7 @@ impl Solver for SqpSolver {
                 SolveStatus::Infeasible
             }
             RunEnd::Converged => SolveStatus::Converged,
-            RunEnd::MaxIterations => SolveStatus::NotConverged,
+            RunEnd::MaxIterations | RunEnd::Diverged => SolveStatus::NotConverged,
             _ => SolveStatus::OutOfTime,
         };
         Ok(SolveReport {
