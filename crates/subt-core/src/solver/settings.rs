@@ -54,7 +54,7 @@ impl SolverBackend {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
-    /// Backend. Default: `open-alm` (accurate where the paper's penalty form stalls).
+    /// Backend. Default: `sqp` (as accurate as `open-alm` on every anchor instance, ~10x faster).
     pub backend: SolverBackend,
     /// Final inner (PANOC fixed-point residual) tolerance `epsilon`.
     pub tolerance: f64,
@@ -95,7 +95,7 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
-            backend: SolverBackend::OpenAlm,
+            backend: SolverBackend::Sqp,
             tolerance: 1e-8,
             initial_tolerance: 1e-4,
             tolerance_update_factor: 0.1,
