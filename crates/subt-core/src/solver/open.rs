@@ -87,6 +87,8 @@ pub struct OpenSolver {
     g: Vec<f64>,
     /// PANOC's decision vector (`w`, or `u` without preconditioning).
     z: Vec<f64>,
+    /// `z` after the last inner solve that succeeded.
+    z_good: Vec<f64>,
     /// The entry guess, kept to fall back on.
     u_entry: Vec<f64>,
 }
@@ -150,6 +152,7 @@ impl OpenSolver {
             multipliers: vec![0.0; m],
             g: vec![0.0; m],
             z: vec![0.0; n],
+            z_good: vec![0.0; n],
             u_entry: vec![0.0; n],
         }
     }
@@ -353,6 +356,13 @@ impl Solver for OpenSolver {
             outer += 1;
             let (exit, iters) = match self.inner_solve(p, penalty, tolerance, time_left) {
                 Ok(r) => r,
+                Err(_) if outer > 1 => {
+                    // A late inner solve failed (OpEn can hit a non-finite line search at a
+                    // large penalty): keep the last good iterate, report not converged.
+                    self.z.copy_from_slice(&self.z_good);
+                    self.current_u(u);
+                    break;
+                }
                 Err(e) => {
                     failure = Some(format!(
                         "{e:?} in outer iteration {outer} (penalty {penalty:.3e})"
@@ -360,6 +370,7 @@ impl Solver for OpenSolver {
                     break;
                 }
             };
+            self.z_good.copy_from_slice(&self.z);
             inner_total += iters;
             self.current_u(u);
             let infeasibility = self.update_multipliers(p, u, penalty);
