@@ -1,14 +1,37 @@
 //! The `sqp` backend: a Riccati-based primal-dual interior-point SQP for the OCP of
-//! [`crate::ocp`] (same cost, constraints and bounds as the other backends).
+//! [`crate::ocp`] (same cost, constraints and bounds as the other backends; selected by
+//! `solver.backend = "sqp"`, tuned in `[solver.sqp]`).
 //!
-//! * [`linear`]: the Euler step linearized in the reduced stage state
-//!   `xi = [z, vx, vy, vz, phi, theta, px, py, u_prev]` (sparse `A = I + E`, `B`);
-//! * [`riccati`]: the stagewise Newton system solved by a Riccati recursion (one
-//!   factorization, two solves per iteration);
-//! * [`ipm`]: the outer loop, [`SqpSolver`] (Mehrotra predictor-corrector on the KKT system of
-//!   the single-shooting NLP, re-linearized at every rolled-out iterate; soft problem
-//!   `J + (rho/2) sum s^2` when the start is inside the safety distance);
-//! * [`settings`]: [`SqpSettings`] (`[solver.sqp]`).
+//! Method. The decision variable stays `u` (single shooting: every iterate is an Euler
+//! rollout, so the linearized dynamics have no defect), but each Newton step is computed
+//! stagewise with the states as variables. One iteration = linearize at the rollout, one
+//! Riccati factorization of the KKT system with the inequality rows eliminated (barrier
+//! weights `D = z / t`), a Mehrotra predictor and corrector (two cheap vector sweeps), a
+//! fraction-to-the-boundary step, a new rollout. That is an SQP whose QP gets exactly one
+//! interior-point iteration per linearization (as IPOPT does for an NLP), so the QP and the
+//! nonlinearity converge together: median 5 iterations cold from hover, 2 warm.
+//!
+//! * Hessian: the cost is quadratic in `(x, u)`, so the Gauss-Newton part is exact; the
+//!   thrust-direction curvature (`T cos(phi) sin(theta)`, ...) weighted by the costates is
+//!   added (`exact_hessian`, default), with a Gauss-Newton refactorization of that
+//!   iteration if a stage's `R + B^T P B` is not positive definite. Measured on the anchors:
+//!   Gauss-Newton alone needs 8 instead of 5 median iterations cold and fails on 2 feasible
+//!   and 4 infeasible instances (the `rho = 1e6` soft problem has costates ~1e5).
+//! * State: the five distances are affine in two body-frame positions, so the recursion
+//!   carries `xi = [z, vx, vy, vz, phi, theta, px, py, u_prev]` (11); `u_prev` carries the
+//!   rate term `Qdu (u_j - u_{j-1})^2`. `A = I + E` and `B` are sparse (16 and 8 entries)
+//!   and the products use that.
+//! * Collision rows are linear in the states (`g = d_s - d_j - s_a v_{j+1} Ts`), so all rows
+//!   of one axis share one linear form `h_c` and add a rank-one term per axis and stage.
+//! * Infeasible starts (already inside `d_s`): the anchors' soft problem
+//!   `J + (rho/2) sum s^2`, `g <= s`, with `s = z / rho` eliminated from the KKT system;
+//!   status `Infeasible`. A hard problem whose multipliers outgrow `rho` (no feasible point
+//!   although the start is outside `d_s`) is re-solved soft from the entry guess.
+//! * Warm start: the previous solve's slacks and multipliers shifted one stage, slacks
+//!   re-fitted to the new rollout, barrier `warm_barrier`.
+//!
+//! Files: [`linear`] (the linearized Euler step in `xi`), [`riccati`] (factorization and
+//! sweeps), [`ipm`] ([`SqpSolver`], the iteration), [`settings`] ([`SqpSettings`]).
 
 // Index loops over small fixed-size blocks are the clearest form of these kernels.
 #![allow(clippy::needless_range_loop)]

@@ -3,10 +3,11 @@
 //! `1/2 dxi_N^T Q_N dxi_N + q_N^T dxi_N`, subject to `dxi_{j+1} = A_j dxi_j + B_j du_j` and
 //! `dxi_0 = 0` (the iterate is a rollout, so the linearized dynamics have no defect).
 //!
-//! The factorization ([`Riccati::factor`]) keeps per stage the feedback `K_j = -Rt^{-1} St` and
-//! the Cholesky factor of `Rt_j = R_j + B^T P B`; the solve ([`Riccati::solve`]) is two
-//! vector sweeps, so the predictor and the corrector share one factorization. The products
-//! with `A = I + E` and `B` use their fixed sparsity (16 and 8 entries).
+//! The factorization ([`Riccati::factor_with`]) keeps per stage the feedback
+//! `K_j = -Rt^{-1} St` and the Cholesky factor of `Rt_j = R_j + B^T P B`; a solve is two vector
+//! sweeps ([`Riccati::backward_with`], [`Riccati::forward_with`]), so the predictor and the
+//! corrector share one factorization. The products with `A = I + E` and `B` use their fixed
+//! sparsity (16 and 8 entries).
 
 use super::linear::{StageLin, B_COL, B_ROW, E_COL, E_ROW, NR, RUP};
 

@@ -15,7 +15,7 @@ pub struct SqpSettings {
     pub max_time_us: u64,
     /// Stationarity tolerance: `||grad_u L||_inf <= tol * max(1, |J|) / N`.
     pub tolerance_stationarity: f64,
-    /// Primal tolerance [m]: `|g + t - s|_inf` of every collision row (bounds it the violation).
+    /// Primal tolerance [m]: `|g + t - s|_inf` of every row (it bounds the violation).
     pub tolerance_constraint_m: f64,
     /// Complementarity tolerance: the average `z t` at most this, relative to `max(1, |J|)`.
     pub tolerance_complementarity: f64,
