@@ -1,0 +1,167 @@
+//! The heading-rate command over time (the paper's yaw-rate figure), with the vehicle's true
+//! yaw underneath so a turn can be read off.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use super::output::Figure;
+use super::style::*;
+use crate::run::{finite_span, RunData};
+
+/// The heading-rate figure of one run (`heading_rate.png`, `heading_rate.svg`).
+pub struct HeadingRateFigure<'a> {
+    run: &'a RunData,
+}
+
+impl<'a> HeadingRateFigure<'a> {
+    /// The figure for `run`.
+    pub fn new(run: &'a RunData) -> Self {
+        HeadingRateFigure { run }
+    }
+}
+
+/// `yaw` with the 2 pi jumps removed; NaN stays NaN and the unwrapping continues across it.
+pub fn unwrap_angle(yaw: &[f64]) -> Vec<f64> {
+    let tau = std::f64::consts::TAU;
+    let mut out = Vec::with_capacity(yaw.len());
+    let mut prev: Option<(f64, f64)> = None; // (raw, unwrapped)
+    for &y in yaw {
+        if !y.is_finite() {
+            out.push(f64::NAN);
+            continue;
+        }
+        let u = match prev {
+            None => y,
+            Some((raw, un)) => un + (y - raw + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI,
+        };
+        prev = Some((y, u));
+        out.push(u);
+    }
+    out
+}
+
+fn symmetric_limit(v: &[f64]) -> f64 {
+    let m = finite_span(v)
+        .map(|(lo, hi)| lo.abs().max(hi.abs()))
+        .unwrap_or(0.0);
+    nice_ceil((m * 1.1).max(0.05))
+}
+
+impl Figure for HeadingRateFigure<'_> {
+    fn stem(&self) -> &'static str {
+        "heading_rate"
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (1400, 800)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+        let log = &self.run.log;
+        let (title, body) = root.split_vertically(TITLE_BAND_PX);
+        draw_title(
+            &title,
+            &format!("Heading-rate command \u{2014} {}", self.run.info.label()),
+        )?;
+        let (upper, lower) = body.split_vertically(((body.dim_in_pixel().1 as f64) * 0.62) as u32);
+        let (t0, t1) = log.time_span_s();
+        let phases = log.phase_changes();
+
+        let r = symmetric_limit(&log.cmd_yaw_rate_rps);
+        let mut chart = ChartBuilder::on(&upper)
+            .caption("yaw-rate command r_cmd", font(CAPTION_PX))
+            .margin_left(16)
+            .margin_right(24)
+            .margin_top(4)
+            .x_label_area_size(30)
+            .y_label_area_size(90)
+            .build_cartesian_2d(t0..t1, -r..r)?;
+        chart
+            .configure_mesh()
+            .bold_line_style(GRID)
+            .light_line_style(GRID_LIGHT)
+            .y_desc("yaw rate [rad/s]")
+            .axis_desc_style(font(AXIS_DESC_PX))
+            .label_style(font(LABEL_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .draw()?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t0, 0.0), (t1, 0.0)],
+            GUIDE.stroke_width(1),
+        )))?;
+        for &(t, phase) in &phases {
+            chart.draw_series(DashedLineSeries::new(
+                [(t, -r), (t, r)],
+                4,
+                4,
+                GUIDE.stroke_width(1),
+            ))?;
+            chart.draw_series(std::iter::once(Text::new(
+                phase.to_string(),
+                (t, r),
+                font(LABEL_PX).color(&GUIDE).pos(Pos::new(HPos::Left, VPos::Top)),
+            )))?;
+        }
+        chart
+            .draw_series(
+                finite_runs(&log.t_s, &log.cmd_yaw_rate_rps)
+                    .into_iter()
+                    .map(|run| PathElement::new(run, COMMAND.stroke_width(2))),
+            )?
+            .label("commanded yaw rate")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], COMMAND.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(GUIDE)
+            .label_font(font(LEGEND_PX))
+            .draw()?;
+
+        let yaw = unwrap_angle(&log.yaw_rad);
+        let (lo, hi) = finite_span(&yaw).unwrap_or((-1.0, 1.0));
+        let (lo, hi) = padded(lo, hi.max(lo + 0.2), 0.1);
+        let mut chart = ChartBuilder::on(&lower)
+            .caption("true yaw (unwrapped)", font(CAPTION_PX))
+            .margin_left(16)
+            .margin_right(24)
+            .margin_bottom(8)
+            .x_label_area_size(50)
+            .y_label_area_size(90)
+            .build_cartesian_2d(t0..t1, lo..hi)?;
+        chart
+            .configure_mesh()
+            .bold_line_style(GRID)
+            .light_line_style(GRID_LIGHT)
+            .x_desc("time [s]")
+            .y_desc("yaw [rad]")
+            .axis_desc_style(font(AXIS_DESC_PX))
+            .label_style(font(LABEL_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .y_labels(5)
+            .draw()?;
+        chart.draw_series(
+            finite_runs(&log.t_s, &yaw)
+                .into_iter()
+                .map(|run| PathElement::new(run, MEASURED.stroke_width(2))),
+        )?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unwrap_removes_jumps() {
+        let y = [3.0, -3.0, f64::NAN, 1.0];
+        let u = unwrap_angle(&y);
+        assert!((u[1] - (std::f64::consts::TAU - 3.0)).abs() < 1e-12);
+        assert!(u[2].is_nan());
+        assert_eq!(u[3], 1.0);
+    }
+}

@@ -1,0 +1,171 @@
+//! The solver time of every control step on a log scale, coloured by the solver's status,
+//! with the time budget drawn and the fallback steps marked.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::output::Figure;
+use super::style::*;
+use crate::run::RunData;
+
+/// The solver-time figure of one run (`solver_time.png`, `solver_time.svg`).
+pub struct SolverTimeFigure<'a> {
+    run: &'a RunData,
+}
+
+impl<'a> SolverTimeFigure<'a> {
+    /// The figure for `run`.
+    pub fn new(run: &'a RunData) -> Self {
+        SolverTimeFigure { run }
+    }
+}
+
+/// Colour of a solver status word.
+fn status_color(status: &str) -> RGBColor {
+    match status {
+        "converged" | "ok" | "solved" => MEASURED,
+        "not_converged" | "max_iterations" => COMMAND,
+        "out_of_time" | "timeout" => LIMIT,
+        "infeasible" => RGBColor(130, 60, 170),
+        "error" => RGBColor(20, 20, 20),
+        _ => GUIDE,
+    }
+}
+
+/// The `q`-quantile (nearest rank) of the sorted slice.
+fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
+    if sorted.is_empty() {
+        return None;
+    }
+    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
+    Some(sorted[k])
+}
+
+impl Figure for SolverTimeFigure<'_> {
+    fn stem(&self) -> &'static str {
+        "solver_time"
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (1400, 700)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+        let log = &self.run.log;
+        let info = &self.run.info;
+        let budget = info.solve_budget_us;
+        let mut times: Vec<f64> = log
+            .solve_us
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .collect();
+        times.sort_by(f64::total_cmp);
+        let (median, p99, max) = match info.solver_us {
+            Some([a, b, c]) => (Some(a), Some(b), Some(c)),
+            None => (
+                quantile(&times, 0.5),
+                quantile(&times, 0.99),
+                times.last().copied(),
+            ),
+        };
+        let misses = info
+            .budget_misses
+            .unwrap_or_else(|| times.iter().filter(|&&t| t > budget).count() as u64);
+        let fmt = |v: Option<f64>| v.map(|v| format!("{v:.0}")).unwrap_or_else(|| "-".into());
+        let (title, body) = root.split_vertically(TITLE_BAND_PX);
+        draw_title(&title, &format!("Solver time per step \u{2014} {}", info.label()))?;
+        let caption = format!(
+            "median {} \u{b5}s, p99 {} \u{b5}s, max {} \u{b5}s; {misses} steps over budget",
+            fmt(median),
+            fmt(p99),
+            fmt(max)
+        );
+        let lo = times.first().copied().unwrap_or(budget / 100.0).min(budget) / 2.0;
+        let hi = times.last().copied().unwrap_or(budget).max(budget) * 2.0;
+        let (t0, t1) = log.time_span_s();
+        let mut chart = ChartBuilder::on(&body)
+            .caption(caption, font(CAPTION_PX))
+            .margin_left(16)
+            .margin_right(24)
+            .margin_top(8)
+            .margin_bottom(8)
+            .x_label_area_size(50)
+            .y_label_area_size(100)
+            .build_cartesian_2d(t0..t1, (lo..hi).log_scale())?;
+        chart
+            .configure_mesh()
+            .bold_line_style(GRID)
+            .light_line_style(GRID_LIGHT)
+            .x_desc("time [s]")
+            .y_desc("solve time [\u{b5}s] (log scale)")
+            .axis_desc_style(font(AXIS_DESC_PX))
+            .label_style(font(LABEL_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&|v| {
+                if *v >= 10.0 {
+                    format!("{v:.0}")
+                } else {
+                    format!("{v:.1}")
+                }
+            })
+            .draw()?;
+
+        // One series per status, in order of first appearance, so the legend counts them.
+        let mut statuses: Vec<&str> = Vec::new();
+        for s in &log.solver_status {
+            if !statuses.contains(&s.as_str()) {
+                statuses.push(s.as_str());
+            }
+        }
+        for status in statuses {
+            let points: Vec<(f64, f64)> = (0..log.len())
+                .filter(|&k| log.solver_status[k] == status)
+                .map(|k| (log.t_s[k], log.solve_us[k]))
+                .filter(|(t, v)| t.is_finite() && v.is_finite() && *v > 0.0)
+                .collect();
+            if points.is_empty() {
+                continue;
+            }
+            let color = status_color(status);
+            let name = if status.is_empty() { "(no status)" } else { status };
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 2, color.filled())))?
+                .label(format!("{name} ({})", points.len()))
+                .legend(move |(x, y)| Circle::new((x + 12, y), 4, color.filled()));
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(t0, budget), (t1, budget)],
+                10,
+                6,
+                LIMIT.stroke_width(2),
+            ))?
+            .label(format!("budget {:.0} \u{b5}s ({})", budget, info.budget_source))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], LIMIT.stroke_width(2)));
+        let fallback: Vec<f64> = (0..log.len())
+            .filter(|&k| log.fallback[k])
+            .map(|k| log.t_s[k])
+            .collect();
+        if !fallback.is_empty() {
+            let y = lo * 1.15;
+            let color = RGBColor(120, 40, 140);
+            chart
+                .draw_series(
+                    fallback
+                        .iter()
+                        .map(|&t| TriangleMarker::new((t, y), 5, color.filled())),
+                )?
+                .label(format!("fallback command ({} steps)", fallback.len()))
+                .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 5, color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(GUIDE)
+            .label_font(font(LEGEND_PX))
+            .draw()?;
+        Ok(())
+    }
+}

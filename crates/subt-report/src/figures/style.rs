@@ -1,0 +1,161 @@
+//! Shared look of the figures: fonts, colours, sizes, and small data helpers.
+
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use crate::font::FONT_FAMILY;
+
+/// What the drawing functions return: plotters' error for the backend in use.
+pub type Drawn<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Figure title size [px].
+pub const TITLE_PX: u32 = 30;
+/// Panel caption size [px].
+pub const CAPTION_PX: u32 = 22;
+/// Axis description size [px].
+pub const AXIS_DESC_PX: u32 = 20;
+/// Tick label size [px].
+pub const LABEL_PX: u32 = 17;
+/// Legend text size [px].
+pub const LEGEND_PX: u32 = 17;
+/// Height of the band that holds the figure title [px].
+pub const TITLE_BAND_PX: u32 = 56;
+
+/// The font at `px` pixels.
+pub fn font(px: u32) -> TextStyle<'static> {
+    (FONT_FAMILY, px).into_font().into()
+}
+
+/// Measured quantities: a strong blue.
+pub const MEASURED: RGBColor = RGBColor(31, 90, 180);
+/// True quantities: a light blue, drawn under the measured ones.
+pub const TRUTH: RGBColor = RGBColor(150, 190, 235);
+/// Limits (`d_s`, budget): red.
+pub const LIMIT: RGBColor = RGBColor(205, 40, 40);
+/// Commands: dark orange.
+pub const COMMAND: RGBColor = RGBColor(210, 110, 20);
+/// Walls in the top view: dark grey.
+pub const WALL: RGBColor = RGBColor(70, 70, 70);
+/// Guides (centreline, phase marks): mid grey.
+pub const GUIDE: RGBColor = RGBColor(150, 150, 150);
+/// Start marker: green.
+pub const START: RGBColor = RGBColor(20, 150, 60);
+/// Grid lines: very light grey.
+pub const GRID: RGBColor = RGBColor(232, 232, 232);
+/// Lighter grid lines.
+pub const GRID_LIGHT: RGBColor = RGBColor(245, 245, 245);
+
+/// Draws `text` centred in the band `area` (the figure title).
+pub fn draw_title<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    text: &str,
+) -> Drawn<DB> {
+    let (w, h) = area.dim_in_pixel();
+    let style = font(TITLE_PX).pos(Pos::new(HPos::Center, VPos::Center));
+    area.draw_text(text, &style, ((w / 2) as i32, (h / 2) as i32))
+}
+
+/// Splits `(t, v)` into runs of finite points, so that unknown values leave gaps.
+pub fn finite_runs(t: &[f64], v: &[f64]) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = Vec::new();
+    let mut run = Vec::new();
+    for (&a, &b) in t.iter().zip(v) {
+        if a.is_finite() && b.is_finite() {
+            run.push((a, b));
+        } else if !run.is_empty() {
+            runs.push(std::mem::take(&mut run));
+        }
+    }
+    if !run.is_empty() {
+        runs.push(run);
+    }
+    runs
+}
+
+/// Viridis-like colour map, `u` in [0, 1] (clamped; NaN is grey).
+pub fn colormap(u: f64) -> RGBColor {
+    const STOPS: [(f64, [f64; 3]); 6] = [
+        (0.0, [68.0, 1.0, 84.0]),
+        (0.2, [65.0, 68.0, 135.0]),
+        (0.4, [42.0, 120.0, 142.0]),
+        (0.6, [34.0, 168.0, 132.0]),
+        (0.8, [122.0, 209.0, 81.0]),
+        (1.0, [253.0, 231.0, 37.0]),
+    ];
+    if !u.is_finite() {
+        return GUIDE;
+    }
+    let u = u.clamp(0.0, 1.0);
+    for w in STOPS.windows(2) {
+        let ((u0, c0), (u1, c1)) = (w[0], w[1]);
+        if u <= u1 {
+            let s = (u - u0) / (u1 - u0);
+            let mix = |k: usize| (c0[k] + s * (c1[k] - c0[k])).round() as u8;
+            return RGBColor(mix(0), mix(1), mix(2));
+        }
+    }
+    RGBColor(253, 231, 37)
+}
+
+/// A "nice" upper axis limit at or above `v` (1, 2, 2.5, 5 times a power of ten).
+pub fn nice_ceil(v: f64) -> f64 {
+    if !(v.is_finite() && v > 0.0) {
+        return 1.0;
+    }
+    let p = 10f64.powf(v.log10().floor());
+    for m in [1.0, 2.0, 2.5, 5.0, 10.0] {
+        if m * p >= v * (1.0 - 1e-12) {
+            return m * p;
+        }
+    }
+    10.0 * p
+}
+
+/// `[lo, hi]` widened by `frac` of its width on each side (and to width 1 if degenerate).
+pub fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
+    let w = hi - lo;
+    if w.is_finite() && w > 1e-9 {
+        (lo - frac * w, hi + frac * w)
+    } else {
+        (lo - 0.5, hi + 0.5)
+    }
+}
+
+/// Tick label: at most two decimals, trailing zeros dropped (`10`, `2.5`, `-0.25`).
+pub fn tick(v: &f64) -> String {
+    let s = format!("{v:.2}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn runs_split_at_gaps() {
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let v = [1.0, f64::NAN, 2.0, 3.0, f64::INFINITY];
+        let runs = finite_runs(&t, &v);
+        assert_eq!(runs, vec![vec![(0.0, 1.0)], vec![(2.0, 2.0), (3.0, 3.0)]]);
+    }
+
+    #[test]
+    fn nice_limits() {
+        assert_eq!(nice_ceil(3.2), 5.0);
+        assert_eq!(nice_ceil(1.0), 1.0);
+        assert_eq!(nice_ceil(0.013), 0.02);
+        assert_eq!(nice_ceil(f64::NAN), 1.0);
+    }
+
+    #[test]
+    fn colormap_ends() {
+        assert_eq!(colormap(0.0), RGBColor(68, 1, 84));
+        assert_eq!(colormap(2.0), RGBColor(253, 231, 37));
+        assert_eq!(colormap(f64::NAN), GUIDE);
+    }
+}
