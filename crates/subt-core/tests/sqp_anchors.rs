@@ -83,6 +83,8 @@ fn every_anchor_instance_cold_and_warm() {
     let refs = anchors("reference.json");
     let mut settings = Settings::default();
     settings.solver.backend = SolverBackend::Sqp;
+    // no time budget: the test must not depend on the machine's load
+    settings.solver.sqp.max_time_us = 0;
     let mut solver = SqpSolver::new(&settings);
     let mut ocp = Ocp::new(&settings.model, &settings.ocp);
     let mut u = vec![0.0; settings.ocp.n_decision()];
