@@ -19,7 +19,8 @@ fn in_box(settings: &Settings, u: &[f64]) -> bool {
 
 #[test]
 fn nan_parameter_is_an_error_with_finite_hover_fallback() {
-    let settings = Settings::default();
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
     let mut solver = SqpSolver::new(&settings);
     let n = settings.ocp.n_decision();
     for field in 0..18 {
@@ -76,6 +77,7 @@ fn wrong_dimension_is_an_error() {
 fn budgets_give_honest_status_and_a_finite_answer() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_iterations = 2;
+    settings.solver.sqp.max_time_us = 0;
     let mut solver = SqpSolver::new(&settings);
     let ocp = Ocp::new(&settings.model, &settings.ocp);
     let mut u = vec![0.0; settings.ocp.n_decision()];
@@ -97,7 +99,7 @@ fn budgets_give_honest_status_and_a_finite_answer() {
 #[test]
 fn selected_by_settings() {
     let s =
-        Settings::from_toml_str("[solver]\nbackend = \"sqp\"\n[solver.sqp]\nmax_iterations = 30\n").unwrap();
+        Settings::from_toml_str("[solver]\nbackend = \"sqp\"\n[solver.sqp]\nmax_iterations = 30\nmax_time_us = 0\n").unwrap();
     assert_eq!(s.solver.backend, SolverBackend::Sqp);
     assert_eq!(s.solver.sqp.max_iterations, 30);
     assert_eq!(SolverBackend::parse("sqp").unwrap(), SolverBackend::Sqp);
