@@ -98,8 +98,10 @@ fn budgets_give_honest_status_and_a_finite_answer() {
 
 #[test]
 fn selected_by_settings() {
-    let s =
-        Settings::from_toml_str("[solver]\nbackend = \"sqp\"\n[solver.sqp]\nmax_iterations = 30\nmax_time_us = 0\n").unwrap();
+    let s = Settings::from_toml_str(
+        "[solver]\nbackend = \"sqp\"\n[solver.sqp]\nmax_iterations = 30\nmax_time_us = 0\n",
+    )
+    .unwrap();
     assert_eq!(s.solver.backend, SolverBackend::Sqp);
     assert_eq!(s.solver.sqp.max_iterations, 30);
     assert_eq!(SolverBackend::parse("sqp").unwrap(), SolverBackend::Sqp);
