@@ -150,3 +150,32 @@ fn infeasible_although_outside_the_safety_distance() {
     // it brakes as hard as it can: full pitch back at the start
     assert!(u[1] < -0.39, "theta_d_0 = {}", u[1]);
 }
+
+#[test]
+fn previous_multipliers_are_used_only_for_the_shifted_previous_answer() {
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
+    let ocp = Ocp::new(&settings.model, &settings.ocp);
+    let other = OcpParams::from_vector(&[
+        1.5, -0.3, 0.4, 0.1, 0.1, -0.1, 6.0, 2.5, 1.8, 5.0, 3.0, 1.2, -0.5, 0.3, 0.1, -0.1, 9.0, 1.0,
+    ]);
+    let n = settings.ocp.n_decision();
+    // reference: a fresh solver, cold from hover
+    let mut fresh = SqpSolver::new(&settings);
+    let mut u_ref = vec![0.0; n];
+    ocp.hover_guess(&mut u_ref);
+    let r_ref = fresh.solve(&wall_ahead(), &mut u_ref).unwrap();
+    // the same after an unrelated solve, without reset: identical iterations and answer
+    let mut solver = SqpSolver::new(&settings);
+    let mut u = vec![0.0; n];
+    ocp.hover_guess(&mut u);
+    solver.solve(&other, &mut u).unwrap();
+    ocp.hover_guess(&mut u);
+    let r = solver.solve(&wall_ahead(), &mut u).unwrap();
+    assert_eq!(r.iterations, r_ref.iterations);
+    assert_eq!(u, u_ref);
+    // the shifted answer warm-starts: fewer iterations than cold
+    subt_core::ocp::shift_warm_start(&mut u);
+    let r_warm = solver.solve(&wall_ahead(), &mut u).unwrap();
+    assert!(r_warm.iterations < r_ref.iterations, "{r_warm:?} vs {r_ref:?}");
+}

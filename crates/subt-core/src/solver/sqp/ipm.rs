@@ -108,6 +108,8 @@ pub struct SqpSolver {
     cur: Vec<Duals>,
     prev: Vec<Duals>,
     have_prev: bool,
+    /// The previous solve's answer (to recognize a warm start).
+    prev_u: Vec<f64>,
     u_entry: Vec<f64>,
     /// `1 / rho` per row (soft mode: the collision rows; 0 otherwise).
     irho: [f64; NROW],
@@ -172,6 +174,7 @@ impl SqpSolver {
             cur: vec![Duals::default(); n],
             prev: vec![Duals::default(); n],
             have_prev: false,
+            prev_u: vec![0.0; NU * n],
             u_entry: vec![0.0; NU * n],
             irho: [0.0; NROW],
             last_eval: (f64::NAN, f64::NAN),
@@ -220,10 +223,14 @@ impl SqpSolver {
 
     /// Warm slacks and multipliers: the previous ones shifted a stage, slacks re-fitted to the
     /// new rollout where it is strictly feasible.
-    fn init_warm(&mut self) {
+    fn init_warm(&mut self, shift: bool) {
         let n = self.n;
-        self.cur[..n - 1].copy_from_slice(&self.prev[1..]);
-        self.cur[n - 1] = self.prev[n - 1];
+        if shift {
+            self.cur[..n - 1].copy_from_slice(&self.prev[1..]);
+            self.cur[n - 1] = self.prev[n - 1];
+        } else {
+            self.cur.copy_from_slice(&self.prev);
+        }
         let mu = self.settings.warm_barrier;
         let tmin = mu.sqrt();
         for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
@@ -446,6 +453,27 @@ impl SqpSolver {
         }
     }
 
+    /// Whether the entry guess (`u_entry`) is the previous answer shifted one stage
+    /// (`Some(true)`, as `ocp::shift_warm_start` makes it) or unchanged (`Some(false)`): then
+    /// the previous multipliers fit it. Any other guess starts the multipliers cold.
+    fn warm_kind(&self) -> Option<bool> {
+        if !(self.have_prev && self.settings.warm_start_duals) {
+            return None;
+        }
+        let (u, prev) = (&self.u_entry, &self.prev_u);
+        let nd = u.len();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + b.abs());
+        let shifted =
+            (0..nd - NU).all(|i| close(u[i], prev[i + NU])) && (nd - NU..nd).all(|i| close(u[i], prev[i]));
+        if shifted {
+            return Some(true);
+        }
+        if u.iter().zip(prev.iter()).all(|(a, b)| close(*a, *b)) {
+            return Some(false);
+        }
+        None
+    }
+
     /// Moves `u` strictly inside the box (by 1e-6 of each range).
     fn keep_inside_box(&self, u: &mut [f64]) {
         for j in 0..self.n {
@@ -642,10 +670,9 @@ impl Solver for SqpSolver {
         let mut soft = Self::starts_inside(p);
         self.set_soft(soft);
         self.rollout(p, u);
-        if self.have_prev && self.settings.warm_start_duals {
-            self.init_warm();
-        } else {
-            self.init_cold();
+        match self.warm_kind() {
+            Some(shift) => self.init_warm(shift),
+            None => self.init_cold(),
         }
         let mut iters = 0;
         let hard_limit = if soft {
@@ -697,6 +724,7 @@ impl Solver for SqpSolver {
             });
         }
         self.prev.copy_from_slice(&self.cur);
+        self.prev_u.copy_from_slice(u);
         self.have_prev = true;
         let status = match end {
             RunEnd::Converged if soft && max_violation_m > self.settings.tolerance_constraint_m.max(1e-6) => {
