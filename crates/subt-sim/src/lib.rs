@@ -12,6 +12,8 @@
 //!   the built-in DARPA SubT worlds ([`World::builtin`]).
 //! - [`plant`]: the vehicle [`Plant`] driven by an [`AttitudeCommand`].
 //! - [`sensors`]: lidar, range finders, IMU and optical flow, bundled in [`SensorSuite`].
+//! - [`runner`]: scenario files, missions and the closed loop around the navigator
+//!   ([`runner::ClosedLoop`]), with its log, metrics and tunnel map.
 //!
 //! ```
 //! use subt_sim::world::{CrossSection, TunnelSpec};
@@ -41,6 +43,7 @@
 pub mod error;
 pub mod plant;
 pub mod rng;
+pub mod runner;
 pub mod sensors;
 pub mod world;
 

@@ -1,0 +1,436 @@
+//! The closed loop: plant and sensors at their rates, the navigator every `Ts` with a
+//! zero-order hold on its command, the mission around it, a log row per step.
+//!
+//! One control step at `t_k = k Ts`, top to bottom:
+//! 1. mission: references (and the turn's yaw-rate override) from the estimate and the
+//!    progress along the path;
+//! 2. `Navigator::step` with the newest scan and upward range since the last step and the
+//!    mean gyro z over the last period (timed with `Instant`: the core has no clock);
+//! 3. log row (truth at `t_k`, the estimate the step used, measured and true distances);
+//! 4. `Ts` of plant sub-steps (`plant.integration_rate_hz`) with the command held; after
+//!    each, ground contact, collision check, and the sensors: every IMU sample goes to
+//!    `on_imu`, every flow sample to `on_flow` (std floored at [`FLOW_STD_FLOOR_MPS`]),
+//!    every downward range to `on_range_down`.
+//!
+//! The navigator sees only the sensors: its own EKF estimate (`StepInput.estimate: None`),
+//! never the plant's state. Deterministic per seed (unless `solver.max_time_us` makes the
+//! solver depend on wall time). No allocation per step after [`ClosedLoop::new`]: the log is
+//! preallocated for `duration / Ts` rows.
+
+use std::time::Instant;
+
+use subt_core::navigator::{Command, Fallback, Navigator, StepInput};
+use subt_core::perception::{LaserScan, RangeReading};
+
+use super::log::LogRow;
+use super::metrics::{MetricsAccumulator, MetricsHeader, RunMetrics};
+use super::mission::{Mission, MissionInput};
+use super::scenario::Scenario;
+use crate::error::SimError;
+use crate::plant::{AttitudeCommand, Plant};
+use crate::sensors::SensorSuite;
+use crate::world::World;
+
+/// Smallest flow standard deviation handed to the EKF, m/s (an ideal sensor reports 0, which
+/// the filter refuses).
+pub const FLOW_STD_FLOOR_MPS: f64 = 0.005;
+
+/// How far below the vehicle the floor is searched for ground contact, m.
+const FLOOR_SEARCH_M: f64 = 50.0;
+
+/// Range of the true axis distances in the log, m (the lidar's default range).
+const TRUE_DISTANCE_RANGE_M: f64 = 15.0;
+
+/// Why a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndReason {
+    /// The mission finished (stopped or landed).
+    MissionDone,
+    /// `run.duration` elapsed.
+    Duration,
+    /// The body touched the mesh (and `run.continue_after_collision` is off).
+    Collision,
+}
+
+impl EndReason {
+    /// Name as written in `metrics.json`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            EndReason::MissionDone => "mission_done",
+            EndReason::Duration => "duration",
+            EndReason::Collision => "collision",
+        }
+    }
+}
+
+/// The finished run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// One row per control step.
+    pub rows: Vec<LogRow>,
+    /// The metrics.
+    pub metrics: RunMetrics,
+    /// Why it ended.
+    pub end_reason: EndReason,
+}
+
+/// A scenario being flown.
+pub struct ClosedLoop {
+    scenario: Scenario,
+    world: World,
+    plant: Plant,
+    sensors: SensorSuite,
+    navigator: Navigator,
+    mission: Mission,
+    /// The newest scan (copied out of the lidar), and whether it is new since the last step.
+    scan: LaserScan,
+    scan_fresh: bool,
+    range_up: Option<RangeReading>,
+    gyro_z_sum: f64,
+    gyro_z_count: u32,
+    gyro_z_last: f64,
+    last_imu_stamp_s: Option<f64>,
+    ts_s: f64,
+    substeps: usize,
+    substep_s: f64,
+    step_index: u64,
+    step_count: u64,
+    budget_us: f64,
+    rows: Vec<LogRow>,
+    metrics: MetricsAccumulator,
+    first_collision_s: Option<f64>,
+    end: Option<EndReason>,
+}
+
+fn fallback_name(f: Option<Fallback>) -> &'static str {
+    match f {
+        None => "",
+        Some(Fallback::SolverError) => "solver_error",
+        Some(Fallback::NonFiniteSolution) => "non_finite_solution",
+        Some(Fallback::NonFiniteEstimate) => "non_finite_estimate",
+    }
+}
+
+fn attitude_command(c: &Command) -> AttitudeCommand {
+    AttitudeCommand {
+        roll_rad: c.roll_rad,
+        pitch_rad: c.pitch_rad,
+        yaw_rate_radps: c.yaw_rate_rps,
+        thrust_mps2: c.thrust_mps2,
+    }
+}
+
+impl ClosedLoop {
+    /// Builds the world, the plant at the start pose (standing on the floor if the start is
+    /// below the landing gear), the sensors, the navigator and the mission.
+    pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let scenario = scenario.clone();
+        let world = scenario.build_world()?;
+        let mut start = scenario.start_pose(&world)?;
+        let p = &scenario.plant;
+        let stand_m = p.body_radius_m + p.landing_gear_m;
+        let floor = world.floor_height_below_m(start.position_world_m, FLOOR_SEARCH_M);
+        if let Some(floor) = floor {
+            start.position_world_m[2] = start.position_world_m[2].max(floor + stand_m);
+        }
+        let seed = scenario.run.seed;
+        let mut plant = Plant::new(scenario.plant.clone(), &start, seed)?;
+        plant.set_ground_height(floor);
+        let mut sensors = SensorSuite::new(&scenario.sensors, seed)?;
+        let navigator =
+            Navigator::new(&scenario.controller).map_err(|e| SimError::bad("controller", e.to_string()))?;
+        let ts_s = scenario.controller.ocp.sample_time_s;
+        let substeps = (ts_s * p.integration_rate_hz).ceil().max(1.0) as usize;
+        let substep_s = ts_s / substeps as f64;
+        let step_count = (scenario.run.duration / ts_s).round().max(1.0) as u64;
+        let start_along = world.project_on_path(start.position_world_m).map(|q| q.along_m);
+        let path_length = (!world.path_world_m().is_empty()).then(|| world.path_length_m());
+        let mission = Mission::new(
+            &scenario.mission,
+            &scenario.commands,
+            scenario.reference.altitude,
+            scenario.reference.velocity,
+            start_along,
+            path_length,
+        );
+        let coverage = match (start_along, mission.target_along_m()) {
+            (Some(from), Some(to)) => Some((
+                from,
+                to.min(path_length.unwrap_or(to)),
+                scenario.mission.coverage_bin_m,
+                scenario.mission.coverage_max_off_path_m,
+            )),
+            _ => None,
+        };
+        let max_time_us = scenario.controller.solver.max_time_us;
+        let budget_us = if max_time_us > 0 {
+            max_time_us as f64
+        } else {
+            ts_s * 1e6
+        };
+        let metrics = MetricsAccumulator::new(
+            scenario.controller.navigator.safety_distance_m,
+            ts_s,
+            budget_us,
+            coverage,
+        );
+        let scan = sensors.lidar.last_delivered().scan.clone();
+        sensors.update(0.0, &plant, &world);
+        let mut closed_loop = ClosedLoop {
+            rows: Vec::with_capacity(step_count as usize + 1),
+            scenario,
+            world,
+            plant,
+            sensors,
+            navigator,
+            mission,
+            scan,
+            scan_fresh: false,
+            range_up: None,
+            gyro_z_sum: 0.0,
+            gyro_z_count: 0,
+            gyro_z_last: 0.0,
+            last_imu_stamp_s: None,
+            ts_s,
+            substeps,
+            substep_s,
+            step_index: 0,
+            step_count,
+            budget_us,
+            metrics,
+            first_collision_s: None,
+            end: None,
+        };
+        closed_loop.deliver_sensors(0.0);
+        Ok(closed_loop)
+    }
+
+    /// The world being flown.
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The scenario.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The plant (the truth).
+    pub fn plant(&self) -> &Plant {
+        &self.plant
+    }
+
+    /// The navigator.
+    pub fn navigator(&self) -> &Navigator {
+        &self.navigator
+    }
+
+    /// Simulated time of the next control step, s.
+    pub fn time_s(&self) -> f64 {
+        self.step_index as f64 * self.ts_s
+    }
+
+    /// Control steps the run lasts at most.
+    pub fn step_count(&self) -> u64 {
+        self.step_count
+    }
+
+    /// The control period `Ts`, s.
+    pub fn sample_time_s(&self) -> f64 {
+        self.ts_s
+    }
+
+    /// The per-step budget, us.
+    pub fn budget_us(&self) -> f64 {
+        self.budget_us
+    }
+
+    /// The rows so far.
+    pub fn rows(&self) -> &[LogRow] {
+        &self.rows
+    }
+
+    /// Whether the run is over (and why).
+    pub fn end_reason(&self) -> Option<EndReason> {
+        self.end
+    }
+
+    /// One control step and its `Ts` of plant and sensor time; `false` once the run is over.
+    pub fn step(&mut self) -> bool {
+        if self.end.is_some() {
+            return false;
+        }
+        if self.step_index >= self.step_count {
+            self.end = Some(EndReason::Duration);
+            return false;
+        }
+        let t_s = self.time_s();
+        let state = *self.plant.state();
+        let estimate = self.navigator.estimator().estimate().model_state();
+        let projection = self.world.project_on_path(state.position_world_m);
+        let gyro_z_rps = if self.gyro_z_count > 0 {
+            self.gyro_z_sum / f64::from(self.gyro_z_count)
+        } else {
+            self.gyro_z_last
+        };
+        self.gyro_z_sum = 0.0;
+        self.gyro_z_count = 0;
+        let mission = self.mission.update(&MissionInput {
+            t_s,
+            z_est_m: estimate[0],
+            gyro_z_rps,
+            dt_s: self.ts_s,
+            along_m: projection.map(|q| q.along_m),
+            on_ground: self.plant.on_ground(),
+        });
+        let input = StepInput {
+            scan: self.scan_fresh.then_some(&self.scan),
+            range_up: self.range_up.take(),
+            yaw_rate_rps: gyro_z_rps,
+            estimate: None,
+            references: mission.references,
+        };
+        let started = Instant::now();
+        let out = self.navigator.step(&input, self.ts_s);
+        let solve_us = started.elapsed().as_secs_f64() * 1e6;
+        self.scan_fresh = false;
+        let mut command = out.command;
+        if let Some(r) = mission.yaw_rate_override_rps {
+            command.yaw_rate_rps = r;
+        }
+        let floor = self
+            .world
+            .floor_height_below_m(state.position_world_m, FLOOR_SEARCH_M);
+        let (s, c) = state.yaw_rad.sin_cos();
+        let v = state.velocity_world_mps;
+        let row = LogRow {
+            t_s,
+            position_world_m: state.position_world_m,
+            yaw_rad: state.yaw_rad,
+            roll_rad: state.roll_rad,
+            pitch_rad: state.pitch_rad,
+            v_heading_mps: [c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2]],
+            estimate,
+            measured_m: out.measured_m,
+            true_m: self.world.true_axis_distances_m(
+                state.position_world_m,
+                state.yaw_rad,
+                TRUE_DISTANCE_RANGE_M,
+            ),
+            clearance_m: self.world.distance_to(state.position_world_m),
+            command,
+            psi_rad: out.free_direction_rad,
+            heading_rad: out.heading_rad,
+            solve_us,
+            solver_status: out.report.map_or("none", |r| r.status.as_str()),
+            fallback: fallback_name(out.fallback),
+            mission_phase: self.mission.phase().as_str(),
+        };
+        self.metrics.add(
+            &row,
+            projection.map(|q| (q.along_m, q.off_path_m)),
+            self.mission.returned(),
+            self.mission.phase().is_in_flight(),
+            floor.map(|f| state.position_world_m[2] - f),
+        );
+        self.rows.push(row);
+        self.step_index += 1;
+        if self.mission.phase().is_final() {
+            self.end = Some(EndReason::MissionDone);
+            return false;
+        }
+        self.fly(&attitude_command(&command), t_s);
+        if self.end.is_none() && self.step_index >= self.step_count {
+            self.end = Some(EndReason::Duration);
+        }
+        self.end.is_none()
+    }
+
+    /// `Ts` of plant sub-steps with `command` held, sensors after each.
+    fn fly(&mut self, command: &AttitudeCommand, t0_s: f64) {
+        for j in 0..self.substeps {
+            let t_s = t0_s + (j + 1) as f64 * self.substep_s;
+            let floor = self
+                .world
+                .floor_height_below_m(self.plant.state().position_world_m, FLOOR_SEARCH_M);
+            self.plant.set_ground_height(floor);
+            self.plant.step(command, self.substep_s);
+            if self.first_collision_s.is_none() && self.plant.collides(&self.world) {
+                self.first_collision_s = Some(t_s);
+                if !self.scenario.run.continue_after_collision {
+                    self.end = Some(EndReason::Collision);
+                    return;
+                }
+            }
+            self.sensors.update(t_s, &self.plant, &self.world);
+            self.deliver_sensors(t_s);
+        }
+    }
+
+    /// Hands every sample that has arrived by `t_s` to the navigator (or to the buffers of
+    /// the next step).
+    fn deliver_sensors(&mut self, t_s: f64) {
+        while let Some(imu) = self.sensors.imu.poll(t_s) {
+            if let Some(last) = self.last_imu_stamp_s {
+                let dt = imu.stamp_s - last;
+                let _ =
+                    self.navigator
+                        .on_imu(imu.angular_velocity_body_radps, imu.specific_force_body_mps2, dt);
+            }
+            self.last_imu_stamp_s = Some(imu.stamp_s);
+            self.gyro_z_last = imu.angular_velocity_body_radps[2];
+            self.gyro_z_sum += self.gyro_z_last;
+            self.gyro_z_count += 1;
+        }
+        while let Some(flow) = self.sensors.flow.poll(t_s) {
+            let _ = self
+                .navigator
+                .on_flow(flow.v_body_mps, flow.std_mps.max(FLOW_STD_FLOOR_MPS));
+        }
+        while let Some(range) = self.sensors.range_down.poll(t_s) {
+            let _ = self.navigator.on_range_down(range.reading.range_m);
+        }
+        while let Some(range) = self.sensors.range_up.poll(t_s) {
+            self.range_up = Some(range.reading);
+        }
+        while let Some(scan) = self.sensors.lidar.poll(t_s) {
+            self.scan.ranges.copy_from_slice(&scan.scan.ranges);
+            self.scan_fresh = true;
+        }
+    }
+
+    /// Runs to the end.
+    pub fn run_to_end(&mut self) {
+        while self.step() {}
+    }
+
+    /// The log and the metrics (call after the run; runs to the end first if needed).
+    pub fn finish(mut self) -> RunOutcome {
+        self.run_to_end();
+        let end_reason = self.end.unwrap_or(EndReason::Duration);
+        let header = MetricsHeader {
+            scenario: self.scenario.name.clone(),
+            world: self.world.name().to_string(),
+            seed: self.scenario.run.seed,
+            settings_hash: self.scenario.settings_hash(),
+            solver_backend: self.scenario.controller.solver.backend.as_str().to_string(),
+            end_reason: end_reason.as_str().to_string(),
+            final_phase: self.mission.phase().as_str().to_string(),
+        };
+        let path_length = (!self.world.path_world_m().is_empty()).then(|| self.world.path_length_m());
+        let metrics = self.metrics.finish(
+            &self.rows,
+            header,
+            self.first_collision_s.is_some(),
+            self.first_collision_s,
+            self.mission.returned(),
+            path_length,
+            self.plant.rejected_commands(),
+        );
+        RunOutcome {
+            rows: self.rows,
+            metrics,
+            end_reason,
+        }
+    }
+}

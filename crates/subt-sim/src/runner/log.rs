@@ -1,0 +1,149 @@
+//! The run log: one [`LogRow`] per control step, written as CSV with the fixed columns of
+//! [`LOG_COLUMNS`] (the figure scripts read them by name).
+
+use std::io::Write;
+
+/// The CSV header, in order.
+pub const LOG_COLUMNS: &[&str] = &[
+    "t_s",
+    "x_m",
+    "y_m",
+    "z_m",
+    "yaw_rad",
+    "roll_rad",
+    "pitch_rad",
+    "vx_body_mps",
+    "vy_body_mps",
+    "vz_mps",
+    "est_z_m",
+    "est_vx_mps",
+    "est_vy_mps",
+    "est_vz_mps",
+    "est_roll_rad",
+    "est_pitch_rad",
+    "meas_dxp_m",
+    "meas_dxm_m",
+    "meas_dyp_m",
+    "meas_dym_m",
+    "meas_dzp_m",
+    "true_dxp_m",
+    "true_dxm_m",
+    "true_dyp_m",
+    "true_dym_m",
+    "true_dzp_m",
+    "clearance_m",
+    "cmd_roll_rad",
+    "cmd_pitch_rad",
+    "cmd_thrust_mps2",
+    "cmd_yaw_rate_rps",
+    "psi_rad",
+    "heading_rad",
+    "solve_us",
+    "solver_status",
+    "fallback",
+    "mission_phase",
+];
+
+/// One control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogRow {
+    /// Simulated time of the step, s.
+    pub t_s: f64,
+    /// True body-centre position, world frame (z up), m.
+    pub position_world_m: [f64; 3],
+    /// True yaw (unwrapped), roll and pitch, rad.
+    pub yaw_rad: f64,
+    /// True roll, rad.
+    pub roll_rad: f64,
+    /// True pitch, rad.
+    pub pitch_rad: f64,
+    /// True velocity in the heading frame (yaw-aligned, horizontal: the frame of the NMPC's
+    /// `vx, vy` and of the estimate) `[vx, vy]`, and the world vertical velocity `vz`, m/s.
+    pub v_heading_mps: [f64; 3],
+    /// The estimate the step used `[z, vx, vy, vz, phi, theta]` (m, m/s, rad).
+    pub estimate: [f64; 6],
+    /// The five distances perception measured `[x+, x-, y+, y-, z+]`, m (`None`: unknown).
+    pub measured_m: [Option<f64>; 5],
+    /// The five true distances of a perfect level sensor set, m (`inf`: beyond range).
+    pub true_m: [f64; 5],
+    /// True clearance: distance from the body centre to the mesh, m.
+    pub clearance_m: f64,
+    /// The command sent to the plant (after the mission's yaw-rate override).
+    pub command: subt_core::navigator::Command,
+    /// Free-space direction `psi_k`, rad, when the step had a scan.
+    pub psi_rad: Option<f64>,
+    /// Filtered heading `h`, rad.
+    pub heading_rad: f64,
+    /// Wall time of `Navigator::step`, us.
+    pub solve_us: f64,
+    /// Solver status (`converged`, ..., or `none` without a report).
+    pub solver_status: &'static str,
+    /// Fallback reason, `""` if the NMPC's answer was flown.
+    pub fallback: &'static str,
+    /// Mission phase.
+    pub mission_phase: &'static str,
+}
+
+fn float(out: &mut impl Write, v: f64, decimals: usize) -> std::io::Result<()> {
+    if v.is_finite() {
+        write!(out, "{v:.decimals$}")
+    } else if v.is_nan() {
+        write!(out, "nan")
+    } else if v > 0.0 {
+        write!(out, "inf")
+    } else {
+        write!(out, "-inf")
+    }
+}
+
+/// Writes the header and every row as CSV (unknown measured distances and missing `psi`
+/// are empty fields; infinite true distances are `inf`).
+pub fn write_log_csv(out: &mut impl Write, rows: &[LogRow]) -> std::io::Result<()> {
+    writeln!(out, "{}", LOG_COLUMNS.join(","))?;
+    for r in rows {
+        float(out, r.t_s, 3)?;
+        for v in r.position_world_m {
+            out.write_all(b",")?;
+            float(out, v, 4)?;
+        }
+        for v in [r.yaw_rad, r.roll_rad, r.pitch_rad] {
+            out.write_all(b",")?;
+            float(out, v, 5)?;
+        }
+        for v in r.v_heading_mps {
+            out.write_all(b",")?;
+            float(out, v, 4)?;
+        }
+        for v in r.estimate {
+            out.write_all(b",")?;
+            float(out, v, 5)?;
+        }
+        for v in r.measured_m {
+            out.write_all(b",")?;
+            if let Some(v) = v {
+                float(out, v, 4)?;
+            }
+        }
+        for v in r.true_m {
+            out.write_all(b",")?;
+            float(out, v, 4)?;
+        }
+        out.write_all(b",")?;
+        float(out, r.clearance_m, 4)?;
+        let c = &r.command;
+        for v in [c.roll_rad, c.pitch_rad, c.thrust_mps2, c.yaw_rate_rps] {
+            out.write_all(b",")?;
+            float(out, v, 5)?;
+        }
+        out.write_all(b",")?;
+        if let Some(psi) = r.psi_rad {
+            float(out, psi, 5)?;
+        }
+        out.write_all(b",")?;
+        float(out, r.heading_rad, 5)?;
+        out.write_all(b",")?;
+        float(out, r.solve_us, 1)?;
+        writeln!(out, ",{},{},{}", r.solver_status, r.fallback, r.mission_phase)?;
+    }
+    Ok(())
+}

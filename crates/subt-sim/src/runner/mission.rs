@@ -1,0 +1,476 @@
+//! The mission: a small state machine that turns time, the estimate and progress along the
+//! tunnel into the navigator's references (and, while turning back, a yaw-rate override).
+//!
+//! ```text
+//! takeoff --(|z_est - z_r| < tol)--> cruise --(target reached | `return`)--> turn --(yaw turned
+//!   by turn_angle)--> return --(back at the start)--> on_home action
+//! any flying phase --`land`--> land --(on the ground)--> landed (done)
+//! any flying phase --`hover`--> hover;  `cruise` resumes the outbound cruise
+//! ```
+//!
+//! Take-off tracks `z_r` with `vx_r = vy_r = 0`; cruise uses the `[reference] velocity`; the
+//! heading-correction law of the navigator makes the yaw rate in every phase but the turn.
+//! Progress along the path (`along_m`) is the simulator's truth (an operator's view of where
+//! the vehicle is); the controller never sees it.
+
+use serde::{Deserialize, Serialize};
+use subt_core::navigator::References;
+
+use crate::error::SimError;
+
+/// What a `[[command]]` asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionAction {
+    /// Turn back 180 deg (yaw-rate override) and cruise back to the start.
+    Return,
+    /// Descend and stop on the floor.
+    Land,
+    /// Hold position (zero velocity reference) at the reference altitude.
+    Hover,
+    /// Resume the outbound cruise.
+    Cruise,
+    /// End the run now.
+    Stop,
+}
+
+impl MissionAction {
+    /// Name as written in scenario files.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            MissionAction::Return => "return",
+            MissionAction::Land => "land",
+            MissionAction::Hover => "hover",
+            MissionAction::Cruise => "cruise",
+            MissionAction::Stop => "stop",
+        }
+    }
+}
+
+/// A timed mission command (`[[command]] at = 40.0, action = "return"`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MissionCommand {
+    /// Simulated time at which it takes effect, s.
+    pub at: f64,
+    /// What to do.
+    pub action: MissionAction,
+}
+
+/// Mission tolerances and end conditions (`[mission]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MissionSettings {
+    /// Take-off ends when the estimated altitude is within this of `z_r`, m. Default 0.05.
+    pub takeoff_tolerance_m: f64,
+    /// Yaw rate of the turn of a `return`, rad/s (positive: to the left). Default 0.5.
+    pub turn_rate_rps: f64,
+    /// Angle of the turn of a `return`, degrees (integrated gyro z). Default 180.
+    pub turn_angle_deg: f64,
+    /// Arc length along the world's path that the outbound leg aims for, m (default: the
+    /// path's end). Coverage is measured between the start and this point.
+    pub target_along_m: Option<f64>,
+    /// The target (or the start, on the way back) counts as reached within this, m.
+    /// Default 1.5.
+    pub arrival_margin_m: f64,
+    /// What to do at the target: `stop` (default), `return`, `land` or `hover`.
+    pub on_target: MissionAction,
+    /// What to do back at the start after a `return`: `stop` (default), `land` or `hover`.
+    pub on_home: MissionAction,
+    /// Descent rate of the altitude reference while landing, m/s. Default 0.3.
+    pub land_descent_rate_mps: f64,
+    /// Bin length of the coverage measure along the path, m. Default 1.
+    pub coverage_bin_m: f64,
+    /// A position counts for coverage only this close to the path (horizontal), m.
+    /// Default 3.
+    pub coverage_max_off_path_m: f64,
+}
+
+impl Default for MissionSettings {
+    fn default() -> Self {
+        MissionSettings {
+            takeoff_tolerance_m: 0.05,
+            turn_rate_rps: 0.5,
+            turn_angle_deg: 180.0,
+            target_along_m: None,
+            arrival_margin_m: 1.5,
+            on_target: MissionAction::Stop,
+            on_home: MissionAction::Stop,
+            land_descent_rate_mps: 0.3,
+            coverage_bin_m: 1.0,
+            coverage_max_off_path_m: 3.0,
+        }
+    }
+}
+
+impl MissionSettings {
+    /// Checks every field; errors name it as `mission.<field>`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let positive = [
+            ("mission.takeoff_tolerance_m", self.takeoff_tolerance_m),
+            ("mission.turn_angle_deg", self.turn_angle_deg),
+            ("mission.arrival_margin_m", self.arrival_margin_m),
+            ("mission.land_descent_rate_mps", self.land_descent_rate_mps),
+            ("mission.coverage_bin_m", self.coverage_bin_m),
+            ("mission.coverage_max_off_path_m", self.coverage_max_off_path_m),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SimError::bad(field, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        if !(self.turn_rate_rps.is_finite() && self.turn_rate_rps != 0.0) {
+            return Err(SimError::bad(
+                "mission.turn_rate_rps",
+                format!("must be finite and non-zero, got {}", self.turn_rate_rps),
+            ));
+        }
+        if let Some(t) = self.target_along_m {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(SimError::bad(
+                    "mission.target_along_m",
+                    format!("must be finite and > 0, got {t}"),
+                ));
+            }
+        }
+        if self.on_target == MissionAction::Cruise {
+            return Err(SimError::bad("mission.on_target", "cannot be `cruise`"));
+        }
+        if matches!(self.on_home, MissionAction::Cruise | MissionAction::Return) {
+            return Err(SimError::bad("mission.on_home", "must be stop, land or hover"));
+        }
+        Ok(())
+    }
+}
+
+/// The mission's phase.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MissionPhase {
+    /// Climbing to `z_r` at zero velocity reference.
+    Takeoff,
+    /// Outbound cruise.
+    Cruise,
+    /// Turning back (yaw-rate override, zero velocity reference).
+    Turn,
+    /// Cruising back to the start.
+    Return,
+    /// Holding position.
+    Hover,
+    /// Descending.
+    Land,
+    /// On the floor after a landing (the run ends).
+    Landed,
+    /// Finished (`stop`): the run ends.
+    Done,
+}
+
+impl MissionPhase {
+    /// Name as written in the log.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            MissionPhase::Takeoff => "takeoff",
+            MissionPhase::Cruise => "cruise",
+            MissionPhase::Turn => "turn",
+            MissionPhase::Return => "return",
+            MissionPhase::Hover => "hover",
+            MissionPhase::Land => "land",
+            MissionPhase::Landed => "landed",
+            MissionPhase::Done => "done",
+        }
+    }
+
+    /// Whether the run is over.
+    pub fn is_final(&self) -> bool {
+        matches!(self, MissionPhase::Landed | MissionPhase::Done)
+    }
+
+    /// Whether the vehicle is meant to be flying clear of every surface (not taking off,
+    /// landing or landed).
+    pub fn is_in_flight(&self) -> bool {
+        !matches!(
+            self,
+            MissionPhase::Takeoff | MissionPhase::Land | MissionPhase::Landed
+        )
+    }
+
+    /// Whether this is part of the way back (after a `return`).
+    pub fn is_homebound(&self) -> bool {
+        matches!(self, MissionPhase::Turn | MissionPhase::Return)
+    }
+}
+
+/// What the mission sees each control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionInput {
+    /// Simulated time, s.
+    pub t_s: f64,
+    /// Estimated altitude above the floor, m.
+    pub z_est_m: f64,
+    /// Mean gyro z rate over the last control period, rad/s.
+    pub gyro_z_rps: f64,
+    /// Time since the previous control step, s.
+    pub dt_s: f64,
+    /// Progress along the world's path, m (`None` without a path).
+    pub along_m: Option<f64>,
+    /// Whether the vehicle rests on the floor.
+    pub on_ground: bool,
+}
+
+/// What the mission asks of the navigator this step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MissionOutput {
+    /// References for `Navigator::step`.
+    pub references: References,
+    /// Yaw-rate command replacing the heading correction's (during the turn), rad/s.
+    pub yaw_rate_override_rps: Option<f64>,
+}
+
+/// The mission state machine.
+#[derive(Debug, Clone)]
+pub struct Mission {
+    settings: MissionSettings,
+    commands: Vec<MissionCommand>,
+    next_command: usize,
+    altitude_m: f64,
+    velocity_mps: [f64; 2],
+    phase: MissionPhase,
+    /// Altitude reference while landing, m.
+    land_z_ref_m: f64,
+    /// Yaw turned so far in the turn, rad.
+    turned_rad: f64,
+    start_along_m: Option<f64>,
+    target_along_m: Option<f64>,
+    returned: bool,
+}
+
+impl Mission {
+    /// A mission starting in take-off. `commands` must be sorted by time; `start_along_m`
+    /// and `path_length_m` come from the world's path (`None` without one).
+    pub fn new(
+        settings: &MissionSettings,
+        commands: &[MissionCommand],
+        altitude_m: f64,
+        velocity_mps: [f64; 2],
+        start_along_m: Option<f64>,
+        path_length_m: Option<f64>,
+    ) -> Self {
+        Mission {
+            settings: settings.clone(),
+            commands: commands.to_vec(),
+            next_command: 0,
+            altitude_m,
+            velocity_mps,
+            phase: MissionPhase::Takeoff,
+            land_z_ref_m: altitude_m,
+            turned_rad: 0.0,
+            start_along_m,
+            target_along_m: settings.target_along_m.or(path_length_m),
+            returned: false,
+        }
+    }
+
+    /// The current phase.
+    pub fn phase(&self) -> MissionPhase {
+        self.phase
+    }
+
+    /// Whether a `return` has been started.
+    pub fn returned(&self) -> bool {
+        self.returned
+    }
+
+    /// Where the outbound leg aims, m along the path.
+    pub fn target_along_m(&self) -> Option<f64> {
+        self.target_along_m
+    }
+
+    /// Advances the state machine and gives this step's references.
+    pub fn update(&mut self, input: &MissionInput) -> MissionOutput {
+        while let Some(c) = self.commands.get(self.next_command) {
+            if c.at > input.t_s + 1e-9 {
+                break;
+            }
+            self.next_command += 1;
+            self.apply(c.action, input);
+        }
+        self.transitions(input);
+        self.output(input)
+    }
+
+    fn apply(&mut self, action: MissionAction, input: &MissionInput) {
+        if self.phase.is_final() {
+            return;
+        }
+        match action {
+            MissionAction::Return => {
+                if !self.phase.is_homebound() && self.phase != MissionPhase::Land {
+                    self.phase = MissionPhase::Turn;
+                    self.turned_rad = 0.0;
+                    self.returned = true;
+                }
+            }
+            MissionAction::Land => {
+                self.phase = MissionPhase::Land;
+                self.land_z_ref_m = input.z_est_m.min(self.altitude_m);
+            }
+            MissionAction::Hover => self.phase = MissionPhase::Hover,
+            MissionAction::Cruise => {
+                if self.phase != MissionPhase::Land {
+                    self.phase = MissionPhase::Cruise;
+                }
+            }
+            MissionAction::Stop => self.phase = MissionPhase::Done,
+        }
+    }
+
+    fn transitions(&mut self, input: &MissionInput) {
+        let s = &self.settings;
+        match self.phase {
+            MissionPhase::Takeoff => {
+                if (input.z_est_m - self.altitude_m).abs() < s.takeoff_tolerance_m {
+                    self.phase = MissionPhase::Cruise;
+                }
+            }
+            MissionPhase::Cruise => {
+                if let (Some(along), Some(target)) = (input.along_m, self.target_along_m) {
+                    if along >= target - s.arrival_margin_m {
+                        let action = s.on_target;
+                        self.apply(action, input);
+                    }
+                }
+            }
+            MissionPhase::Turn => {
+                self.turned_rad += input.gyro_z_rps * input.dt_s;
+                if self.turned_rad.abs() >= s.turn_angle_deg.to_radians() {
+                    self.phase = MissionPhase::Return;
+                }
+            }
+            MissionPhase::Return => {
+                if let (Some(along), Some(start)) = (input.along_m, self.start_along_m) {
+                    if along <= start + s.arrival_margin_m {
+                        let action = s.on_home;
+                        self.apply(action, input);
+                    }
+                }
+            }
+            MissionPhase::Land => {
+                self.land_z_ref_m = (self.land_z_ref_m - s.land_descent_rate_mps * input.dt_s).max(0.0);
+                if input.on_ground && self.land_z_ref_m <= 0.0 {
+                    self.phase = MissionPhase::Landed;
+                }
+            }
+            MissionPhase::Hover | MissionPhase::Landed | MissionPhase::Done => {}
+        }
+    }
+
+    fn output(&self, _input: &MissionInput) -> MissionOutput {
+        let (altitude_m, [vx_mps, vy_mps], yaw) = match self.phase {
+            MissionPhase::Cruise | MissionPhase::Return => (self.altitude_m, self.velocity_mps, None),
+            MissionPhase::Turn => (self.altitude_m, [0.0, 0.0], Some(self.settings.turn_rate_rps)),
+            MissionPhase::Takeoff | MissionPhase::Hover | MissionPhase::Done => {
+                (self.altitude_m, [0.0, 0.0], None)
+            }
+            MissionPhase::Land | MissionPhase::Landed => (self.land_z_ref_m, [0.0, 0.0], Some(0.0)),
+        };
+        MissionOutput {
+            references: References {
+                altitude_m,
+                vx_mps,
+                vy_mps,
+            },
+            yaw_rate_override_rps: yaw,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(t_s: f64, z: f64, along: f64) -> MissionInput {
+        MissionInput {
+            t_s,
+            z_est_m: z,
+            gyro_z_rps: 0.0,
+            dt_s: 0.05,
+            along_m: Some(along),
+            on_ground: false,
+        }
+    }
+
+    #[test]
+    fn takeoff_then_cruise_then_stop_at_the_target() {
+        let mut m = Mission::new(
+            &MissionSettings::default(),
+            &[],
+            1.0,
+            [0.5, 0.0],
+            Some(2.0),
+            Some(60.0),
+        );
+        let out = m.update(&input(0.0, 0.3, 2.0));
+        assert_eq!(m.phase(), MissionPhase::Takeoff);
+        assert_eq!(out.references.vx_mps, 0.0);
+        let out = m.update(&input(3.0, 0.98, 2.0));
+        assert_eq!(m.phase(), MissionPhase::Cruise);
+        assert_eq!(out.references.vx_mps, 0.5);
+        m.update(&input(100.0, 1.0, 59.0));
+        assert_eq!(m.phase(), MissionPhase::Done);
+    }
+
+    #[test]
+    fn return_turns_by_the_gyro_then_cruises_home() {
+        let cmd = [MissionCommand {
+            at: 10.0,
+            action: MissionAction::Return,
+        }];
+        let mut m = Mission::new(
+            &MissionSettings::default(),
+            &cmd,
+            1.0,
+            [0.5, 0.0],
+            Some(2.0),
+            None,
+        );
+        m.update(&input(5.0, 1.0, 5.0));
+        let out = m.update(&input(10.0, 1.0, 7.0));
+        assert_eq!(m.phase(), MissionPhase::Turn);
+        assert_eq!(out.yaw_rate_override_rps, Some(0.5));
+        assert_eq!(out.references.vx_mps, 0.0);
+        let mut t = 10.0;
+        while m.phase() == MissionPhase::Turn && t < 30.0 {
+            t += 0.05;
+            m.update(&MissionInput {
+                gyro_z_rps: 0.5,
+                ..input(t, 1.0, 7.0)
+            });
+        }
+        // pi / 0.5 rad/s = 6.3 s
+        assert!((t - 16.3).abs() < 0.1, "turn took until {t}");
+        assert_eq!(m.phase(), MissionPhase::Return);
+        m.update(&input(t + 1.0, 1.0, 3.0));
+        assert_eq!(m.phase(), MissionPhase::Done);
+    }
+
+    #[test]
+    fn land_descends_and_ends_on_the_ground() {
+        let cmd = [MissionCommand {
+            at: 1.0,
+            action: MissionAction::Land,
+        }];
+        let mut m = Mission::new(&MissionSettings::default(), &cmd, 1.0, [0.5, 0.0], None, None);
+        let out = m.update(&input(1.0, 1.0, 0.0));
+        assert_eq!(m.phase(), MissionPhase::Land);
+        assert!(out.references.altitude_m < 1.0);
+        for k in 0..100 {
+            m.update(&input(1.0 + k as f64 * 0.05, 0.4, 0.0));
+        }
+        assert_eq!(m.phase(), MissionPhase::Land);
+        m.update(&MissionInput {
+            on_ground: true,
+            ..input(7.0, 0.35, 0.0)
+        });
+        assert_eq!(m.phase(), MissionPhase::Landed);
+    }
+}

@@ -1,0 +1,32 @@
+//! The closed-loop simulator: scenario files, missions, the fixed-step loop around
+//! `subt_core::navigator::Navigator`, the run log, metrics and the tunnel map.
+//!
+//! ```no_run
+//! use subt_sim::runner::{shipped_scenario, ClosedLoop};
+//!
+//! let scenario = shipped_scenario("paper_tunnel_6x4")?;
+//! let outcome = ClosedLoop::new(&scenario)?.finish();
+//! assert!(!outcome.metrics.collided);
+//! # Ok::<(), subt_sim::SimError>(())
+//! ```
+
+mod closed_loop;
+mod log;
+mod metrics;
+mod mission;
+mod outline;
+mod scenario;
+mod shipped;
+
+pub use closed_loop::{ClosedLoop, EndReason, RunOutcome, FLOW_STD_FLOOR_MPS};
+pub use log::{write_log_csv, LogRow, LOG_COLUMNS};
+pub use metrics::{
+    AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, RunMetrics, SolverTimes, StatusCounts,
+    AXIS_NAMES,
+};
+pub use mission::{
+    Mission, MissionAction, MissionCommand, MissionInput, MissionOutput, MissionPhase, MissionSettings,
+};
+pub use outline::{world_outline, write_outline_csv, OutlineSegment};
+pub use scenario::{merge_onto, ReferenceSpec, RunSpec, Scenario, StartSpec, WorldSource, MAX_DURATION_S};
+pub use shipped::{shipped_scenario, SHIPPED_SCENARIOS};
