@@ -16,6 +16,7 @@
 //! Text is drawn with an embedded DejaVu Sans ([`font`]); no system font library is needed.
 #![deny(missing_docs)]
 
+pub mod campaign;
 pub mod error;
 pub mod figures;
 pub mod font;

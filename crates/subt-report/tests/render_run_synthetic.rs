@@ -69,7 +69,6 @@ fn the_map_is_optional() {
     let dir = temp_dir("nomap");
     write_synthetic_run(&dir, 100, false);
     std::fs::remove_file(dir.join("world_outline.csv")).unwrap();
-    std::fs::remove_file(dir.join("centreline.csv")).unwrap();
     assert_eq!(render_run(&dir).unwrap().len(), 8);
     cleanup(&dir);
 }

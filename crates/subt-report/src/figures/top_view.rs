@@ -193,16 +193,20 @@ impl Figure for TopViewFigure<'_> {
                     .label("walls at flight height")
                     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], WALL.stroke_width(2)));
             }
-            if map.centreline_m.len() >= 2 {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        map.centreline_m.iter().map(|p| (p[0], p[1])),
+            if !map.centreline_m.is_empty() {
+                for (i, line) in map.centreline_m.iter().enumerate() {
+                    let series = chart.draw_series(DashedLineSeries::new(
+                        line.iter().map(|p| (p[0], p[1])),
                         8,
                         6,
                         GUIDE.stroke_width(1),
-                    ))?
-                    .label("tunnel centreline")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], GUIDE.stroke_width(1)));
+                    ))?;
+                    if i == 0 {
+                        series.label("tunnel centreline").legend(|(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 24, y)], GUIDE.stroke_width(1))
+                        });
+                    }
+                }
             }
         }
 

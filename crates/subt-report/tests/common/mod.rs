@@ -32,7 +32,7 @@ fn wiggle(k: usize, salt: u64) -> f64 {
     (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
 }
 
-/// Writes `log.csv`, `metrics.json`, `world_outline.csv` and `centreline.csv` into `dir`.
+/// Writes `log.csv`, `metrics.json` and `world_outline.csv` into `dir`.
 /// With `collide`, the last tenth of the flight scrapes the right wall.
 pub fn write_synthetic_run(dir: &Path, steps: usize, collide: bool) {
     let mut log = COLUMNS.replace(char::is_whitespace, "");
@@ -112,25 +112,18 @@ pub fn write_synthetic_run(dir: &Path, steps: usize, collide: bool) {
     )
     .unwrap();
 
-    let mut outline = String::from("x0_m,y0_m,x1_m,y1_m\n");
-    let mut centre = String::from("x_m,y_m,z_m\n");
+    let mut outline = String::from("kind,x0_m,y0_m,x1_m,y1_m\n");
     let n = 120;
     for i in 0..n {
         let (xa, xb) = (i as f64 * 0.5, (i + 1) as f64 * 0.5);
         for side in [-2.0, 2.0] {
-            writeln!(
-                outline,
-                "{xa},{},{xb},{}",
-                centre_y(xa) + side,
-                centre_y(xb) + side
-            )
-            .unwrap();
+            let (ya, yb) = (centre_y(xa) + side, centre_y(xb) + side);
+            writeln!(outline, "wall,{xa},{ya},{xb},{yb}").unwrap();
         }
-        writeln!(centre, "{xa},{},1.0", centre_y(xa)).unwrap();
+        writeln!(outline, "path,{xa},{},{xb},{}", centre_y(xa), centre_y(xb)).unwrap();
     }
-    writeln!(outline, "0,-2,0,2").unwrap();
+    writeln!(outline, "wall,0,-2,0,2").unwrap();
     std::fs::write(dir.join("world_outline.csv"), outline).unwrap();
-    std::fs::write(dir.join("centreline.csv"), centre).unwrap();
 }
 
 /// Removes a test directory, unless `SUBT_REPORT_KEEP` is set (to look at the figures).

@@ -1,0 +1,306 @@
+//! Merging campaign directories: every `metrics.json` below them becomes one row of
+//! `campaign.csv`; the rows are summarised per scenario in `campaign.md` and drawn in
+//! `campaign.png`/`.svg`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use super::figure::CampaignFigure;
+use super::plan::Manifest;
+use super::summary::{summarize, ScenarioSummary, SUCCESS_COVERAGE};
+use crate::error::ReportError;
+use crate::figures::write_figure;
+use crate::run::{read_json, Fields, METRICS_FILE};
+
+/// The merged table's file name.
+pub const CAMPAIGN_CSV: &str = "campaign.csv";
+/// The markdown summary's file name.
+pub const SUMMARY_MD: &str = "campaign.md";
+
+/// One run of a campaign, from its `metrics.json`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CampaignRow {
+    /// Scenario name (`scenario`).
+    pub scenario: String,
+    /// World name (`world`), e.g. which random tunnel.
+    pub world: String,
+    /// Seed (`seed`).
+    pub seed: u64,
+    /// Sensor noise, from the campaign's `campaign.json`; `None` when unknown.
+    pub noise: Option<bool>,
+    /// Hash of the effective scenario (`settings_hash`), empty when absent.
+    pub settings_hash: String,
+    /// Whether the body touched the mesh (`collided`).
+    pub collided: bool,
+    /// First contact [s] (`first_collision_s`).
+    pub first_collision_s: Option<f64>,
+    /// Smallest true clearance [m] (`min_clearance_m`).
+    pub min_clearance_m: f64,
+    /// Safety distance `d_s` [m] (`safety_distance_m`).
+    pub safety_distance_m: Option<f64>,
+    /// Fraction of the path covered (`path_coverage`), `None` without a path.
+    pub path_coverage: Option<f64>,
+    /// Step time median, p99 and max [us] (`solver_us`).
+    pub solver_us: [f64; 3],
+    /// Steps over the budget (`budget_misses`).
+    pub budget_misses: u64,
+    /// Steps on the fallback command (`fallbacks`).
+    pub fallbacks: Option<u64>,
+    /// Length flown [m] (`distance_travelled_m`).
+    pub distance_travelled_m: Option<f64>,
+    /// Mean speed [m/s] (`mean_speed_mps`).
+    pub mean_speed_mps: Option<f64>,
+    /// Why the run ended (`end_reason`).
+    pub end_reason: String,
+    /// The run's directory.
+    pub run_dir: PathBuf,
+}
+
+impl CampaignRow {
+    /// Reads one `metrics.json`; errors name the file and the field.
+    pub fn read(path: &Path, noise: Option<bool>) -> Result<Self, ReportError> {
+        let root = read_json(path)?;
+        Self::from_json(path, &root, noise)
+    }
+
+    /// A row from parsed `metrics.json` (read from `file`).
+    pub fn from_json(file: &Path, root: &Value, noise: Option<bool>) -> Result<Self, ReportError> {
+        let f = Fields::new(file, root);
+        let need_number = |field: &str| f.number(field)?.ok_or_else(|| f.missing(field));
+        let solver_us = [
+            need_number("solver_us.median")?,
+            need_number("solver_us.p99")?,
+            need_number("solver_us.max")?,
+        ];
+        Ok(CampaignRow {
+            scenario: f.string("scenario")?.ok_or_else(|| f.missing("scenario"))?,
+            world: f.string("world")?.unwrap_or_default(),
+            seed: f.unsigned("seed")?.ok_or_else(|| f.missing("seed"))?,
+            noise,
+            settings_hash: f.string("settings_hash")?.unwrap_or_default(),
+            collided: f.boolean("collided")?.ok_or_else(|| f.missing("collided"))?,
+            first_collision_s: f.number("first_collision_s")?,
+            min_clearance_m: need_number("min_clearance_m")?,
+            safety_distance_m: f.number("safety_distance_m")?,
+            path_coverage: f.number("path_coverage")?,
+            solver_us,
+            budget_misses: f
+                .unsigned("budget_misses")?
+                .ok_or_else(|| f.missing("budget_misses"))?,
+            fallbacks: f.unsigned("fallbacks")?,
+            distance_travelled_m: f.number("distance_travelled_m")?,
+            mean_speed_mps: f.number("mean_speed_mps")?,
+            end_reason: f.string("end_reason")?.unwrap_or_default(),
+            run_dir: file.parent().map(Path::to_path_buf).unwrap_or_default(),
+        })
+    }
+
+    /// No collision and path coverage >= [`SUCCESS_COVERAGE`].
+    pub fn success(&self) -> bool {
+        !self.collided && self.path_coverage.is_some_and(|c| c >= SUCCESS_COVERAGE)
+    }
+
+    /// The group the summary puts this row in: scenario, and the noise setting when known.
+    pub fn group(&self) -> String {
+        match self.noise {
+            Some(true) => format!("{} (noise on)", self.scenario),
+            Some(false) => format!("{} (noise off)", self.scenario),
+            None => self.scenario.clone(),
+        }
+    }
+}
+
+/// Every `metrics.json` below `dir`, sorted by path.
+fn find_metrics(dir: &Path, out: &mut Vec<PathBuf>) -> Result<(), ReportError> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| ReportError::io(dir, e))?
+        .map(|e| e.map(|e| e.path()).map_err(|e| ReportError::io(dir, e)))
+        .collect::<Result<_, _>>()?;
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            find_metrics(&path, out)?;
+        } else if path.file_name().is_some_and(|n| n == METRICS_FILE) {
+            out.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// The rows of every `metrics.json` below each of `dirs` (a `dirs` entry may also be a
+/// `metrics.json` itself). The noise setting comes from the `campaign.json` of the given
+/// directory, when it has one. Rows with the same scenario, world, seed, noise and settings
+/// hash are kept once (the first in path order); the second number is how many were dropped.
+pub fn collect_rows(dirs: &[PathBuf]) -> Result<(Vec<CampaignRow>, usize), ReportError> {
+    let mut rows: Vec<CampaignRow> = Vec::new();
+    let mut duplicates = 0;
+    for dir in dirs {
+        let (files, noise) = if dir.is_file() {
+            (vec![dir.clone()], None)
+        } else {
+            let mut files = Vec::new();
+            find_metrics(dir, &mut files)?;
+            (files, Manifest::read(dir)?.map(|m| m.plan.noise))
+        };
+        for file in files {
+            let row = CampaignRow::read(&file, noise)?;
+            let same = |r: &CampaignRow| {
+                r.scenario == row.scenario
+                    && r.world == row.world
+                    && r.seed == row.seed
+                    && r.noise == row.noise
+                    && r.settings_hash == row.settings_hash
+            };
+            if rows.iter().any(same) {
+                duplicates += 1;
+            } else {
+                rows.push(row);
+            }
+        }
+    }
+    Ok((rows, duplicates))
+}
+
+/// What [`merge`] wrote.
+#[derive(Debug, Clone)]
+pub struct MergeOutcome {
+    /// Every run.
+    pub rows: Vec<CampaignRow>,
+    /// Per scenario (and noise setting).
+    pub summaries: Vec<ScenarioSummary>,
+    /// Runs found twice and kept once.
+    pub duplicates: usize,
+    /// The files written.
+    pub written: Vec<PathBuf>,
+}
+
+/// Merges the campaign directories `dirs` into `out`: `campaign.csv`, `campaign.md` and the
+/// figure `campaign.png`/`.svg`. Errors when no `metrics.json` is found.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, ReportError> {
+    let (rows, duplicates) = collect_rows(dirs)?;
+    if rows.is_empty() {
+        let names: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+        return Err(ReportError::NoData {
+            file: dirs.first().cloned().unwrap_or_default(),
+            what: format!("no {METRICS_FILE} below {}", names.join(", ")),
+        });
+    }
+    let summaries = summarize(&rows);
+    std::fs::create_dir_all(out).map_err(|e| ReportError::io(out, e))?;
+    let csv = out.join(CAMPAIGN_CSV);
+    std::fs::write(&csv, rows_csv(&rows)).map_err(|e| ReportError::io(&csv, e))?;
+    let md = out.join(SUMMARY_MD);
+    std::fs::write(&md, summary_markdown(&summaries, rows.len(), duplicates))
+        .map_err(|e| ReportError::io(&md, e))?;
+    let mut written = vec![csv, md];
+    written.extend(write_figure(out, &CampaignFigure::new(&rows, &summaries))?);
+    Ok(MergeOutcome {
+        rows,
+        summaries,
+        duplicates,
+        written,
+    })
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    v.map(|v| format!("{v:.decimals$}")).unwrap_or_default()
+}
+
+fn csv_cell(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// `campaign.csv`: one line per run (empty cell = unknown).
+pub fn rows_csv(rows: &[CampaignRow]) -> String {
+    let mut s = String::from(
+        "scenario,world,seed,noise,success,collided,first_collision_s,min_clearance_m,safety_distance_m,\
+         path_coverage,solver_median_us,solver_p99_us,solver_max_us,budget_misses,fallbacks,\
+         distance_travelled_m,mean_speed_mps,end_reason,settings_hash,run_dir\n",
+    );
+    for r in rows {
+        let noise = match r.noise {
+            Some(true) => "on",
+            Some(false) => "off",
+            None => "",
+        };
+        let _ = writeln!(
+            s,
+            "{},{},{},{noise},{},{},{},{:.4},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{}",
+            csv_cell(&r.scenario),
+            csv_cell(&r.world),
+            r.seed,
+            r.success(),
+            r.collided,
+            opt(r.first_collision_s, 3),
+            r.min_clearance_m,
+            opt(r.safety_distance_m, 3),
+            opt(r.path_coverage, 4),
+            r.solver_us[0],
+            r.solver_us[1],
+            r.solver_us[2],
+            r.budget_misses,
+            r.fallbacks.map(|f| f.to_string()).unwrap_or_default(),
+            opt(r.distance_travelled_m, 2),
+            opt(r.mean_speed_mps, 3),
+            csv_cell(&r.end_reason),
+            csv_cell(&r.settings_hash),
+            csv_cell(&r.run_dir.display().to_string()),
+        );
+    }
+    s
+}
+
+/// `campaign.md`: the per-scenario table.
+pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: usize) -> String {
+    let mut s = String::from("# Campaign summary\n\n");
+    let _ = writeln!(
+        s,
+        "{runs} runs. Success = no collision and path coverage >= {:.0}%. Clearance = smallest true \
+         distance from the body centre to the mesh over the run; the columns give its minimum, 5th \
+         percentile and median over the runs. Solver p99 = the runs' 99th-percentile step time \
+         (median over runs / worst run).\n",
+        100.0 * SUCCESS_COVERAGE
+    );
+    if duplicates > 0 {
+        let _ = writeln!(
+            s,
+            "{duplicates} duplicate runs (same scenario, world, seed, noise, settings) were counted once.\n"
+        );
+    }
+    s.push_str(
+        "| scenario | runs | success | collisions | coverage (median) | clearance min [m] | p5 [m] | median [m] \
+         | d_s [m] | solver p99 median / worst [us] | budget misses |\n",
+    );
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    for g in summaries {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {}/{} ({:.1}%) | {} | {} | {:.3} | {:.3} | {:.3} | {} | {:.0} / {:.0} | {} |",
+            g.group,
+            g.runs,
+            g.successes,
+            g.runs,
+            100.0 * g.success_rate(),
+            g.collisions,
+            g.coverage_median
+                .map(|c| format!("{:.1}%", 100.0 * c))
+                .unwrap_or_else(|| "-".into()),
+            g.clearance_m[0],
+            g.clearance_m[1],
+            g.clearance_m[2],
+            g.safety_distance_m
+                .map(|d| format!("{d:.2}"))
+                .unwrap_or_else(|| "-".into()),
+            g.solver_p99_us[0],
+            g.solver_p99_us[1],
+            g.budget_misses,
+        );
+    }
+    s
+}

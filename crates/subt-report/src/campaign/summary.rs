@@ -1,0 +1,107 @@
+//! Per-scenario statistics of a campaign.
+
+use super::merge::CampaignRow;
+
+/// Path coverage a run needs to count as a success (with no collision).
+pub const SUCCESS_COVERAGE: f64 = 0.9;
+
+/// The `q`-quantile of `values` by nearest rank (`q = 0.5` is the median); NaN when empty.
+pub fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let k = ((q.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    v[k]
+}
+
+/// One scenario (and noise setting) of a campaign.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioSummary {
+    /// Scenario name, with the noise setting when known ([`CampaignRow::group`]).
+    pub group: String,
+    /// Runs.
+    pub runs: usize,
+    /// Runs with no collision and coverage >= [`SUCCESS_COVERAGE`].
+    pub successes: usize,
+    /// Runs that touched the mesh.
+    pub collisions: usize,
+    /// Median path coverage over the runs that have one.
+    pub coverage_median: Option<f64>,
+    /// Minimum true clearance over the runs: min, 5th percentile, median [m].
+    pub clearance_m: [f64; 3],
+    /// Safety distance `d_s` [m] of the group (the smallest if runs differ).
+    pub safety_distance_m: Option<f64>,
+    /// The runs' p99 step time: median over runs and worst run [us].
+    pub solver_p99_us: [f64; 2],
+    /// Steps over budget, summed over the runs.
+    pub budget_misses: u64,
+    /// Every run's minimum clearance [m] with its success, for the figure.
+    pub clearances: Vec<(f64, bool)>,
+}
+
+impl ScenarioSummary {
+    /// `successes / runs`.
+    pub fn success_rate(&self) -> f64 {
+        if self.runs == 0 {
+            0.0
+        } else {
+            self.successes as f64 / self.runs as f64
+        }
+    }
+}
+
+/// Groups `rows` by [`CampaignRow::group`], in order of first appearance.
+pub fn summarize(rows: &[CampaignRow]) -> Vec<ScenarioSummary> {
+    let mut groups: Vec<String> = Vec::new();
+    for r in rows {
+        let g = r.group();
+        if !groups.contains(&g) {
+            groups.push(g);
+        }
+    }
+    groups
+        .into_iter()
+        .map(|group| {
+            let members: Vec<&CampaignRow> = rows.iter().filter(|r| r.group() == group).collect();
+            let clearance: Vec<f64> = members.iter().map(|r| r.min_clearance_m).collect();
+            let coverage: Vec<f64> = members.iter().filter_map(|r| r.path_coverage).collect();
+            let p99: Vec<f64> = members.iter().map(|r| r.solver_us[1]).collect();
+            ScenarioSummary {
+                runs: members.len(),
+                successes: members.iter().filter(|r| r.success()).count(),
+                collisions: members.iter().filter(|r| r.collided).count(),
+                coverage_median: (!coverage.is_empty()).then(|| quantile(&coverage, 0.5)),
+                clearance_m: [
+                    quantile(&clearance, 0.0),
+                    quantile(&clearance, 0.05),
+                    quantile(&clearance, 0.5),
+                ],
+                safety_distance_m: members
+                    .iter()
+                    .filter_map(|r| r.safety_distance_m)
+                    .reduce(f64::min),
+                solver_p99_us: [quantile(&p99, 0.5), quantile(&p99, 1.0)],
+                budget_misses: members.iter().map(|r| r.budget_misses).sum(),
+                clearances: members.iter().map(|r| (r.min_clearance_m, r.success())).collect(),
+                group,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quantiles_by_nearest_rank() {
+        let v = [5.0, 1.0, 3.0, 2.0, 4.0];
+        assert_eq!(quantile(&v, 0.0), 1.0);
+        assert_eq!(quantile(&v, 0.5), 3.0);
+        assert_eq!(quantile(&v, 1.0), 5.0);
+        assert_eq!(quantile(&v, 0.05), 1.0);
+        assert!(quantile(&[], 0.5).is_nan());
+    }
+}
