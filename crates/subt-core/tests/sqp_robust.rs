@@ -19,7 +19,8 @@ fn in_box(settings: &Settings, u: &[f64]) -> bool {
 
 #[test]
 fn nan_parameter_is_an_error_with_finite_hover_fallback() {
-    let settings = Settings::default();
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
     let mut solver = SqpSolver::new(&settings);
     let n = settings.ocp.n_decision();
     for field in 0..18 {
@@ -76,6 +77,7 @@ fn wrong_dimension_is_an_error() {
 fn budgets_give_honest_status_and_a_finite_answer() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_iterations = 2;
+    settings.solver.sqp.max_time_us = 0;
     let mut solver = SqpSolver::new(&settings);
     let ocp = Ocp::new(&settings.model, &settings.ocp);
     let mut u = vec![0.0; settings.ocp.n_decision()];
@@ -96,8 +98,10 @@ fn budgets_give_honest_status_and_a_finite_answer() {
 
 #[test]
 fn selected_by_settings() {
-    let s =
-        Settings::from_toml_str("[solver]\nbackend = \"sqp\"\n[solver.sqp]\nmax_iterations = 30\n").unwrap();
+    let s = Settings::from_toml_str(
+        "[solver]\nbackend = \"sqp\"\n[solver.sqp]\nmax_iterations = 30\nmax_time_us = 0\n",
+    )
+    .unwrap();
     assert_eq!(s.solver.backend, SolverBackend::Sqp);
     assert_eq!(s.solver.sqp.max_iterations, 30);
     assert_eq!(SolverBackend::parse("sqp").unwrap(), SolverBackend::Sqp);
@@ -145,4 +149,33 @@ fn infeasible_although_outside_the_safety_distance() {
     assert!(u.iter().all(|x| x.is_finite()) && in_box(&settings, &u));
     // it brakes as hard as it can: full pitch back at the start
     assert!(u[1] < -0.39, "theta_d_0 = {}", u[1]);
+}
+
+#[test]
+fn previous_multipliers_are_used_only_for_the_shifted_previous_answer() {
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
+    let ocp = Ocp::new(&settings.model, &settings.ocp);
+    let other = OcpParams::from_vector(&[
+        1.5, -0.3, 0.4, 0.1, 0.1, -0.1, 6.0, 2.5, 1.8, 5.0, 3.0, 1.2, -0.5, 0.3, 0.1, -0.1, 9.0, 1.0,
+    ]);
+    let n = settings.ocp.n_decision();
+    // reference: a fresh solver, cold from hover
+    let mut fresh = SqpSolver::new(&settings);
+    let mut u_ref = vec![0.0; n];
+    ocp.hover_guess(&mut u_ref);
+    let r_ref = fresh.solve(&wall_ahead(), &mut u_ref).unwrap();
+    // the same after an unrelated solve, without reset: identical iterations and answer
+    let mut solver = SqpSolver::new(&settings);
+    let mut u = vec![0.0; n];
+    ocp.hover_guess(&mut u);
+    solver.solve(&other, &mut u).unwrap();
+    ocp.hover_guess(&mut u);
+    let r = solver.solve(&wall_ahead(), &mut u).unwrap();
+    assert_eq!(r.iterations, r_ref.iterations);
+    assert_eq!(u, u_ref);
+    // the shifted answer warm-starts: fewer iterations than cold
+    subt_core::ocp::shift_warm_start(&mut u);
+    let r_warm = solver.solve(&wall_ahead(), &mut u).unwrap();
+    assert!(r_warm.iterations < r_ref.iterations, "{r_warm:?} vs {r_ref:?}");
 }
