@@ -208,6 +208,15 @@ fn main() {
     if let Some(v) = argf("--initial-barrier") {
         settings.solver.sqp.initial_barrier = v;
     }
+    if let Some(v) = argf("--tol-stat") {
+        settings.solver.sqp.tolerance_stationarity = v;
+    }
+    if let Some(v) = argf("--tol-comp") {
+        settings.solver.sqp.tolerance_complementarity = v;
+    }
+    if let Some(v) = argf("--tol-con") {
+        settings.solver.sqp.tolerance_constraint_m = v;
+    }
     if args.iter().any(|a| a == "--gauss-newton") {
         settings.solver.sqp.exact_hessian = false;
     }

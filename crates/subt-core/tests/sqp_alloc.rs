@@ -1,7 +1,9 @@
 //! `SqpSolver::solve` allocates nothing after the first call (a counting global allocator;
-//! this file holds only this test so that no other test allocates concurrently).
+//! this file holds only this test, and only the test thread's allocations are counted, so
+//! the test harness's own threads cannot make it flaky).
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
@@ -12,16 +14,26 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTING.try_with(|c| c.get()).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -48,6 +60,7 @@ fn solve_does_not_allocate_after_the_first_call() {
     let mut u = vec![0.0; settings.ocp.n_decision()];
     ocp.hover_guess(&mut u);
     solver.solve(&free, &mut u).unwrap();
+    COUNTING.with(|c| c.set(true));
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     for p in [&free, &wall, &inside, &wall] {
         solver.reset();
@@ -58,5 +71,11 @@ fn solve_does_not_allocate_after_the_first_call() {
         assert!(r.iterations > 0 && r2.iterations > 0);
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
+    // the counter sees this thread's allocations
+    let probe = std::hint::black_box(vec![0u8; 64]);
+    let probed = ALLOCATIONS.load(Ordering::SeqCst);
+    drop(probe);
+    COUNTING.with(|c| c.set(false));
+    assert!(probed > after, "the counting allocator is not active");
     assert_eq!(after - before, 0, "solve allocated {} times", after - before);
 }

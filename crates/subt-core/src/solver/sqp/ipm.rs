@@ -244,15 +244,34 @@ impl SqpSolver {
 
     /// Linearizes at the current rollout: stage Jacobians, the Lagrangian's partial gradients,
     /// primal residuals, costates. Returns `(||grad_u L||_inf, J, mean z t, max |rp|)`.
-    fn evaluate(&mut self, p: &OcpParams, u: &[f64]) -> (f64, f64, f64, f64) {
+    fn evaluate(&mut self, p: &OcpParams, u: &[f64], rolled_out: bool) -> (f64, f64, f64, f64) {
         let s = &self.ocp_settings;
         let n = self.n;
         let ts = self.consts.ts_s;
         let vr = [p.vx_ref_mps, p.vy_ref_mps, 0.0];
         let (mut cost, mut comp, mut rpmax) = (0.0, 0.0, 0.0f64);
+        if rolled_out {
+            // the caller already rolled `u` out
+        } else {
+            self.xs[0] = p.x0;
+        }
         for j in 0..n {
-            let x = &self.xs[j];
             let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
+            if !rolled_out {
+                // the rollout, fused: x_{j+1} and the rows of stage j
+                let next = euler_step(&self.model, ts, &self.xs[j], &uj);
+                let (x, g) = (&self.xs[j], &mut self.work[j].g);
+                for a in 0..N_OBSTACLES {
+                    let (comp, sign) = OBSTACLE_RATE[a];
+                    g[a] = p.safety_distance_m - x[idx::D0 + a] - sign * next[comp] * ts;
+                }
+                for i in 0..NU {
+                    g[N_OBSTACLES + i] = self.lo[i] - uj[i];
+                    g[N_OBSTACLES + NU + i] = uj[i] - self.hi[i];
+                }
+                self.xs[j + 1] = next;
+            }
+            let x = &self.xs[j];
             let lin = StageLin::new(&self.consts, x[idx::PHI], x[idx::THETA], uj[2]);
             let w = &mut self.work[j];
             let du_ = &self.consts.vel_decay;
@@ -405,7 +424,8 @@ impl SqpSolver {
         let n = self.n;
         let tau = st.fraction_to_boundary;
         loop {
-            let (gmax, cost, mu, rp) = self.evaluate(p, u);
+            // the first evaluation of a run follows the caller's rollout
+            let (gmax, cost, mu, rp) = self.evaluate(p, u, *iters == first);
             let scale = cost.abs().max(1.0);
             if !(gmax.is_finite() && mu.is_finite() && rp.is_finite()) {
                 return RunEnd::Failed;
@@ -449,7 +469,6 @@ impl SqpSolver {
                     c.z[r] += ad * w.dz[r];
                 }
             }
-            self.rollout(p, u);
         }
     }
 
