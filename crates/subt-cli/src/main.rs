@@ -2,13 +2,15 @@
 //!
 //! * `subt solve`: solve OCP instances (anchors format) and write JSON results;
 //! * `subt replay`: perception and heading correction over a recorded scan log;
-//! * `subt bench`: solve-time and accuracy benchmark over the anchor instances.
+//! * `subt bench`: solve-time and accuracy benchmark over the anchor instances;
+//! * `subt sim`: fly a scenario in closed loop and write its run directory.
 
 mod bench;
 mod instances;
 mod replay;
 mod runner;
 mod settings_file;
+mod sim;
 mod solve;
 
 use clap::{Parser, Subcommand};
@@ -32,6 +34,8 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Benchmark solve time and accuracy over the anchor instances (cold and warm).
     Bench(bench::BenchArgs),
+    /// Fly a scenario in closed loop (plant, sensors, EKF, NMPC); write log, metrics, map.
+    Sim(sim::SimArgs),
     /// Print the effective settings (defaults merged with --config) as TOML.
     Config,
 }
@@ -42,6 +46,7 @@ fn main() {
         Command::Solve(args) => solve::run(args, &settings),
         Command::Replay(args) => replay::run(args, &settings),
         Command::Bench(args) => bench::run(args, &settings),
+        Command::Sim(args) => sim::run(args, &settings),
         Command::Config => {
             print!("{}", settings.to_toml_string());
             Ok(())

@@ -1,0 +1,278 @@
+//! `subt sim`: fly one scenario in closed loop and write its run directory.
+//!
+//! `--scenario NAME|FILE`: a TOML file, or a name looked up as `scenarios/NAME.toml` in the
+//! current directory, then in the repository, then among the scenarios embedded in the
+//! binary. `--config` (global) is the base the scenario's `[controller]` overrides.
+//!
+//! The run directory gets `log.csv` (one row per control step), `metrics.json`,
+//! `world_outline.csv` (walls cut at flight height and the centreline, for a top view) and
+//! `scenario.toml` (the effective scenario, every default written out: `subt sim --scenario
+//! DIR/scenario.toml` flies the same run). Everything is written into a staging folder
+//! next to DIR first and moved in only when complete, so an error leaves nothing
+//! half-written.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use subt_core::Settings;
+use subt_sim::runner::{
+    world_outline, write_log_csv, write_outline_csv, ClosedLoop, RunMetrics, RunOutcome, Scenario,
+    AXIS_NAMES, SHIPPED_SCENARIOS,
+};
+
+/// Arguments of `subt sim`.
+#[derive(clap::Args, Debug)]
+pub struct SimArgs {
+    /// Scenario: a shipped name (e.g. `paper_tunnel_6x4`) or a TOML file.
+    #[arg(long)]
+    pub scenario: String,
+    /// Run directory to write (created if missing; its files of the same names are replaced).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Overrides `[run] seed`.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Overrides `[run] duration` [s].
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Files written into the run directory.
+const RUN_FILES: [&str; 4] = ["log.csv", "metrics.json", "world_outline.csv", "scenario.toml"];
+
+/// Finds and parses the scenario: a file, `scenarios/NAME.toml` (current directory, then
+/// repository), or an embedded shipped scenario.
+fn load_scenario(arg: &str, controller_base: &Settings) -> anyhow::Result<Scenario> {
+    let as_path = Path::new(arg);
+    let looks_like_file = arg.ends_with(".toml") || arg.contains('/') || arg.contains('\\');
+    let candidates: Vec<PathBuf> = if looks_like_file {
+        vec![as_path.to_path_buf()]
+    } else {
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        vec![
+            Path::new("scenarios").join(format!("{arg}.toml")),
+            repo.join(format!("{arg}.toml")),
+        ]
+    };
+    for path in &candidates {
+        if path.is_file() {
+            let text =
+                std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+            let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or(arg);
+            let base = path.parent().unwrap_or(Path::new("."));
+            return Ok(Scenario::from_toml_str(
+                &text,
+                stem,
+                &path.display().to_string(),
+                base,
+                controller_base,
+            )?);
+        }
+    }
+    if looks_like_file {
+        bail!("scenario file `{arg}` not found");
+    }
+    let Some((_, text)) = SHIPPED_SCENARIOS.iter().find(|(n, _)| *n == arg) else {
+        let known: Vec<&str> = SHIPPED_SCENARIOS.iter().map(|(n, _)| *n).collect();
+        bail!(
+            "no scenario `{arg}`: not a file, not scenarios/{arg}.toml, not shipped ({})",
+            known.join(", ")
+        );
+    };
+    Ok(Scenario::from_toml_str(
+        text,
+        arg,
+        &format!("scenarios/{arg}.toml (embedded)"),
+        Path::new("."),
+        controller_base,
+    )?)
+}
+
+/// Runs `subt sim`.
+pub fn run(args: &SimArgs, settings: &Settings) -> anyhow::Result<()> {
+    let mut scenario = load_scenario(&args.scenario, settings)?;
+    if let Some(seed) = args.seed {
+        scenario.run.seed = seed;
+    }
+    if let Some(duration) = args.duration {
+        scenario.run.duration = duration;
+    }
+    scenario
+        .validate("--seed/--duration")
+        .context("after the command-line overrides")?;
+    let scenario_toml = scenario.to_toml_string()?;
+    let mut closed_loop = ClosedLoop::new(&scenario).context("setting up the run")?;
+    let outline = {
+        let world = closed_loop.world();
+        let p = closed_loop.plant().state().position_world_m;
+        let floor = world.floor_height_below_m(p, 50.0).unwrap_or(p[2]);
+        world_outline(world, floor + scenario.reference.altitude)
+    };
+    let bar = progress_bar(closed_loop.step_count(), args.quiet);
+    let started = Instant::now();
+    let mut k = 0u64;
+    while closed_loop.step() {
+        k += 1;
+        if k % 20 == 0 {
+            bar.set_position(k);
+            if let Some(row) = closed_loop.rows().last() {
+                bar.set_message(format!("t {:6.1} s  {}", row.t_s, row.mission_phase));
+            }
+        }
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    bar.finish_and_clear();
+    let outcome = closed_loop.finish();
+    write_run_dir(&args.out, &outcome, &outline, &scenario_toml)?;
+    print_summary(&outcome.metrics, wall_s, &args.out);
+    Ok(())
+}
+
+fn progress_bar(steps: u64, quiet: bool) -> ProgressBar {
+    if quiet {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(steps), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {msg}  [{elapsed}]") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// Writes every file into a staging folder, then moves them into `out`.
+fn write_run_dir(
+    out: &Path,
+    outcome: &RunOutcome,
+    outline: &[subt_sim::runner::OutlineSegment],
+    scenario_toml: &str,
+) -> anyhow::Result<()> {
+    let name = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .filter(|n| !n.is_empty() && *n != "..")
+        .unwrap_or("run");
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
+    let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
+    let result = write_files(&staging, outcome, outline, scenario_toml).and_then(|()| {
+        std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        for file in RUN_FILES {
+            std::fs::rename(staging.join(file), out.join(file))
+                .with_context(|| format!("moving {file} into {}", out.display()))?;
+        }
+        Ok(())
+    });
+    let _ = std::fs::remove_dir_all(&staging);
+    result
+}
+
+fn write_files(
+    dir: &Path,
+    outcome: &RunOutcome,
+    outline: &[subt_sim::runner::OutlineSegment],
+    scenario_toml: &str,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let create = |file: &str| -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
+        let path = dir.join(file);
+        let f = std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        Ok(std::io::BufWriter::new(f))
+    };
+    let mut log = create("log.csv")?;
+    write_log_csv(&mut log, &outcome.rows).context("writing log.csv")?;
+    log.flush().context("writing log.csv")?;
+    let mut metrics = create("metrics.json")?;
+    serde_json::to_writer_pretty(&mut metrics, &outcome.metrics).context("writing metrics.json")?;
+    writeln!(metrics).context("writing metrics.json")?;
+    metrics.flush().context("writing metrics.json")?;
+    let mut map = create("world_outline.csv")?;
+    write_outline_csv(&mut map, outline).context("writing world_outline.csv")?;
+    map.flush().context("writing world_outline.csv")?;
+    std::fs::write(dir.join("scenario.toml"), scenario_toml).context("writing scenario.toml")?;
+    Ok(())
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    v.map_or("-".to_string(), |v| format!("{v:.decimals$}"))
+}
+
+fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
+    let rows: Vec<(String, String)> = vec![
+        ("scenario".into(), format!("{} (seed {})", m.scenario, m.seed)),
+        ("world".into(), m.world.clone()),
+        ("solver backend".into(), m.solver_backend.clone()),
+        (
+            "ended".into(),
+            format!("{} at {:.1} s ({})", m.end_reason, m.simulated_s, m.final_phase),
+        ),
+        (
+            "collided".into(),
+            match m.first_collision_s {
+                Some(t) => format!("YES, first at {t:.2} s"),
+                None => "no".into(),
+            },
+        ),
+        (
+            "min clearance (in flight)".into(),
+            format!(
+                "{:.3} m at {:.1} s (d_s = {} m)",
+                m.min_clearance_m, m.min_clearance_at_s, m.safety_distance_m
+            ),
+        ),
+        (
+            "path coverage".into(),
+            m.path_coverage
+                .map_or("-".into(), |c| format!("{:.1} %", 100.0 * c)),
+        ),
+        (
+            "distance, mean speed".into(),
+            format!("{:.1} m, {:.2} m/s", m.distance_travelled_m, m.mean_speed_mps),
+        ),
+        (
+            "step time median / p99 / max".into(),
+            format!(
+                "{:.0} / {:.0} / {:.0} us",
+                m.solver_us.median, m.solver_us.p99, m.solver_us.max
+            ),
+        ),
+        (
+            "budget misses, fallbacks".into(),
+            format!(
+                "{} (budget {:.0} us), {}",
+                m.budget_misses, m.solve_budget_us, m.fallbacks
+            ),
+        ),
+        (
+            "real-time factor".into(),
+            format!("{:.0}x ({wall_s:.2} s wall)", m.simulated_s / wall_s.max(1e-9)),
+        ),
+    ];
+    let axes = [m.axes.dxp, m.axes.dxm, m.axes.dyp, m.axes.dym, m.axes.dzp];
+    let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
+    println!("run written to {}", out.display());
+    for (k, v) in &rows {
+        println!("  {k:<width$}  {v}");
+    }
+    println!(
+        "  {:<6} {:>14} {:>10} {:>16}",
+        "axis", "min measured m", "min true m", "true < d_s (s)"
+    );
+    for (name, a) in AXIS_NAMES.iter().zip(axes) {
+        println!(
+            "  {:<6} {:>14} {:>10} {:>16.2}",
+            name,
+            opt(a.min_measured_m, 3),
+            opt(a.min_true_m, 3),
+            a.time_closer_than_ds_s
+        );
+    }
+}
