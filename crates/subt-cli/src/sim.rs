@@ -119,7 +119,7 @@ pub fn run(args: &SimArgs, settings: &Settings) -> anyhow::Result<()> {
     let mut k = 0u64;
     while closed_loop.step() {
         k += 1;
-        if k % 20 == 0 {
+        if k.is_multiple_of(20) {
             bar.set_position(k);
             if let Some(row) = closed_loop.rows().last() {
                 bar.set_message(format!("t {:6.1} s  {}", row.t_s, row.mission_phase));
