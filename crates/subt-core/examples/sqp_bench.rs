@@ -217,6 +217,9 @@ fn main() {
     if let Some(v) = argf("--tol-con") {
         settings.solver.sqp.tolerance_constraint_m = v;
     }
+    if args.iter().any(|a| a == "--no-duals") {
+        settings.solver.sqp.warm_start_duals = false;
+    }
     if args.iter().any(|a| a == "--gauss-newton") {
         settings.solver.sqp.exact_hessian = false;
     }

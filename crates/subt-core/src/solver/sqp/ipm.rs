@@ -208,12 +208,18 @@ impl SqpSolver {
         }
     }
 
-    /// Cold slacks and multipliers at the current rollout.
-    fn init_cold(&mut self) {
-        let mu0 = self.settings.initial_barrier;
+    /// Cold slacks and multipliers: `t = max(-g, t_min)`, `z = mu_0 / t`, with `t_min = 1`
+    /// (collision rows) and `mu_0 = initial_barrier` from hover, and `t_min = 0.01`,
+    /// `mu_0 = guess_barrier` from any other guess (a primal warm start).
+    fn init_cold(&mut self, from_hover: bool) {
+        let (mu0, tmo) = if from_hover {
+            (self.settings.initial_barrier, 1.0)
+        } else {
+            (self.settings.guess_barrier, 0.01)
+        };
         for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
             for r in 0..NROW {
-                let tmin = if r < N_OBSTACLES { 1.0 } else { 1e-3 };
+                let tmin = if r < N_OBSTACLES { tmo } else { 1e-3 * tmo };
                 let t = (-w.g[r]).max(tmin);
                 c.t[r] = t;
                 c.z[r] = mu0 / t;
@@ -691,7 +697,11 @@ impl Solver for SqpSolver {
         self.rollout(p, u);
         match self.warm_kind() {
             Some(shift) => self.init_warm(shift),
-            None => self.init_cold(),
+            None => {
+                let hover = self.ocp.input_reference();
+                let from_hover = self.u_entry.chunks_exact(NU).all(|uj| uj == hover);
+                self.init_cold(from_hover)
+            }
         }
         let mut iters = 0;
         let hard_limit = if soft {
@@ -708,7 +718,7 @@ impl Solver for SqpSolver {
             u.copy_from_slice(&self.u_entry);
             self.keep_inside_box(u);
             self.rollout(p, u);
-            self.init_cold();
+            self.init_cold(true);
             let left = self.settings.max_iterations.saturating_sub(iters);
             end = self.run(p, u, started, &mut iters, left);
         }

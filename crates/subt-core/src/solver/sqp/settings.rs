@@ -26,8 +26,12 @@ pub struct SqpSettings {
     /// Quadratic penalty `rho` of the soft problem `J + (rho/2) sum s^2` solved when the start is
     /// already inside the safety distance (or the hard problem fails).
     pub soft_penalty: f64,
-    /// Initial barrier parameter `mu_0` of a cold start (slacks `t >= 1`, multipliers `mu_0 / t`).
+    /// Initial barrier parameter `mu_0` of a cold start from hover (collision slacks
+    /// `t >= 1` m, multipliers `mu_0 / t`).
     pub initial_barrier: f64,
+    /// Initial barrier parameter of a start from any other guess without matching multipliers
+    /// (a primal warm start: collision slacks `t >= 0.01` m, multipliers `mu_0 / t`).
+    pub guess_barrier: f64,
     /// Fraction-to-the-boundary factor `tau` of the step lengths, in (0, 1).
     pub fraction_to_boundary: f64,
     /// Reuse the previous solve's slacks and multipliers, shifted one stage, when the new `u`
@@ -48,6 +52,7 @@ impl Default for SqpSettings {
             exact_hessian: true,
             soft_penalty: 1e6,
             initial_barrier: 1.0,
+            guess_barrier: 1e-4,
             fraction_to_boundary: 0.995,
             warm_start_duals: true,
             warm_barrier: 1e-5,
@@ -69,6 +74,7 @@ impl SqpSettings {
         )?;
         check_positive("solver.sqp.soft_penalty", self.soft_penalty)?;
         check_positive("solver.sqp.initial_barrier", self.initial_barrier)?;
+        check_positive("solver.sqp.guess_barrier", self.guess_barrier)?;
         check_positive("solver.sqp.warm_barrier", self.warm_barrier)?;
         if !(self.fraction_to_boundary > 0.0 && self.fraction_to_boundary < 1.0) {
             return Err(ConfigError::bad(
