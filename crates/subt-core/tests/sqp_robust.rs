@@ -179,3 +179,28 @@ fn previous_multipliers_are_used_only_for_the_shifted_previous_answer() {
     let r_warm = solver.solve(&wall_ahead(), &mut u).unwrap();
     assert!(r_warm.iterations < r_ref.iterations, "{r_warm:?} vs {r_ref:?}");
 }
+
+#[test]
+fn other_horizons_and_weights() {
+    for (horizon, rate_weight) in [(1, 20.0), (2, 20.0), (10, 0.0), (80, 5.0)] {
+        let mut settings = Settings::default();
+        settings.ocp.horizon = horizon;
+        settings.ocp.weight_input_rate = [rate_weight; 3];
+        settings.solver.sqp.max_time_us = 0;
+        settings.validate().unwrap();
+        let mut solver = SqpSolver::new(&settings);
+        let mut ocp = Ocp::new(&settings.model, &settings.ocp);
+        let mut u = vec![0.0; settings.ocp.n_decision()];
+        ocp.hover_guess(&mut u);
+        let r = solver.solve(&wall_ahead(), &mut u).unwrap();
+        assert_eq!(r.status, SolveStatus::Converged, "N = {horizon}: {r:?}");
+        let (j, viol) = ocp.cost_and_violation(&wall_ahead(), &u);
+        assert!(
+            viol <= 1e-6 && (j - r.cost).abs() <= 1e-9 * j.max(1.0),
+            "N = {horizon}"
+        );
+        subt_core::ocp::shift_warm_start(&mut u);
+        let r = solver.solve(&wall_ahead(), &mut u).unwrap();
+        assert_eq!(r.status, SolveStatus::Converged, "N = {horizon} warm: {r:?}");
+    }
+}
