@@ -464,7 +464,10 @@ impl SqpSolver {
             let sigma = (mu_aff / mu).powi(3).min(1.0);
             // corrector
             self.backward(sigma * mu, true);
-            let (ap, ad) = self.forward(sigma * mu, true, tau);
+            // fraction to the boundary max(tau, 1 - mu) (as IPOPT): a fixed tau would cap the
+            // complementarity reduction at (1 - tau) per iteration
+            let tau_k = tau.max(1.0 - mu);
+            let (ap, ad) = self.forward(sigma * mu, true, tau_k);
             for j in 0..n {
                 for i in 0..NU {
                     u[NU * j + i] += ap * self.du[j][i];

@@ -32,7 +32,9 @@ pub struct SqpSettings {
     /// Initial barrier parameter of a start from any other guess without matching multipliers
     /// (a primal warm start: collision slacks `t >= 0.01` m, multipliers `mu_0 / t`).
     pub guess_barrier: f64,
-    /// Fraction-to-the-boundary factor `tau` of the step lengths, in (0, 1).
+    /// Fraction-to-the-boundary factor `tau` of the step lengths, in (0, 1); the iteration uses
+    /// `max(tau, 1 - mu)` (as IPOPT), so that it does not cap the barrier decrease near the
+    /// solution.
     pub fraction_to_boundary: f64,
     /// Reuse the previous solve's slacks and multipliers, shifted one stage, when the new `u`
     /// is the shifted previous solution (`ocp::shift_warm_start`).
