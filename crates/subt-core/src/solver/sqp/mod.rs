@@ -27,8 +27,16 @@
 //!   `J + (rho/2) sum s^2`, `g <= s`, with `s = z / rho` eliminated from the KKT system;
 //!   status `Infeasible`. A hard problem whose multipliers outgrow `rho` (no feasible point
 //!   although the start is outside `d_s`) is re-solved soft from the entry guess.
-//! * Warm start: the previous solve's slacks and multipliers shifted one stage, slacks
-//!   re-fitted to the new rollout, barrier `warm_barrier`.
+//! * Warm start: when the guess is the previous answer shifted one stage (as
+//!   `ocp::shift_warm_start` makes it) or unchanged, the previous slacks and multipliers,
+//!   shifted alike, slacks re-fitted to the new rollout, barrier `warm_barrier` (1e-5);
+//!   any other guess but hover starts with small slacks and barrier `guess_barrier` (a
+//!   primal warm start); hover starts cold (`initial_barrier`). So the call order does not
+//!   matter: a stale multiplier set is never applied to an unrelated guess.
+//! * Step: fraction to the boundary `max(tau, 1 - mu)`; a fixed `tau = 0.995` capped the
+//!   barrier decrease at 200x per iteration (warm active instances: 4 instead of 3
+//!   iterations). No line search: on the anchors and on 3000 random instances every full
+//!   step sequence converged or ended honestly (`NotConverged`, 3 of 3000, all soft).
 //!
 //! Files: [`linear`] (the linearized Euler step in `xi`), [`riccati`] (factorization and
 //! sweeps), [`ipm`] ([`SqpSolver`], the iteration), [`settings`] ([`SqpSettings`]).
