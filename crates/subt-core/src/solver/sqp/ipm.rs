@@ -652,7 +652,8 @@ fn recover_stage(
     }
     let mut dt = [0.0; NROW];
     let mut dz = [0.0; NROW];
-    let (mut qp, mut qd) = (0.0f64, 0.0f64);
+    let mut rel_t = [0.0; NROW];
+    let mut rel_z = [0.0; NROW];
     for r in 0..NROW {
         let mut target = sigma_mu;
         if corrector {
@@ -661,9 +662,10 @@ fn recover_stage(
         let rt = w.rp[r] - c.t[r] + target * w.iz[r];
         dz[r] = w.d[r] * (cd[r] + rt);
         dt[r] = -w.rp[r] - cd[r] + irho[r] * dz[r];
-        qp = qp.max(-dt[r] * w.it[r]);
-        qd = qd.max(-dz[r] * w.iz[r]);
+        rel_t[r] = -dt[r] * w.it[r];
+        rel_z[r] = -dz[r] * w.iz[r];
     }
+    let (qp, qd) = (tree_max(&rel_t), tree_max(&rel_z));
     if corrector {
         w.dt = dt;
         w.dz = dz;
@@ -672,6 +674,16 @@ fn recover_stage(
         w.dza = dz;
     }
     (qp, qd)
+}
+
+/// `max(0, v_0, ..., v_10)` as a balanced tree (independent comparisons, not one chain).
+#[inline(always)]
+fn tree_max(v: &[f64; NROW]) -> f64 {
+    let m = |a: f64, b: f64| if a > b { a } else { b };
+    let a = m(m(v[0], v[1]), m(v[2], v[3]));
+    let b = m(m(v[4], v[5]), m(v[6], v[7]));
+    let c = m(m(v[8], v[9]), m(v[10], 0.0));
+    m(m(a, b), c)
 }
 
 impl Solver for SqpSolver {
