@@ -57,18 +57,27 @@ fn solve_does_not_allocate_after_the_first_call() {
     let inside = OcpParams::from_vector(&[
         1.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.8, 8.0, 3.0, 3.0, 4.0, 1.0, 1.0, 0.0, 0.0, 0.0, 9.8, 1.0,
     ]);
+    // infeasible although outside d_s: the hard run gives up, the soft run takes over
+    let too_fast = OcpParams::from_vector(&[
+        1.0, 3.0, 0.0, 0.0, 0.0, 0.0, 1.3, 8.0, 3.0, 3.0, 4.0, 1.0, 1.0, 0.0, 0.0, 0.0, 9.8, 1.0,
+    ]);
     let mut u = vec![0.0; settings.ocp.n_decision()];
     ocp.hover_guess(&mut u);
     solver.solve(&free, &mut u).unwrap();
     COUNTING.with(|c| c.set(true));
     let before = ALLOCATIONS.load(Ordering::SeqCst);
-    for p in [&free, &wall, &inside, &wall] {
+    for p in [&free, &wall, &inside, &too_fast, &wall] {
         solver.reset();
         ocp.hover_guess(&mut u);
         let r = solver.solve(p, &mut u).unwrap();
         shift_warm_start(&mut u);
         let r2 = solver.solve(p, &mut u).unwrap();
         assert!(r.iterations > 0 && r2.iterations > 0);
+        // a guess that is neither hover nor the previous answer (primal warm start)
+        for (i, v) in u.iter_mut().enumerate() {
+            *v = if i % 3 == 2 { 9.0 } else { 0.05 };
+        }
+        solver.solve(p, &mut u).unwrap();
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     // the counter sees this thread's allocations
