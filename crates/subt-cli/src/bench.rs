@@ -1,6 +1,7 @@
 //! `subt bench`: solve time and accuracy of the solver backends over the anchor instances,
 //! cold (hover initial guess, `instances.json`) and warm (the backend's own cold solution
-//! shifted one stage, on the successor instances `instances_next.json`).
+//! shifted one stage, on the successor instances `instances_next.json`, each timed warm solve
+//! right after an untimed re-solve of its base instance, as in the receding-horizon loop).
 
 use std::path::PathBuf;
 
@@ -11,7 +12,7 @@ use subt_core::solver::{build_solver, SolverBackend};
 use subt_core::Settings;
 
 use crate::instances::{load, write_atomically, Instance};
-use crate::runner::{solve_timed, SolveRecord};
+use crate::runner::{solve_timed, solve_timed_after, SolveRecord};
 
 /// Arguments of `subt bench`.
 #[derive(clap::Args, Debug)]
@@ -182,16 +183,29 @@ fn run_modes(
         cold_records.push(solve_timed(solver, &inst.id, &inst.params, hover, repeats));
         bar.inc(1);
     }
+    // Each timed warm solve follows, untimed, the cold solve of its own base instance (as in
+    // the receding-horizon loop, where the solver has just solved the previous problem).
     let mut warm_records = Vec::with_capacity(next.len());
+    let mut scratch = hover.to_vec();
     for inst in next {
         let base_id = inst.id.trim_end_matches("+1");
-        let mut guess = cold_records
-            .iter()
-            .find(|r| r.id == base_id)
-            .map(|r| r.u.clone())
-            .unwrap_or_else(|| hover.to_vec());
+        let base = cold.iter().zip(&cold_records).find(|(c, _)| c.id == base_id);
+        let mut guess = base.map(|(_, r)| r.u.clone()).unwrap_or_else(|| hover.to_vec());
         shift_warm_start(&mut guess);
-        warm_records.push(solve_timed(solver, &inst.id, &inst.params, &guess, repeats));
+        let mut prepare = |s: &mut dyn subt_core::solver::Solver| {
+            if let Some((c, _)) = base {
+                scratch.copy_from_slice(hover);
+                let _ = s.solve(&c.params, &mut scratch);
+            }
+        };
+        warm_records.push(solve_timed_after(
+            solver,
+            &inst.id,
+            &inst.params,
+            &guess,
+            repeats,
+            &mut prepare,
+        ));
         bar.inc(1);
     }
     bar.finish_and_clear();

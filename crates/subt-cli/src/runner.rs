@@ -39,10 +39,25 @@ pub fn solve_timed(
     u0: &[f64],
     repeats: usize,
 ) -> SolveRecord {
+    solve_timed_after(solver, id, p, u0, repeats, &mut |_| {})
+}
+
+/// As [`solve_timed`], with `prepare` run (untimed) before each repeat: e.g. re-solving the
+/// previous instance, so that every timed warm solve follows its own predecessor, as in a
+/// receding-horizon loop.
+pub fn solve_timed_after(
+    solver: &mut dyn Solver,
+    id: &str,
+    p: &OcpParams,
+    u0: &[f64],
+    repeats: usize,
+    prepare: &mut dyn FnMut(&mut dyn Solver),
+) -> SolveRecord {
     let mut times = Vec::with_capacity(repeats.max(1));
     let mut u = u0.to_vec();
     let mut last = None;
     for _ in 0..repeats.max(1) {
+        prepare(solver);
         u.copy_from_slice(u0);
         let t0 = Instant::now();
         let r = solver.solve(p, &mut u);
