@@ -6,8 +6,10 @@
 //! * `subt sim`: fly a scenario in closed loop and write its run directory.
 
 mod bench;
+mod campaign;
 mod instances;
 mod replay;
+mod report;
 mod runner;
 mod settings_file;
 mod sim;
@@ -36,6 +38,10 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Fly a scenario in closed loop (plant, sensors, EKF, NMPC); write log, metrics, map.
     Sim(sim::SimArgs),
+    /// Regenerate the figures of run directories (PNG + SVG), or a campaign's table and figure.
+    Report(report::ReportArgs),
+    /// Fly seeds x scenarios (+ random tunnels) in parallel, by shard; or `merge` campaign dirs.
+    Campaign(campaign::CampaignArgs),
     /// Print the effective settings (defaults merged with --config) as TOML.
     Config,
 }
@@ -47,6 +53,8 @@ fn main() {
         Command::Replay(args) => replay::run(args, &settings),
         Command::Bench(args) => bench::run(args, &settings),
         Command::Sim(args) => sim::run(args, &settings),
+        Command::Report(args) => report::run(args),
+        Command::Campaign(args) => campaign::run(args, &settings),
         Command::Config => {
             print!("{}", settings.to_toml_string());
             Ok(())

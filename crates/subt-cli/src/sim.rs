@@ -130,6 +130,8 @@ pub fn run(args: &SimArgs, settings: &Settings) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let outcome = closed_loop.finish();
     write_run_dir(&args.out, &outcome, &outline, &scenario_toml)?;
+    subt_report::render_run(&args.out)
+        .with_context(|| format!("drawing the figures of {}", args.out.display()))?;
     print_summary(&outcome.metrics, wall_s, &args.out);
     Ok(())
 }

@@ -176,6 +176,13 @@ pub struct MergeOutcome {
     pub written: Vec<PathBuf>,
 }
 
+impl MergeOutcome {
+    /// The `campaign.md` text of this merge.
+    pub fn markdown(&self) -> String {
+        summary_markdown(&self.summaries, self.rows.len(), self.duplicates)
+    }
+}
+
 /// Merges the campaign directories `dirs` into `out`: `campaign.csv`, `campaign.md` and the
 /// figure `campaign.png`/`.svg`. Errors when no `metrics.json` is found.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, ReportError> {

@@ -15,6 +15,8 @@ mod plan;
 mod summary;
 
 pub use figure::CampaignFigure;
-pub use merge::{collect_rows, merge, CampaignRow, MergeOutcome, CAMPAIGN_CSV, SUMMARY_MD};
+pub use merge::{
+    collect_rows, merge, rows_csv, summary_markdown, CampaignRow, MergeOutcome, CAMPAIGN_CSV, SUMMARY_MD,
+};
 pub use plan::{CampaignPlan, Job, JobScenario, Manifest, Shard, MANIFEST_FILE, RANDOM_TUNNEL_SCENARIO};
 pub use summary::{quantile, summarize, ScenarioSummary, SUCCESS_COVERAGE};

@@ -1,0 +1,358 @@
+//! `subt campaign`: many seeds x scenarios (and random tunnels) flown in parallel, and
+//! `subt campaign merge` of campaign directories into one table and a figure.
+//!
+//! The job list is the same on every machine ([`CampaignPlan::jobs`]); `--shard K/N` takes
+//! every N-th job starting at the K-th, so a job array of N machines covers the campaign
+//! once. Each run is deterministic for its seed (sensor noise, gusts). Runs write
+//! `OUT/runs/<scenario>/seed-NNNN/metrics.json` (plus `log.csv` and `world_outline.csv` with
+//! `--log`, for `subt report`); a run whose `metrics.json` already exists is skipped unless
+//! `--force`, so an interrupted shard can be restarted. At the end the shard is merged into
+//! `OUT/campaign.csv`, `OUT/campaign.md` and `OUT/campaign.png`/`.svg`.
+//!
+//! Random tunnel `k` (`--random-tunnels K` gives `k = 1..=K`) is
+//! `TunnelSpec::random(k, &RandomTunnelSettings::default())` flown with the controller,
+//! sensors, plant and references of `paper_tunnel_6x4`, to the end of its path.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use subt_core::Settings;
+use subt_report::campaign::{merge, CampaignPlan, Job, JobScenario, Manifest, Shard, RANDOM_TUNNEL_SCENARIO};
+use subt_sim::runner::{
+    world_outline, write_log_csv, write_outline_csv, ClosedLoop, Scenario, StartSpec, WorldSource,
+    MAX_DURATION_S, SHIPPED_SCENARIOS,
+};
+use subt_sim::world::{RandomTunnelSettings, TunnelSpec};
+use subt_sim::SensorSuiteSettings;
+
+/// Scenario whose settings the random tunnels are flown with.
+const RANDOM_TUNNEL_TEMPLATE: &str = "paper_tunnel_6x4";
+
+/// `on` or `off`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnOff {
+    /// Enabled.
+    On,
+    /// Disabled.
+    Off,
+}
+
+/// Arguments of `subt campaign`.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct CampaignArgs {
+    /// `merge`: merge campaign directories.
+    #[command(subcommand)]
+    pub command: Option<CampaignCommand>,
+    /// Number of seeds per scenario; the seeds are 1..=N.
+    #[arg(long, default_value_t = 100)]
+    pub seeds: u64,
+    /// Scenarios, comma-separated: shipped names or TOML files.
+    #[arg(long, value_delimiter = ',')]
+    pub scenarios: Vec<String>,
+    /// Also fly K random tunnels (tunnel seeds 1..=K), each with every seed.
+    #[arg(long, default_value_t = 0)]
+    pub random_tunnels: u64,
+    /// Sensor noise: `on` keeps each scenario's sensors, `off` makes them ideal.
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub noise: OnOff,
+    /// This machine's share of the campaign, K/N (1-based).
+    #[arg(long, default_value = "1/1")]
+    pub shard: String,
+    /// Campaign directory to write.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Keep each run's `log.csv` and `world_outline.csv` (off by default to save disk).
+    #[arg(long)]
+    pub log: bool,
+    /// Override every scenario's duration [s] (short campaigns for testing).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Re-run jobs whose `metrics.json` already exists.
+    #[arg(long)]
+    pub force: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Subcommands of `subt campaign`.
+#[derive(clap::Subcommand, Debug)]
+pub enum CampaignCommand {
+    /// Merge campaign directories (e.g. one per shard) into one table and figure.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `subt campaign merge`.
+#[derive(clap::Args, Debug)]
+pub struct MergeArgs {
+    /// Campaign directories (every `metrics.json` below them is read).
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Where to write `campaign.csv`, `campaign.md` and `campaign.png`/`.svg`.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs `subt campaign` or `subt campaign merge`.
+pub fn run(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> {
+    match &args.command {
+        Some(CampaignCommand::Merge(m)) => run_merge(&m.dirs, &m.out),
+        None => run_campaign(args, settings),
+    }
+}
+
+fn run_merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
+    let outcome = merge(dirs, out)?;
+    print!("{}", outcome.markdown());
+    for p in &outcome.written {
+        eprintln!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+/// Finds and parses a scenario: a TOML file, `scenarios/NAME.toml` in the current
+/// directory, or a shipped one; `[controller]` overrides `settings`.
+fn load_scenario(arg: &str, settings: &Settings) -> anyhow::Result<Scenario> {
+    let looks_like_file = arg.ends_with(".toml") || arg.contains('/') || arg.contains('\\');
+    let local = Path::new("scenarios").join(format!("{arg}.toml"));
+    let file = if looks_like_file {
+        Some(PathBuf::from(arg))
+    } else {
+        local.is_file().then_some(local)
+    };
+    if let Some(path) = file {
+        let text =
+            std::fs::read_to_string(&path).with_context(|| format!("reading scenario {}", path.display()))?;
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or(arg);
+        let base = path.parent().unwrap_or(Path::new("."));
+        return Ok(Scenario::from_toml_str(
+            &text,
+            stem,
+            &path.display().to_string(),
+            base,
+            settings,
+        )?);
+    }
+    let Some((_, text)) = SHIPPED_SCENARIOS.iter().find(|(n, _)| *n == arg) else {
+        let known: Vec<&str> = SHIPPED_SCENARIOS.iter().map(|(n, _)| *n).collect();
+        bail!(
+            "no scenario `{arg}`: not a file, not scenarios/{arg}.toml, not shipped ({})",
+            known.join(", ")
+        );
+    };
+    let file = format!("scenarios/{arg}.toml (embedded)");
+    Ok(Scenario::from_toml_str(
+        text,
+        arg,
+        &file,
+        Path::new("."),
+        settings,
+    )?)
+}
+
+/// The scenario of random tunnel `index`: the template's settings, the tunnel's world and
+/// start, no timed commands, long enough to fly the whole path.
+fn random_tunnel_scenario(template: &Scenario, index: u64) -> anyhow::Result<Scenario> {
+    let tunnel_settings = RandomTunnelSettings::default();
+    let mut spec = TunnelSpec::random(index, &tunnel_settings)?;
+    spec.name = format!("{RANDOM_TUNNEL_SCENARIO}_{index:03}");
+    let mut s = template.clone();
+    s.name = RANDOM_TUNNEL_SCENARIO.to_string();
+    s.description = format!("random tunnel {index} (TunnelSpec::random, default settings)");
+    s.world = WorldSource {
+        tunnel: Some(spec),
+        ..WorldSource::default()
+    };
+    s.start = StartSpec::default();
+    s.commands.clear();
+    s.mission.target_along_m = None;
+    let speed = s.reference.velocity[0].hypot(s.reference.velocity[1]).max(0.1);
+    // The path is at least `length_m`; bends add some. Take-off and margin on top.
+    s.run.duration = (1.6 * tunnel_settings.length_m / speed + 30.0).min(MAX_DURATION_S);
+    Ok(s)
+}
+
+/// The scenario a job flies (seed, noise and duration applied), validated.
+fn job_scenario(
+    job: &Job,
+    named: &[(String, Scenario)],
+    template: Option<&Scenario>,
+    args: &CampaignArgs,
+) -> anyhow::Result<Scenario> {
+    let mut s = match &job.scenario {
+        JobScenario::Named(name) => named
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, s)| s.clone())
+            .with_context(|| format!("scenario `{name}` was not loaded"))?,
+        JobScenario::RandomTunnel { index } => {
+            random_tunnel_scenario(template.context("random-tunnel template not loaded")?, *index)?
+        }
+    };
+    s.run.seed = job.seed;
+    if args.noise == OnOff::Off {
+        s.sensors = SensorSuiteSettings::ideal();
+    }
+    if let Some(d) = args.duration {
+        s.run.duration = d;
+    }
+    s.validate("subt campaign (--duration, seed, noise)")?;
+    Ok(s)
+}
+
+/// Flies one job and writes its files into a staging folder, then moves them into place.
+fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool) -> anyhow::Result<bool> {
+    let dir = job.run_dir(out);
+    let mut closed_loop = ClosedLoop::new(scenario).context("setting up the run")?;
+    let outline = log.then(|| {
+        let world = closed_loop.world();
+        let p = closed_loop.plant().state().position_world_m;
+        let floor = world.floor_height_below_m(p, 50.0).unwrap_or(p[2]);
+        world_outline(world, floor + scenario.reference.altitude)
+    });
+    closed_loop.run_to_end();
+    let outcome = closed_loop.finish();
+    let parent = dir.parent().context("run directory has no parent")?;
+    std::fs::create_dir_all(parent).with_context(|| format!("creating {}", parent.display()))?;
+    let staging = parent.join(format!(".seed-{:04}.partial-{}", job.seed, std::process::id()));
+    std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
+    let write = || -> anyhow::Result<Vec<&'static str>> {
+        let mut files = vec!["metrics.json"];
+        let text = serde_json::to_string_pretty(&outcome.metrics).context("serializing metrics")?;
+        std::fs::write(staging.join("metrics.json"), text + "\n").context("writing metrics.json")?;
+        if let Some(outline) = &outline {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(staging.join("log.csv"))?);
+            write_log_csv(&mut f, &outcome.rows).context("writing log.csv")?;
+            f.flush().context("writing log.csv")?;
+            let mut f = std::io::BufWriter::new(std::fs::File::create(staging.join("world_outline.csv"))?);
+            write_outline_csv(&mut f, outline).context("writing world_outline.csv")?;
+            f.flush().context("writing world_outline.csv")?;
+            files.extend(["log.csv", "world_outline.csv"]);
+        }
+        std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+        // metrics.json last: its presence marks a finished run.
+        for file in files.iter().rev() {
+            std::fs::rename(staging.join(file), dir.join(file))
+                .with_context(|| format!("moving {file} into {}", dir.display()))?;
+        }
+        Ok(files)
+    };
+    let result = write();
+    let _ = std::fs::remove_dir_all(&staging);
+    result?;
+    Ok(outcome.metrics.collided)
+}
+
+fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> {
+    let Some(out) = &args.out else {
+        bail!("--out DIR is required (or use `subt campaign merge`)");
+    };
+    let shard: Shard = args.shard.parse()?;
+    let plan = CampaignPlan {
+        scenarios: args.scenarios.iter().map(|s| s.trim().to_string()).collect(),
+        seeds: args.seeds,
+        random_tunnels: args.random_tunnels,
+        noise: args.noise == OnOff::On,
+    };
+    plan.validate()?;
+    // Load every scenario once, before any run, so a typo fails fast.
+    let named: Vec<(String, Scenario)> = plan
+        .scenarios
+        .iter()
+        .map(|name| load_scenario(name, settings).map(|s| (name.clone(), s)))
+        .collect::<anyhow::Result<_>>()?;
+    let template = if plan.random_tunnels > 0 {
+        Some(load_scenario(RANDOM_TUNNEL_TEMPLATE, settings)?)
+    } else {
+        None
+    };
+    let jobs = plan.shard_jobs(shard);
+    // Build every job's scenario up front too (validation errors name the job).
+    let work: Vec<(Job, Scenario)> = jobs
+        .into_iter()
+        .map(|job| {
+            let s = job_scenario(&job, &named, template.as_ref(), args)
+                .with_context(|| format!("{} seed {}", job.scenario_dir_name(), job.seed))?;
+            Ok((job, s))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    Manifest {
+        plan: plan.clone(),
+        shard,
+        jobs: work.len(),
+        logs: args.log,
+    }
+    .write(out)?;
+
+    let todo: Vec<&(Job, Scenario)> = work
+        .iter()
+        .filter(|(job, _)| args.force || !job.run_dir(out).join("metrics.json").is_file())
+        .collect();
+    let skipped = work.len() - todo.len();
+    eprintln!(
+        "campaign shard {shard}: {} jobs ({} to fly, {skipped} already done) into {}",
+        work.len(),
+        todo.len(),
+        out.display()
+    );
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(Some(todo.len() as u64), ProgressDrawTarget::stderr())
+    };
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {msg}  [{elapsed} / ~{eta}]")
+    {
+        bar.set_style(style);
+    }
+    let collisions = AtomicUsize::new(0);
+    let started = Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")?;
+    let failures: Vec<String> = pool.install(|| {
+        todo.par_iter()
+            .filter_map(|(job, scenario)| {
+                let result = fly(job, scenario, out, args.log);
+                bar.inc(1);
+                match result {
+                    Ok(collided) => {
+                        if collided {
+                            collisions.fetch_add(1, Ordering::Relaxed);
+                        }
+                        bar.set_message(format!("{} collisions", collisions.load(Ordering::Relaxed)));
+                        None
+                    }
+                    Err(e) => Some(format!("{} seed {}: {e:#}", job.scenario_dir_name(), job.seed)),
+                }
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    eprintln!(
+        "flew {} runs in {:.1} s wall ({} collisions, {} errors)",
+        todo.len() - failures.len(),
+        started.elapsed().as_secs_f64(),
+        collisions.load(Ordering::Relaxed),
+        failures.len()
+    );
+    for f in &failures {
+        eprintln!("error: {f}");
+    }
+    if work.len() - failures.len() > 0 {
+        run_merge(std::slice::from_ref(out), out)?;
+    }
+    if !failures.is_empty() {
+        bail!("{} of {} runs failed", failures.len(), work.len());
+    }
+    Ok(())
+}
