@@ -117,6 +117,11 @@ pub struct SqpSolver {
     last_eval: (f64, f64),
     /// Largest collision multiplier of the last evaluated iterate.
     zmax: f64,
+    /// `sum max(0, g)^2` of the last evaluated iterate.
+    violation_sq: f64,
+    /// Soft mode: the iterate with the lowest soft objective so far, and that objective.
+    best_u: Vec<f64>,
+    best_merit: f64,
 }
 
 impl SqpSolver {
@@ -179,6 +184,9 @@ impl SqpSolver {
             irho: [0.0; NROW],
             last_eval: (f64::NAN, f64::NAN),
             zmax: 0.0,
+            violation_sq: 0.0,
+            best_u: vec![0.0; NU * n],
+            best_merit: f64::INFINITY,
         }
     }
 
@@ -356,13 +364,15 @@ impl SqpSolver {
             }
             lam = next;
         }
-        let (mut viol, mut zmax) = (0.0f64, 0.0f64);
+        let (mut viol, mut zmax, mut sq) = (0.0f64, 0.0f64, 0.0);
         for (w, c) in self.work.iter().zip(self.cur.iter()) {
             for a in 0..N_OBSTACLES {
                 viol = viol.max(w.g[a]);
                 zmax = zmax.max(c.z[a]);
+                sq += w.g[a].max(0.0) * w.g[a].max(0.0);
             }
         }
+        self.violation_sq = sq;
         self.last_eval = (cost, viol);
         self.zmax = zmax;
         (gmax, cost, comp / (NROW * n) as f64, rpmax)
@@ -429,6 +439,8 @@ impl SqpSolver {
         let st = self.settings.clone();
         let n = self.n;
         let tau = st.fraction_to_boundary;
+        let soft = self.irho[0] > 0.0;
+        self.best_merit = f64::INFINITY;
         loop {
             // the first evaluation of a run follows the caller's rollout
             let (gmax, cost, mu, rp) = self.evaluate(p, u, *iters == first);
@@ -436,6 +448,18 @@ impl SqpSolver {
             if !(gmax.is_finite() && mu.is_finite() && rp.is_finite()) {
                 return RunEnd::Failed;
             }
+            let merit = cost + 0.5 * st.soft_penalty * self.violation_sq;
+            if soft && merit < self.best_merit {
+                self.best_merit = merit;
+                self.best_u.copy_from_slice(u);
+            }
+            // a soft run that stops early returns its best iterate (by the soft objective)
+            let stop = |this: &mut Self, u: &mut [f64], end: RunEnd| {
+                if soft && merit > this.best_merit {
+                    u.copy_from_slice(&this.best_u);
+                }
+                end
+            };
             if gmax <= st.tolerance_stationarity * scale / n as f64
                 && rp <= st.tolerance_constraint_m
                 && mu <= st.tolerance_complementarity * scale
@@ -443,7 +467,7 @@ impl SqpSolver {
                 return RunEnd::Converged;
             }
             if *iters - first >= limit {
-                return RunEnd::MaxIterations;
+                return stop(self, u, RunEnd::MaxIterations);
             }
             if self.irho[0] == 0.0 && self.zmax > st.soft_penalty {
                 // hard multipliers beyond rho (per metre of violation): no feasible point
@@ -451,7 +475,7 @@ impl SqpSolver {
                 return RunEnd::Diverged;
             }
             if st.max_time_us > 0 && started.elapsed().as_micros() as u64 >= st.max_time_us {
-                return RunEnd::OutOfTime;
+                return stop(self, u, RunEnd::OutOfTime);
             }
             *iters += 1;
             if !self.factor(st.exact_hessian) && !self.factor(false) {
