@@ -25,6 +25,7 @@ use subt_core::perception::{LaserScan, RangeReading};
 use super::log::LogRow;
 use super::metrics::{MetricsAccumulator, MetricsHeader, RunMetrics};
 use super::mission::{Mission, MissionInput};
+use super::progress::PathTracker;
 use super::scenario::Scenario;
 use crate::error::SimError;
 use crate::plant::{AttitudeCommand, Plant};
@@ -82,6 +83,7 @@ pub struct ClosedLoop {
     sensors: SensorSuite,
     navigator: Navigator,
     mission: Mission,
+    progress: Option<PathTracker>,
     /// The newest scan (copied out of the lidar), and whether it is new since the last step.
     scan: LaserScan,
     scan_fresh: bool,
@@ -143,8 +145,9 @@ impl ClosedLoop {
         let substeps = (ts_s * p.integration_rate_hz).ceil().max(1.0) as usize;
         let substep_s = ts_s / substeps as f64;
         let step_count = (scenario.run.duration / ts_s).round().max(1.0) as u64;
-        let start_along = world.project_on_path(start.position_world_m).map(|q| q.along_m);
-        let path_length = (!world.path_world_m().is_empty()).then(|| world.path_length_m());
+        let progress = PathTracker::new(&world, start.position_world_m);
+        let start_along = progress.as_ref().map(|p| p.along_m());
+        let path_length = progress.as_ref().map(|p| p.length_m());
         let mission = Mission::new(
             &scenario.mission,
             &scenario.commands,
@@ -184,6 +187,7 @@ impl ClosedLoop {
             sensors,
             navigator,
             mission,
+            progress,
             scan,
             scan_fresh: false,
             range_up: None,
@@ -267,7 +271,7 @@ impl ClosedLoop {
         let t_s = self.time_s();
         let state = *self.plant.state();
         let estimate = self.navigator.estimator().estimate().model_state();
-        let projection = self.world.project_on_path(state.position_world_m);
+        let projection = self.progress.as_mut().map(|p| p.update(state.position_world_m));
         let gyro_z_rps = if self.gyro_z_count > 0 {
             self.gyro_z_sum / f64::from(self.gyro_z_count)
         } else {
@@ -280,7 +284,7 @@ impl ClosedLoop {
             z_est_m: estimate[0],
             gyro_z_rps,
             dt_s: self.ts_s,
-            along_m: projection.map(|q| q.along_m),
+            along_m: projection.map(|q| q.0),
             on_ground: self.plant.on_ground(),
         });
         let input = StepInput {
@@ -328,7 +332,7 @@ impl ClosedLoop {
         };
         self.metrics.add(
             &row,
-            projection.map(|q| (q.along_m, q.off_path_m)),
+            projection,
             self.mission.returned(),
             self.mission.phase().is_in_flight(),
             floor.map(|f| state.position_world_m[2] - f),
@@ -417,7 +421,7 @@ impl ClosedLoop {
             end_reason: end_reason.as_str().to_string(),
             final_phase: self.mission.phase().as_str().to_string(),
         };
-        let path_length = (!self.world.path_world_m().is_empty()).then(|| self.world.path_length_m());
+        let path_length = self.progress.as_ref().map(|p| p.length_m());
         let metrics = self.metrics.finish(
             &self.rows,
             header,

@@ -15,6 +15,7 @@ mod log;
 mod metrics;
 mod mission;
 mod outline;
+mod progress;
 mod scenario;
 mod shipped;
 
@@ -28,5 +29,6 @@ pub use mission::{
     Mission, MissionAction, MissionCommand, MissionInput, MissionOutput, MissionPhase, MissionSettings,
 };
 pub use outline::{world_outline, write_outline_csv, OutlineSegment};
+pub use progress::PathTracker;
 pub use scenario::{merge_onto, ReferenceSpec, RunSpec, Scenario, StartSpec, WorldSource, MAX_DURATION_S};
 pub use shipped::{shipped_scenario, SHIPPED_SCENARIOS};
