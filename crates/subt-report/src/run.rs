@@ -45,6 +45,12 @@ pub struct RunLog {
     pub cmd_yaw_rate_rps: Vec<f64>,
     /// True yaw [rad] (`yaw_rad`).
     pub yaw_rad: Vec<f64>,
+    /// Free-space direction `psi_k` from the scan, body frame [rad] (`psi_rad`); NaN on steps
+    /// without a scan.
+    pub psi_rad: Vec<f64>,
+    /// Filtered heading `h`, body frame [rad] (`heading_rad`), which the yaw-rate command
+    /// steers toward.
+    pub heading_rad: Vec<f64>,
     /// Solve time of the step [us] (`solve_us`); NaN when no solve ran.
     pub solve_us: Vec<f64>,
     /// Solver status word per step (`solver_status`); empty when no solve ran.
@@ -104,6 +110,8 @@ impl RunLog {
         const HEADING: &str = "the heading-rate figure";
         let cmd_yaw_rate_rps = table.numbers("cmd_yaw_rate_rps", HEADING)?;
         let yaw_rad = table.numbers("yaw_rad", HEADING)?;
+        let psi_rad = table.numbers("psi_rad", HEADING)?;
+        let heading_rad = table.numbers("heading_rad", HEADING)?;
         const SOLVER: &str = "the solver-time figure";
         let solve_us = table.numbers("solve_us", SOLVER)?;
         let solver_status = table
@@ -136,6 +144,8 @@ impl RunLog {
             clearance_m,
             cmd_yaw_rate_rps,
             yaw_rad,
+            psi_rad,
+            heading_rad,
             solve_us,
             solver_status,
             fallback,

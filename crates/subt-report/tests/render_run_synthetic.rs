@@ -46,11 +46,11 @@ fn every_figure_is_written_as_png_and_svg() {
         );
     }
     assert_eq!(png_size(&dir.join("distances.png")), (1400, 1500));
-    assert_eq!(png_size(&dir.join("heading_rate.png")), (1400, 800));
+    assert_eq!(png_size(&dir.join("heading_rate.png")), (1400, 1050));
     assert_eq!(png_size(&dir.join("solver_time.png")), (1400, 700));
     let (w, h) = png_size(&dir.join("top_view.png"));
     assert_eq!(w, 1500);
-    assert!((560..=1400).contains(&h), "top view height {h}");
+    assert!((440..=1400).contains(&h), "top view height {h}");
     cleanup(&dir);
 }
 

@@ -69,9 +69,10 @@ impl Figure for DistancesFigure<'_> {
         for (k, (panel, (_, name))) in panels.iter().zip(AXES).enumerate() {
             let measured = &log.measured_m[k];
             let truth = &log.true_m[k];
+            // Nothing in range (inf) and beyond the drawn range are drawn at its top.
             let clip = |v: &[f64]| -> Vec<f64> {
                 v.iter()
-                    .map(|x| if x.is_finite() { x.min(MAX_DRAWN_M) } else { *x })
+                    .map(|x| if x.is_nan() { f64::NAN } else { x.min(MAX_DRAWN_M) })
                     .collect()
             };
             let (measured, truth) = (clip(measured), clip(truth));
@@ -82,10 +83,15 @@ impl Figure for DistancesFigure<'_> {
                 .fold(2.0 * d_s, f64::max);
             let y_max = nice_ceil(top * 1.08).min(MAX_DRAWN_M * 1.05);
             let (min, below_s) = below_stats(&log.t_s, &measured, d_s);
-            let caption = match min {
+            let mut caption = match min {
                 Some(m) => format!("{name}: min measured {m:.2} m, {below_s:.1} s below d_s"),
                 None => format!("{name}: no measurement"),
             };
+            if k == 0 {
+                caption.push_str(&format!(
+                    " (no return or beyond {MAX_DRAWN_M:.0} m: drawn at {MAX_DRAWN_M:.0} m)"
+                ));
+            }
             let last = k + 1 == AXES.len();
             let mut chart = ChartBuilder::on(panel)
                 .caption(caption, font(CAPTION_PX))
@@ -118,17 +124,12 @@ impl Figure for DistancesFigure<'_> {
                 chart.draw_series(std::iter::once(Text::new(
                     phase.to_string(),
                     (t, y_max),
-                    font(LABEL_PX)
-                        .color(&GUIDE)
-                        .pos(plotters::style::text_anchor::Pos::new(
-                            plotters::style::text_anchor::HPos::Left,
-                            plotters::style::text_anchor::VPos::Top,
-                        )),
+                    font(LABEL_PX).color(&GUIDE).pos(label_anchor(t, t0, t1)),
                 )))?;
             }
             chart
                 .draw_series(
-                    finite_runs(&log.t_s, &truth)
+                    finite_runs(&log.t_s, &truth, MAX_BRIDGED_GAP_S)
                         .into_iter()
                         .map(|r| PathElement::new(r, TRUTH.stroke_width(3))),
                 )?
@@ -136,7 +137,7 @@ impl Figure for DistancesFigure<'_> {
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], TRUTH.stroke_width(3)));
             chart
                 .draw_series(
-                    finite_runs(&log.t_s, &measured)
+                    finite_runs(&log.t_s, &measured, MAX_BRIDGED_GAP_S)
                         .into_iter()
                         .map(|r| PathElement::new(r, MEASURED.stroke_width(2))),
                 )?

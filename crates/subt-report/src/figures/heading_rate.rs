@@ -1,9 +1,9 @@
-//! The heading-rate command over time (the paper's yaw-rate figure), with the vehicle's true
-//! yaw underneath so a turn can be read off.
+//! The heading-rate command over time (the paper's yaw-rate figure), with what it steers by
+//! underneath: the free-space direction `psi_k` of each scan and the filtered heading `h`
+//! (body frame), and the vehicle's true yaw.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::output::Figure;
 use super::style::*;
@@ -41,11 +41,14 @@ pub fn unwrap_angle(yaw: &[f64]) -> Vec<f64> {
     out
 }
 
-fn symmetric_limit(v: &[f64]) -> f64 {
-    let m = finite_span(v)
+/// A symmetric axis limit around 0 that holds every finite value of `series`.
+fn symmetric_limit(series: &[&[f64]], at_least: f64) -> f64 {
+    let m = series
+        .iter()
+        .filter_map(|v| finite_span(v))
         .map(|(lo, hi)| lo.abs().max(hi.abs()))
-        .unwrap_or(0.0);
-    nice_ceil((m * 1.1).max(0.05))
+        .fold(0.0, f64::max);
+    nice_ceil((m * 1.1).max(at_least))
 }
 
 impl Figure for HeadingRateFigure<'_> {
@@ -54,7 +57,7 @@ impl Figure for HeadingRateFigure<'_> {
     }
 
     fn size(&self) -> (u32, u32) {
-        (1400, 800)
+        (1400, 1050)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
@@ -64,11 +67,14 @@ impl Figure for HeadingRateFigure<'_> {
             &title,
             &format!("Heading-rate command \u{2014} {}", self.run.info.label()),
         )?;
-        let (upper, lower) = body.split_vertically(((body.dim_in_pixel().1 as f64) * 0.62) as u32);
+        let h = body.dim_in_pixel().1 as f64;
+        let (upper, rest) = body.split_vertically((h * 0.42) as u32);
+        let (middle, lower) = rest.split_vertically((h * 0.32) as u32);
         let (t0, t1) = log.time_span_s();
         let phases = log.phase_changes();
 
-        let r = symmetric_limit(&log.cmd_yaw_rate_rps);
+        // Yaw-rate command.
+        let r = symmetric_limit(&[&log.cmd_yaw_rate_rps], 0.05);
         let mut chart = ChartBuilder::on(&upper)
             .caption("yaw-rate command r_cmd", font(CAPTION_PX))
             .margin_left(16)
@@ -101,12 +107,12 @@ impl Figure for HeadingRateFigure<'_> {
             chart.draw_series(std::iter::once(Text::new(
                 phase.to_string(),
                 (t, r),
-                font(LABEL_PX).color(&GUIDE).pos(Pos::new(HPos::Left, VPos::Top)),
+                font(LABEL_PX).color(&GUIDE).pos(label_anchor(t, t0, t1)),
             )))?;
         }
         chart
             .draw_series(
-                finite_runs(&log.t_s, &log.cmd_yaw_rate_rps)
+                finite_runs(&log.t_s, &log.cmd_yaw_rate_rps, MAX_BRIDGED_GAP_S)
                     .into_iter()
                     .map(|run| PathElement::new(run, COMMAND.stroke_width(2))),
             )?
@@ -120,11 +126,66 @@ impl Figure for HeadingRateFigure<'_> {
             .label_font(font(LEGEND_PX))
             .draw()?;
 
+        // Free-space direction and filtered heading.
+        let a = symmetric_limit(&[&log.psi_rad, &log.heading_rad], 0.05);
+        let mut chart = ChartBuilder::on(&middle)
+            .caption(
+                "free-space direction \u{3c8}_k and filtered heading h (body frame)",
+                font(CAPTION_PX),
+            )
+            .margin_left(16)
+            .margin_right(24)
+            .x_label_area_size(30)
+            .y_label_area_size(90)
+            .build_cartesian_2d(t0..t1, -a..a)?;
+        chart
+            .configure_mesh()
+            .bold_line_style(GRID)
+            .light_line_style(GRID_LIGHT)
+            .y_desc("angle [rad]")
+            .axis_desc_style(font(AXIS_DESC_PX))
+            .label_style(font(LABEL_PX))
+            .x_label_formatter(&tick)
+            .y_label_formatter(&tick)
+            .y_labels(5)
+            .draw()?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(t0, 0.0), (t1, 0.0)],
+            GUIDE.stroke_width(1),
+        )))?;
+        let psi: Vec<(f64, f64)> = log
+            .t_s
+            .iter()
+            .zip(&log.psi_rad)
+            .filter(|(t, p)| t.is_finite() && p.is_finite())
+            .map(|(t, p)| (*t, *p))
+            .collect();
+        chart
+            .draw_series(psi.iter().map(|&p| Circle::new(p, 2, TRUTH.filled())))?
+            .label("\u{3c8}_k (per scan)")
+            .legend(|(x, y)| Circle::new((x + 12, y), 4, TRUTH.filled()));
+        chart
+            .draw_series(
+                finite_runs(&log.t_s, &log.heading_rad, MAX_BRIDGED_GAP_S)
+                    .into_iter()
+                    .map(|run| PathElement::new(run, MEASURED.stroke_width(2))),
+            )?
+            .label("h (filtered)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], MEASURED.stroke_width(2)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(GUIDE)
+            .label_font(font(LEGEND_PX))
+            .draw()?;
+
+        // True yaw.
         let yaw = unwrap_angle(&log.yaw_rad);
         let (lo, hi) = finite_span(&yaw).unwrap_or((-1.0, 1.0));
         let (lo, hi) = padded(lo, hi.max(lo + 0.2), 0.1);
         let mut chart = ChartBuilder::on(&lower)
-            .caption("true yaw (unwrapped)", font(CAPTION_PX))
+            .caption("true yaw (unwrapped, world frame)", font(CAPTION_PX))
             .margin_left(16)
             .margin_right(24)
             .margin_bottom(8)
@@ -144,9 +205,9 @@ impl Figure for HeadingRateFigure<'_> {
             .y_labels(5)
             .draw()?;
         chart.draw_series(
-            finite_runs(&log.t_s, &yaw)
+            finite_runs(&log.t_s, &yaw, MAX_BRIDGED_GAP_S)
                 .into_iter()
-                .map(|run| PathElement::new(run, MEASURED.stroke_width(2))),
+                .map(|run| PathElement::new(run, WALL.stroke_width(2))),
         )?;
         Ok(())
     }

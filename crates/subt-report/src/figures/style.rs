@@ -55,21 +55,39 @@ pub fn draw_title<DB: DrawingBackend>(
     area.draw_text(text, &style, ((w / 2) as i32, (h / 2) as i32))
 }
 
-/// Splits `(t, v)` into runs of finite points, so that unknown values leave gaps.
-pub fn finite_runs(t: &[f64], v: &[f64]) -> Vec<Vec<(f64, f64)>> {
+/// Largest time gap [s] a line bridges: sensors slower than the control loop leave unknown
+/// cells between their samples, which are joined; longer gaps (dropouts) stay gaps.
+pub const MAX_BRIDGED_GAP_S: f64 = 0.5;
+
+/// Splits `(t, v)` into lines through the finite points; a line breaks where consecutive
+/// finite points are more than `max_gap_s` apart.
+pub fn finite_runs(t: &[f64], v: &[f64], max_gap_s: f64) -> Vec<Vec<(f64, f64)>> {
     let mut runs = Vec::new();
-    let mut run = Vec::new();
+    let mut run: Vec<(f64, f64)> = Vec::new();
     for (&a, &b) in t.iter().zip(v) {
-        if a.is_finite() && b.is_finite() {
-            run.push((a, b));
-        } else if !run.is_empty() {
+        if !(a.is_finite() && b.is_finite()) {
+            continue;
+        }
+        if run.last().is_some_and(|&(last, _)| a - last > max_gap_s) {
             runs.push(std::mem::take(&mut run));
         }
+        run.push((a, b));
     }
     if !run.is_empty() {
         runs.push(run);
     }
     runs
+}
+
+/// The anchor of a label at time `t` on an axis `t0..t1`: left of the label at the mark,
+/// except near the right edge, where the label ends at the mark.
+pub fn label_anchor(t: f64, t0: f64, t1: f64) -> plotters::style::text_anchor::Pos {
+    let h = if t > t0 + 0.85 * (t1 - t0) {
+        HPos::Right
+    } else {
+        HPos::Left
+    };
+    Pos::new(h, VPos::Top)
 }
 
 /// Viridis-like colour map, `u` in [0, 1] (clamped; NaN is grey).
@@ -137,11 +155,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn runs_split_at_gaps() {
-        let t = [0.0, 1.0, 2.0, 3.0, 4.0];
-        let v = [1.0, f64::NAN, 2.0, 3.0, f64::INFINITY];
-        let runs = finite_runs(&t, &v);
-        assert_eq!(runs, vec![vec![(0.0, 1.0)], vec![(2.0, 2.0), (3.0, 3.0)]]);
+    fn runs_bridge_short_gaps_only() {
+        let t = [0.0, 0.1, 0.2, 0.3, 1.5, 1.6];
+        let v = [1.0, f64::NAN, 2.0, 3.0, 4.0, f64::INFINITY];
+        let runs = finite_runs(&t, &v, 0.5);
+        assert_eq!(
+            runs,
+            vec![vec![(0.0, 1.0), (0.2, 2.0), (0.3, 3.0)], vec![(1.5, 4.0)]]
+        );
     }
 
     #[test]

@@ -19,7 +19,7 @@ const Y_LABEL_PX: u32 = 70;
 /// Bottom label area of the map chart [px].
 const X_LABEL_PX: u32 = 55;
 /// Height limits of the figure [px].
-const HEIGHT_RANGE_PX: (u32, u32) = (560, 1400);
+const HEIGHT_RANGE_PX: (u32, u32) = (440, 1400);
 
 /// The top view of one run (`top_view.png`, `top_view.svg`).
 pub struct TopViewFigure<'a> {
@@ -70,12 +70,12 @@ impl<'a> TopViewFigure<'a> {
         let scale = (dx / plot_w).max(dy / plot_h); // metres per pixel
         let (cx, cy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
         let (hx, hy) = (0.5 * scale * plot_w, 0.5 * scale * plot_h);
-        let speed_max_mps = nice_ceil(
-            finite_span(&log.speed_mps)
-                .map(|(_, h)| h)
-                .unwrap_or(1.0)
-                .max(0.1),
-        );
+        // Colour scale 0..max speed, rounded up to 0.1 m/s (a wider one washes the colours out).
+        let top_speed = finite_span(&log.speed_mps)
+            .map(|(_, h)| h)
+            .unwrap_or(1.0)
+            .max(0.1);
+        let speed_max_mps = (top_speed * 10.0).ceil() / 10.0;
         TopViewFigure {
             run,
             x_range_m: (cx - hx, cx + hx),
