@@ -301,8 +301,9 @@ def build_table(series, sets, modes):
                "respected; infeasible ones status `infeasible`; reported cost/violation equal to "
                "ocp_eval's to 1e-9; all recomputed from u with data/anchors/ocp_eval.py. "
                "cold = instances.json from hover, warm = instances_next.json from the shifted "
-               "previous solution. Times over all answered instances (OpEn: median of the "
-               "bench's repeats per solve); iterations: subt as reported, OpEn inner (PANOC) "
+               "previous solution. Times over all answered instances (per solve: the median of "
+               "the bench's repeats, for subt and OpEn alike); percentiles interpolate linearly "
+               "between order statistics; iterations: subt as reported, OpEn inner (PANOC) "
                "iterations.")
     out.append("")
     out.append("Sources:")
