@@ -35,9 +35,9 @@ note "run started $(date -u +'%F %T') UTC on $(grep -m1 'model name' /proc/cpuin
 
 # ---- 1./2. subt ---------------------------------------------------------------------------------
 if [ "${SKIP_SUBT:-0}" != 1 ]; then
+  rm -f "$OUT/subt.json"   # never merge a stale file from an earlier run
   log "cargo build --release -p subt-cli (CARGO_TARGET_DIR=$TARGET)"
   if nice -n "$NICE_N" cargo build --release --quiet -p subt-cli; then
-    rm -f "$OUT/subt.json"
     l0="$(load)"; t0=$(date +%s)
     log "subt bench -> $OUT/subt.json"
     # shellcheck disable=SC2086
