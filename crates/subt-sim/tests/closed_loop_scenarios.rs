@@ -235,3 +235,20 @@ fn the_open_alm_backend_flies_the_take_off() {
         assert!(z > 0.8, "climbed to {z:.2} m only");
     }
 }
+
+#[test]
+fn the_readme_scenario_example_parses() {
+    let readme = include_str!("../README.md");
+    let section = readme.split("## Scenario files").nth(1).expect("README section");
+    let block = section
+        .split("```toml\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("a toml block");
+    let s = parse(block).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(s.name, "my_run");
+    assert_eq!(s.mission.target_along_m, Some(36.0));
+    assert_eq!(s.sensors.lidar.dropout_probability, 0.02);
+    assert_eq!(s.plant.wind.gust_std_mps, 0.3);
+    assert_eq!(s.commands.len(), 1);
+}
