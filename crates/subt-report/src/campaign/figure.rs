@@ -1,7 +1,8 @@
-//! The campaign figure: per scenario, the distribution of the runs' minimum clearance (box
-//! of the quartiles, every run as a dot, failures in red, `d_s` and `d_s - 0.15 m` drawn),
-//! and the success rate as bars.
+//! The campaign figure: per scenario, the distributions of the runs' minimum body clearance
+//! and nearest horizontal wall (boxes of the quartiles, whiskers min-max, every run as a dot,
+//! failures in red, `d_s` and `d_s - 0.15 m` drawn), and the success rate as bars.
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -13,6 +14,47 @@ use crate::figures::Figure;
 
 /// Tolerance under `d_s` that the clearance should stay within (issue 3's "done when") [m].
 pub const CLEARANCE_TOLERANCE_M: f64 = 0.15;
+
+/// Fill of the nearest-wall boxes: light orange.
+const WALL_BOX: RGBColor = RGBColor(245, 200, 150);
+
+/// Box (quartiles, median) and whiskers (min to max) of `values` at `x`, 0.28 wide.
+fn draw_box<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    x: f64,
+    values: &[(f64, bool)],
+    fill: RGBColor,
+) -> Drawn<DB> {
+    let v: Vec<f64> = values.iter().map(|c| c.0).collect();
+    let (q1, q2, q3) = (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75));
+    let (vmin, vmax) = (quantile(&v, 0.0), quantile(&v, 1.0));
+    let w = 0.14;
+    chart.draw_series([
+        PathElement::new(vec![(x, vmin), (x, q1)], WALL.stroke_width(1)),
+        PathElement::new(vec![(x, q3), (x, vmax)], WALL.stroke_width(1)),
+        PathElement::new(
+            vec![(x - 0.5 * w, vmin), (x + 0.5 * w, vmin)],
+            WALL.stroke_width(1),
+        ),
+        PathElement::new(
+            vec![(x - 0.5 * w, vmax), (x + 0.5 * w, vmax)],
+            WALL.stroke_width(1),
+        ),
+    ])?;
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(x - w, q1), (x + w, q3)],
+        fill.mix(0.6).filled(),
+    )))?;
+    chart.draw_series(std::iter::once(Rectangle::new(
+        [(x - w, q1), (x + w, q3)],
+        WALL.stroke_width(1),
+    )))?;
+    chart.draw_series(std::iter::once(PathElement::new(
+        vec![(x - w, q2), (x + w, q2)],
+        WALL.stroke_width(3),
+    )))?;
+    Ok(())
+}
 
 /// The campaign figure (`campaign.png`, `campaign.svg`).
 pub struct CampaignFigure<'a> {
@@ -33,33 +75,44 @@ fn jitter(i: usize) -> f64 {
     ((z >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
 }
 
-/// Splits a long category name into two lines: before ` (` if there is one, else after the
-/// `_` (or before the space) nearest its middle.
-fn label_lines(name: &str) -> Vec<String> {
-    if name.chars().count() <= 16 {
-        return vec![name.to_string()];
+/// Wraps a category name into lines of at most `max_chars` (when it can): breaks after an
+/// `_` and at spaces; a trailing ` (...)` stays in one piece.
+fn label_lines(name: &str, max_chars: usize) -> Vec<String> {
+    let (head, suffix) = match name.find(" (") {
+        Some(i) => (&name[..i], Some(name[i + 1..].to_string())),
+        None => (name, None),
+    };
+    let mut tokens: Vec<String> = Vec::new();
+    let mut token = String::new();
+    for c in head.chars() {
+        if c == ' ' {
+            if !token.is_empty() {
+                tokens.push(std::mem::take(&mut token));
+            }
+            continue;
+        }
+        token.push(c);
+        if c == '_' {
+            tokens.push(std::mem::take(&mut token));
+        }
     }
-    if let Some(i) = name.find(" (") {
-        return vec![name[..i].to_string(), name[i + 1..].to_string()];
+    if !token.is_empty() {
+        tokens.push(token);
     }
-    let mid = name.len() / 2;
-    // Cut after an underscore, before a space or parenthesis.
-    let cut = name
-        .char_indices()
-        .filter_map(|(i, c)| match c {
-            '_' => Some(i + 1),
-            ' ' | '(' => Some(i),
-            _ => None,
-        })
-        .filter(|&i| i > 0 && i < name.len())
-        .min_by_key(|i| i.abs_diff(mid));
-    match cut {
-        Some(i) => vec![
-            name[..i].trim_end().to_string(),
-            name[i..].trim_start().to_string(),
-        ],
-        None => vec![name.to_string()],
+    tokens.extend(suffix);
+    let mut lines: Vec<String> = Vec::new();
+    for t in tokens {
+        match lines.last_mut() {
+            Some(line) if line.chars().count() + t.chars().count() + 1 <= max_chars.max(1) => {
+                if !line.ends_with('_') {
+                    line.push(' ');
+                }
+                line.push_str(&t);
+            }
+            _ => lines.push(t),
+        }
     }
+    lines
 }
 
 impl Figure for CampaignFigure<'_> {
@@ -69,7 +122,7 @@ impl Figure for CampaignFigure<'_> {
 
     fn size(&self) -> (u32, u32) {
         let n = self.summaries.len().max(1) as u32;
-        ((900 + 150 * n).min(2400), 820)
+        ((900 + 150 * n).min(2400), 860)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
@@ -99,9 +152,18 @@ impl CampaignFigure<'_> {
         to_pixel: impl Fn(f64) -> (i32, i32),
     ) -> Drawn<DB> {
         let style = font(LABEL_PX).pos(Pos::new(HPos::Center, VPos::Top));
+        // Room per category [px], and so characters per line (DejaVu Sans ~0.55 em).
+        let spacing = if self.summaries.len() > 1 {
+            (to_pixel(1.0).0 - to_pixel(0.0).0).abs()
+        } else {
+            400
+        };
+        let max_chars = ((spacing as f64 - 8.0) / (0.56 * LABEL_PX as f64))
+            .floor()
+            .max(4.0) as usize;
         for (k, g) in self.summaries.iter().enumerate() {
             let (x, y) = to_pixel(k as f64);
-            for (line, text) in label_lines(&g.group).iter().enumerate() {
+            for (line, text) in label_lines(&g.group, max_chars).iter().enumerate() {
                 root.draw_text(text, &style, (x, y + 8 + line as i32 * (LABEL_PX as i32 + 3)))?;
             }
         }
@@ -117,24 +179,24 @@ impl CampaignFigure<'_> {
         let all: Vec<f64> = self
             .summaries
             .iter()
-            .flat_map(|g| g.clearances.iter().map(|c| c.0))
+            .flat_map(|g| g.clearances.iter().chain(&g.walls).map(|c| c.0))
             .collect();
         let d_s = self
             .summaries
             .iter()
             .filter_map(|g| g.safety_distance_m)
             .reduce(f64::min);
-        let lo = quantile(&all, 0.0)
-            .min(d_s.map_or(f64::INFINITY, |d| d - CLEARANCE_TOLERANCE_M))
-            .min(0.0);
+        let lo = quantile(&all, 0.0).min(d_s.map_or(f64::INFINITY, |d| d - CLEARANCE_TOLERANCE_M));
         let hi = quantile(&all, 1.0).max(d_s.unwrap_or(0.0));
-        let (lo, hi) = padded(lo, if hi.is_finite() { hi } else { 1.0 }, 0.06);
+        let hi = if hi.is_finite() { hi } else { 1.0 };
+        // Room at the bottom for the legend.
+        let (lo, hi) = padded(lo - 0.45 * (hi - lo), hi, 0.05);
         let mut chart = ChartBuilder::on(area)
-            .caption("minimum true clearance per run", font(CAPTION_PX))
+            .caption("minimum true distance per run", font(CAPTION_PX))
             .margin_left(16)
             .margin_right(20)
             .margin_top(6)
-            .x_label_area_size(70)
+            .x_label_area_size(96)
             .y_label_area_size(80)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)?;
         chart
@@ -143,7 +205,7 @@ impl CampaignFigure<'_> {
             .x_labels(0)
             .bold_line_style(GRID)
             .light_line_style(GRID_LIGHT)
-            .y_desc("clearance [m]")
+            .y_desc("distance [m]")
             .axis_desc_style(font(AXIS_DESC_PX))
             .label_style(font(LABEL_PX))
             .y_label_formatter(&tick)
@@ -172,52 +234,40 @@ impl CampaignFigure<'_> {
         let mut dot = 0;
         for (k, g) in self.summaries.iter().enumerate() {
             let x = k as f64;
-            let v: Vec<f64> = g.clearances.iter().map(|c| c.0).collect();
-            let (q1, q2, q3) = (quantile(&v, 0.25), quantile(&v, 0.5), quantile(&v, 0.75));
-            let (vmin, vmax) = (quantile(&v, 0.0), quantile(&v, 1.0));
-            chart.draw_series([
-                PathElement::new(vec![(x, vmin), (x, q1)], WALL.stroke_width(1)),
-                PathElement::new(vec![(x, q3), (x, vmax)], WALL.stroke_width(1)),
-            ])?;
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(x - 0.3, q1), (x + 0.3, q3)],
-                TRUTH.mix(0.5).filled(),
-            )))?;
-            chart.draw_series(std::iter::once(Rectangle::new(
-                [(x - 0.3, q1), (x + 0.3, q3)],
-                WALL.stroke_width(1),
-            )))?;
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![(x - 0.3, q2), (x + 0.3, q2)],
-                WALL.stroke_width(3),
-            )))?;
-            for &(c, success) in &g.clearances {
-                let color = if success {
-                    MEASURED.mix(0.75)
-                } else {
-                    LIMIT.mix(0.9)
-                };
-                chart.draw_series(std::iter::once(Circle::new(
-                    (x + 0.22 * jitter(dot), c),
-                    3,
-                    color.filled(),
-                )))?;
-                dot += 1;
+            for (values, offset, fill) in [(&g.clearances, -0.2, TRUTH), (&g.walls, 0.2, WALL_BOX)] {
+                if values.is_empty() {
+                    continue;
+                }
+                draw_box(&mut chart, x + offset, values, fill)?;
+                for &(c, success) in values.iter() {
+                    let color = if success {
+                        MEASURED.mix(0.75)
+                    } else {
+                        LIMIT.mix(0.9)
+                    };
+                    let p = (x + offset + 0.11 * jitter(dot), c);
+                    chart.draw_series(std::iter::once(Circle::new(p, 3, color.filled())))?;
+                    dot += 1;
+                }
             }
         }
-        // Legend entries for the dots and the box.
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label("run, success")
-            .legend(|(x, y)| Circle::new((x + 12, y), 4, MEASURED.filled()));
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label("run, failure")
-            .legend(|(x, y)| Circle::new((x + 12, y), 4, LIMIT.filled()));
+        // Legend entries for the boxes and the dots.
         chart
             .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
-            .label("quartiles, median; whiskers min-max")
+            .label("body clearance, all directions (left box)")
             .legend(|(x, y)| Rectangle::new([(x + 2, y - 6), (x + 22, y + 6)], TRUTH.filled()));
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())?
+            .label("nearest wall, x\u{b1} and y\u{b1} axes (right box)")
+            .legend(|(x, y)| Rectangle::new([(x + 2, y - 6), (x + 22, y + 6)], WALL_BOX.filled()));
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label("one run: success / failure")
+            .legend(|(x, y)| {
+                EmptyElement::at((x, y))
+                    + Circle::new((6, 0), 4, MEASURED.filled())
+                    + Circle::new((18, 0), 4, LIMIT.filled())
+            });
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)
@@ -240,7 +290,7 @@ impl CampaignFigure<'_> {
             .margin_left(10)
             .margin_right(24)
             .margin_top(6)
-            .x_label_area_size(70)
+            .x_label_area_size(96)
             .y_label_area_size(70)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..110.0)?;
         chart
@@ -283,15 +333,19 @@ mod tests {
     use super::*;
 
     #[test]
-    fn long_labels_split_near_the_middle() {
-        assert_eq!(label_lines("short"), vec!["short"]);
+    fn long_labels_wrap_at_underscores_and_spaces() {
+        assert_eq!(label_lines("short", 20), vec!["short"]);
         assert_eq!(
-            label_lines("paper_blockage_return"),
-            vec!["paper_", "blockage_return"]
+            label_lines("paper_blockage_return (noise on)", 16),
+            vec!["paper_blockage_", "return", "(noise on)"]
         );
         assert_eq!(
-            label_lines("paper_tunnel_6x4 (noise on)"),
+            label_lines("paper_tunnel_6x4 (noise on)", 18),
             vec!["paper_tunnel_6x4", "(noise on)"]
+        );
+        assert_eq!(
+            label_lines("averyveryverylongname", 5),
+            vec!["averyveryverylongname"]
         );
     }
 }

@@ -38,6 +38,9 @@ pub struct CampaignRow {
     pub first_collision_s: Option<f64>,
     /// Smallest true clearance [m] (`min_clearance_m`).
     pub min_clearance_m: f64,
+    /// Nearest wall along the horizontal axes, true [m]: the smallest
+    /// `axes.{dxp,dxm,dyp,dym}.min_true_m` (what the lidar keeps `d_s` from), if present.
+    pub min_wall_true_m: Option<f64>,
     /// Safety distance `d_s` [m] (`safety_distance_m`).
     pub safety_distance_m: Option<f64>,
     /// Fraction of the path covered (`path_coverage`), `None` without a path.
@@ -83,6 +86,15 @@ impl CampaignRow {
             collided: f.boolean("collided")?.ok_or_else(|| f.missing("collided"))?,
             first_collision_s: f.number("first_collision_s")?,
             min_clearance_m: need_number("min_clearance_m")?,
+            min_wall_true_m: {
+                let mut m: Option<f64> = None;
+                for axis in ["dxp", "dxm", "dyp", "dym"] {
+                    if let Some(v) = f.number(&format!("axes.{axis}.min_true_m"))? {
+                        m = Some(m.map_or(v, |m| m.min(v)));
+                    }
+                }
+                m
+            },
             safety_distance_m: f.number("safety_distance_m")?,
             path_coverage: f.number("path_coverage")?,
             solver_us,
@@ -226,7 +238,8 @@ fn csv_cell(s: &str) -> String {
 /// `campaign.csv`: one line per run (empty cell = unknown).
 pub fn rows_csv(rows: &[CampaignRow]) -> String {
     let mut s = String::from(
-        "scenario,world,seed,noise,success,collided,first_collision_s,min_clearance_m,safety_distance_m,\
+        "scenario,world,seed,noise,success,collided,first_collision_s,min_clearance_m,min_wall_true_m,\
+         safety_distance_m,\
          path_coverage,solver_median_us,solver_p99_us,solver_max_us,budget_misses,fallbacks,\
          distance_travelled_m,mean_speed_mps,end_reason,settings_hash,run_dir\n",
     );
@@ -238,7 +251,7 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
         };
         let _ = writeln!(
             s,
-            "{},{},{},{noise},{},{},{},{:.4},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{}",
+            "{},{},{},{noise},{},{},{},{:.4},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{}",
             csv_cell(&r.scenario),
             csv_cell(&r.world),
             r.seed,
@@ -246,6 +259,7 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
             r.collided,
             opt(r.first_collision_s, 3),
             r.min_clearance_m,
+            opt(r.min_wall_true_m, 4),
             opt(r.safety_distance_m, 3),
             opt(r.path_coverage, 4),
             r.solver_us[0],
@@ -270,7 +284,9 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: 
         s,
         "{runs} runs. Success = no collision and path coverage >= {:.0}%. Clearance = smallest true \
          distance from the body centre to the mesh over the run; the columns give its minimum, 5th \
-         percentile and median over the runs. Solver p99 = the runs' 99th-percentile step time \
+         percentile and median over the runs. Nearest wall = smallest true distance along the four \
+         horizontal axes (x+, x-, y+, y-), the distances the lidar keeps d_s from (min / median over runs). \
+         Solver p99 = the runs' 99th-percentile step time \
          (median over runs / worst run).\n",
         100.0 * SUCCESS_COVERAGE
     );
@@ -282,13 +298,14 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: 
     }
     s.push_str(
         "| scenario | runs | success | collisions | coverage (median) | clearance min [m] | p5 [m] | median [m] \
-         | d_s [m] | solver p99 median / worst [us] | budget misses |\n",
+         | nearest wall min / median [m] | d_s [m] | solver p99 median / worst [us] | budget misses |\n",
     );
-    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for g in summaries {
-        let _ = writeln!(
+        let _ =
+            writeln!(
             s,
-            "| {} | {} | {}/{} ({:.1}%) | {} | {} | {:.3} | {:.3} | {:.3} | {} | {:.0} / {:.0} | {} |",
+            "| {} | {} | {}/{} ({:.1}%) | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {:.0} / {:.0} | {} |",
             g.group,
             g.runs,
             g.successes,
@@ -301,6 +318,7 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: 
             g.clearance_m[0],
             g.clearance_m[1],
             g.clearance_m[2],
+            g.wall_m.map(|w| format!("{:.3} / {:.3}", w[0], w[1])).unwrap_or_else(|| "-".into()),
             g.safety_distance_m
                 .map(|d| format!("{d:.2}"))
                 .unwrap_or_else(|| "-".into()),

@@ -31,6 +31,8 @@ pub struct ScenarioSummary {
     pub coverage_median: Option<f64>,
     /// Minimum true clearance over the runs: min, 5th percentile, median [m].
     pub clearance_m: [f64; 3],
+    /// Nearest wall along the horizontal axes over the runs: min and median [m].
+    pub wall_m: Option<[f64; 2]>,
     /// Safety distance `d_s` [m] of the group (the smallest if runs differ).
     pub safety_distance_m: Option<f64>,
     /// The runs' p99 step time: median over runs and worst run [us].
@@ -39,6 +41,8 @@ pub struct ScenarioSummary {
     pub budget_misses: u64,
     /// Every run's minimum clearance [m] with its success, for the figure.
     pub clearances: Vec<(f64, bool)>,
+    /// Every run's nearest horizontal wall [m] with its success, for the figure.
+    pub walls: Vec<(f64, bool)>,
 }
 
 impl ScenarioSummary {
@@ -66,6 +70,11 @@ pub fn summarize(rows: &[CampaignRow]) -> Vec<ScenarioSummary> {
         .map(|group| {
             let members: Vec<&CampaignRow> = rows.iter().filter(|r| r.group() == group).collect();
             let clearance: Vec<f64> = members.iter().map(|r| r.min_clearance_m).collect();
+            let walls: Vec<(f64, bool)> = members
+                .iter()
+                .filter_map(|r| r.min_wall_true_m.map(|w| (w, r.success())))
+                .collect();
+            let wall_values: Vec<f64> = walls.iter().map(|w| w.0).collect();
             let coverage: Vec<f64> = members.iter().filter_map(|r| r.path_coverage).collect();
             let p99: Vec<f64> = members.iter().map(|r| r.solver_us[1]).collect();
             ScenarioSummary {
@@ -78,6 +87,9 @@ pub fn summarize(rows: &[CampaignRow]) -> Vec<ScenarioSummary> {
                     quantile(&clearance, 0.05),
                     quantile(&clearance, 0.5),
                 ],
+                wall_m: (!wall_values.is_empty())
+                    .then(|| [quantile(&wall_values, 0.0), quantile(&wall_values, 0.5)]),
+                walls,
                 safety_distance_m: members
                     .iter()
                     .filter_map(|r| r.safety_distance_m)
