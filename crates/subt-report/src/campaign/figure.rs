@@ -103,7 +103,7 @@ fn label_lines(name: &str, max_chars: usize) -> Vec<String> {
     let mut lines: Vec<String> = Vec::new();
     for t in tokens {
         match lines.last_mut() {
-            Some(line) if line.chars().count() + t.chars().count() + 1 <= max_chars.max(1) => {
+            Some(line) if line.chars().count() + t.chars().count() < max_chars.max(1) => {
                 if !line.ends_with('_') {
                     line.push(' ');
                 }
