@@ -1,22 +1,16 @@
 //! The paper's three field trials and the SubT tile scenario, flown in closed loop (plant,
 //! sensors with noise, the navigator's own EKF, the `sqp` backend): no collision, the true
 //! clearance at or above `d_s - 0.15 m` in flight, at least 90 % of the path covered (there
-//! and back for the blockage). Release builds fly the full scenarios (CI: `cargo test
-//! --release`); debug builds fly the first 25 s and check safety and progress only.
+//! and back for the blockage). Full scenarios in every build (about 0.3 s each in release,
+//! 1-5 s in debug).
 
 use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, SHIPPED_SCENARIOS};
 
 /// Tolerance below `d_s` of the acceptance test, m.
 const CLEARANCE_MARGIN_M: f64 = 0.15;
 
-/// Debug builds fly this long, s.
-const DEBUG_DURATION_S: f64 = 25.0;
-
 fn fly(name: &str) -> RunOutcome {
-    let mut scenario = shipped_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
-    if cfg!(debug_assertions) {
-        scenario.run.duration = scenario.run.duration.min(DEBUG_DURATION_S);
-    }
+    let scenario = shipped_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
     ClosedLoop::new(&scenario)
         .unwrap_or_else(|e| panic!("{name}: {e}"))
         .finish()
@@ -44,16 +38,6 @@ fn check_safe(name: &str, outcome: &RunOutcome) {
 
 fn check_complete(name: &str, outcome: &RunOutcome, there_and_back: bool) {
     let m = &outcome.metrics;
-    if cfg!(debug_assertions) {
-        // 20 s of cruise after the take-off: at least 60 % of the reference speed
-        let speed = shipped_scenario(name).unwrap().reference.velocity[0];
-        assert!(
-            m.distance_travelled_m >= 0.6 * speed * (DEBUG_DURATION_S - 5.0),
-            "{name}: only {:.1} m in {DEBUG_DURATION_S} s",
-            m.distance_travelled_m
-        );
-        return;
-    }
     assert_eq!(
         outcome.end_reason,
         EndReason::MissionDone,
@@ -85,9 +69,7 @@ fn paper_s_tunnel_3p5x3_flies_the_s_bends_without_collision() {
     let (lo, hi) = yaw
         .iter()
         .fold((0.0_f64, 0.0_f64), |(l, h), y| (l.min(*y), h.max(*y)));
-    if !cfg!(debug_assertions) {
-        assert!(lo < -0.2 && hi > 0.2, "yaw stayed in [{lo:.2}, {hi:.2}] rad");
-    }
+    assert!(lo < -0.2 && hi > 0.2, "yaw stayed in [{lo:.2}, {hi:.2}] rad");
 }
 
 #[test]
@@ -95,9 +77,6 @@ fn paper_blockage_return_passes_the_gap_there_and_back() {
     let outcome = fly("paper_blockage_return");
     check_safe("paper_blockage_return", &outcome);
     check_complete("paper_blockage_return", &outcome, true);
-    if cfg!(debug_assertions) {
-        return;
-    }
     // through the gap (the slab spans x = 19..21) both ways, and landed near the start
     let xs: Vec<f64> = outcome.rows.iter().map(|r| r.position_world_m[0]).collect();
     let turn = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
