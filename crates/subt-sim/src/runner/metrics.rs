@@ -131,7 +131,8 @@ pub struct RunMetrics {
     pub safety_distance_m: f64,
     /// Smallest true clearance (body centre to mesh), m, in flight: over the steps whose
     /// mission phase is not `takeoff`, `land` or `landed` (standing on the floor, the floor
-    /// is `body_radius + landing_gear` away by construction). `inf` if never in flight.
+    /// is `body_radius + landing_gear` away by construction). A run that never left the
+    /// take-off takes the minimum over every step (so the value is always a number).
     pub min_clearance_m: f64,
     /// When it occurred, s.
     pub min_clearance_at_s: f64,
@@ -374,7 +375,11 @@ impl MetricsAccumulator {
             collided,
             first_collision_s,
             safety_distance_m: self.safety_distance_m,
-            min_clearance_m: self.min_clearance.0,
+            min_clearance_m: if self.min_clearance.0.is_finite() {
+                self.min_clearance.0
+            } else {
+                self.min_clearance_all_m
+            },
             min_clearance_at_s: self.min_clearance.1,
             min_clearance_all_m: self.min_clearance_all_m,
             axes: AxesMetrics {
