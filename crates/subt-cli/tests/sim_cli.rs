@@ -152,3 +152,39 @@ fn errors_leave_no_run_directory() {
     assert_eq!(left, vec![std::ffi::OsString::from("bad.toml")], "{left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_scenario_controller_overrides_the_config_file() {
+    let dir = scratch("config");
+    std::fs::write(
+        dir.join("base.toml"),
+        "[navigator]\nsafety_distance_m = 0.9\n[ocp]\nweight_altitude = 7.0\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "[world]\nbuiltin = \"subt_tunnel_tile_5\"\n[run]\nduration = 1.0\n\
+         [controller.solver]\nbackend = \"sqp\"\n[controller.ocp]\nweight_altitude = 3.0\n",
+    )
+    .unwrap();
+    let out = subt(
+        &dir,
+        &[
+            "--config",
+            "base.toml",
+            "sim",
+            "--scenario",
+            "s.toml",
+            "--out",
+            "run",
+            "--quiet",
+        ],
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let effective = std::fs::read_to_string(dir.join("run/scenario.toml")).unwrap();
+    let has = |line: &str| effective.lines().any(|l| l.trim() == line);
+    assert!(has("safety_distance_m = 0.9"), "from --config:\n{effective}");
+    assert!(has("weight_altitude = 3.0"), "the scenario wins:\n{effective}");
+    assert!(has("backend = \"sqp\""));
+    let _ = std::fs::remove_dir_all(&dir);
+}
