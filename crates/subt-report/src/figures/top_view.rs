@@ -1,5 +1,7 @@
-//! A top view of the flown trajectory over the tunnel map, coloured by speed, with the
-//! start, the end and any collision marked. x and y have the same scale.
+//! A top view of the flown trajectory over the tunnel map, with the start, the end and any
+//! collision marked. x and y have the same scale. The trajectory is coloured by speed, or by
+//! time when the mission turns back (a `turn` or `return` phase), so that the way out and
+//! the way back can be told apart.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -28,8 +30,43 @@ pub struct TopViewFigure<'a> {
     x_range_m: (f64, f64),
     y_range_m: (f64, f64),
     height_px: u32,
-    /// Speed colour scale [m/s].
-    speed_max_mps: f64,
+    /// What the trajectory's colour shows.
+    colour: ColourBy,
+}
+
+/// The quantity the trajectory's colour shows, with its scale.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ColourBy {
+    /// Speed, scale `0..max` [m/s].
+    Speed { max_mps: f64 },
+    /// Time, scale `t0..t1` [s].
+    Time { t0_s: f64, t1_s: f64 },
+}
+
+impl ColourBy {
+    /// `(low, high)` of the scale.
+    fn range(&self) -> (f64, f64) {
+        match *self {
+            ColourBy::Speed { max_mps } => (0.0, max_mps),
+            ColourBy::Time { t0_s, t1_s } => (t0_s, t1_s),
+        }
+    }
+
+    /// The colour-bar caption.
+    fn caption(&self) -> &'static str {
+        match self {
+            ColourBy::Speed { .. } => "speed [m/s]",
+            ColourBy::Time { .. } => "time [s]",
+        }
+    }
+
+    /// The legend text of the trajectory.
+    fn legend(&self) -> &'static str {
+        match self {
+            ColourBy::Speed { .. } => "trajectory (colour = speed)",
+            ColourBy::Time { .. } => "trajectory (colour = time)",
+        }
+    }
 }
 
 impl<'a> TopViewFigure<'a> {
@@ -75,13 +112,21 @@ impl<'a> TopViewFigure<'a> {
             .map(|(_, h)| h)
             .unwrap_or(1.0)
             .max(0.1);
-        let speed_max_mps = (top_speed * 10.0).ceil() / 10.0;
+        let turns_back = log.mission_phase.iter().any(|p| p == "return" || p == "turn");
+        let colour = if turns_back {
+            let (t0_s, t1_s) = log.time_span_s();
+            ColourBy::Time { t0_s, t1_s }
+        } else {
+            ColourBy::Speed {
+                max_mps: (top_speed * 10.0).ceil() / 10.0,
+            }
+        };
         TopViewFigure {
             run,
             x_range_m: (cx - hx, cx + hx),
             y_range_m: (cy - hy, cy + hy),
             height_px,
-            speed_max_mps,
+            colour,
         }
     }
 
@@ -210,18 +255,23 @@ impl Figure for TopViewFigure<'_> {
             }
         }
 
-        let vmax = self.speed_max_mps;
+        let (c0, c1) = self.colour.range();
+        let colour_values = match self.colour {
+            ColourBy::Speed { .. } => &log.speed_mps,
+            ColourBy::Time { .. } => &log.t_s,
+        };
         let mut segments = Vec::with_capacity(log.len());
-        for k in 1..log.len() {
-            let (a, b) = ((log.x_m[k - 1], log.y_m[k - 1]), (log.x_m[k], log.y_m[k]));
+        let points: Vec<(f64, f64)> = log.x_m.iter().copied().zip(log.y_m.iter().copied()).collect();
+        for (pair, value) in points.windows(2).zip(colour_values.iter().skip(1)) {
+            let (a, b) = (pair[0], pair[1]);
             if [a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
-                let color = colormap(log.speed_mps[k] / vmax);
+                let color = colormap((value - c0) / (c1 - c0).max(1e-9));
                 segments.push(PathElement::new(vec![a, b], color.stroke_width(3)));
             }
         }
         chart
             .draw_series(segments)?
-            .label("trajectory (colour = speed)")
+            .label(self.colour.legend())
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colormap(0.5).stroke_width(3)));
 
         let first = (0..log.len()).find(|&k| log.x_m[k].is_finite() && log.y_m[k].is_finite());
@@ -280,19 +330,20 @@ impl Figure for TopViewFigure<'_> {
             .label_font(font(LEGEND_PX))
             .draw()?;
 
-        draw_colorbar(&bar_area, vmax)
+        draw_colorbar(&bar_area, self.colour)
     }
 }
 
-/// A vertical colour bar for speeds `0..vmax` [m/s].
-fn draw_colorbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, vmax: f64) -> Drawn<DB> {
+/// A vertical colour bar for the trajectory's colour scale.
+fn draw_colorbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, colour: ColourBy) -> Drawn<DB> {
+    let (lo, hi) = colour.range();
     let h = area.dim_in_pixel().1;
     let area = area.margin(MARGIN_PX, X_LABEL_PX + MARGIN_PX, 0, 10);
     let mut chart = ChartBuilder::on(&area)
-        .caption("speed [m/s]", font(LABEL_PX))
+        .caption(colour.caption(), font(LABEL_PX))
         .y_label_area_size(0)
         .right_y_label_area_size(60)
-        .build_cartesian_2d(0.0..1.0, 0.0..vmax)?;
+        .build_cartesian_2d(0.0..1.0, lo..hi)?;
     chart
         .configure_mesh()
         .disable_x_mesh()
@@ -307,7 +358,7 @@ fn draw_colorbar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, vmax: f64) -
     chart.draw_series((0..steps).map(|i| {
         let (a, b) = (i as f64 / steps as f64, (i + 1) as f64 / steps as f64);
         Rectangle::new(
-            [(0.0, a * vmax), (1.0, b * vmax)],
+            [(0.0, lo + a * (hi - lo)), (1.0, lo + b * (hi - lo))],
             colormap(0.5 * (a + b)).filled(),
         )
     }))?;

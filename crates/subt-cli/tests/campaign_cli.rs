@@ -1,0 +1,139 @@
+//! `subt campaign`: runs are deterministic per seed, shards split the campaign without
+//! overlap, `merge` of the shards equals the whole, and a finished run is not flown again.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn subt() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_subt"))
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("subt-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A short campaign: one shipped scenario and one random tunnel, two seeds, 3 s each.
+fn campaign(out: &Path, shard: &str) -> String {
+    let result = subt()
+        .args([
+            "campaign",
+            "--seeds",
+            "2",
+            "--scenarios",
+            "paper_s_tunnel_3p5x3",
+            "--random-tunnels",
+            "1",
+            "--duration",
+            "3",
+            "--threads",
+            "2",
+            "--quiet",
+            "--shard",
+            shard,
+            "--out",
+        ])
+        .arg(out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr).into_owned();
+    assert!(result.status.success(), "subt campaign failed: {stderr}");
+    stderr
+}
+
+/// Every `metrics.json` below `dir` by relative path, without the wall-clock fields.
+fn metrics(dir: &Path) -> Vec<(String, serde_json::Value)> {
+    let mut out = Vec::new();
+    for scenario in std::fs::read_dir(dir.join("runs")).unwrap() {
+        let scenario = scenario.unwrap().path();
+        for run in std::fs::read_dir(&scenario).unwrap() {
+            let run = run.unwrap().path();
+            let text = std::fs::read_to_string(run.join("metrics.json")).unwrap();
+            let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+            let obj = v.as_object_mut().unwrap();
+            for timing in ["solver_us", "budget_misses"] {
+                obj.remove(timing);
+            }
+            let name = run.strip_prefix(dir).unwrap().display().to_string();
+            out.push((name, v));
+        }
+    }
+    out.sort_by(|a, b| a.0.cmp(&b.0));
+    out
+}
+
+#[test]
+fn shards_merge_to_the_whole_and_runs_are_deterministic() {
+    let root = temp_dir("campaign");
+    let whole = root.join("whole");
+    campaign(&whole, "1/1");
+    let all = metrics(&whole);
+    assert_eq!(all.len(), 4, "{:?}", all.iter().map(|m| &m.0).collect::<Vec<_>>());
+    for f in [
+        "campaign.json",
+        "campaign.csv",
+        "campaign.md",
+        "campaign.png",
+        "campaign.svg",
+    ] {
+        assert!(whole.join(f).is_file(), "{f} missing");
+    }
+
+    let (s1, s2) = (root.join("s1"), root.join("s2"));
+    campaign(&s1, "1/2");
+    campaign(&s2, "2/2");
+    let mut split = metrics(&s1);
+    split.extend(metrics(&s2));
+    split.sort_by(|a, b| a.0.cmp(&b.0));
+    assert_eq!(split, all, "shards differ from the whole campaign");
+
+    let merged = root.join("merged");
+    let result = subt()
+        .args(["campaign", "merge"])
+        .arg(&s1)
+        .arg(&s2)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(
+        result.status.success(),
+        "merge failed: {}",
+        String::from_utf8_lossy(&result.stderr)
+    );
+    let table = std::fs::read_to_string(merged.join("campaign.csv")).unwrap();
+    assert_eq!(table.lines().count(), 5, "{table}");
+    let summary = String::from_utf8_lossy(&result.stdout);
+    assert!(
+        summary.contains("paper_s_tunnel_3p5x3 (noise on) | 2 |"),
+        "{summary}"
+    );
+    assert!(summary.contains("random_tunnel (noise on) | 2 |"), "{summary}");
+
+    let again = campaign(&whole, "1/1");
+    assert!(again.contains("0 to fly, 4 already done"), "{again}");
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+#[test]
+fn bad_arguments_are_named() {
+    let root = temp_dir("campaign-bad");
+    for (args, needle) in [
+        (vec!["--shard", "3/2"], "--shard"),
+        (vec!["--seeds", "0"], "--seeds"),
+        (vec!["--scenarios", "no_such_scenario"], "no_such_scenario"),
+    ] {
+        let mut cmd = subt();
+        cmd.arg("campaign").arg("--out").arg(&root);
+        if !args.contains(&"--scenarios") {
+            cmd.args(["--scenarios", "paper_tunnel_6x4"]);
+        }
+        let result = cmd.args(&args).output().unwrap();
+        assert!(!result.status.success(), "{args:?} was accepted");
+        let err = String::from_utf8_lossy(&result.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&root);
+}
