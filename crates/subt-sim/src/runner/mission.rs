@@ -245,7 +245,7 @@ pub struct Mission {
 }
 
 impl Mission {
-    /// A mission starting in take-off. `commands` must be sorted by time; `start_along_m`
+    /// A mission starting in take-off (`commands` in any order); `start_along_m`
     /// and `path_length_m` come from the world's path (`None` without one).
     pub fn new(
         settings: &MissionSettings,
@@ -255,9 +255,11 @@ impl Mission {
         start_along_m: Option<f64>,
         path_length_m: Option<f64>,
     ) -> Self {
+        let mut commands = commands.to_vec();
+        commands.sort_by(|a, b| a.at.total_cmp(&b.at));
         Mission {
             settings: settings.clone(),
-            commands: commands.to_vec(),
+            commands,
             next_command: 0,
             altitude_m,
             velocity_mps,
@@ -295,7 +297,7 @@ impl Mission {
             self.apply(c.action, input);
         }
         self.transitions(input);
-        self.output(input)
+        self.output()
     }
 
     fn apply(&mut self, action: MissionAction, input: &MissionInput) {
@@ -364,7 +366,7 @@ impl Mission {
         }
     }
 
-    fn output(&self, _input: &MissionInput) -> MissionOutput {
+    fn output(&self) -> MissionOutput {
         let (altitude_m, [vx_mps, vy_mps], yaw) = match self.phase {
             MissionPhase::Cruise | MissionPhase::Return => (self.altitude_m, self.velocity_mps, None),
             MissionPhase::Turn => (self.altitude_m, [0.0, 0.0], Some(self.settings.turn_rate_rps)),
