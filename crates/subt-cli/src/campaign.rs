@@ -112,7 +112,8 @@ pub fn run(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> {
 
 fn run_merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     let outcome = merge(dirs, out)?;
-    print!("{}", outcome.markdown());
+    // A closed stdout (`... | head`) is not an error: the files are written.
+    let _ = std::io::stdout().lock().write_all(outcome.markdown().as_bytes());
     for p in &outcome.written {
         eprintln!("wrote {}", p.display());
     }

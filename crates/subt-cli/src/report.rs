@@ -1,6 +1,7 @@
 //! `subt report DIR...`: regenerate the figures of run directories (and, for a campaign
 //! directory, its merged table and figure).
 
+use std::io::Write;
 use std::path::PathBuf;
 
 use anyhow::Context;
@@ -33,8 +34,12 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
         } else {
             render_run_to(dir, &out).with_context(|| format!("run {}", dir.display()))?
         };
+        // A closed stdout (`subt report DIR | head`) is not an error: the figures are written.
+        let mut stdout = std::io::stdout().lock();
         for path in written {
-            println!("{}", path.display());
+            if writeln!(stdout, "{}", path.display()).is_err() {
+                return Ok(());
+            }
         }
     }
     Ok(())

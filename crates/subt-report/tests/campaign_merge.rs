@@ -118,6 +118,9 @@ fn merged_success_rates_and_table() {
     let md = std::fs::read_to_string(out.join(SUMMARY_MD)).unwrap();
     assert!(md.contains("| a (noise on) | 10 | 8/10 (80.0%) | 1 |"), "{md}");
     assert!(md.contains("| b (noise on) | 4 | 4/4 (100.0%) | 0 |"), "{md}");
+    assert!(md.contains("## Failed runs (2)"), "{md}");
+    assert!(md.contains("(a_world, seed 7): collision at 12.5 s"), "{md}");
+    assert!(md.contains("(a_world, seed 4): coverage 60.0%"), "{md}");
     for f in ["campaign.png", "campaign.svg"] {
         assert!(std::fs::metadata(out.join(f)).unwrap().len() > 1000, "{f}");
     }

@@ -191,7 +191,7 @@ pub struct MergeOutcome {
 impl MergeOutcome {
     /// The `campaign.md` text of this merge.
     pub fn markdown(&self) -> String {
-        summary_markdown(&self.summaries, self.rows.len(), self.duplicates)
+        summary_markdown(&self.summaries, &self.rows, self.duplicates)
     }
 }
 
@@ -211,7 +211,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, ReportError> 
     let csv = out.join(CAMPAIGN_CSV);
     std::fs::write(&csv, rows_csv(&rows)).map_err(|e| ReportError::io(&csv, e))?;
     let md = out.join(SUMMARY_MD);
-    std::fs::write(&md, summary_markdown(&summaries, rows.len(), duplicates))
+    std::fs::write(&md, summary_markdown(&summaries, &rows, duplicates))
         .map_err(|e| ReportError::io(&md, e))?;
     let mut written = vec![csv, md];
     written.extend(write_figure(out, &CampaignFigure::new(&rows, &summaries))?);
@@ -277,8 +277,35 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
     s
 }
 
-/// `campaign.md`: the per-scenario table.
-pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: usize) -> String {
+/// How many of the closest runs `campaign.md` lists.
+const CLOSEST_RUNS: usize = 5;
+
+fn run_line(r: &CampaignRow) -> String {
+    let why = match (r.collided, r.first_collision_s, r.path_coverage) {
+        (true, Some(t), _) => format!("collision at {t:.1} s"),
+        (true, None, _) => "collision".to_string(),
+        (false, _, Some(c)) if c < SUCCESS_COVERAGE => format!("coverage {:.1}%", 100.0 * c),
+        (false, _, None) => "no coverage (world without a path)".to_string(),
+        _ => "success".to_string(),
+    };
+    let wall = r
+        .min_wall_true_m
+        .map(|w| format!(", nearest wall {w:.3} m"))
+        .unwrap_or_default();
+    format!(
+        "- `{}` ({}, seed {}): {why}; clearance {:.3} m{wall}; ended `{}`; `{}`\n",
+        r.scenario,
+        r.world,
+        r.seed,
+        r.min_clearance_m,
+        r.end_reason,
+        r.run_dir.display()
+    )
+}
+
+/// `campaign.md`: the per-scenario table, the failed runs and the closest runs.
+pub fn summary_markdown(summaries: &[ScenarioSummary], rows: &[CampaignRow], duplicates: usize) -> String {
+    let runs = rows.len();
     let mut s = String::from("# Campaign summary\n\n");
     let _ = writeln!(
         s,
@@ -326,6 +353,20 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: 
             g.solver_p99_us[1],
             g.budget_misses,
         );
+    }
+    let failed: Vec<&CampaignRow> = rows.iter().filter(|r| !r.success()).collect();
+    let _ = writeln!(s, "\n## Failed runs ({})\n", failed.len());
+    if failed.is_empty() {
+        s.push_str("None.\n");
+    }
+    for r in failed {
+        s.push_str(&run_line(r));
+    }
+    let mut closest: Vec<&CampaignRow> = rows.iter().collect();
+    closest.sort_by(|a, b| a.min_clearance_m.total_cmp(&b.min_clearance_m));
+    let _ = writeln!(s, "\n## Closest runs (smallest clearance)\n");
+    for r in closest.into_iter().take(CLOSEST_RUNS) {
+        s.push_str(&run_line(r));
     }
     s
 }
