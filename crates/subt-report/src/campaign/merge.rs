@@ -38,6 +38,9 @@ pub struct CampaignRow {
     pub first_collision_s: Option<f64>,
     /// Smallest true clearance [m] (`min_clearance_m`).
     pub min_clearance_m: f64,
+    /// Nearest wall along the horizontal axes, true [m]: the smallest
+    /// `axes.{dxp,dxm,dyp,dym}.min_true_m` (what the lidar keeps `d_s` from), if present.
+    pub min_wall_true_m: Option<f64>,
     /// Safety distance `d_s` [m] (`safety_distance_m`).
     pub safety_distance_m: Option<f64>,
     /// Fraction of the path covered (`path_coverage`), `None` without a path.
@@ -83,6 +86,15 @@ impl CampaignRow {
             collided: f.boolean("collided")?.ok_or_else(|| f.missing("collided"))?,
             first_collision_s: f.number("first_collision_s")?,
             min_clearance_m: need_number("min_clearance_m")?,
+            min_wall_true_m: {
+                let mut m: Option<f64> = None;
+                for axis in ["dxp", "dxm", "dyp", "dym"] {
+                    if let Some(v) = f.number(&format!("axes.{axis}.min_true_m"))? {
+                        m = Some(m.map_or(v, |m| m.min(v)));
+                    }
+                }
+                m
+            },
             safety_distance_m: f.number("safety_distance_m")?,
             path_coverage: f.number("path_coverage")?,
             solver_us,
@@ -179,7 +191,7 @@ pub struct MergeOutcome {
 impl MergeOutcome {
     /// The `campaign.md` text of this merge.
     pub fn markdown(&self) -> String {
-        summary_markdown(&self.summaries, self.rows.len(), self.duplicates)
+        summary_markdown(&self.summaries, &self.rows, self.duplicates)
     }
 }
 
@@ -199,7 +211,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, ReportError> 
     let csv = out.join(CAMPAIGN_CSV);
     std::fs::write(&csv, rows_csv(&rows)).map_err(|e| ReportError::io(&csv, e))?;
     let md = out.join(SUMMARY_MD);
-    std::fs::write(&md, summary_markdown(&summaries, rows.len(), duplicates))
+    std::fs::write(&md, summary_markdown(&summaries, &rows, duplicates))
         .map_err(|e| ReportError::io(&md, e))?;
     let mut written = vec![csv, md];
     written.extend(write_figure(out, &CampaignFigure::new(&rows, &summaries))?);
@@ -226,7 +238,8 @@ fn csv_cell(s: &str) -> String {
 /// `campaign.csv`: one line per run (empty cell = unknown).
 pub fn rows_csv(rows: &[CampaignRow]) -> String {
     let mut s = String::from(
-        "scenario,world,seed,noise,success,collided,first_collision_s,min_clearance_m,safety_distance_m,\
+        "scenario,world,seed,noise,success,collided,first_collision_s,min_clearance_m,min_wall_true_m,\
+         safety_distance_m,\
          path_coverage,solver_median_us,solver_p99_us,solver_max_us,budget_misses,fallbacks,\
          distance_travelled_m,mean_speed_mps,end_reason,settings_hash,run_dir\n",
     );
@@ -238,7 +251,7 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
         };
         let _ = writeln!(
             s,
-            "{},{},{},{noise},{},{},{},{:.4},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{}",
+            "{},{},{},{noise},{},{},{},{:.4},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{}",
             csv_cell(&r.scenario),
             csv_cell(&r.world),
             r.seed,
@@ -246,6 +259,7 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
             r.collided,
             opt(r.first_collision_s, 3),
             r.min_clearance_m,
+            opt(r.min_wall_true_m, 4),
             opt(r.safety_distance_m, 3),
             opt(r.path_coverage, 4),
             r.solver_us[0],
@@ -263,14 +277,43 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
     s
 }
 
-/// `campaign.md`: the per-scenario table.
-pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: usize) -> String {
+/// How many of the closest runs `campaign.md` lists.
+const CLOSEST_RUNS: usize = 5;
+
+fn run_line(r: &CampaignRow) -> String {
+    let why = match (r.collided, r.first_collision_s, r.path_coverage) {
+        (true, Some(t), _) => format!("collision at {t:.1} s"),
+        (true, None, _) => "collision".to_string(),
+        (false, _, Some(c)) if c < SUCCESS_COVERAGE => format!("coverage {:.1}%", 100.0 * c),
+        (false, _, None) => "no coverage (world without a path)".to_string(),
+        _ => "success".to_string(),
+    };
+    let wall = r
+        .min_wall_true_m
+        .map(|w| format!(", nearest wall {w:.3} m"))
+        .unwrap_or_default();
+    format!(
+        "- `{}` ({}, seed {}): {why}; clearance {:.3} m{wall}; ended `{}`; `{}`\n",
+        r.scenario,
+        r.world,
+        r.seed,
+        r.min_clearance_m,
+        r.end_reason,
+        r.run_dir.display()
+    )
+}
+
+/// `campaign.md`: the per-scenario table, the failed runs and the closest runs.
+pub fn summary_markdown(summaries: &[ScenarioSummary], rows: &[CampaignRow], duplicates: usize) -> String {
+    let runs = rows.len();
     let mut s = String::from("# Campaign summary\n\n");
     let _ = writeln!(
         s,
         "{runs} runs. Success = no collision and path coverage >= {:.0}%. Clearance = smallest true \
          distance from the body centre to the mesh over the run; the columns give its minimum, 5th \
-         percentile and median over the runs. Solver p99 = the runs' 99th-percentile step time \
+         percentile and median over the runs. Nearest wall = smallest true distance along the four \
+         horizontal axes (x+, x-, y+, y-), the distances the lidar keeps d_s from (min / median over runs). \
+         Solver p99 = the runs' 99th-percentile step time \
          (median over runs / worst run).\n",
         100.0 * SUCCESS_COVERAGE
     );
@@ -282,13 +325,14 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: 
     }
     s.push_str(
         "| scenario | runs | success | collisions | coverage (median) | clearance min [m] | p5 [m] | median [m] \
-         | d_s [m] | solver p99 median / worst [us] | budget misses |\n",
+         | nearest wall min / median [m] | d_s [m] | solver p99 median / worst [us] | budget misses |\n",
     );
-    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for g in summaries {
-        let _ = writeln!(
+        let _ =
+            writeln!(
             s,
-            "| {} | {} | {}/{} ({:.1}%) | {} | {} | {:.3} | {:.3} | {:.3} | {} | {:.0} / {:.0} | {} |",
+            "| {} | {} | {}/{} ({:.1}%) | {} | {} | {:.3} | {:.3} | {:.3} | {} | {} | {:.0} / {:.0} | {} |",
             g.group,
             g.runs,
             g.successes,
@@ -301,6 +345,7 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: 
             g.clearance_m[0],
             g.clearance_m[1],
             g.clearance_m[2],
+            g.wall_m.map(|w| format!("{:.3} / {:.3}", w[0], w[1])).unwrap_or_else(|| "-".into()),
             g.safety_distance_m
                 .map(|d| format!("{d:.2}"))
                 .unwrap_or_else(|| "-".into()),
@@ -308,6 +353,20 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], runs: usize, duplicates: 
             g.solver_p99_us[1],
             g.budget_misses,
         );
+    }
+    let failed: Vec<&CampaignRow> = rows.iter().filter(|r| !r.success()).collect();
+    let _ = writeln!(s, "\n## Failed runs ({})\n", failed.len());
+    if failed.is_empty() {
+        s.push_str("None.\n");
+    }
+    for r in failed {
+        s.push_str(&run_line(r));
+    }
+    let mut closest: Vec<&CampaignRow> = rows.iter().collect();
+    closest.sort_by(|a, b| a.min_clearance_m.total_cmp(&b.min_clearance_m));
+    let _ = writeln!(s, "\n## Closest runs (smallest clearance)\n");
+    for r in closest.into_iter().take(CLOSEST_RUNS) {
+        s.push_str(&run_line(r));
     }
     s
 }
