@@ -91,6 +91,11 @@ pub struct OpenSolver {
     z_good: Vec<f64>,
     /// The entry guess, kept to fall back on.
     u_entry: Vec<f64>,
+    /// Constraint scales of the ALM/penalty rows, and ones for the soft problem.
+    scale_rows: Vec<f64>,
+    ones: Vec<f64>,
+    /// This solve is the soft problem (the start is inside the safety distance).
+    soft_mode: bool,
 }
 
 impl OpenSolver {
@@ -133,6 +138,7 @@ impl OpenSolver {
                 .collect();
             ocp.set_constraint_scale(&scale);
         }
+        let scale_rows = ocp.constraint_scale().to_vec();
         OpenSolver {
             settings: s.clone(),
             ws: RefCell::new(Workspace {
@@ -154,11 +160,14 @@ impl OpenSolver {
             z: vec![0.0; n],
             z_good: vec![0.0; n],
             u_entry: vec![0.0; n],
+            scale_rows,
+            ones: vec![1.0; m],
+            soft_mode: false,
         }
     }
 
     fn is_alm(&self) -> bool {
-        self.settings.backend == SolverBackend::OpenAlm
+        self.settings.backend == SolverBackend::OpenAlm && !self.soft_mode
     }
 
     /// One PANOC solve of the inner problem at penalty `c`, over `self.z`.
@@ -333,12 +342,17 @@ impl Solver for OpenSolver {
             None => self.z.copy_from_slice(u),
         }
         self.multipliers.fill(0.0);
+        // A start already inside d_s has no feasible point: solve the anchors' soft problem
+        // J + (rho/2) sum max(0, g)^2 (unscaled rows, fixed rho) for the least-violating answer.
+        self.soft_mode = Self::starts_inside_safety_distance(p);
+        let rows = if self.soft_mode { &self.ones } else { &self.scale_rows };
+        self.ws.borrow_mut().ocp.set_constraint_scale(rows);
         self.bounds.y_lower.fill(0.0);
         self.bounds.y_upper.fill(0.0);
 
         let s = self.settings.clone();
         let budget = (s.max_time_us > 0).then(|| Duration::from_micros(s.max_time_us));
-        let mut penalty = s.initial_penalty;
+        let mut penalty = if self.soft_mode { s.soft_penalty } else { s.initial_penalty };
         let mut tolerance = s.initial_tolerance.max(s.tolerance);
         let mut infeasibility_prev = f64::INFINITY;
         let mut status = SolveStatus::NotConverged;
@@ -378,6 +392,14 @@ impl Solver for OpenSolver {
                 status = SolveStatus::OutOfTime;
                 break;
             }
+            if self.soft_mode {
+                if exit == ExitStatus::Converged && tolerance <= s.tolerance {
+                    status = SolveStatus::Converged;
+                    break;
+                }
+                tolerance = s.tolerance;
+                continue;
+            }
             if infeasibility <= s.constraint_tolerance_m
                 && tolerance <= s.tolerance
                 && exit == ExitStatus::Converged
@@ -408,7 +430,8 @@ impl Solver for OpenSolver {
         if let Some(reason) = failure {
             return Err(SolverError::Backend { backend, reason });
         }
-        if status != SolveStatus::Converged
+        // The soft problem's answer is the least-violating one: infeasible if it violates.
+        if (self.soft_mode || status != SolveStatus::Converged)
             && max_violation_m > s.constraint_tolerance_m
             && Self::starts_inside_safety_distance(p)
         {

@@ -84,6 +84,10 @@ pub struct SolverSettings {
     pub constraint_scaling: bool,
     /// Largest scale factor of `constraint_scaling`.
     pub constraint_scale_max: f64,
+    /// Penalty `rho` of the soft problem `J + (rho/2) sum max(0, g)^2` that the OpEn
+    /// backends solve when the start is already inside the safety distance (the anchors'
+    /// least-violating reference uses 1e6).
+    pub soft_penalty: f64,
     /// Run PANOC in the variables `w` with `u = u_bar + L^{-T} w`, `L L^T` the cost Hessian
     /// at hover; the input box then joins the penalty/ALM terms. Does not change the answer.
     pub preconditioning: bool,
@@ -110,6 +114,7 @@ impl Default for SolverSettings {
             constraint_scaling: true,
             constraint_scale_max: 1e4,
             preconditioning: false,
+            soft_penalty: 1e6,
             sqp: super::SqpSettings::default(),
         }
     }
@@ -152,6 +157,7 @@ impl SolverSettings {
             return Err(ConfigError::bad("solver.max_inner_iterations", "must be >= 1"));
         }
         check_positive("solver.constraint_scale_max", self.constraint_scale_max)?;
+        check_positive("solver.soft_penalty", self.soft_penalty)?;
         if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {
             return Err(ConfigError::bad("solver.lbfgs_memory", "must be in 1..=100"));
         }
