@@ -240,10 +240,17 @@ fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
             format!("{:.1} m, {:.2} m/s", m.distance_travelled_m, m.mean_speed_mps),
         ),
         (
-            "step time median / p99 / max".into(),
+            "step wall time median / p99 / p99.9 / max".into(),
             format!(
-                "{:.0} / {:.0} / {:.0} us",
-                m.solver_us.median, m.solver_us.p99, m.solver_us.max
+                "{:.0} / {:.0} / {:.0} / {:.0} us",
+                m.solver_us.median, m.solver_us.p99, m.solver_us.p999, m.solver_us.max
+            ),
+        ),
+        (
+            "step CPU time median / p99 / p99.9 / max".into(),
+            format!(
+                "{:.0} / {:.0} / {:.0} / {:.0} us",
+                m.solver_cpu_us.median, m.solver_cpu_us.p99, m.solver_cpu_us.p999, m.solver_cpu_us.max
             ),
         ),
         (

@@ -53,7 +53,7 @@ fn metrics(dir: &Path) -> Vec<(String, serde_json::Value)> {
             let text = std::fs::read_to_string(run.join("metrics.json")).unwrap();
             let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
             let obj = v.as_object_mut().unwrap();
-            for timing in ["solver_us", "budget_misses"] {
+            for timing in ["solver_us", "solver_cpu_us", "budget_misses"] {
                 obj.remove(timing);
             }
             let name = run.strip_prefix(dir).unwrap().display().to_string();

@@ -345,14 +345,22 @@ impl Solver for OpenSolver {
         // A start already inside d_s has no feasible point: solve the anchors' soft problem
         // J + (rho/2) sum max(0, g)^2 (unscaled rows, fixed rho) for the least-violating answer.
         self.soft_mode = Self::starts_inside_safety_distance(p);
-        let rows = if self.soft_mode { &self.ones } else { &self.scale_rows };
+        let rows = if self.soft_mode {
+            &self.ones
+        } else {
+            &self.scale_rows
+        };
         self.ws.borrow_mut().ocp.set_constraint_scale(rows);
         self.bounds.y_lower.fill(0.0);
         self.bounds.y_upper.fill(0.0);
 
         let s = self.settings.clone();
         let budget = (s.max_time_us > 0).then(|| Duration::from_micros(s.max_time_us));
-        let mut penalty = if self.soft_mode { s.soft_penalty } else { s.initial_penalty };
+        let mut penalty = if self.soft_mode {
+            s.soft_penalty
+        } else {
+            s.initial_penalty
+        };
         let mut tolerance = s.initial_tolerance.max(s.tolerance);
         let mut infeasibility_prev = f64::INFINITY;
         let mut status = SolveStatus::NotConverged;

@@ -19,6 +19,8 @@
 
 use std::time::Instant;
 
+use super::cpu_time::thread_cpu_time_s;
+
 use subt_core::navigator::{Command, Fallback, Navigator, StepInput};
 use subt_core::perception::{LaserScan, RangeReading};
 
@@ -295,8 +297,10 @@ impl ClosedLoop {
             references: mission.references,
         };
         let started = Instant::now();
+        let cpu_started_s = thread_cpu_time_s();
         let out = self.navigator.step(&input, self.ts_s);
         let solve_us = started.elapsed().as_secs_f64() * 1e6;
+        let solve_cpu_us = (thread_cpu_time_s() - cpu_started_s) * 1e6;
         self.scan_fresh = false;
         let mut command = out.command;
         if let Some(r) = mission.yaw_rate_override_rps {
@@ -329,6 +333,7 @@ impl ClosedLoop {
             solver_status: out.report.map_or("none", |r| r.status.as_str()),
             fallback: fallback_name(out.fallback),
             mission_phase: self.mission.phase().as_str(),
+            solve_cpu_us,
         };
         self.metrics.add(
             &row,

@@ -42,6 +42,7 @@ pub const LOG_COLUMNS: &[&str] = &[
     "solver_status",
     "fallback",
     "mission_phase",
+    "solve_cpu_us",
 ];
 
 /// One control step.
@@ -82,6 +83,8 @@ pub struct LogRow {
     pub fallback: &'static str,
     /// Mission phase.
     pub mission_phase: &'static str,
+    /// CPU time of the calling thread during `Navigator::step`, us (no preemption in it).
+    pub solve_cpu_us: f64,
 }
 
 fn float(out: &mut impl Write, v: f64, decimals: usize) -> std::io::Result<()> {
@@ -143,7 +146,9 @@ pub fn write_log_csv(out: &mut impl Write, rows: &[LogRow]) -> std::io::Result<(
         float(out, r.heading_rad, 5)?;
         out.write_all(b",")?;
         float(out, r.solve_us, 1)?;
-        writeln!(out, ",{},{},{}", r.solver_status, r.fallback, r.mission_phase)?;
+        write!(out, ",{},{},{},", r.solver_status, r.fallback, r.mission_phase)?;
+        float(out, r.solve_cpu_us, 1)?;
+        writeln!(out)?;
     }
     Ok(())
 }

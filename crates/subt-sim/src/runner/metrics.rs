@@ -51,8 +51,29 @@ pub struct SolverTimes {
     pub median: f64,
     /// 99th percentile (nearest rank), us.
     pub p99: f64,
+    /// 99.9th percentile (nearest rank), us.
+    pub p999: f64,
     /// Maximum, us.
     pub max: f64,
+}
+
+/// Median, p99, p99.9 and max (nearest rank) of step times; NaN entries are skipped.
+fn step_times(values: impl Iterator<Item = f64>) -> SolverTimes {
+    let mut times: Vec<f64> = values.filter(|v| v.is_finite()).collect();
+    times.sort_by(f64::total_cmp);
+    let pick = |q: f64| -> f64 {
+        if times.is_empty() {
+            return 0.0;
+        }
+        let rank = ((q * times.len() as f64).ceil() as usize).clamp(1, times.len());
+        times[rank - 1]
+    };
+    SolverTimes {
+        median: pick(0.5),
+        p99: pick(0.99),
+        p999: pick(0.999),
+        max: times.last().copied().unwrap_or(0.0),
+    }
 }
 
 /// Coverage details.
@@ -150,6 +171,9 @@ pub struct RunMetrics {
     pub coverage: Option<CoverageMetrics>,
     /// Wall time of `Navigator::step` (estimate, perception, heading, solve), us.
     pub solver_us: SolverTimes,
+    /// Thread CPU time of `Navigator::step`, us: the wall time less the time the thread was
+    /// preempted (on a shared machine the wall-time tail is the scheduler's, not the solver's).
+    pub solver_cpu_us: SolverTimes,
     /// Budget per step, us (`solver.max_time_us`, or `Ts`).
     pub solve_budget_us: f64,
     /// Steps over the budget.
@@ -320,20 +344,8 @@ impl MetricsAccumulator {
         path_length_m: Option<f64>,
         rejected_commands: u64,
     ) -> RunMetrics {
-        let mut times: Vec<f64> = rows.iter().map(|r| r.solve_us).collect();
-        times.sort_by(f64::total_cmp);
-        let pick = |q: f64| -> f64 {
-            if times.is_empty() {
-                return 0.0;
-            }
-            let rank = ((q * times.len() as f64).ceil() as usize).clamp(1, times.len());
-            times[rank - 1]
-        };
-        let solver_us = SolverTimes {
-            median: pick(0.5),
-            p99: pick(0.99),
-            max: times.last().copied().unwrap_or(0.0),
-        };
+        let solver_us = step_times(rows.iter().map(|r| r.solve_us));
+        let solver_cpu_us = step_times(rows.iter().map(|r| r.solve_cpu_us));
         let axis = |a: usize| AxisMetrics {
             min_measured_m: self.min_measured[a],
             min_true_m: self.min_true[a].is_finite().then_some(self.min_true[a]),
@@ -398,6 +410,7 @@ impl MetricsAccumulator {
             path_coverage,
             coverage,
             solver_us,
+            solver_cpu_us,
             solve_budget_us: self.budget_us,
             budget_misses: self.budget_misses,
             fallbacks: self.fallbacks,

@@ -11,6 +11,7 @@
 //! ```
 
 mod closed_loop;
+mod cpu_time;
 mod log;
 mod metrics;
 mod mission;
@@ -20,6 +21,7 @@ mod scenario;
 mod shipped;
 
 pub use closed_loop::{ClosedLoop, EndReason, RunOutcome, FLOW_STD_FLOOR_MPS};
+pub use cpu_time::thread_cpu_time_s;
 pub use log::{write_log_csv, LogRow, LOG_COLUMNS};
 pub use metrics::{
     AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, RunMetrics, SolverTimes, StatusCounts,
