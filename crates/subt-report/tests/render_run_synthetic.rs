@@ -8,19 +8,16 @@ use std::path::Path;
 use common::{cleanup, temp_dir, write_synthetic_run};
 use subt_report::render_run;
 
-/// Width and height from a PNG's IHDR chunk.
+/// Decodes the whole PNG (every row) and returns its width and height.
 fn png_size(path: &Path) -> (u32, u32) {
-    let bytes = std::fs::read(path).unwrap();
-    assert_eq!(
-        &bytes[..8],
-        b"\x89PNG\r\n\x1a\n",
-        "{} is not a PNG",
-        path.display()
-    );
-    assert_eq!(&bytes[12..16], b"IHDR");
-    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
-    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
-    (w, h)
+    let file = std::fs::File::open(path).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert!(buf.iter().any(|&b| b != 255), "{} is blank", path.display());
+    (info.width, info.height)
 }
 
 #[test]
