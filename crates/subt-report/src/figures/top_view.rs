@@ -1,7 +1,7 @@
 //! A top view of the flown trajectory over the tunnel map, with the start, the end and any
 //! collision marked. x and y have the same scale. The trajectory is coloured by speed, or by
-//! time when the mission turns back (a `turn` or `return` phase), so that the way out and
-//! the way back can be told apart.
+//! time when the vehicle turns back (a `turn` or `return` phase, or an end much closer to the
+//! start than its farthest point), so that the way out and the way back can be told apart.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -112,7 +112,7 @@ impl<'a> TopViewFigure<'a> {
             .map(|(_, h)| h)
             .unwrap_or(1.0)
             .max(0.1);
-        let turns_back = log.mission_phase.iter().any(|p| p == "return" || p == "turn");
+        let turns_back = log.mission_phase.iter().any(|p| p == "return" || p == "turn") || comes_back(log);
         let colour = if turns_back {
             let (t0_s, t1_s) = log.time_span_s();
             ColourBy::Time { t0_s, t1_s }
@@ -332,6 +332,21 @@ impl Figure for TopViewFigure<'_> {
 
         draw_colorbar(&bar_area, self.colour)
     }
+}
+
+/// Whether the vehicle ended much closer to its start than it once was (it turned back, by
+/// mission or not): then the way out and the way back overlap and time tells them apart.
+fn comes_back(log: &crate::run::RunLog) -> bool {
+    let Some(k0) = (0..log.len()).find(|&k| log.x_m[k].is_finite() && log.y_m[k].is_finite()) else {
+        return false;
+    };
+    let d: Vec<f64> = (0..log.len())
+        .map(|k| (log.x_m[k] - log.x_m[k0]).hypot(log.y_m[k] - log.y_m[k0]))
+        .filter(|d| d.is_finite())
+        .collect();
+    let far = d.iter().copied().fold(0.0, f64::max);
+    let last = d.last().copied().unwrap_or(0.0);
+    far > 2.0 && last < 0.7 * far
 }
 
 /// A vertical colour bar for the trajectory's colour scale.
