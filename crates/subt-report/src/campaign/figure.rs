@@ -122,7 +122,7 @@ impl Figure for CampaignFigure<'_> {
 
     fn size(&self) -> (u32, u32) {
         let n = self.summaries.len().max(1) as u32;
-        ((900 + 150 * n).min(2400), 860)
+        ((900 + 150 * n).clamp(1300, 2400), 860)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
@@ -190,7 +190,14 @@ impl CampaignFigure<'_> {
         let hi = quantile(&all, 1.0).max(d_s.unwrap_or(0.0));
         let hi = if hi.is_finite() { hi } else { 1.0 };
         // Room at the bottom for the legend.
+        // (not below 0 m when every distance is positive).
+        let floor = if quantile(&all, 0.0) >= 0.0 {
+            0.0
+        } else {
+            f64::NEG_INFINITY
+        };
         let (lo, hi) = padded(lo - 0.45 * (hi - lo), hi, 0.05);
+        let lo = lo.max(floor);
         let mut chart = ChartBuilder::on(area)
             .caption("minimum true distance per run", font(CAPTION_PX))
             .margin_left(16)
