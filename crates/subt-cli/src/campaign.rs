@@ -5,8 +5,8 @@
 //! every N-th job starting at the K-th, so a job array of N machines covers the campaign
 //! once. Each run is deterministic for its seed (sensor noise, gusts). Runs write
 //! `OUT/runs/<scenario>/seed-NNNN/metrics.json` (plus `log.csv` and `world_outline.csv` with
-//! `--log`, for `subt report`); a run whose `metrics.json` already exists is skipped unless
-//! `--force`, so an interrupted shard can be restarted. At the end the shard is merged into
+//! `--log`, for `subt report`; `--figures` also draws them); a run whose `metrics.json`
+//! already exists is skipped unless `--force`, so an interrupted shard can be restarted. At the end the shard is merged into
 //! `OUT/campaign.csv`, `OUT/campaign.md` and `OUT/campaign.png`/`.svg`.
 //!
 //! Random tunnel `k` (`--random-tunnels K` gives `k = 1..=K`) is
@@ -70,6 +70,9 @@ pub struct CampaignArgs {
     /// Keep each run's `log.csv` and `world_outline.csv` (off by default to save disk).
     #[arg(long)]
     pub log: bool,
+    /// Also draw each run's figures (`subt report`), which implies `--log`.
+    #[arg(long)]
+    pub figures: bool,
     /// Override every scenario's duration [s] (short campaigns for testing).
     #[arg(long)]
     pub duration: Option<f64>,
@@ -211,7 +214,7 @@ fn job_scenario(
 }
 
 /// Flies one job and writes its files into a staging folder, then moves them into place.
-fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool) -> anyhow::Result<bool> {
+fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> anyhow::Result<bool> {
     let dir = job.run_dir(out);
     let mut closed_loop = ClosedLoop::new(scenario).context("setting up the run")?;
     let outline = log.then(|| {
@@ -250,6 +253,9 @@ fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool) -> anyhow::Result<
     let result = write();
     let _ = std::fs::remove_dir_all(&staging);
     result?;
+    if figures {
+        subt_report::render_run(&dir).with_context(|| format!("drawing the figures of {}", dir.display()))?;
+    }
     Ok(outcome.metrics.collided)
 }
 
@@ -290,7 +296,7 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
         plan: plan.clone(),
         shard,
         jobs: work.len(),
-        logs: args.log,
+        logs: args.log || args.figures,
     }
     .write(out)?;
 
@@ -323,7 +329,7 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     let failures: Vec<String> = pool.install(|| {
         todo.par_iter()
             .filter_map(|(job, scenario)| {
-                let result = fly(job, scenario, out, args.log);
+                let result = fly(job, scenario, out, args.log || args.figures, args.figures);
                 bar.inc(1);
                 match result {
                     Ok(collided) => {
