@@ -76,7 +76,48 @@ pub fn finite_runs(t: &[f64], v: &[f64], max_gap_s: f64) -> Vec<Vec<(f64, f64)>>
     if !run.is_empty() {
         runs.push(run);
     }
-    runs
+    runs.into_iter().map(|r| decimate(r, MAX_LINE_POINTS)).collect()
+}
+
+/// Most points a drawn line keeps; longer lines are thinned, keeping each bucket's minimum
+/// and maximum (the envelope a pixel column would show), so long runs stay light in SVG.
+pub const MAX_LINE_POINTS: usize = 4000;
+
+/// `line` thinned to at most about `max_points`: per bucket of consecutive points, the first,
+/// the lowest and the highest (in their order), and always the last point.
+pub fn decimate(line: Vec<(f64, f64)>, max_points: usize) -> Vec<(f64, f64)> {
+    if line.len() <= max_points.max(4) {
+        return line;
+    }
+    let bucket = line.len().div_ceil(max_points.max(4) / 3);
+    let mut out = Vec::with_capacity(max_points + 1);
+    for chunk in line.chunks(bucket) {
+        let lo = chunk
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        let hi = chunk
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1 .1.total_cmp(&b.1 .1))
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        let mut keep = [0, lo.min(hi), lo.max(hi)];
+        keep.sort_unstable();
+        let mut last = usize::MAX;
+        for i in keep {
+            if i != last {
+                out.push(chunk[i]);
+                last = i;
+            }
+        }
+    }
+    if out.last() != line.last() {
+        out.push(line[line.len() - 1]);
+    }
+    out
 }
 
 /// The anchor of a label at time `t` on an axis `t0..t1`: left of the label at the mark,
@@ -163,6 +204,23 @@ mod tests {
             runs,
             vec![vec![(0.0, 1.0), (0.2, 2.0), (0.3, 3.0)], vec![(1.5, 4.0)]]
         );
+    }
+
+    #[test]
+    fn decimation_keeps_the_envelope_and_the_ends() {
+        let line: Vec<(f64, f64)> = (0..10_000)
+            .map(|i| (i as f64, ((i * 7919) % 1000) as f64))
+            .collect();
+        let thin = decimate(line.clone(), 300);
+        assert!(thin.len() <= 301, "{}", thin.len());
+        assert_eq!(thin.first(), line.first());
+        assert_eq!(thin.last(), line.last());
+        assert!(thin.windows(2).all(|w| w[0].0 < w[1].0));
+        let max = thin.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        let min = thin.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+        assert_eq!((min, max), (0.0, 999.0));
+        let short: Vec<(f64, f64)> = (0..10).map(|i| (i as f64, 1.0)).collect();
+        assert_eq!(decimate(short.clone(), 300), short);
     }
 
     #[test]

@@ -261,13 +261,36 @@ impl Figure for TopViewFigure<'_> {
             ColourBy::Time { .. } => &log.t_s,
         };
         let mut segments = Vec::with_capacity(log.len());
+        // Consecutive steps whose colour falls in the same one of COLOUR_LEVELS levels share
+        // one polyline (a few hundred elements instead of one per step).
         let points: Vec<(f64, f64)> = log.x_m.iter().copied().zip(log.y_m.iter().copied()).collect();
+        let mut current: Option<(usize, Vec<(f64, f64)>)> = None;
         for (pair, value) in points.windows(2).zip(colour_values.iter().skip(1)) {
             let (a, b) = (pair[0], pair[1]);
-            if [a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
-                let color = colormap((value - c0) / (c1 - c0).max(1e-9));
-                segments.push(PathElement::new(vec![a, b], color.stroke_width(3)));
+            if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
+                if let Some((level, line)) = current.take() {
+                    segments.push(PathElement::new(line, level_colour(level).stroke_width(3)));
+                }
+                continue;
             }
+            let u = ((value - c0) / (c1 - c0).max(1e-9)).clamp(0.0, 1.0);
+            let level = if u.is_finite() {
+                (u * (COLOUR_LEVELS - 1) as f64).round() as usize
+            } else {
+                0
+            };
+            match &mut current {
+                Some((l, line)) if *l == level => line.push(b),
+                _ => {
+                    if let Some((l, line)) = current.take() {
+                        segments.push(PathElement::new(line, level_colour(l).stroke_width(3)));
+                    }
+                    current = Some((level, vec![a, b]));
+                }
+            }
+        }
+        if let Some((level, line)) = current.take() {
+            segments.push(PathElement::new(line, level_colour(level).stroke_width(3)));
         }
         chart
             .draw_series(segments)?
@@ -332,6 +355,14 @@ impl Figure for TopViewFigure<'_> {
 
         draw_colorbar(&bar_area, self.colour)
     }
+}
+
+/// Number of distinct trajectory colours.
+const COLOUR_LEVELS: usize = 64;
+
+/// The colour of level `level` of [`COLOUR_LEVELS`].
+fn level_colour(level: usize) -> RGBColor {
+    colormap(level as f64 / (COLOUR_LEVELS - 1) as f64)
 }
 
 /// Whether the vehicle ended much closer to its start than it once was (it turned back, by
