@@ -53,6 +53,9 @@ pub struct RunLog {
     pub heading_rad: Vec<f64>,
     /// Solve time of the step [us] (`solve_us`); NaN when no solve ran.
     pub solve_us: Vec<f64>,
+    /// Thread CPU time of the step [us] (`solve_cpu_us`), when the log has the column; a
+    /// wall time far above it is the scheduler, not the solver.
+    pub solve_cpu_us: Option<Vec<f64>>,
     /// Solver status word per step (`solver_status`); empty when no solve ran.
     pub solver_status: Vec<String>,
     /// Whether the navigator's fallback command was used (`fallback` non-empty and not
@@ -114,6 +117,7 @@ impl RunLog {
         let heading_rad = table.numbers("heading_rad", HEADING)?;
         const SOLVER: &str = "the solver-time figure";
         let solve_us = table.numbers("solve_us", SOLVER)?;
+        let solve_cpu_us = table.optional_numbers("solve_cpu_us")?;
         let solver_status = table
             .texts("solver_status", SOLVER)?
             .into_iter()
@@ -147,6 +151,7 @@ impl RunLog {
             psi_rad,
             heading_rad,
             solve_us,
+            solve_cpu_us,
             solver_status,
             fallback,
             mission_phase,

@@ -1,5 +1,7 @@
 //! The solver time of every control step on a log scale, coloured by the solver's status,
-//! with the time budget drawn and the fallback steps marked.
+//! with the time budget drawn and the fallback steps marked; the thread CPU time of each step
+//! (when logged) as grey crosses underneath, so a wall time far above its CPU time shows the
+//! scheduler, not the solver.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -111,6 +113,26 @@ impl Figure for SolverTimeFigure<'_> {
             })
             .draw()?;
 
+        if let Some(cpu) = &log.solve_cpu_us {
+            let points: Vec<(f64, f64)> = log
+                .t_s
+                .iter()
+                .zip(cpu)
+                .filter(|(t, v)| t.is_finite() && v.is_finite() && **v > lo)
+                .map(|(t, v)| (*t, *v))
+                .collect();
+            if !points.is_empty() {
+                let n = points.len();
+                chart
+                    .draw_series(
+                        points
+                            .into_iter()
+                            .map(|p| Cross::new(p, 3, GUIDE.stroke_width(1))),
+                    )?
+                    .label(format!("thread CPU time ({n})"))
+                    .legend(|(x, y)| Cross::new((x + 12, y), 4, GUIDE.stroke_width(1)));
+            }
+        }
         // One series per status, in order of first appearance, so the legend counts them.
         let mut statuses: Vec<&str> = Vec::new();
         for s in &log.solver_status {
