@@ -31,6 +31,11 @@ load() { cut -d' ' -f1-3 /proc/loadavg; }
 VARIANTS=("$@")
 if [ ${#VARIANTS[@]} -eq 0 ]; then VARIANTS=(mav_penalty_tight mav_alm_tight); fi
 
+GIT_STATE="$(git -C "$REPO" rev-parse --short HEAD 2>/dev/null || echo unknown)"
+if [ -n "$(git -C "$REPO" status --porcelain --untracked-files=no -- crates Cargo.toml Cargo.lock 2>/dev/null)" ]; then
+  GIT_STATE="$GIT_STATE + uncommitted changes under crates/ or Cargo.*"
+fi
+note "subt built from the working tree at commit $GIT_STATE"
 note "run started $(date -u +'%F %T') UTC on $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2- | sed 's/^ //') ($(nproc) cores); niceness $NICE_N for both benches"
 
 # ---- 1./2. subt ---------------------------------------------------------------------------------
