@@ -33,6 +33,15 @@ pub struct NavigatorSettings {
     pub fallback_altitude_gain: f64,
     /// See `fallback_altitude_gain`.
     pub fallback_vertical_velocity_gain: f64,
+    /// Integral gain `k_i` [1/s] of the altitude reference shaping: the OCP's `z_r` becomes
+    /// `z_r + b`, `b' = k_i (z_r - z)`, so that a thrust mismatch (the OCP's hover is `T = g`)
+    /// leaves no steady altitude offset; 0 turns it off (the paper's loop).
+    pub altitude_integral_gain_per_s: f64,
+    /// Largest `|b|` [m] of the altitude reference shaping.
+    pub altitude_integral_limit_m: f64,
+    /// The integrator runs only while `|vz|` is below this [m/s] (near a steady state), so
+    /// that climbs and descents do not wind it up.
+    pub altitude_integral_max_vz_mps: f64,
 }
 
 impl Default for NavigatorSettings {
@@ -44,6 +53,9 @@ impl Default for NavigatorSettings {
             fallback_velocity_gain: 0.3,
             fallback_altitude_gain: 2.0,
             fallback_vertical_velocity_gain: 2.5,
+            altitude_integral_gain_per_s: 0.2,
+            altitude_integral_limit_m: 1.0,
+            altitude_integral_max_vz_mps: 0.2,
         }
     }
 }
@@ -59,6 +71,18 @@ impl NavigatorSettings {
         check_non_negative(
             "navigator.fallback_vertical_velocity_gain",
             self.fallback_vertical_velocity_gain,
+        )?;
+        check_non_negative(
+            "navigator.altitude_integral_gain_per_s",
+            self.altitude_integral_gain_per_s,
+        )?;
+        check_non_negative(
+            "navigator.altitude_integral_limit_m",
+            self.altitude_integral_limit_m,
+        )?;
+        check_non_negative(
+            "navigator.altitude_integral_max_vz_mps",
+            self.altitude_integral_max_vz_mps,
         )?;
         Ok(())
     }
@@ -157,6 +181,8 @@ pub struct Navigator {
     /// Last distances and their age [s].
     held_m: [f64; N_OBSTACLES],
     held_age_s: [f64; N_OBSTACLES],
+    /// Altitude reference offset `b` [m] of the reference shaping.
+    altitude_bias_m: f64,
 }
 
 impl Navigator {
@@ -185,6 +211,7 @@ impl Navigator {
             },
             held_m: [settings.navigator.unknown_distance_m; N_OBSTACLES],
             held_age_s: [f64::INFINITY; N_OBSTACLES],
+            altitude_bias_m: 0.0,
         })
     }
 
@@ -231,7 +258,8 @@ impl Navigator {
         let (measured_m, scan_rejected) = self.perceive(input);
         let distances_m = self.hold_or_age(&measured_m, &state, dt_s);
         let (free_direction_rad, heading_rad, yaw_rate_rps) = self.correct_heading(input, dt_s);
-        let params = self.ocp_params(&state, &distances_m, &input.references);
+        let references = self.shape_references(&state, &input.references, dt_s);
+        let params = self.ocp_params(&state, &distances_m, &references);
         let (report, fallback) = self.solve(&params);
         let command = match fallback {
             None => Command {
@@ -318,6 +346,27 @@ impl Navigator {
             .and_then(|f| f.psi_rad);
         let step = self.heading.update_with_rate(input.yaw_rate_rps, dt_s, psi);
         (psi, step.heading_rad, step.yaw_rate_ref_rps)
+    }
+
+    /// Altitude reference shaping (integral action without touching the OCP): `z_r + b`,
+    /// `b' = k_i (z_r - z)` near a steady state, `|b| <= limit`.
+    fn shape_references(&mut self, state: &[f64; 6], r: &References, dt_s: f64) -> References {
+        let nav = &self.settings.navigator;
+        let (z, vz) = (state[idx::Z], state[idx::VZ]);
+        let usable = z.is_finite() && vz.is_finite() && r.altitude_m.is_finite();
+        if nav.altitude_integral_gain_per_s > 0.0 && usable && vz.abs() < nav.altitude_integral_max_vz_mps {
+            let b = self.altitude_bias_m + nav.altitude_integral_gain_per_s * (r.altitude_m - z) * dt_s;
+            self.altitude_bias_m = b.clamp(-nav.altitude_integral_limit_m, nav.altitude_integral_limit_m);
+        }
+        References {
+            altitude_m: r.altitude_m + self.altitude_bias_m,
+            ..*r
+        }
+    }
+
+    /// The altitude reference offset `b` [m] of the reference shaping.
+    pub fn altitude_bias_m(&self) -> f64 {
+        self.altitude_bias_m
     }
 
     /// The OCP's parameter vector `p = [x0, z_r, vx_r, vy_r, u_prev, d_s]`.

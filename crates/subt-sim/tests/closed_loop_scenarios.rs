@@ -141,6 +141,8 @@ fn runs_are_deterministic_per_seed() {
         let (mut ra, mut rb) = (*ra, *rb);
         ra.solve_us = 0.0;
         rb.solve_us = 0.0;
+        ra.solve_cpu_us = 0.0;
+        rb.solve_cpu_us = 0.0;
         assert_eq!(ra, rb);
     }
     let mut other = s.clone();
@@ -213,10 +215,12 @@ fn the_log_has_the_agreed_columns() {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header, LOG_COLUMNS);
-    assert_eq!(header.len(), 37);
+    // the 37 columns the issue asks for, then the step's CPU time
+    assert_eq!(header.len(), 38);
+    assert_eq!(header[37], "solve_cpu_us");
     assert_eq!(lines.clone().count(), 20, "one row per 50 ms step");
     for line in lines {
-        assert_eq!(line.split(',').count(), 37, "{line}");
+        assert_eq!(line.split(',').count(), 38, "{line}");
     }
 }
 
