@@ -3,46 +3,12 @@
 //! allocations over a flight's worth of calls, including refused, gated, re-initializing and
 //! resetting ones.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
+use counting_alloc::counted;
 
 use subt_core::estimator::{Ekf, EstimatorSettings, PredictOutcome, Prior, UpdateOutcome};
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static ACTIVE: Cell<bool> = const { Cell::new(false) };
-}
-
-fn note() {
-    if ACTIVE.with(|a| a.get()) {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        note();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        note();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn predict_and_updates_do_not_allocate() {
@@ -61,39 +27,39 @@ fn predict_and_updates_do_not_allocate() {
         UpdateOutcome::Reinitialized => reinit += 1,
         UpdateOutcome::Reset(_) => resets += 1,
     };
-    ACTIVE.with(|a| a.set(true));
-    let mut sum = 0.0;
-    for k in 0..20_000usize {
-        let wobble = 0.01 * ((k as f64) * 0.01).sin();
-        let _ = ekf.predict([wobble, -wobble, 0.1 * wobble], hover, 0.005);
-        let _ = ekf.predict([f64::NAN, 0.0, 0.0], hover, 0.005);
-        let _ = ekf.predict([0.0; 3], hover, -1.0);
-        if k.is_multiple_of(4) {
-            // A flow that jumps to 2 m/s for a while: gated, then re-initialized (twice).
-            let flow_x = if (12_000..13_000).contains(&k) {
-                2.0
-            } else {
-                wobble
-            };
-            tally(ekf.update_flow([flow_x, 0.0], 0.05));
-            tally(ekf.update_flow([f64::NAN, 0.0], 0.05));
-            // A floor that rises by 0.5 m half-way: gated, then re-initialized.
-            let range = if k < 10_000 { 1.0 } else { 0.5 };
-            tally(ekf.update_range_down(if k.is_multiple_of(40) { 5.0 } else { range }));
-            tally(ekf.update_range_down(f64::INFINITY));
+    let (sum, allocs) = counted(|| {
+        let mut sum = 0.0;
+        for k in 0..20_000usize {
+            let wobble = 0.01 * ((k as f64) * 0.01).sin();
+            let _ = ekf.predict([wobble, -wobble, 0.1 * wobble], hover, 0.005);
+            let _ = ekf.predict([f64::NAN, 0.0, 0.0], hover, 0.005);
+            let _ = ekf.predict([0.0; 3], hover, -1.0);
+            if k.is_multiple_of(4) {
+                // A flow that jumps to 2 m/s for a while: gated, then re-initialized (twice).
+                let flow_x = if (12_000..13_000).contains(&k) {
+                    2.0
+                } else {
+                    wobble
+                };
+                tally(ekf.update_flow([flow_x, 0.0], 0.05));
+                tally(ekf.update_flow([f64::NAN, 0.0], 0.05));
+                // A floor that rises by 0.5 m half-way: gated, then re-initialized.
+                let range = if k < 10_000 { 1.0 } else { 0.5 };
+                tally(ekf.update_range_down(if k.is_multiple_of(40) { 5.0 } else { range }));
+                tally(ekf.update_range_down(f64::INFINITY));
+            }
+            if k == 15_000 {
+                // An absurd gyro sample: the filter diverges (tilt) and resets itself.
+                assert!(matches!(
+                    ekf.predict([0.0, 30.0, 0.0], hover, 0.1),
+                    PredictOutcome::Reset(_)
+                ));
+            }
+            let e = ekf.estimate();
+            sum += e.z_m + e.variance[0] + e.std()[4] + e.model_state()[1];
         }
-        if k == 15_000 {
-            // An absurd gyro sample: the filter diverges (tilt) and resets itself.
-            assert!(matches!(
-                ekf.predict([0.0, 30.0, 0.0], hover, 0.1),
-                PredictOutcome::Reset(_)
-            ));
-        }
-        let e = ekf.estimate();
-        sum += e.z_m + e.variance[0] + e.std()[4] + e.model_state()[1];
-    }
-    ACTIVE.with(|a| a.set(false));
-    let allocs = ALLOCS.load(Ordering::SeqCst);
+        sum
+    });
     assert!(sum.is_finite());
     assert_eq!(ekf.estimate().resets, 1);
     assert!(fused > 1000 && gated > 100 && rejected > 1000 && reinit >= 3 && resets == 0);

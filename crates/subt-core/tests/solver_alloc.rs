@@ -5,32 +5,14 @@
 //! PANOC solve. The OpEn backends therefore allocate exactly once per inner (PANOC) solve,
 //! i.e. once per outer iteration, and nothing else; the test pins that count.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
+use counting_alloc::counted;
 
 use subt_core::ocp::{shift_warm_start, OcpParams};
 use subt_core::solver::{build_solver, SolverBackend};
 use subt_core::Settings;
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        System.realloc(ptr, layout, new_size)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn solve_allocates_nothing_after_setup() {
@@ -51,21 +33,21 @@ fn solve_allocates_nothing_after_setup() {
             uj[2] = 9.8;
         }
         solver.solve(&p, &mut u).unwrap(); // warm-up (lazy one-time set-up, if any)
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
         let mut q = p;
-        let mut inner_solves = 0;
-        for k in 0..5 {
-            shift_warm_start(&mut u);
-            q.x0[6] -= 0.05 * k as f64; // the wall comes closer: constraints active
-            let report = solver.solve(&q, &mut u).unwrap();
-            assert!(report.cost.is_finite());
-            inner_solves += report.outer_iterations;
-        }
-        let allocations = ALLOCATIONS.load(Ordering::SeqCst) - before;
+        let (inner_solves, allocations) = counted(|| {
+            let mut inner_solves = 0;
+            for k in 0..5 {
+                shift_warm_start(&mut u);
+                q.x0[6] -= 0.05 * k as f64; // the wall comes closer: constraints active
+                let report = solver.solve(&q, &mut u).unwrap();
+                assert!(report.cost.is_finite());
+                inner_solves += report.outer_iterations;
+            }
+            inner_solves
+        });
         let expected = match backend {
             SolverBackend::OpenPenalty | SolverBackend::OpenAlm => inner_solves,
-            #[allow(unreachable_patterns)]
-            _ => 0,
+            SolverBackend::Sqp => 0,
         };
         assert_eq!(
             allocations,

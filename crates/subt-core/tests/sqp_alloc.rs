@@ -2,44 +2,14 @@
 //! this file holds only this test, and only the test thread's allocations are counted, so
 //! the test harness's own threads cannot make it flaky).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
+#[path = "support/counting_alloc.rs"]
+mod counting_alloc;
+
+use counting_alloc::{counted, counter_is_live};
 
 use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
 use subt_core::solver::{Solver, SqpSolver};
 use subt_core::Settings;
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if COUNTING.try_with(|c| c.get()).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn solve_does_not_allocate_after_the_first_call() {
@@ -64,27 +34,21 @@ fn solve_does_not_allocate_after_the_first_call() {
     let mut u = vec![0.0; settings.ocp.n_decision()];
     ocp.hover_guess(&mut u);
     solver.solve(&free, &mut u).unwrap();
-    COUNTING.with(|c| c.set(true));
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    for p in [&free, &wall, &inside, &too_fast, &wall] {
-        solver.reset();
-        ocp.hover_guess(&mut u);
-        let r = solver.solve(p, &mut u).unwrap();
-        shift_warm_start(&mut u);
-        let r2 = solver.solve(p, &mut u).unwrap();
-        assert!(r.iterations > 0 && r2.iterations > 0);
-        // a guess that is neither hover nor the previous answer (primal warm start)
-        for (i, v) in u.iter_mut().enumerate() {
-            *v = if i % 3 == 2 { 9.0 } else { 0.05 };
+    let ((), allocations) = counted(|| {
+        for p in [&free, &wall, &inside, &too_fast, &wall] {
+            solver.reset();
+            ocp.hover_guess(&mut u);
+            let r = solver.solve(p, &mut u).unwrap();
+            shift_warm_start(&mut u);
+            let r2 = solver.solve(p, &mut u).unwrap();
+            assert!(r.iterations > 0 && r2.iterations > 0);
+            // a guess that is neither hover nor the previous answer (primal warm start)
+            for (i, v) in u.iter_mut().enumerate() {
+                *v = if i % 3 == 2 { 9.0 } else { 0.05 };
+            }
+            solver.solve(p, &mut u).unwrap();
         }
-        solver.solve(p, &mut u).unwrap();
-    }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    // the counter sees this thread's allocations
-    let probe = std::hint::black_box(vec![0u8; 64]);
-    let probed = ALLOCATIONS.load(Ordering::SeqCst);
-    drop(probe);
-    COUNTING.with(|c| c.set(false));
-    assert!(probed > after, "the counting allocator is not active");
-    assert_eq!(after - before, 0, "solve allocated {} times", after - before);
+    });
+    assert!(counter_is_live(), "the counting allocator is not active");
+    assert_eq!(allocations, 0, "solve allocated {allocations} times");
 }
