@@ -14,7 +14,7 @@ use crate::heading::{free_direction, HeadingFilter};
 use crate::model::{idx, NU, NX, N_OBSTACLES};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{classify_reading, obstacle_distances, BeamClass, LaserScan, RangeReading};
-use crate::solver::{build_solver, SolveReport, SolveStatus, Solver};
+use crate::solver::{build_solver, SolveReport, Solver};
 
 /// Navigator settings: the per-solve parameters the paper fixes, and the fallbacks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -449,10 +449,4 @@ impl Navigator {
             }
         }
     }
-}
-
-/// Whether a report's answer holds the constraints (converged, or the least-violating
-/// answer of an infeasible problem).
-pub fn report_is_usable(report: &SolveReport) -> bool {
-    matches!(report.status, SolveStatus::Converged | SolveStatus::Infeasible)
 }
