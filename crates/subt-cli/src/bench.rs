@@ -11,7 +11,8 @@ use subt_core::ocp::{shift_warm_start, Ocp};
 use subt_core::solver::{build_solver, SolverBackend};
 use subt_core::Settings;
 
-use crate::instances::{load, write_atomically, Instance};
+use crate::atomic_write::write_atomically;
+use crate::instances::{load, Instance};
 use crate::runner::{solve_timed, solve_timed_after, SolveRecord};
 
 /// Arguments of `subt bench`.

@@ -87,22 +87,6 @@ pub fn load(path: &Path) -> anyhow::Result<Vec<Instance>> {
     parse(&text).with_context(|| format!("in instances file {}", path.display()))
 }
 
-/// Writes `text` to `path` through a temporary file in the same directory, so that a
-/// failure leaves nothing half-written.
-pub fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
-    let dir = path
-        .parent()
-        .filter(|d| !d.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| anyhow!("output path {} has no file name", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp", name.to_string_lossy()));
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming to {}", path.display()))?;
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,6 +5,7 @@
 //! * `subt bench`: solve-time and accuracy benchmark over the anchor instances;
 //! * `subt sim`: fly a scenario in closed loop and write its run directory.
 
+mod atomic_write;
 mod bench;
 mod campaign;
 mod instances;

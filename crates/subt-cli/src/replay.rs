@@ -24,8 +24,7 @@
 //! never half-written. A summary goes to stderr.
 
 use std::fmt::Write as _;
-use std::io::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use anyhow::Context;
 use subt_core::heading::{free_direction, HeadingFilter};
@@ -33,6 +32,8 @@ use subt_core::model::{N_OBSTACLES, OBSTACLE_NAMES};
 use subt_core::perception::{obstacle_distances, wrap_angle_rad};
 use subt_core::Settings;
 use subt_logs::{read_carmen, read_csv_scans, CarmenOptions, LoggedScan, RangeMaxSource};
+
+use crate::atomic_write::write_atomically;
 
 /// Arguments of `subt replay`.
 #[derive(clap::Args, Debug)]
@@ -178,30 +179,6 @@ fn render_csv(scans: &[LoggedScan], rows: &[ReplayRow]) -> String {
     out
 }
 
-/// Writes `text` to `path` through a temporary file in the same directory and a rename.
-fn write_atomically(path: &Path, text: &str) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .with_context(|| format!("output {} is not a file name", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    let result = (|| -> anyhow::Result<()> {
-        let mut file = std::fs::File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        file.write_all(text.as_bytes())
-            .and_then(|()| file.sync_all())
-            .with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
 fn summary(source: &str, scans: &[LoggedScan], rows: &[ReplayRow]) -> String {
     let mut text = format!("replayed {} scans of {source}\n", rows.len());
     text.push_str("min distance [m]:");
@@ -327,18 +304,5 @@ mod tests {
         let n_cols = OUTPUT_HEADER.split(',').count();
         assert!(lines.iter().all(|l| l.split(',').count() == n_cols));
         assert!(lines[3].starts_with("2,4,0.1,0,0,0.2,,,,,,,"), "{}", lines[3]);
-    }
-
-    #[test]
-    fn atomic_write_replaces_and_leaves_no_temp() {
-        let dir = std::env::temp_dir().join(format!("subt-replay-unit-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let out = dir.join("out.csv");
-        write_atomically(&out, "a\n").unwrap();
-        write_atomically(&out, "b\n").unwrap();
-        assert_eq!(std::fs::read_to_string(&out).unwrap(), "b\n");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
-        assert!(write_atomically(&dir.join("missing/out.csv"), "c\n").is_err());
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

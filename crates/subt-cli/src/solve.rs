@@ -7,7 +7,8 @@ use serde_json::json;
 use subt_core::solver::{build_solver, SolverBackend};
 use subt_core::Settings;
 
-use crate::instances::{load, write_atomically};
+use crate::atomic_write::write_atomically;
+use crate::instances::load;
 use crate::runner::solve_timed;
 
 /// Arguments of `subt solve`.
