@@ -25,10 +25,12 @@ use subt_core::Settings;
 use subt_report::campaign::{merge, CampaignPlan, Job, JobScenario, Manifest, Shard, RANDOM_TUNNEL_SCENARIO};
 use subt_sim::runner::{
     world_outline, write_log_csv, write_outline_csv, ClosedLoop, Scenario, StartSpec, WorldSource,
-    MAX_DURATION_S, SHIPPED_SCENARIOS,
+    MAX_DURATION_S,
 };
 use subt_sim::world::{RandomTunnelSettings, TunnelSpec};
 use subt_sim::SensorSuiteSettings;
+
+use crate::sim::load_scenario;
 
 /// Scenario whose settings the random tunnels are flown with.
 const RANDOM_TUNNEL_TEMPLATE: &str = "paper_tunnel_6x4";
@@ -121,46 +123,6 @@ fn run_merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
         eprintln!("wrote {}", p.display());
     }
     Ok(())
-}
-
-/// Finds and parses a scenario: a TOML file, `scenarios/NAME.toml` in the current
-/// directory, or a shipped one; `[controller]` overrides `settings`.
-fn load_scenario(arg: &str, settings: &Settings) -> anyhow::Result<Scenario> {
-    let looks_like_file = arg.ends_with(".toml") || arg.contains('/') || arg.contains('\\');
-    let local = Path::new("scenarios").join(format!("{arg}.toml"));
-    let file = if looks_like_file {
-        Some(PathBuf::from(arg))
-    } else {
-        local.is_file().then_some(local)
-    };
-    if let Some(path) = file {
-        let text =
-            std::fs::read_to_string(&path).with_context(|| format!("reading scenario {}", path.display()))?;
-        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or(arg);
-        let base = path.parent().unwrap_or(Path::new("."));
-        return Ok(Scenario::from_toml_str(
-            &text,
-            stem,
-            &path.display().to_string(),
-            base,
-            settings,
-        )?);
-    }
-    let Some((_, text)) = SHIPPED_SCENARIOS.iter().find(|(n, _)| *n == arg) else {
-        let known: Vec<&str> = SHIPPED_SCENARIOS.iter().map(|(n, _)| *n).collect();
-        bail!(
-            "no scenario `{arg}`: not a file, not scenarios/{arg}.toml, not shipped ({})",
-            known.join(", ")
-        );
-    };
-    let file = format!("scenarios/{arg}.toml (embedded)");
-    Ok(Scenario::from_toml_str(
-        text,
-        arg,
-        &file,
-        Path::new("."),
-        settings,
-    )?)
 }
 
 /// The scenario of random tunnel `index`: the template's settings, the tunnel's world and

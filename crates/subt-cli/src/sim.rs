@@ -48,7 +48,7 @@ const RUN_FILES: [&str; 4] = ["log.csv", "metrics.json", "world_outline.csv", "s
 
 /// Finds and parses the scenario: a file, `scenarios/NAME.toml` (current directory, then
 /// repository), or an embedded shipped scenario.
-fn load_scenario(arg: &str, controller_base: &Settings) -> anyhow::Result<Scenario> {
+pub(crate) fn load_scenario(arg: &str, controller_base: &Settings) -> anyhow::Result<Scenario> {
     let as_path = Path::new(arg);
     let looks_like_file = arg.ends_with(".toml") || arg.contains('/') || arg.contains('\\');
     let candidates: Vec<PathBuf> = if looks_like_file {
