@@ -439,10 +439,7 @@ impl Solver for OpenSolver {
             return Err(SolverError::Backend { backend, reason });
         }
         // The soft problem's answer is the least-violating one: infeasible if it violates.
-        if (self.soft_mode || status != SolveStatus::Converged)
-            && max_violation_m > s.constraint_tolerance_m
-            && Self::starts_inside_safety_distance(p)
-        {
+        if self.soft_mode && max_violation_m > s.constraint_tolerance_m {
             status = SolveStatus::Infeasible;
         }
         Ok(SolveReport {
