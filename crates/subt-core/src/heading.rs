@@ -36,8 +36,8 @@ use std::f64::consts::FRAC_PI_2;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_positive, ConfigError};
 use crate::perception::{beam_classes, wrap_angle_rad, BeamClass, LaserScan, PerceptionSettings, ScanError};
+use crate::validate::{check_positive, ConfigError};
 
 /// Half-width of the beams that make `psi_k` \[rad\]: from body `y-` to `y+` (spec, exact).
 pub const FREE_DIRECTION_HALF_WIDTH_RAD: f64 = FRAC_PI_2;

@@ -14,5 +14,6 @@ pub mod navigator;
 pub mod ocp;
 pub mod perception;
 pub mod solver;
+pub mod validate;
 
 pub use config::{ConfigError, Settings};

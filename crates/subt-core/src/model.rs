@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_non_negative, check_positive, ConfigError};
+use crate::validate::{check_non_negative, check_positive, ConfigError};
 
 /// Number of states.
 pub const NX: usize = 11;

@@ -8,13 +8,14 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_non_negative, check_positive, ConfigError, Settings};
+use crate::config::Settings;
 use crate::estimator::{Ekf, PredictOutcome, UpdateOutcome};
 use crate::heading::{free_direction, HeadingFilter};
 use crate::model::{idx, NU, NX, N_OBSTACLES};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{classify_reading, obstacle_distances, BeamClass, LaserScan, RangeReading};
 use crate::solver::{build_solver, SolveReport, Solver};
+use crate::validate::{check_non_negative, check_positive, ConfigError};
 
 /// Navigator settings: the per-solve parameters the paper fixes, and the fallbacks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

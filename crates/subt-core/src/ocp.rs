@@ -10,8 +10,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_bounds, check_non_negative, check_positive, ConfigError};
 use crate::model::{euler_step, euler_step_adjoint, idx, ModelSettings, NU, NX, N_OBSTACLES, OBSTACLE_RATE};
+use crate::validate::{check_bounds, check_non_negative, check_positive, ConfigError};
 
 /// Horizon, weights and input bounds (paper Table 2; `T_max = 2 g` as the spec's choice).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -11,7 +11,7 @@
 use super::kinematics::{derivative, euler_rate_map, flow_model, jacobian, sidx, N_STATES};
 use super::linalg::{all_finite, cholesky, cholesky_solve, identity, mul, mul_bt, symmetrize, Mat};
 use super::settings::{EstimatorSettings, FlowFrame};
-use crate::config::ConfigError;
+use crate::validate::ConfigError;
 
 /// Smallest variance kept on the diagonal of `P` (keeps it positive definite).
 const MIN_VARIANCE: f64 = 1e-12;

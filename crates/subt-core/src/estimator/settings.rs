@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_bounds, check_positive, ConfigError};
+use crate::validate::{check_bounds, check_positive, ConfigError};
 
 /// The frame in which [`crate::estimator::Ekf::update_flow`] receives its velocity.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

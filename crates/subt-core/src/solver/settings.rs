@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_positive, ConfigError};
+use crate::validate::{check_positive, ConfigError};
 
 /// Which solver backend runs the NMPC.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

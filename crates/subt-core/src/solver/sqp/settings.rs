@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_positive, ConfigError};
+use crate::validate::{check_positive, ConfigError};
 
 /// Tolerances, budgets and options of the Riccati interior-point SQP.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
