@@ -1,6 +1,12 @@
 //! The crate's one error type: every variant names the file, line or setting at fault.
+//!
+//! Settings are range-checked with subt-core's helpers (`subt_core::validate`, in
+//! `crates/subt-core/src/validate.rs`); their [`ConfigError`] converts into
+//! [`SimError::BadSetting`] with the same field and reason, so `?` works on them directly.
 
 use std::path::PathBuf;
+
+use subt_core::validate::ConfigError;
 
 /// Everything that can go wrong while loading worlds, building tunnels or checking settings.
 #[derive(Debug, thiserror::Error)]
@@ -80,71 +86,46 @@ impl SimError {
     }
 }
 
-/// Checks that `value` is finite and strictly positive.
-pub(crate) fn check_positive(field: &str, value: f64) -> Result<(), SimError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::bad(
-            field,
-            format!("must be finite and > 0, got {value}"),
-        ))
+impl From<ConfigError> for SimError {
+    /// A bad value keeps its dotted field and reason. subt-core's range checks only give
+    /// [`ConfigError::BadFieldValue`]; a TOML parse error (not raised in this crate) becomes a
+    /// bad `settings` value with the parser's message.
+    fn from(e: ConfigError) -> Self {
+        match e {
+            ConfigError::BadFieldValue { field, reason } => SimError::BadSetting { field, reason },
+            ConfigError::Parse(message) => SimError::BadSetting {
+                field: "settings".into(),
+                reason: message,
+            },
+        }
     }
 }
 
-/// Checks that `value` is finite and >= 0.
-pub(crate) fn check_non_negative(field: &str, value: f64) -> Result<(), SimError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(SimError::bad(
-            field,
-            format!("must be finite and >= 0, got {value}"),
-        ))
-    }
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::PlantSettings;
 
-/// Checks that `value` is finite.
-pub(crate) fn check_finite(field: &str, value: f64) -> Result<(), SimError> {
-    if value.is_finite() {
-        Ok(())
-    } else {
-        Err(SimError::bad(field, format!("must be finite, got {value}")))
-    }
-}
-
-/// Checks `0 <= value <= 1`.
-pub(crate) fn check_probability(field: &str, value: f64) -> Result<(), SimError> {
-    if (0.0..=1.0).contains(&value) {
-        Ok(())
-    } else {
-        Err(SimError::bad(field, format!("must be in [0, 1], got {value}")))
-    }
-}
-
-/// Longest latency a sensor may have, s (the delay line holds `latency * rate` samples).
-pub(crate) const MAX_LATENCY_S: f64 = 10.0;
-
-/// Checks `0 <= latency <= MAX_LATENCY_S`.
-pub(crate) fn check_latency(field: &str, value: f64) -> Result<(), SimError> {
-    if (0.0..=MAX_LATENCY_S).contains(&value) {
-        Ok(())
-    } else {
-        Err(SimError::bad(
-            field,
-            format!("must be in [0, {MAX_LATENCY_S}] s, got {value}"),
-        ))
-    }
-}
-
-/// Checks `0 < rate <= 100 kHz`.
-pub(crate) fn check_rate(field: &str, value: f64) -> Result<(), SimError> {
-    if value > 0.0 && value <= 1e5 {
-        Ok(())
-    } else {
-        Err(SimError::bad(
-            field,
-            format!("must be in (0, 100000] Hz, got {value}"),
-        ))
+    #[test]
+    fn config_errors_keep_field_and_reason() {
+        let e: SimError = subt_core::validate::check_positive("plant.gravity_mps2", -1.0)
+            .unwrap_err()
+            .into();
+        assert!(
+            matches!(&e, SimError::BadSetting { field, .. } if field == "plant.gravity_mps2"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "bad value for `plant.gravity_mps2`: must be finite and > 0, got -1"
+        );
+        let settings = PlantSettings {
+            gravity_mps2: f64::NAN,
+            ..PlantSettings::default()
+        };
+        assert_eq!(
+            settings.validate().unwrap_err().to_string(),
+            "bad value for `plant.gravity_mps2`: must be finite and > 0, got NaN"
+        );
     }
 }

@@ -22,8 +22,9 @@
 //!   [`Plant::step`] of any `dt` is split into sub-steps.
 
 use serde::{Deserialize, Serialize};
+use subt_core::validate::{check_finite, check_non_negative, check_positive};
 
-use crate::error::{check_finite, check_non_negative, check_positive, SimError};
+use crate::error::SimError;
 use crate::rng::SimRng;
 use crate::world::{StartPose, World};
 

@@ -2,9 +2,10 @@
 //! white noise and random-walk biases.
 
 use serde::{Deserialize, Serialize};
+use subt_core::validate::{check_non_negative, check_probability};
 
-use super::timing::{DelayLine, Schedule};
-use crate::error::{check_latency, check_non_negative, check_probability, check_rate, SimError};
+use super::timing::{check_latency, check_rate, DelayLine, Schedule};
+use crate::error::SimError;
 use crate::plant::Plant;
 use crate::rng::SimRng;
 

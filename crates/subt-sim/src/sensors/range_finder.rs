@@ -3,11 +3,10 @@
 
 use serde::{Deserialize, Serialize};
 use subt_core::perception::RangeReading;
+use subt_core::validate::{check_finite, check_non_negative, check_positive, check_probability};
 
-use super::timing::{DelayLine, Schedule};
-use crate::error::{
-    check_finite, check_latency, check_non_negative, check_positive, check_probability, check_rate, SimError,
-};
+use super::timing::{check_latency, check_rate, DelayLine, Schedule};
+use crate::error::SimError;
 use crate::plant::{mat_vec, Plant};
 use crate::rng::SimRng;
 use crate::world::World;

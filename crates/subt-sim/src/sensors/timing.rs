@@ -1,5 +1,38 @@
 //! Sample timing shared by the sensors: a rate schedule and a fixed-capacity delay line for
-//! latency (allocated once; pushing and polling never allocate).
+//! latency (allocated once; pushing and polling never allocate), and the limits on a sensor's
+//! rate and latency (the delay line holds `latency * rate` samples).
+
+use subt_core::validate::ConfigError;
+
+/// Longest latency a sensor may have, s (the delay line holds `latency * rate` samples).
+pub(crate) const MAX_LATENCY_S: f64 = 10.0;
+
+/// Highest sample rate a sensor may have, Hz.
+pub(crate) const MAX_RATE_HZ: f64 = 1e5;
+
+/// Checks `0 <= latency <= MAX_LATENCY_S`.
+pub(crate) fn check_latency(field: &str, value: f64) -> Result<(), ConfigError> {
+    if (0.0..=MAX_LATENCY_S).contains(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError::bad(
+            field,
+            format!("must be in [0, {MAX_LATENCY_S}] s, got {value}"),
+        ))
+    }
+}
+
+/// Checks `0 < rate <= MAX_RATE_HZ` (100 kHz).
+pub(crate) fn check_rate(field: &str, value: f64) -> Result<(), ConfigError> {
+    if value > 0.0 && value <= MAX_RATE_HZ {
+        Ok(())
+    } else {
+        Err(ConfigError::bad(
+            field,
+            format!("must be in (0, 100000] Hz, got {value}"),
+        ))
+    }
+}
 
 /// When the next sample is due, at a fixed rate.
 #[derive(Debug, Clone)]

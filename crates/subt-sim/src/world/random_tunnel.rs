@@ -3,9 +3,10 @@
 //! folds back onto itself).
 
 use serde::{Deserialize, Serialize};
+use subt_core::validate::{check_non_negative, check_positive, check_probability};
 
 use super::tunnel_builder::{CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelSpec};
-use crate::error::{check_non_negative, check_positive, check_probability, SimError};
+use crate::error::SimError;
 use crate::rng::SimRng;
 
 /// Ranges the random tunnel is drawn from (`[random_tunnel]`).

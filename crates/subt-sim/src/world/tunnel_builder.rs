@@ -15,10 +15,11 @@
 use std::f64::consts::PI;
 
 use serde::{Deserialize, Serialize};
+use subt_core::validate::{check_finite, check_non_negative, check_positive};
 
 use super::mesh::TriangleMesh;
 use super::world_mesh::{StartPose, World};
-use crate::error::{check_finite, check_non_negative, check_positive, SimError};
+use crate::error::SimError;
 
 /// Most cross-section rings a tunnel may have: a guard against a mistyped length or spacing
 /// (a million rings of 20 edges are already 40 M triangles).
