@@ -73,6 +73,17 @@ impl SimRng {
     }
 }
 
+/// SplitMix64's output mix (Steele, Lea & Flood, OOPSLA 2014): a bijection of 64-bit
+/// words in which every output bit depends on every input bit. Stateless, for hashing a
+/// point to random bits where a stream would depend on the visiting order (the tunnel walls'
+/// value noise, `world/tunnel/noise.rs`). The SplitMix64 generator's output is this mix of its
+/// state advanced by `0x9E37_79B9_7F4A_7C15`.
+pub fn splitmix64_mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,5 +110,15 @@ mod tests {
         assert!(mean.abs() < 0.03, "mean {mean}");
         assert!((var - 1.0).abs() < 0.05, "var {var}");
         assert!((0..1000).map(|_| rng.uniform()).all(|u| (0.0..1.0).contains(&u)));
+    }
+
+    #[test]
+    fn splitmix64_mix_matches_the_reference_generator() {
+        // The first two outputs of the reference SplitMix64 seeded with 0.
+        assert_eq!(splitmix64_mix(0x9E37_79B9_7F4A_7C15), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(
+            splitmix64_mix(0x9E37_79B9_7F4A_7C15u64.wrapping_mul(2)),
+            0x6E78_9E6A_A1B9_65F4
+        );
     }
 }

@@ -5,7 +5,7 @@ mod mesh;
 mod obj;
 mod random_tunnel;
 mod stl;
-mod tunnel_builder;
+mod tunnel;
 mod world_mesh;
 
 pub use builtin::BUILTIN_WORLD_NAMES;
@@ -16,7 +16,7 @@ pub use stl::{
     parse_stl, parse_stl_ascii, parse_stl_binary, read_stl, stl_ascii_string, stl_binary_bytes,
     write_stl_ascii, write_stl_binary,
 };
-pub use tunnel_builder::{
+pub use tunnel::{
     Blockage, CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelGeometry, TunnelSpec,
 };
 pub use world_mesh::{read_mesh_file, PathProjection, StartPose, World};

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use subt_core::validate::{check_non_negative, check_positive, check_probability};
 
-use super::tunnel_builder::{CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelSpec};
+use super::tunnel::{CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelSpec};
 use crate::error::SimError;
 use crate::rng::SimRng;
 
