@@ -3,121 +3,18 @@
 //!
 //! Use: call `update(time_s, ...)` at every plant step (at least as often as the fastest
 //! sensor), then `poll(time_s)` until it returns `None` to receive what has arrived (samples
-//! come out `latency_s` after their `stamp_s`, oldest first). [`SensorSuite`] bundles the
-//! paper's vehicle: a 2D lidar, up and down range finders, an IMU and optical flow.
+//! come out `latency_s` after their `stamp_s`, oldest first). [`SensorSuite`] (`suite.rs`)
+//! bundles the paper's vehicle: a 2D lidar, up and down range finders, an IMU and optical flow.
 
 mod imu;
 mod lidar;
 mod optical_flow;
 mod range_finder;
+mod suite;
 mod timing;
 
 pub use imu::{Imu, ImuSample, ImuSettings};
 pub use lidar::{Lidar2d, LidarScanSample, LidarSettings};
 pub use optical_flow::{FlowSample, OpticalFlow, OpticalFlowSettings};
 pub use range_finder::{RangeFinder, RangeFinderDirection, RangeFinderSettings, RangeSample};
-
-use serde::{Deserialize, Serialize};
-
-use crate::error::SimError;
-use crate::plant::Plant;
-use crate::world::World;
-
-/// All sensor settings (`[sensors]`).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SensorSuiteSettings {
-    /// The 2D lidar.
-    pub lidar: LidarSettings,
-    /// The upward range finder.
-    pub range_up: RangeFinderSettings,
-    /// The downward range finder.
-    pub range_down: RangeFinderSettings,
-    /// The IMU.
-    pub imu: ImuSettings,
-    /// The optical-flow sensor.
-    pub flow: OpticalFlowSettings,
-}
-
-impl SensorSuiteSettings {
-    /// Every sensor without noise, bias, dropouts or latency (rates as default).
-    pub fn ideal() -> Self {
-        SensorSuiteSettings {
-            lidar: LidarSettings::ideal(),
-            range_up: RangeFinderSettings::ideal(),
-            range_down: RangeFinderSettings::ideal(),
-            imu: ImuSettings::ideal(),
-            flow: OpticalFlowSettings::ideal(),
-        }
-    }
-
-    /// Checks every field; errors name it as `sensors.<sensor>.<field>`.
-    pub fn validate(&self) -> Result<(), SimError> {
-        self.lidar.validate()?;
-        self.range_up.validate("sensors.range_up")?;
-        self.range_down.validate("sensors.range_down")?;
-        self.imu.validate()?;
-        self.flow.validate()?;
-        Ok(())
-    }
-}
-
-/// Stream numbers of the sensors' random generators (so adding a sensor never changes the
-/// noise of another).
-mod stream {
-    pub const LIDAR: u64 = 1;
-    pub const RANGE_UP: u64 = 2;
-    pub const RANGE_DOWN: u64 = 3;
-    pub const IMU: u64 = 4;
-    pub const FLOW: u64 = 5;
-}
-
-/// The paper's sensor set on one vehicle.
-#[derive(Debug, Clone)]
-pub struct SensorSuite {
-    /// The 2D lidar.
-    pub lidar: Lidar2d,
-    /// The upward range finder.
-    pub range_up: RangeFinder,
-    /// The downward range finder.
-    pub range_down: RangeFinder,
-    /// The IMU.
-    pub imu: Imu,
-    /// The optical-flow sensor.
-    pub flow: OpticalFlow,
-}
-
-impl SensorSuite {
-    /// Builds every sensor (validating the settings) with noise from `seed`.
-    pub fn new(settings: &SensorSuiteSettings, seed: u64) -> Result<Self, SimError> {
-        settings.validate()?;
-        Ok(SensorSuite {
-            lidar: Lidar2d::new(settings.lidar.clone(), seed, stream::LIDAR)?,
-            range_up: RangeFinder::new(
-                settings.range_up.clone(),
-                RangeFinderDirection::Up,
-                "sensors.range_up",
-                seed,
-                stream::RANGE_UP,
-            )?,
-            range_down: RangeFinder::new(
-                settings.range_down.clone(),
-                RangeFinderDirection::Down,
-                "sensors.range_down",
-                seed,
-                stream::RANGE_DOWN,
-            )?,
-            imu: Imu::new(settings.imu.clone(), seed, stream::IMU)?,
-            flow: OpticalFlow::new(settings.flow.clone(), seed, stream::FLOW)?,
-        })
-    }
-
-    /// Lets every sensor measure whatever is due at `time_s`.
-    pub fn update(&mut self, time_s: f64, plant: &Plant, world: &World) {
-        self.lidar.update(time_s, plant, world);
-        self.range_up.update(time_s, plant, world);
-        self.range_down.update(time_s, plant, world);
-        self.imu.update(time_s, plant);
-        self.flow.update(time_s, plant, world);
-    }
-}
+pub use suite::{SensorSuite, SensorSuiteSettings};

@@ -1,0 +1,111 @@
+//! The paper's sensor set on one vehicle: [`SensorSuite`] and its settings
+//! [`SensorSuiteSettings`] (`[sensors]`), each sensor on its own random stream.
+
+use serde::{Deserialize, Serialize};
+
+use super::{
+    Imu, ImuSettings, Lidar2d, LidarSettings, OpticalFlow, OpticalFlowSettings, RangeFinder,
+    RangeFinderDirection, RangeFinderSettings,
+};
+use crate::error::SimError;
+use crate::plant::Plant;
+use crate::world::World;
+
+/// All sensor settings (`[sensors]`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SensorSuiteSettings {
+    /// The 2D lidar.
+    pub lidar: LidarSettings,
+    /// The upward range finder.
+    pub range_up: RangeFinderSettings,
+    /// The downward range finder.
+    pub range_down: RangeFinderSettings,
+    /// The IMU.
+    pub imu: ImuSettings,
+    /// The optical-flow sensor.
+    pub flow: OpticalFlowSettings,
+}
+
+impl SensorSuiteSettings {
+    /// Every sensor without noise, bias, dropouts or latency (rates as default).
+    pub fn ideal() -> Self {
+        SensorSuiteSettings {
+            lidar: LidarSettings::ideal(),
+            range_up: RangeFinderSettings::ideal(),
+            range_down: RangeFinderSettings::ideal(),
+            imu: ImuSettings::ideal(),
+            flow: OpticalFlowSettings::ideal(),
+        }
+    }
+
+    /// Checks every field; errors name it as `sensors.<sensor>.<field>`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        self.lidar.validate()?;
+        self.range_up.validate("sensors.range_up")?;
+        self.range_down.validate("sensors.range_down")?;
+        self.imu.validate()?;
+        self.flow.validate()?;
+        Ok(())
+    }
+}
+
+/// Stream numbers of the sensors' random generators (so adding a sensor never changes the
+/// noise of another).
+mod stream {
+    pub const LIDAR: u64 = 1;
+    pub const RANGE_UP: u64 = 2;
+    pub const RANGE_DOWN: u64 = 3;
+    pub const IMU: u64 = 4;
+    pub const FLOW: u64 = 5;
+}
+
+/// The paper's sensor set on one vehicle.
+#[derive(Debug, Clone)]
+pub struct SensorSuite {
+    /// The 2D lidar.
+    pub lidar: Lidar2d,
+    /// The upward range finder.
+    pub range_up: RangeFinder,
+    /// The downward range finder.
+    pub range_down: RangeFinder,
+    /// The IMU.
+    pub imu: Imu,
+    /// The optical-flow sensor.
+    pub flow: OpticalFlow,
+}
+
+impl SensorSuite {
+    /// Builds every sensor (validating the settings) with noise from `seed`.
+    pub fn new(settings: &SensorSuiteSettings, seed: u64) -> Result<Self, SimError> {
+        settings.validate()?;
+        Ok(SensorSuite {
+            lidar: Lidar2d::new(settings.lidar.clone(), seed, stream::LIDAR)?,
+            range_up: RangeFinder::new(
+                settings.range_up.clone(),
+                RangeFinderDirection::Up,
+                "sensors.range_up",
+                seed,
+                stream::RANGE_UP,
+            )?,
+            range_down: RangeFinder::new(
+                settings.range_down.clone(),
+                RangeFinderDirection::Down,
+                "sensors.range_down",
+                seed,
+                stream::RANGE_DOWN,
+            )?,
+            imu: Imu::new(settings.imu.clone(), seed, stream::IMU)?,
+            flow: OpticalFlow::new(settings.flow.clone(), seed, stream::FLOW)?,
+        })
+    }
+
+    /// Lets every sensor measure whatever is due at `time_s`.
+    pub fn update(&mut self, time_s: f64, plant: &Plant, world: &World) {
+        self.lidar.update(time_s, plant, world);
+        self.range_up.update(time_s, plant, world);
+        self.range_down.update(time_s, plant, world);
+        self.imu.update(time_s, plant);
+        self.flow.update(time_s, plant, world);
+    }
+}
