@@ -2,7 +2,7 @@
 //!
 //! Frames. The state's velocities are in the **yaw-aligned (heading) frame**: x forward and
 //! y left in the horizontal plane, z up (REP-103), i.e. the frame the NMPC model's `vx, vy, vz`
-//! live in (`../spec/ocp.md`). The body frame is that frame rotated by
+//! live in ([`crate::model`], `crates/subt-core/src/model.rs`). The body frame is that frame rotated by
 //! `R(phi, theta) = R_y(theta) R_x(phi)` (ZYX Euler angles without yaw), so positive roll tilts
 //! the thrust toward -y and positive pitch toward +x, as in the NMPC model.
 //!

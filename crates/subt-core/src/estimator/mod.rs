@@ -1,4 +1,4 @@
-//! State estimation (issue 3 item 4): an EKF for the NMPC's measured states
+//! State estimation: an EKF for the NMPC's measured states
 //! `[z, vx, vy, vz, phi, theta]` from an IMU, a downward optical-flow sensor and a downward
 //! single-beam lidar, as on the paper's vehicle (Mansouri et al., IFAC 2020, Section 6).
 //!
@@ -47,10 +47,14 @@
 //! ```
 
 mod ekf;
+mod estimate;
 pub mod kinematics;
 pub mod linalg;
+mod outcome;
 mod settings;
 
-pub use ekf::{Ekf, Estimate, PredictOutcome, Prior, Rejection, ResetReason, UpdateOutcome};
+pub use ekf::Ekf;
+pub use estimate::{Estimate, Prior};
 pub use kinematics::N_STATES;
+pub use outcome::{PredictOutcome, Rejection, ResetReason, UpdateOutcome};
 pub use settings::{EstimatorSettings, FlowFrame};
