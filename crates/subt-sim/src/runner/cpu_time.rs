@@ -2,7 +2,7 @@
 //! preempted (on a loaded machine the wall time of a 50 us step can read 4 ms: one
 //! scheduler tick).
 
-/// CPU time consumed by the calling thread so far [s]; NaN where the platform has no
+/// CPU time consumed by the calling thread so far \[s\]; NaN where the platform has no
 /// per-thread clock.
 pub fn thread_cpu_time_s() -> f64 {
     #[cfg(unix)]
