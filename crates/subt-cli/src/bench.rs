@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use serde_json::{json, Value};
 use subt_core::ocp::{shift_warm_start, Ocp};
-use subt_core::solver::{build_solver, SolverBackend};
+use subt_core::solver::SolverBackend;
 use subt_core::Settings;
 
 use crate::atomic_write::write_atomically;
@@ -138,7 +138,7 @@ pub fn run(args: &BenchArgs, settings: &Settings) -> anyhow::Result<()> {
     for backend in backends {
         let mut s = settings.clone();
         s.solver.backend = backend;
-        let mut solver = build_solver(&s);
+        let mut solver = s.build_solver();
         let ocp = Ocp::new(&s.model, &s.ocp);
         let mut hover = vec![0.0; s.ocp.n_decision()];
         ocp.hover_guess(&mut hover);

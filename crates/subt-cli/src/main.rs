@@ -17,6 +17,7 @@ mod sim;
 mod solve;
 
 use clap::{Parser, Subcommand};
+use subt_core::Settings;
 
 /// subt-nmpc: NMPC navigation for MAVs in subterranean tunnels (Mansouri et al., IFAC 2020).
 #[derive(Parser, Debug)]
@@ -43,8 +44,18 @@ enum Command {
     Report(report::ReportArgs),
     /// Fly seeds x scenarios (+ random tunnels) in parallel, by shard; or `merge` campaign dirs.
     Campaign(campaign::CampaignArgs),
-    /// Print the effective settings (defaults merged with --config) as TOML.
-    Config,
+    /// Print the effective settings (defaults merged with --config) as TOML, or with `--doc`
+    /// the reference of every key (unit, default, allowed values) as Markdown.
+    Config(ConfigArgs),
+}
+
+/// Arguments of `subt config`.
+#[derive(clap::Args, Debug)]
+struct ConfigArgs {
+    /// Print the settings reference (a Markdown table per section; `docs/settings.md`)
+    /// instead of the effective settings.
+    #[arg(long)]
+    doc: bool,
 }
 
 fn main() {
@@ -56,7 +67,11 @@ fn main() {
         Command::Sim(args) => sim::run(args, &settings),
         Command::Report(args) => report::run(args),
         Command::Campaign(args) => campaign::run(args, &settings),
-        Command::Config => {
+        Command::Config(args) if args.doc => {
+            print!("{}", Settings::reference_markdown());
+            Ok(())
+        }
+        Command::Config(_) => {
             print!("{}", settings.to_toml_string());
             Ok(())
         }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use serde_json::json;
-use subt_core::solver::{build_solver, SolverBackend};
+use subt_core::solver::SolverBackend;
 use subt_core::Settings;
 
 use crate::atomic_write::write_atomically;
@@ -35,7 +35,7 @@ pub fn run(args: &SolveArgs, settings: &Settings) -> anyhow::Result<()> {
         settings.solver.backend = SolverBackend::parse(name)?;
     }
     let instances = load(&args.instances)?;
-    let mut solver = build_solver(&settings);
+    let mut solver = settings.build_solver();
     let n = settings.ocp.n_decision();
     let mut u0 = vec![0.0; n];
     for uj in u0.chunks_exact_mut(3) {

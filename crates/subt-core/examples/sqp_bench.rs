@@ -12,7 +12,7 @@ use std::time::Instant;
 use serde_json::Value;
 use subt_core::model::NU;
 use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
-use subt_core::solver::{OpenSolver, SolveStatus, Solver, SqpSolver};
+use subt_core::solver::{OpenMethod, OpenSolver, SolveStatus, Solver, SqpSolver};
 use subt_core::Settings;
 
 struct Inst {
@@ -224,7 +224,7 @@ fn main() {
         settings.solver.sqp.exact_hessian = false;
     }
     println!("settings: {:?}", settings.solver.sqp);
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut ocp = Ocp::new(&settings.model, &settings.ocp);
     let nd = settings.ocp.n_decision();
     let mut u = vec![0.0; nd];
@@ -362,7 +362,8 @@ fn main() {
     summary("sqp warm", &warm_rows, &refs_viol);
 
     if open_every > 0 {
-        let mut open = OpenSolver::new(&Settings::default());
+        let d = Settings::default();
+        let mut open = OpenSolver::new(&d.model, &d.ocp, OpenMethod::Penalty, &d.solver.open);
         let mut rows = Vec::new();
         let mut rv = Vec::new();
         for (i, inst) in insts.iter().enumerate().step_by(open_every) {

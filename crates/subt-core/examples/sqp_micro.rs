@@ -9,7 +9,7 @@ use subt_core::Settings;
 
 fn main() {
     let settings = Settings::default();
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let ocp = Ocp::new(&settings.model, &settings.ocp);
     // 100_c_side-like: side wall close, moving toward it
     let cases = [

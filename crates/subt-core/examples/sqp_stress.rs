@@ -26,7 +26,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(2000);
     let settings = Settings::default();
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut ocp = Ocp::new(&settings.model, &settings.ocp);
     let mut rng = Rng(7);
     let nd = settings.ocp.n_decision();

@@ -37,6 +37,7 @@ use std::f64::consts::FRAC_PI_2;
 use serde::{Deserialize, Serialize};
 
 use crate::perception::{beam_classes, wrap_angle_rad, BeamClass, LaserScan, PerceptionSettings, ScanError};
+use crate::settings_doc::{key, KeyDoc, OPEN_FRACTION, POSITIVE};
 use crate::validate::{check_positive, ConfigError};
 
 /// Half-width of the beams that make `psi_k` \[rad\]: from body `y-` to `y+` (spec, exact).
@@ -71,6 +72,14 @@ impl Default for HeadingSettings {
 }
 
 impl HeadingSettings {
+    /// Key table of `[heading]` (see [`crate::settings_doc`]).
+    #[rustfmt::skip]
+    pub const KEY_DOCS: &'static [KeyDoc] = &[
+        key("beta", "-", OPEN_FRACTION, "Complementary-filter weight `beta` of the gyro prediction per update (Section 5: 0.95)"),
+        key("yaw_rate_gain_per_s", "(rad/s)/rad", POSITIVE, "Yaw-rate gain `k_p` (Section 5: 0.03 per degree)"),
+        key("yaw_rate_max_rps", "rad/s", POSITIVE, "Saturation of the yaw-rate command"),
+    ];
+
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if !(self.beta.is_finite() && self.beta > 0.0 && self.beta < 1.0) {

@@ -13,6 +13,7 @@ pub mod model;
 pub mod navigator;
 pub mod ocp;
 pub mod perception;
+pub mod settings_doc;
 pub mod solver;
 pub mod validate;
 

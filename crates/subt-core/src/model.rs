@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::settings_doc::{key, KeyDoc, NON_NEGATIVE, POSITIVE};
 use crate::validate::{check_non_negative, check_positive, ConfigError};
 
 /// Number of states.
@@ -78,6 +79,17 @@ impl Default for ModelSettings {
 }
 
 impl ModelSettings {
+    /// Key table of `[model]` (see [`crate::settings_doc`]).
+    #[rustfmt::skip]
+    pub const KEY_DOCS: &'static [KeyDoc] = &[
+        key("gravity_mps2", "m/s^2", POSITIVE, "Gravity `g` (Table 1: 9.8), the one value of the loop: the OCP's hover thrust `u_r = [0, 0, g]`, the fallback and the EKF use it"),
+        key("drag_per_s", "1/s", NON_NEGATIVE, "Linear drag `[A_x, A_y, A_z]` (Table 1)"),
+        key("gain_roll", "-", POSITIVE, "Roll gain `K_phi` of the attitude response (Table 1)"),
+        key("gain_pitch", "-", POSITIVE, "Pitch gain `K_theta` of the attitude response (Table 1)"),
+        key("tau_roll_s", "s", POSITIVE, "Roll time constant `tau_phi` (Table 1)"),
+        key("tau_pitch_s", "s", POSITIVE, "Pitch time constant `tau_theta` (Table 1)"),
+    ];
+
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check_positive("model.gravity_mps2", self.gravity_mps2)?;

@@ -9,12 +9,13 @@
 use serde::{Deserialize, Serialize};
 
 use crate::config::Settings;
-use crate::estimator::{Ekf, PredictOutcome, UpdateOutcome};
+use crate::estimator::{Ekf, EstimatorSettings, PredictOutcome, UpdateOutcome};
 use crate::heading::{free_direction, HeadingFilter};
 use crate::model::{idx, NU, NX, N_OBSTACLES};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{classify_reading, obstacle_distances, BeamClass, LaserScan, RangeReading};
-use crate::solver::{build_solver, SolveReport, Solver};
+use crate::settings_doc::{key, KeyDoc, NON_NEGATIVE, POSITIVE};
+use crate::solver::{SolveReport, Solver};
 use crate::validate::{check_non_negative, check_positive, ConfigError};
 
 /// Navigator settings: the per-solve parameters the paper fixes, and the fallbacks.
@@ -62,6 +63,20 @@ impl Default for NavigatorSettings {
 }
 
 impl NavigatorSettings {
+    /// Key table of `[navigator]` (see [`crate::settings_doc`]).
+    #[rustfmt::skip]
+    pub const KEY_DOCS: &'static [KeyDoc] = &[
+        key("safety_distance_m", "m", NON_NEGATIVE, "Safety distance `d_s` of the collision constraints (Section 6: 1 m)"),
+        key("unknown_hold_s", "s", NON_NEGATIVE, "How long a sector with no usable beam keeps its last distance, dead-reckoned"),
+        key("unknown_distance_m", "m", POSITIVE, "Distance of a sector with no usable beam and no recent value (free space)"),
+        key("fallback_velocity_gain", "rad/(m/s)", NON_NEGATIVE, "Fallback command: tilt against the velocity to brake"),
+        key("fallback_altitude_gain", "1/s^2", NON_NEGATIVE, "Fallback command: altitude gain of the thrust law"),
+        key("fallback_vertical_velocity_gain", "1/s", NON_NEGATIVE, "Fallback command: vertical-velocity gain of the thrust law"),
+        key("altitude_integral_gain_per_s", "1/s", NON_NEGATIVE, "Integral gain `k_i` of the altitude reference shaping `z_r + b`, `b' = k_i (z_r - z)`; 0 = the paper's loop"),
+        key("altitude_integral_limit_m", "m", NON_NEGATIVE, "Largest `|b|` of the altitude reference shaping"),
+        key("altitude_integral_max_vz_mps", "m/s", NON_NEGATIVE, "The altitude integrator runs only while `|vz|` is below this"),
+    ];
+
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check_non_negative("navigator.safety_distance_m", self.safety_distance_m)?;
@@ -190,9 +205,13 @@ impl Navigator {
     /// Validates the settings and builds every workspace.
     pub fn new(settings: &Settings) -> Result<Self, ConfigError> {
         settings.validate()?;
-        let ekf = Ekf::new(&settings.estimator)?;
+        let estimator = EstimatorSettings {
+            gravity_mps2: settings.model.gravity_mps2,
+            ..settings.estimator.clone()
+        };
+        let ekf = Ekf::new(&estimator)?;
         let heading = HeadingFilter::new(&settings.heading)?;
-        let solver = build_solver(settings);
+        let solver = settings.build_solver();
         let mut u = vec![0.0; settings.ocp.n_decision()];
         let hover = [0.0, 0.0, settings.model.gravity_mps2];
         for uj in u.chunks_exact_mut(NU) {

@@ -11,6 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::model::{euler_step, euler_step_adjoint, idx, ModelSettings, NU, NX, N_OBSTACLES, OBSTACLE_RATE};
+use crate::settings_doc::{key, Allowed, KeyDoc, NON_NEGATIVE, POSITIVE};
 use crate::validate::{check_bounds, check_non_negative, check_positive, ConfigError};
 
 /// Horizon, weights and input bounds (paper Table 2; `T_max = 2 g` as the spec's choice).
@@ -63,6 +64,23 @@ impl Default for OcpSettings {
 }
 
 impl OcpSettings {
+    /// Key table of `[ocp]` (see [`crate::settings_doc`]).
+    #[rustfmt::skip]
+    pub const KEY_DOCS: &'static [KeyDoc] = &[
+        key("horizon", "steps", Allowed::Integer { min: 1, max: 1000 }, "Prediction horizon `N` (Table 2)"),
+        key("sample_time_s", "s", POSITIVE, "Sample time `Ts` of the OCP and of the control loop (Table 2)"),
+        key("weight_altitude", "-", NON_NEGATIVE, "Altitude weight `Q_z` (Table 2)"),
+        key("weight_velocity", "-", NON_NEGATIVE, "Velocity weights `Q_v = [Q_vx, Q_vy, Q_vz]` (Table 2)"),
+        key("weight_input", "-", NON_NEGATIVE, "Actuation weights `Q_u` toward `u_r = [0, 0, g]` (Table 2)"),
+        key("weight_input_rate", "-", NON_NEGATIVE, "Actuation-rate weights `Q_du` (Table 2)"),
+        key("roll_min_rad", "rad", Allowed::Rule("finite, <= `ocp.roll_max_rad`"), "Lower bound of the desired roll `phi_d`"),
+        key("roll_max_rad", "rad", Allowed::Rule("finite, >= `ocp.roll_min_rad`"), "Upper bound of the desired roll `phi_d`"),
+        key("pitch_min_rad", "rad", Allowed::Rule("finite, <= `ocp.pitch_max_rad`"), "Lower bound of the desired pitch `theta_d`"),
+        key("pitch_max_rad", "rad", Allowed::Rule("finite, >= `ocp.pitch_min_rad`"), "Upper bound of the desired pitch `theta_d`"),
+        key("thrust_min_mps2", "m/s^2", Allowed::Rule("finite, <= `ocp.thrust_max_mps2`"), "Lower bound of the mass-normalized thrust `T`"),
+        key("thrust_max_mps2", "m/s^2", Allowed::Rule("finite, >= `ocp.thrust_min_mps2`"), "Upper bound of the mass-normalized thrust `T` (the spec's 2 g)"),
+    ];
+
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.horizon == 0 || self.horizon > 1000 {

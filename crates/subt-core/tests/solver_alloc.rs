@@ -11,7 +11,7 @@ mod counting_alloc;
 use counting_alloc::counted;
 
 use subt_core::ocp::{shift_warm_start, OcpParams};
-use subt_core::solver::{build_solver, SolverBackend};
+use subt_core::solver::SolverBackend;
 use subt_core::Settings;
 
 #[test]
@@ -27,7 +27,7 @@ fn solve_allocates_nothing_after_setup() {
     for backend in SolverBackend::all() {
         let mut settings = Settings::default();
         settings.solver.backend = *backend;
-        let mut solver = build_solver(&settings);
+        let mut solver = settings.build_solver();
         let mut u = vec![0.0; settings.ocp.n_decision()];
         for uj in u.chunks_exact_mut(3) {
             uj[2] = 9.8;

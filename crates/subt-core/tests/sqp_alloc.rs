@@ -15,7 +15,7 @@ use subt_core::Settings;
 fn solve_does_not_allocate_after_the_first_call() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_time_us = 0;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let ocp = Ocp::new(&settings.model, &settings.ocp);
     let free = OcpParams::from_vector(&[
         1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 8.0, 8.0, 3.0, 3.0, 4.0, 1.2, 0.8, 0.0, 0.0, 0.0, 9.8, 1.0,

@@ -85,7 +85,7 @@ fn every_anchor_instance_cold_and_warm() {
     settings.solver.backend = SolverBackend::Sqp;
     // no time budget: the test must not depend on the machine's load
     settings.solver.sqp.max_time_us = 0;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut ocp = Ocp::new(&settings.model, &settings.ocp);
     let mut u = vec![0.0; settings.ocp.n_decision()];
     let mut failures = Vec::new();

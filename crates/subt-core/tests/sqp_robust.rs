@@ -2,7 +2,7 @@
 //! settings, validation messages.
 
 use subt_core::ocp::{Ocp, OcpParams};
-use subt_core::solver::{build_solver, SolveStatus, Solver, SolverBackend, SolverError, SqpSolver};
+use subt_core::solver::{SolveStatus, Solver, SolverBackend, SolverError, SqpSolver};
 use subt_core::Settings;
 
 fn wall_ahead() -> OcpParams {
@@ -21,7 +21,7 @@ fn in_box(settings: &Settings, u: &[f64]) -> bool {
 fn nan_parameter_is_an_error_with_finite_hover_fallback() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_time_us = 0;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let n = settings.ocp.n_decision();
     for field in 0..18 {
         let mut v = wall_ahead().to_vector();
@@ -43,7 +43,7 @@ fn nan_parameter_is_an_error_with_finite_hover_fallback() {
 fn nan_or_out_of_box_guess_is_repaired() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_time_us = 0;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let n = settings.ocp.n_decision();
     let mut u = vec![f64::NAN; n];
     let r = solver.solve(&wall_ahead(), &mut u).unwrap();
@@ -58,7 +58,7 @@ fn nan_or_out_of_box_guess_is_repaired() {
 #[test]
 fn wrong_dimension_is_an_error() {
     let settings = Settings::default();
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut u = vec![0.0; 7];
     let err = solver.solve(&wall_ahead(), &mut u).unwrap_err();
     assert!(
@@ -78,7 +78,7 @@ fn budgets_give_honest_status_and_a_finite_answer() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_iterations = 2;
     settings.solver.sqp.max_time_us = 0;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let ocp = Ocp::new(&settings.model, &settings.ocp);
     let mut u = vec![0.0; settings.ocp.n_decision()];
     ocp.hover_guess(&mut u);
@@ -89,7 +89,7 @@ fn budgets_give_honest_status_and_a_finite_answer() {
 
     let mut settings = Settings::default();
     settings.solver.sqp.max_time_us = 1;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     ocp.hover_guess(&mut u);
     let r = solver.solve(&wall_ahead(), &mut u).unwrap();
     assert_eq!(r.status, SolveStatus::OutOfTime);
@@ -106,7 +106,7 @@ fn selected_by_settings() {
     assert_eq!(s.solver.sqp.max_iterations, 30);
     assert_eq!(SolverBackend::parse("sqp").unwrap(), SolverBackend::Sqp);
     assert_eq!(SolverBackend::Sqp.as_str(), "sqp");
-    let mut solver = build_solver(&s);
+    let mut solver = s.build_solver();
     assert_eq!(solver.name(), "sqp");
     let mut u = vec![0.0; s.ocp.n_decision()];
     Ocp::new(&s.model, &s.ocp).hover_guess(&mut u);
@@ -140,7 +140,7 @@ fn infeasible_although_outside_the_safety_distance() {
     ]);
     let mut settings = Settings::default();
     settings.solver.sqp.max_time_us = 0;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut u = vec![0.0; settings.ocp.n_decision()];
     Ocp::new(&settings.model, &settings.ocp).hover_guess(&mut u);
     let r = solver.solve(&p, &mut u).unwrap();
@@ -161,12 +161,12 @@ fn previous_multipliers_are_used_only_for_the_shifted_previous_answer() {
     ]);
     let n = settings.ocp.n_decision();
     // reference: a fresh solver, cold from hover
-    let mut fresh = SqpSolver::new(&settings);
+    let mut fresh = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut u_ref = vec![0.0; n];
     ocp.hover_guess(&mut u_ref);
     let r_ref = fresh.solve(&wall_ahead(), &mut u_ref).unwrap();
     // the same after an unrelated solve, without reset: identical iterations and answer
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut u = vec![0.0; n];
     ocp.hover_guess(&mut u);
     solver.solve(&other, &mut u).unwrap();
@@ -188,7 +188,7 @@ fn other_horizons_and_weights() {
         settings.ocp.weight_input_rate = [rate_weight; 3];
         settings.solver.sqp.max_time_us = 0;
         settings.validate().unwrap();
-        let mut solver = SqpSolver::new(&settings);
+        let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
         let mut ocp = Ocp::new(&settings.model, &settings.ocp);
         let mut u = vec![0.0; settings.ocp.n_decision()];
         ocp.hover_guess(&mut u);

@@ -22,7 +22,7 @@ impl Rng {
 fn random_instances_and_guesses() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_time_us = 0;
-    let mut solver = SqpSolver::new(&settings);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
     let mut ocp = Ocp::new(&settings.model, &settings.ocp);
     let (lo, hi) = (settings.ocp.input_min(), settings.ocp.input_max());
     let mut rng = Rng(11);

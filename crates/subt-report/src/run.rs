@@ -212,8 +212,9 @@ pub struct RunInfo {
     pub seed: Option<u64>,
     /// Safety distance `d_s` [m] (`safety_distance_m`; default 1.0, the paper's).
     pub safety_distance_m: f64,
-    /// Solve-time budget [us]: `solve_budget_us`, else the solver's `max_time_us` when > 0,
-    /// else the control period (`control_period_s`, default 0.05 s).
+    /// Solve-time budget [us]: `solve_budget_us`, else the active backend's `max_time_us`
+    /// when > 0 (`solver.open.max_time_us` for `open-*`, `solver.sqp.max_time_us` for
+    /// `sqp`), else the control period (`control_period_s`, default 0.05 s).
     pub solve_budget_us: f64,
     /// Where the budget came from, for the figure's legend.
     pub budget_source: &'static str,
@@ -357,6 +358,22 @@ fn value_as_f64(v: &Value) -> Option<f64> {
     }
 }
 
+/// The active backend's `max_time_us` in a settings object anywhere in `root`: the backend
+/// (`solver_backend`, else `backend`) names its table under `solver` (`open` for `open-penalty`
+/// and `open-alm`, `sqp` for `sqp`), as `SolverSettings::max_time_us` of subt-core reads it.
+fn active_backend_budget_us(root: &Value) -> Option<f64> {
+    let backend = find_key(root, "solver_backend")
+        .or_else(|| find_key(root, "backend"))?
+        .as_str()?;
+    let table = if backend.starts_with("open-") {
+        "open"
+    } else {
+        backend
+    };
+    let solver = find_key(root, "solver")?;
+    value_as_f64(solver.get(table)?.get("max_time_us")?)
+}
+
 impl RunInfo {
     /// Reads `metrics.json`; errors name the file and the field.
     pub fn read(path: &Path) -> Result<Self, ReportError> {
@@ -379,10 +396,7 @@ impl RunInfo {
             .filter(|b| b.is_finite() && *b > 0.0)
         {
             Some(b) => (b, "solve budget"),
-            None => match f
-                .number_anywhere("max_time_us")?
-                .filter(|b| b.is_finite() && *b > 0.0)
-            {
+            None => match active_backend_budget_us(root).filter(|b| b.is_finite() && *b > 0.0) {
                 Some(b) => (b, "solver max_time_us"),
                 None => (period_s * 1e6, "control period"),
             },
@@ -450,5 +464,32 @@ impl RunData {
             info: RunInfo::read(&dir.join(METRICS_FILE))?,
             map: WorldMap::read_dir(dir)?,
         })
+    }
+}
+
+#[cfg(test)]
+mod budget_tests {
+    use super::*;
+
+    fn budget(json: &str) -> (f64, &'static str) {
+        let root: Value = serde_json::from_str(json).unwrap();
+        let info = RunInfo::from_json(Path::new("metrics.json"), &root).unwrap();
+        (info.solve_budget_us, info.budget_source)
+    }
+
+    #[test]
+    fn budget_is_the_active_backends() {
+        let settings = |backend: &str| {
+            format!(
+                r#"{{"settings": {{"solver": {{"backend": "{backend}",
+                   "open": {{"max_time_us": 3000}}, "sqp": {{"max_time_us": 20000}}}}}}}}"#
+            )
+        };
+        assert_eq!(budget(&settings("sqp")), (20000.0, "solver max_time_us"));
+        assert_eq!(budget(&settings("open-alm")), (3000.0, "solver max_time_us"));
+        let none = r#"{"solver_backend": "open-penalty", "solver": {"open": {"max_time_us": 0}}}"#;
+        assert_eq!(budget(none), (50000.0, "control period"));
+        let recorded = r#"{"solve_budget_us": 123.0, "solver": {"sqp": {"max_time_us": 9}}}"#;
+        assert_eq!(budget(recorded), (123.0, "solve budget"));
     }
 }

@@ -29,6 +29,9 @@ pub enum FlowFrame {
 pub struct EstimatorSettings {
     /// Gravity `g` [m/s^2], subtracted from the vertical specific force. Default 9.8 (the
     /// paper's `g`); a mismatch with the world's gravity is absorbed by the accel-z bias.
+    /// Not a key of `[estimator]`: gravity is set once, as `model.gravity_mps2`, and
+    /// `Navigator::new` (`crates/subt-core/src/navigator.rs`) copies it here.
+    #[serde(skip)]
     pub gravity_mps2: f64,
 
     /// Gyro white-noise density `sigma_g` [rad/s/sqrt(Hz)] (drives roll and pitch).

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::settings_doc::{key, Allowed, KeyDoc, NON_NEGATIVE};
 use crate::validate::ConfigError;
 
 /// What a special reading (NaN, inf, 0, out of the sensor's limits) stands for.
@@ -155,7 +156,27 @@ fn check_meaning(field: &str, value: ReadingMeaning, allowed: &[ReadingMeaning])
     }
 }
 
+const MEANING_FREE_OR_INVALID: Allowed = Allowed::OneOf(&["invalid", "no-return"]);
+const MEANING_CLOSE_OR_INVALID: Allowed = Allowed::OneOf(&["invalid", "return-at-range-min"]);
+
 impl PerceptionSettings {
+    /// Key table of `[perception]` (see [`crate::settings_doc`]).
+    #[rustfmt::skip]
+    pub const KEY_DOCS: &'static [KeyDoc] = &[
+        key("sector_half_width_deg", "deg", Allowed::left_open(0.0, 45.0), "Half-width of each horizontal axis's sector of beams (Section 4)"),
+        key("swept_half_width_m", "m", Allowed::Interval { lo: 0.0, hi: f64::INFINITY, lo_open: true, hi_open: false }, "Half-width of the strip the vehicle sweeps along an axis; `inf` = no strip"),
+        key("projection", "-", Allowed::OneOf(&["projected", "raw"]), "A beam's distance to the axis plane: `r cos(delta)` (projected) or `r` (raw)"),
+        key("nan_reading", "-", MEANING_FREE_OR_INVALID, "Meaning of a NaN reading (REP-117: erroneous)"),
+        key("positive_infinity_reading", "-", MEANING_FREE_OR_INVALID, "Meaning of `+inf` (REP-117: no object within range)"),
+        key("negative_infinity_reading", "-", MEANING_CLOSE_OR_INVALID, "Meaning of `-inf` (REP-117: too close to measure)"),
+        key("zero_reading", "-", MEANING_FREE_OR_INVALID, "Meaning of a reading of exactly 0"),
+        key("below_range_min_reading", "-", MEANING_CLOSE_OR_INVALID, "Meaning of `0 < r < range_min`"),
+        key("at_or_above_range_max_reading", "-", MEANING_FREE_OR_INVALID, "Meaning of a finite `r >= range_max` (CARMEN's sentinels)"),
+        key("dropout_guard_deg", "deg", Allowed::closed(0.0, 45.0), "Dropout guard rule (a): a no-return within this angle of a near return is a dropout; 0 = off"),
+        key("dropout_guard_range_fraction", "-", Allowed::left_open(0.0, 1.0), "A return is near (guards its neighbours) below this fraction of `range_max`"),
+        key("dropout_max_gap_m", "m", NON_NEGATIVE, "Dropout guard rule (b): widest gap between near returns whose no-returns are dropouts; 0 = off"),
+    ];
+
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
         use ReadingMeaning::{Invalid, NoReturn, ReturnAtRangeMin};

@@ -2,18 +2,21 @@
 //! constructor; `solve` allocates nothing.
 
 mod open;
+mod open_settings;
 mod precondition;
 mod report;
 mod settings;
 pub mod sqp;
 
-pub use open::OpenSolver;
+pub use open::{OpenMethod, OpenSolver};
+pub use open_settings::OpenSettings;
 pub use precondition::Preconditioner;
 pub use report::{SolveReport, SolveStatus, SolverError};
 pub use settings::{SolverBackend, SolverSettings};
 pub use sqp::{SqpSettings, SqpSolver};
 
-use crate::ocp::OcpParams;
+use crate::model::ModelSettings;
+use crate::ocp::{OcpParams, OcpSettings};
 
 /// A solver of the OCP of [`crate::ocp`].
 pub trait Solver {
@@ -26,10 +29,18 @@ pub trait Solver {
     fn name(&self) -> &'static str;
 }
 
-/// Builds the backend named by `settings.solver.backend`.
-pub fn build_solver(settings: &crate::config::Settings) -> Box<dyn Solver + Send> {
-    match settings.solver.backend {
-        SolverBackend::OpenPenalty | SolverBackend::OpenAlm => Box::new(OpenSolver::new(settings)),
-        SolverBackend::Sqp => Box::new(SqpSolver::new(settings)),
+/// Builds the backend named by `solver.backend` for the OCP of `model` and `ocp`, with that
+/// backend's own table of `solver` (`crate::config::Settings::build_solver` passes its sections).
+pub fn build_solver(
+    model: &ModelSettings,
+    ocp: &OcpSettings,
+    solver: &SolverSettings,
+) -> Box<dyn Solver + Send> {
+    match solver.backend {
+        SolverBackend::OpenPenalty => {
+            Box::new(OpenSolver::new(model, ocp, OpenMethod::Penalty, &solver.open))
+        }
+        SolverBackend::OpenAlm => Box::new(OpenSolver::new(model, ocp, OpenMethod::Alm, &solver.open)),
+        SolverBackend::Sqp => Box::new(SqpSolver::new(model, ocp, &solver.sqp)),
     }
 }

@@ -27,11 +27,30 @@ use optimization_engine::core::ExitStatus;
 use optimization_engine::panoc::{PANOCCache, PANOCOptimizer};
 use optimization_engine::{Problem, SolverError as OpenError};
 
+use super::open_settings::OpenSettings;
 use super::precondition::{hover_params, Preconditioner};
-use super::{SolveReport, SolveStatus, Solver, SolverBackend, SolverError, SolverSettings};
-use crate::config::Settings;
-use crate::model::{idx, N_OBSTACLES};
-use crate::ocp::{project_to_box, Ocp, OcpParams};
+use super::{SolveReport, SolveStatus, Solver, SolverBackend, SolverError};
+use crate::model::{idx, ModelSettings, N_OBSTACLES};
+use crate::ocp::{project_to_box, Ocp, OcpParams, OcpSettings};
+
+/// Which outer method runs around PANOC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OpenMethod {
+    /// Quadratic penalty on `max(0, g) = 0` (OpEn's F2 form, the paper's): backend `open-penalty`.
+    Penalty,
+    /// Augmented Lagrangian on `g in (-inf, 0]` (OpEn's F1 form): backend `open-alm`.
+    Alm,
+}
+
+impl OpenMethod {
+    /// The backend this method is.
+    pub fn backend(self) -> SolverBackend {
+        match self {
+            OpenMethod::Penalty => SolverBackend::OpenPenalty,
+            OpenMethod::Alm => SolverBackend::OpenAlm,
+        }
+    }
+}
 
 /// What the cost closures need, behind one `RefCell` (OpEn takes `Fn` closures).
 struct Workspace {
@@ -76,7 +95,8 @@ impl BoxRows {
 
 /// OpEn PANOC inside a penalty or augmented Lagrangian method. Workspace built once.
 pub struct OpenSolver {
-    settings: SolverSettings,
+    method: OpenMethod,
+    settings: OpenSettings,
     ws: RefCell<Workspace>,
     precond: Option<Preconditioner>,
     panoc: PANOCCache,
@@ -99,17 +119,22 @@ pub struct OpenSolver {
 }
 
 impl OpenSolver {
-    /// Builds the solver and its workspace for `settings` (assumed validated).
-    pub fn new(settings: &Settings) -> Self {
-        let s = &settings.solver;
-        let mut ocp = Ocp::new(&settings.model, &settings.ocp);
-        let n = settings.ocp.n_decision();
-        let m = settings.ocp.n_constraints();
+    /// Builds the solver and its workspace for the OCP of `model` and `ocp_settings`, with
+    /// the outer `method` and the `[solver.open]` settings `s` (all assumed validated).
+    pub fn new(
+        model: &ModelSettings,
+        ocp_settings: &OcpSettings,
+        method: OpenMethod,
+        s: &OpenSettings,
+    ) -> Self {
+        let mut ocp = Ocp::new(model, ocp_settings);
+        let n = ocp_settings.n_decision();
+        let m = ocp_settings.n_constraints();
         let mut lower = Vec::with_capacity(n);
         let mut upper = Vec::with_capacity(n);
-        for _ in 0..settings.ocp.horizon {
-            lower.extend_from_slice(&settings.ocp.input_min());
-            upper.extend_from_slice(&settings.ocp.input_max());
+        for _ in 0..ocp_settings.horizon {
+            lower.extend_from_slice(&ocp_settings.input_min());
+            upper.extend_from_slice(&ocp_settings.input_max());
         }
         let precond = s.preconditioning.then(|| Preconditioner::at_hover(&mut ocp));
         let box_scale = match &precond {
@@ -140,6 +165,7 @@ impl OpenSolver {
         }
         let scale_rows = ocp.constraint_scale().to_vec();
         OpenSolver {
+            method,
             settings: s.clone(),
             ws: RefCell::new(Workspace {
                 ocp,
@@ -167,7 +193,7 @@ impl OpenSolver {
     }
 
     fn is_alm(&self) -> bool {
-        self.settings.backend == SolverBackend::OpenAlm && !self.soft_mode
+        self.method == OpenMethod::Alm && !self.soft_mode
     }
 
     /// One PANOC solve of the inner problem at penalty `c`, over `self.z`.
@@ -453,7 +479,7 @@ impl Solver for OpenSolver {
     }
 
     fn name(&self) -> &'static str {
-        self.settings.backend.as_str()
+        self.method.backend().as_str()
     }
 }
 
@@ -461,6 +487,11 @@ impl Solver for OpenSolver {
 mod tests {
     use super::*;
     use crate::model::NU;
+    use crate::Settings;
+
+    fn solver(settings: &Settings, method: OpenMethod) -> OpenSolver {
+        OpenSolver::new(&settings.model, &settings.ocp, method, &settings.solver.open)
+    }
 
     fn params() -> OcpParams {
         OcpParams {
@@ -476,7 +507,7 @@ mod tests {
     #[test]
     fn nan_parameter_is_an_error_with_finite_fallback() {
         let settings = Settings::default();
-        let mut solver = OpenSolver::new(&settings);
+        let mut solver = solver(&settings, OpenMethod::Penalty);
         let mut p = params();
         p.x0[3] = f64::NAN;
         let mut u = vec![0.0; settings.ocp.n_decision()];
@@ -488,18 +519,17 @@ mod tests {
 
     #[test]
     fn wall_ahead_is_respected_by_every_variant() {
-        for backend in [SolverBackend::OpenPenalty, SolverBackend::OpenAlm] {
+        for method in [OpenMethod::Penalty, OpenMethod::Alm] {
             for preconditioning in [false, true] {
                 let mut settings = Settings::default();
-                settings.solver.backend = backend;
-                settings.solver.preconditioning = preconditioning;
-                let mut solver = OpenSolver::new(&settings);
+                settings.solver.open.preconditioning = preconditioning;
+                let mut solver = solver(&settings, method);
                 let mut u = vec![0.0; settings.ocp.n_decision()];
                 for uj in u.chunks_exact_mut(NU) {
                     uj[2] = 9.8;
                 }
                 let report = solver.solve(&params(), &mut u).unwrap();
-                let tag = format!("{backend:?} preconditioning={preconditioning}: {report:?}");
+                let tag = format!("{method:?} preconditioning={preconditioning}: {report:?}");
                 assert_eq!(report.status, SolveStatus::Converged, "{tag}");
                 assert!(report.max_violation_m <= 1e-5, "{tag}");
             }

@@ -1,8 +1,12 @@
-//! Solver settings: backend choice, tolerances and budgets, validated once.
+//! `[solver]`: the backend choice; each backend's knobs are in its own table
+//! (`[solver.open]`: [`OpenSettings`], `[solver.sqp]`: [`SqpSettings`]).
 
 use serde::{Deserialize, Serialize};
 
-use crate::validate::{check_positive, ConfigError};
+use super::open_settings::OpenSettings;
+use super::sqp::SqpSettings;
+use crate::settings_doc::{key, Allowed, KeyDoc};
+use crate::validate::ConfigError;
 
 /// Which solver backend runs the NMPC.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -40,6 +44,14 @@ impl SolverBackend {
         ]
     }
 
+    /// The table that holds this backend's settings: `solver.open` or `solver.sqp`.
+    pub fn settings_table(&self) -> &'static str {
+        match self {
+            SolverBackend::OpenPenalty | SolverBackend::OpenAlm => "solver.open",
+            SolverBackend::Sqp => "solver.sqp",
+        }
+    }
+
     /// The name as written in settings.
     pub fn as_str(&self) -> &'static str {
         match self {
@@ -50,117 +62,55 @@ impl SolverBackend {
     }
 }
 
-/// Tolerances and budgets of the solver.
+/// `[solver]`: which backend runs, and each backend's own table. Nothing but `backend` sits
+/// at this level, so that a knob always belongs to one backend.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverSettings {
     /// Backend. Default: `sqp` (as accurate as `open-alm` on every anchor instance, ~10x faster).
     pub backend: SolverBackend,
-    /// Final inner (PANOC fixed-point residual) tolerance `epsilon`.
-    pub tolerance: f64,
-    /// Inner tolerance of the first outer iteration.
-    pub initial_tolerance: f64,
-    /// Factor by which the inner tolerance shrinks per outer iteration, in (0, 1).
-    pub tolerance_update_factor: f64,
-    /// Constraint tolerance `delta` [m]: `||max(0, g)|| <= delta` (penalty) or the
-    /// multiplier change test (ALM).
-    pub constraint_tolerance_m: f64,
-    /// Initial penalty parameter `c_0`.
-    pub initial_penalty: f64,
-    /// Penalty growth factor per outer iteration, > 1.
-    pub penalty_update_factor: f64,
-    /// Sufficient-decrease coefficient of the infeasibility that keeps the penalty, in (0, 1).
-    pub sufficient_decrease_coefficient: f64,
-    /// Maximum outer (penalty / ALM) iterations.
-    pub max_outer_iterations: usize,
-    /// Maximum inner (PANOC) iterations per outer iteration.
-    pub max_inner_iterations: usize,
-    /// L-BFGS memory of PANOC.
-    pub lbfgs_memory: usize,
-    /// Time budget of one solve [us]; 0 means none.
-    pub max_time_us: u64,
-    /// Scale each collision constraint (and box row) by the inverse norm of its gradient at
-    /// hover, so that all have unit gradient in the penalty terms. Does not change the answer.
-    pub constraint_scaling: bool,
-    /// Largest scale factor of `constraint_scaling`.
-    pub constraint_scale_max: f64,
-    /// Penalty `rho` of the soft problem `J + (rho/2) sum max(0, g)^2` that the OpEn
-    /// backends solve when the start is already inside the safety distance (the anchors'
-    /// least-violating reference uses 1e6).
-    pub soft_penalty: f64,
-    /// Run PANOC in the variables `w` with `u = u_bar + L^{-T} w`, `L L^T` the cost Hessian
-    /// at hover; the input box then joins the penalty/ALM terms. Does not change the answer.
-    pub preconditioning: bool,
-    /// Settings of the `sqp` backend.
-    #[serde(default)]
-    pub sqp: super::SqpSettings,
+    /// Settings of the `open-penalty` and `open-alm` backends (`[solver.open]`).
+    pub open: OpenSettings,
+    /// Settings of the `sqp` backend (`[solver.sqp]`).
+    pub sqp: SqpSettings,
 }
 
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
             backend: SolverBackend::Sqp,
-            tolerance: 1e-8,
-            initial_tolerance: 1e-4,
-            tolerance_update_factor: 0.1,
-            constraint_tolerance_m: 1e-6,
-            initial_penalty: 1000.0,
-            penalty_update_factor: 5.0,
-            sufficient_decrease_coefficient: 0.1,
-            max_outer_iterations: 30,
-            max_inner_iterations: 5000,
-            lbfgs_memory: 40,
-            max_time_us: 0,
-            constraint_scaling: true,
-            constraint_scale_max: 1e4,
-            preconditioning: false,
-            soft_penalty: 1e6,
-            sqp: super::SqpSettings::default(),
+            open: OpenSettings::default(),
+            sqp: SqpSettings::default(),
         }
     }
 }
 
 impl SolverSettings {
+    /// Key table of `[solver]` (see [`crate::settings_doc`]).
+    pub const KEY_DOCS: &'static [KeyDoc] = &[key(
+        "backend",
+        "-",
+        Allowed::OneOf(&["sqp", "open-alm", "open-penalty"]),
+        "Solver backend of the NMPC: `sqp` (Riccati interior-point SQP, `[solver.sqp]`), `open-alm` or `open-penalty` (OpEn PANOC, `[solver.open]`)",
+    )];
+
+    /// Time budget of one solve of the active backend [us]; 0 means none. Whatever needs
+    /// "the solver's budget" (the simulator's budget check, the reports) asks this.
+    pub fn max_time_us(&self) -> u64 {
+        match self.backend {
+            SolverBackend::OpenPenalty | SolverBackend::OpenAlm => self.open.max_time_us,
+            SolverBackend::Sqp => self.sqp.max_time_us,
+        }
+    }
+
+    /// The TOML table of the active backend's settings, e.g. `solver.sqp`.
+    pub fn active_table(&self) -> &'static str {
+        self.backend.settings_table()
+    }
+
     /// Checks every field; names the first bad one.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check_positive("solver.tolerance", self.tolerance)?;
-        check_positive("solver.initial_tolerance", self.initial_tolerance)?;
-        if !(self.tolerance_update_factor > 0.0 && self.tolerance_update_factor < 1.0) {
-            return Err(ConfigError::bad(
-                "solver.tolerance_update_factor",
-                "must be in (0, 1)",
-            ));
-        }
-        check_positive("solver.constraint_tolerance_m", self.constraint_tolerance_m)?;
-        if !(self.initial_penalty.is_finite() && self.initial_penalty > 1e-12) {
-            return Err(ConfigError::bad(
-                "solver.initial_penalty",
-                "must be finite and > 1e-12",
-            ));
-        }
-        if !(self.penalty_update_factor.is_finite() && self.penalty_update_factor > 1.0) {
-            return Err(ConfigError::bad(
-                "solver.penalty_update_factor",
-                "must be finite and > 1",
-            ));
-        }
-        if !(self.sufficient_decrease_coefficient > 0.0 && self.sufficient_decrease_coefficient < 1.0) {
-            return Err(ConfigError::bad(
-                "solver.sufficient_decrease_coefficient",
-                "must be in (0, 1)",
-            ));
-        }
-        if self.max_outer_iterations == 0 {
-            return Err(ConfigError::bad("solver.max_outer_iterations", "must be >= 1"));
-        }
-        if self.max_inner_iterations == 0 {
-            return Err(ConfigError::bad("solver.max_inner_iterations", "must be >= 1"));
-        }
-        check_positive("solver.constraint_scale_max", self.constraint_scale_max)?;
-        check_positive("solver.soft_penalty", self.soft_penalty)?;
-        if self.lbfgs_memory == 0 || self.lbfgs_memory > 100 {
-            return Err(ConfigError::bad("solver.lbfgs_memory", "must be in 1..=100"));
-        }
+        self.open.validate()?;
         self.sqp.validate()?;
         Ok(())
     }

@@ -13,9 +13,10 @@
 //!    every downward range to `on_range_down`.
 //!
 //! The navigator sees only the sensors: its own EKF estimate (`StepInput.estimate: None`),
-//! never the plant's state. Deterministic per seed (unless `solver.max_time_us` makes the
-//! solver depend on wall time). No allocation per step after [`ClosedLoop::new`]: the log is
-//! preallocated for `duration / Ts` rows.
+//! never the plant's state. Deterministic per seed (unless the active backend's budget,
+//! `SolverSettings::max_time_us`, makes the solver depend on wall time). No allocation per
+//! step after [`ClosedLoop::new`]: the log is preallocated for `duration / Ts` rows. The
+//! budget check counts a step over that budget (the control period `Ts` when it is 0).
 
 use std::time::Instant;
 
@@ -167,7 +168,7 @@ impl ClosedLoop {
             )),
             _ => None,
         };
-        let max_time_us = scenario.controller.solver.max_time_us;
+        let max_time_us = scenario.controller.solver.max_time_us();
         let budget_us = if max_time_us > 0 {
             max_time_us as f64
         } else {

@@ -19,7 +19,6 @@ use std::time::Instant;
 use super::linear::{StageLin, StepConstants, NR, RP, RPHI, RTH, RUP, RV, RZ};
 use super::riccati::{Riccati, StageHessian, StageQp};
 use super::settings::SqpSettings;
-use crate::config::Settings;
 use crate::model::{euler_step, idx, ModelSettings, NU, NX, N_OBSTACLES, OBSTACLE_RATE};
 use crate::ocp::{project_to_box, Ocp, OcpParams, OcpSettings};
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
@@ -125,11 +124,10 @@ pub struct SqpSolver {
 }
 
 impl SqpSolver {
-    /// Builds the solver and its workspace for `settings` (assumed validated).
-    pub fn new(settings: &Settings) -> Self {
-        let n = settings.ocp.horizon;
-        let m = &settings.model;
-        let o = &settings.ocp;
+    /// Builds the solver and its workspace for the OCP of `m` and `o`, with the
+    /// `[solver.sqp]` settings `settings` (all assumed validated).
+    pub fn new(m: &ModelSettings, o: &OcpSettings, settings: &SqpSettings) -> Self {
+        let n = o.horizon;
         let ts = o.sample_time_s;
         let consts = StepConstants {
             ts_s: ts,
@@ -157,7 +155,7 @@ impl SqpSolver {
             base.q[i][i] = q_n[i][i];
         }
         SqpSolver {
-            settings: settings.solver.sqp.clone(),
+            settings: settings.clone(),
             model: m.clone(),
             ocp_settings: o.clone(),
             consts,

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::settings_doc::{key, Allowed, KeyDoc, ANY_COUNT, AT_LEAST_ONE, OPEN_FRACTION, POSITIVE};
 use crate::validate::{check_positive, ConfigError};
 
 /// Tolerances, budgets and options of the Riccati interior-point SQP.
@@ -63,6 +64,23 @@ impl Default for SqpSettings {
 }
 
 impl SqpSettings {
+    /// Key table of `[solver.sqp]` (see [`crate::settings_doc`]).
+    #[rustfmt::skip]
+    pub const KEY_DOCS: &'static [KeyDoc] = &[
+        key("max_iterations", "-", AT_LEAST_ONE, "Maximum SQP (Newton) iterations per solve, one Riccati factorization each"),
+        key("max_time_us", "us", ANY_COUNT, "Time budget of one solve; 0 = none (then the control period is the budget of the simulator's check)"),
+        key("tolerance_stationarity", "-", POSITIVE, "Stationarity tolerance: `||grad_u L||_inf <= tol max(1, |J|) / N`"),
+        key("tolerance_constraint_m", "m", POSITIVE, "Primal tolerance `|g + t - s|_inf` of every row (bounds the violation)"),
+        key("tolerance_complementarity", "-", POSITIVE, "Largest average `z t` at convergence, relative to `max(1, |J|)`"),
+        key("exact_hessian", "-", Allowed::Bool, "Exact Lagrangian Hessian (Gauss-Newton where a stage is not positive definite) instead of Gauss-Newton"),
+        key("soft_penalty", "-", POSITIVE, "Penalty `rho` of the soft problem `J + (rho/2) sum s^2` solved when the start is inside `d_s` or the hard problem fails"),
+        key("initial_barrier", "-", POSITIVE, "Barrier parameter `mu_0` of a cold start from hover"),
+        key("guess_barrier", "-", POSITIVE, "Barrier parameter of a start from any other guess without multipliers"),
+        key("fraction_to_boundary", "-", OPEN_FRACTION, "Fraction-to-the-boundary factor `tau` of the step lengths (used as `max(tau, 1 - mu)`)"),
+        key("warm_start_duals", "-", Allowed::Bool, "Reuse the previous solve's slacks and multipliers, shifted one stage"),
+        key("warm_barrier", "-", POSITIVE, "Barrier parameter of a warm start"),
+    ];
+
     /// Checks every field; names the first bad one (`solver.sqp.<field>`).
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.max_iterations == 0 {
