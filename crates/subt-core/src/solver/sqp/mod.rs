@@ -38,16 +38,22 @@
 //!   iterations). No line search: on the anchors and on 3000 random instances every full
 //!   step sequence converged or ended honestly (`NotConverged`, 3 of 3000, all soft).
 //!
-//! Files: [`linear`] (the linearized Euler step in `xi`), [`riccati`] (factorization and
-//! sweeps), [`ipm`] ([`SqpSolver`], the iteration), [`settings`] ([`SqpSettings`]).
+//! Files: [`settings`] ([`SqpSettings`]); `workspace.rs` ([`SqpSolver`]: row layout, the
+//! workspace built once, cold and warm starts of the duals); [`linear`] (the linearized Euler
+//! step in `xi`); `linearize.rs` (rollout, Jacobians, gradients, costates, residuals);
+//! `newton.rs` (row elimination, stage Hessians, predictor/corrector sweeps); [`riccati`]
+//! (factorization and sweeps); `driver.rs` (the interior-point loop, the hard/soft solve).
 
 // Index loops over small fixed-size blocks are the clearest form of these kernels.
 #![allow(clippy::needless_range_loop)]
 
-pub mod ipm;
+mod driver;
 pub mod linear;
+mod linearize;
+mod newton;
 pub mod riccati;
 pub mod settings;
+mod workspace;
 
-pub use ipm::SqpSolver;
 pub use settings::SqpSettings;
+pub use workspace::SqpSolver;

@@ -1,0 +1,230 @@
+//! The `sqp` backend's driver: the interior-point loop (evaluate, convergence test, factor,
+//! Mehrotra predictor and corrector, fraction-to-the-boundary step) and the solve around it:
+//! the hard problem first, the anchors' soft problem when the start is inside `d_s` or the
+//! hard problem fails ([`RowMode`]), then the box clamp, the answer's cost and violation and
+//! the status.
+
+use std::time::Instant;
+
+use super::linearize::{Residuals, Rollout};
+use super::newton::{HessianKind, StepLengths, Sweep};
+use super::workspace::{ColdStart, RowMode, SqpSolver, NROW};
+use crate::model::NU;
+use crate::ocp::{project_to_box, OcpParams};
+use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
+
+/// How one run of the interior-point loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum RunEnd {
+    Converged,
+    MaxIterations,
+    OutOfTime,
+    /// Hard mode only: the collision multipliers grew beyond the soft penalty.
+    Diverged,
+    Failed,
+}
+
+impl SqpSolver {
+    /// One run of the interior-point loop from the current `u` and `cur`.
+    fn run(
+        &mut self,
+        p: &OcpParams,
+        u: &mut [f64],
+        started: Instant,
+        iters: &mut usize,
+        limit: usize,
+    ) -> RunEnd {
+        let first = *iters;
+        let st = self.settings.clone();
+        let n = self.n;
+        let tau = st.fraction_to_boundary;
+        let soft = self.irho[0] > 0.0;
+        self.best_merit = f64::INFINITY;
+        loop {
+            // the first evaluation of a run follows the caller's rollout
+            let rollout = if *iters == first {
+                Rollout::Done
+            } else {
+                Rollout::Fused
+            };
+            let Residuals {
+                stationarity: gmax,
+                cost,
+                complementarity: mu,
+                primal: rp,
+            } = self.evaluate(p, u, rollout);
+            let scale = cost.abs().max(1.0);
+            if !(gmax.is_finite() && mu.is_finite() && rp.is_finite()) {
+                return RunEnd::Failed;
+            }
+            let merit = cost + 0.5 * st.soft_penalty * self.violation_sq;
+            if soft && merit < self.best_merit {
+                self.best_merit = merit;
+                self.best_u.copy_from_slice(u);
+            }
+            // a soft run that stops early returns its best iterate (by the soft objective)
+            let stop = |this: &mut Self, u: &mut [f64], end: RunEnd| {
+                if soft && merit > this.best_merit {
+                    u.copy_from_slice(&this.best_u);
+                }
+                end
+            };
+            if gmax <= st.tolerance_stationarity * scale / n as f64
+                && rp <= st.tolerance_constraint_m
+                && mu <= st.tolerance_complementarity * scale
+            {
+                return RunEnd::Converged;
+            }
+            if *iters - first >= limit {
+                return stop(self, u, RunEnd::MaxIterations);
+            }
+            if self.irho[0] == 0.0 && self.zmax > st.soft_penalty {
+                // hard multipliers beyond rho (per metre of violation): no feasible point
+                // in sight, the soft problem takes over
+                return RunEnd::Diverged;
+            }
+            if st.max_time_us > 0 && started.elapsed().as_micros() as u64 >= st.max_time_us {
+                return stop(self, u, RunEnd::OutOfTime);
+            }
+            *iters += 1;
+            let hessian = if st.exact_hessian {
+                HessianKind::Exact
+            } else {
+                HessianKind::GaussNewton
+            };
+            if !self.factor(hessian) && !self.factor(HessianKind::GaussNewton) {
+                return RunEnd::Failed;
+            }
+            // predictor
+            self.backward(0.0, Sweep::Predictor);
+            let affine = self.forward(0.0, Sweep::Predictor, 1.0);
+            let mu_aff = self.affine_complementarity(affine);
+            let sigma = (mu_aff / mu).powi(3).min(1.0);
+            // corrector
+            self.backward(sigma * mu, Sweep::Corrector);
+            // fraction to the boundary max(tau, 1 - mu) (as IPOPT): a fixed tau would cap the
+            // complementarity reduction at (1 - tau) per iteration
+            let tau_k = tau.max(1.0 - mu);
+            let StepLengths { primal: ap, dual: ad } = self.forward(sigma * mu, Sweep::Corrector, tau_k);
+            for j in 0..n {
+                for i in 0..NU {
+                    u[NU * j + i] += ap * self.du[j][i];
+                }
+                let (w, c) = (&self.work[j], &mut self.cur[j]);
+                for r in 0..NROW {
+                    c.t[r] += ap * w.dt[r];
+                    c.z[r] += ad * w.dz[r];
+                }
+            }
+        }
+    }
+}
+
+impl Solver for SqpSolver {
+    fn solve(&mut self, p: &OcpParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+        let started = Instant::now();
+        let nd = NU * self.n;
+        if u.len() != nd {
+            return Err(SolverError::WrongDimension {
+                got: u.len(),
+                expected: nd,
+            });
+        }
+        if let Some(field) = p.first_non_finite() {
+            self.ocp.hover_guess(u);
+            self.have_prev = false;
+            return Err(SolverError::NonFiniteParameter(field));
+        }
+        if u.iter().any(|v| !v.is_finite()) {
+            self.ocp.hover_guess(u);
+        }
+        project_to_box(&self.ocp_settings, u);
+        self.u_entry.copy_from_slice(u);
+        self.keep_inside_box(u);
+        let mut rows = if Self::starts_inside(p) {
+            RowMode::Soft
+        } else {
+            RowMode::Hard
+        };
+        self.set_rows(rows);
+        self.rollout(p, u);
+        self.init_duals();
+        let mut iters = 0;
+        let hard_limit = match rows {
+            RowMode::Soft => self.settings.max_iterations,
+            RowMode::Hard => self.settings.max_iterations / 2,
+        };
+        let mut end = self.run(p, u, started, &mut iters, hard_limit.max(1));
+        if rows == RowMode::Hard && matches!(end, RunEnd::MaxIterations | RunEnd::Diverged | RunEnd::Failed) {
+            // the hard problem was not solved (it may have no feasible point although the start
+            // is outside d_s): the soft problem, cold from the entry guess
+            rows = RowMode::Soft;
+            self.set_rows(rows);
+            u.copy_from_slice(&self.u_entry);
+            self.keep_inside_box(u);
+            self.rollout(p, u);
+            self.init_cold(ColdStart::FromHover);
+            let left = self.settings.max_iterations.saturating_sub(iters);
+            end = self.run(p, u, started, &mut iters, left);
+        }
+        if end == RunEnd::Failed {
+            u.copy_from_slice(&self.u_entry);
+        }
+        // the box rows hold `u` inside the box up to their primal residual: clamp it away
+        let mut clamped = false;
+        for j in 0..self.n {
+            for i in 0..NU {
+                let v = u[NU * j + i].clamp(self.lo[i], self.hi[i]);
+                clamped |= v != u[NU * j + i];
+                u[NU * j + i] = v;
+            }
+        }
+        // a converged run ends with the evaluation of the returned u (the same Euler rollout
+        // and constraint formula as `Ocp`); otherwise evaluate it
+        let (cost, max_violation_m) = if end == RunEnd::Converged && !clamped {
+            (self.last_eval.cost, self.last_eval.max_violation_m)
+        } else {
+            self.ocp.cost_and_violation(p, u)
+        };
+        if !(cost.is_finite() && max_violation_m.is_finite()) {
+            u.copy_from_slice(&self.u_entry);
+            end = RunEnd::Failed;
+        }
+        if end == RunEnd::Failed {
+            self.have_prev = false;
+            return Err(SolverError::Backend {
+                backend: "sqp",
+                reason: format!("non-finite or indefinite Newton system after {iters} iterations"),
+            });
+        }
+        self.prev.copy_from_slice(&self.cur);
+        self.prev_u.copy_from_slice(u);
+        self.have_prev = true;
+        let status = match end {
+            RunEnd::Converged
+                if rows == RowMode::Soft
+                    && max_violation_m > self.settings.tolerance_constraint_m.max(1e-6) =>
+            {
+                SolveStatus::Infeasible
+            }
+            RunEnd::Converged => SolveStatus::Converged,
+            RunEnd::MaxIterations | RunEnd::Diverged => SolveStatus::NotConverged,
+            _ => SolveStatus::OutOfTime,
+        };
+        Ok(SolveReport {
+            status,
+            cost,
+            max_violation_m,
+            iterations: iters,
+            outer_iterations: iters,
+            penalty: match rows {
+                RowMode::Soft => self.settings.soft_penalty,
+                RowMode::Hard => 0.0,
+            },
+        })
+    }
+
+    fn name(&self) -> &'static str {
+        "sqp"
+    }
+}

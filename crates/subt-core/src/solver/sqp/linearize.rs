@@ -1,0 +1,183 @@
+//! Linearization of the `sqp` backend's KKT system at a rollout: the Euler rollout of `u`
+//! and its rows `g` (collision rows `d_s - d_j - s_a v_{j+1} Ts`, spec "Constraints"; box
+//! rows), the stage Jacobians ([`StageLin`]), the Lagrangian's partial gradients, the primal
+//! residuals `g + t - z / rho` and the costates (a backward sweep), and the residuals of the
+//! convergence test.
+
+use super::linear::{StageLin, NR, RUP, RV, RZ};
+use super::workspace::{CostAndViolation, SqpSolver, AXIS_IDX, NROW};
+use crate::model::{euler_step, idx, NU, N_OBSTACLES, OBSTACLE_RATE};
+use crate::ocp::OcpParams;
+
+/// Whether [`SqpSolver::evaluate`] finds `u` rolled out already.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Rollout {
+    /// [`SqpSolver::rollout`] ran on this `u` (the first evaluation of a run).
+    Done,
+    /// Roll out while linearizing (one pass over the stages).
+    Fused,
+}
+
+/// The residuals of one evaluated iterate, as the convergence test reads them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Residuals {
+    /// `||grad_u L||_inf`.
+    pub(super) stationarity: f64,
+    /// The cost `J`.
+    pub(super) cost: f64,
+    /// Mean `z t` over all rows.
+    pub(super) complementarity: f64,
+    /// Largest primal residual `|g + t - z / rho|`.
+    pub(super) primal: f64,
+}
+
+impl SqpSolver {
+    /// Rolls out `u` from `p.x0` and evaluates all rows `g` (collision and box).
+    pub(super) fn rollout(&mut self, p: &OcpParams, u: &[f64]) {
+        let ts = self.consts.ts_s;
+        self.xs[0] = p.x0;
+        for j in 0..self.n {
+            let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
+            let next = euler_step(&self.model, ts, &self.xs[j], &uj);
+            let x = &self.xs[j];
+            let g = &mut self.work[j].g;
+            for a in 0..N_OBSTACLES {
+                let (comp, sign) = OBSTACLE_RATE[a];
+                g[a] = p.safety_distance_m - x[idx::D0 + a] - sign * next[comp] * ts;
+            }
+            for i in 0..NU {
+                g[N_OBSTACLES + i] = self.lo[i] - uj[i];
+                g[N_OBSTACLES + NU + i] = uj[i] - self.hi[i];
+            }
+            self.xs[j + 1] = next;
+        }
+    }
+
+    /// Linearizes at the rollout of `u`: stage Jacobians, the Lagrangian's partial gradients,
+    /// primal residuals, costates; and the residuals the convergence test reads.
+    pub(super) fn evaluate(&mut self, p: &OcpParams, u: &[f64], rollout: Rollout) -> Residuals {
+        let s = &self.ocp_settings;
+        let n = self.n;
+        let ts = self.consts.ts_s;
+        let vr = [p.vx_ref_mps, p.vy_ref_mps, 0.0];
+        let (mut cost, mut comp, mut rpmax) = (0.0, 0.0, 0.0f64);
+        if rollout == Rollout::Fused {
+            self.xs[0] = p.x0;
+        }
+        for j in 0..n {
+            let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
+            if rollout == Rollout::Fused {
+                // the rollout, fused: x_{j+1} and the rows of stage j
+                let next = euler_step(&self.model, ts, &self.xs[j], &uj);
+                let (x, g) = (&self.xs[j], &mut self.work[j].g);
+                for a in 0..N_OBSTACLES {
+                    let (comp, sign) = OBSTACLE_RATE[a];
+                    g[a] = p.safety_distance_m - x[idx::D0 + a] - sign * next[comp] * ts;
+                }
+                for i in 0..NU {
+                    g[N_OBSTACLES + i] = self.lo[i] - uj[i];
+                    g[N_OBSTACLES + NU + i] = uj[i] - self.hi[i];
+                }
+                self.xs[j + 1] = next;
+            }
+            let x = &self.xs[j];
+            let lin = StageLin::new(&self.consts, x[idx::PHI], x[idx::THETA], uj[2]);
+            let w = &mut self.work[j];
+            let du_ = &self.consts.vel_decay;
+            w.hv = [
+                [1.0, ts * du_[0], ts * lin.e[2], ts * lin.e[3]],
+                [1.0, ts * du_[1], ts * lin.e[5], 0.0],
+                [1.0, ts * du_[2], ts * lin.e[7], ts * lin.e[8]],
+            ];
+            w.hu = [ts * lin.b[0], ts * lin.b[1], ts * lin.b[2]];
+            self.lin[j] = lin;
+            let up = if j == 0 {
+                p.u_prev
+            } else {
+                [u[NU * (j - 1)], u[NU * (j - 1) + 1], u[NU * (j - 1) + 2]]
+            };
+            let mut lq = [0.0; NR];
+            let mut lr = [0.0; NU];
+            if j > 0 {
+                let dz = x[idx::Z] - p.z_ref_m;
+                lq[RZ] = 2.0 * s.weight_altitude * dz;
+                cost += s.weight_altitude * dz * dz;
+                for i in 0..3 {
+                    let dv = x[idx::VX + i] - vr[i];
+                    lq[RV + i] = 2.0 * s.weight_velocity[i] * dv;
+                    cost += s.weight_velocity[i] * dv * dv;
+                }
+            }
+            let c = &self.cur[j];
+            for i in 0..NU {
+                let dd = uj[i] - up[i];
+                let dr = uj[i] - self.u_ref[i];
+                lq[RUP + i] = -2.0 * s.weight_input_rate[i] * dd;
+                lr[i] = 2.0 * s.weight_input[i] * dr + 2.0 * s.weight_input_rate[i] * dd;
+                cost += s.weight_input[i] * dr * dr + s.weight_input_rate[i] * dd * dd;
+                lr[i] += c.z[N_OBSTACLES + NU + i] - c.z[N_OBSTACLES + i];
+            }
+            let wz = [c.z[0] - c.z[1], c.z[2] - c.z[3], c.z[4]];
+            for ax in 0..3 {
+                for k in 0..4 {
+                    lq[AXIS_IDX[ax][k]] += wz[ax] * w.hv[ax][k];
+                }
+                lr[2] += wz[ax] * w.hu[ax];
+            }
+            w.lq = lq;
+            w.lr = lr;
+            for r in 0..NROW {
+                let rp = w.g[r] + c.t[r] - self.irho[r] * c.z[r];
+                w.rp[r] = rp;
+                rpmax = rpmax.max(rp.abs());
+                comp += c.t[r] * c.z[r];
+            }
+        }
+        let x = &self.xs[n];
+        let mut lqn = [0.0; NR];
+        let dz = x[idx::Z] - p.z_ref_m;
+        lqn[RZ] = 2.0 * s.weight_altitude * dz;
+        cost += s.weight_altitude * dz * dz;
+        for i in 0..3 {
+            let dv = x[idx::VX + i] - vr[i];
+            lqn[RV + i] = 2.0 * s.weight_velocity[i] * dv;
+            cost += s.weight_velocity[i] * dv * dv;
+        }
+        self.lq_n = lqn;
+        let mut lam = lqn;
+        let mut gmax: f64 = 0.0;
+        for j in (0..n).rev() {
+            let w = &mut self.work[j];
+            w.lam = lam;
+            let (atl, btl) = self.lin[j].apply_transpose(&lam);
+            for i in 0..NU {
+                gmax = gmax.max((w.lr[i] + btl[i]).abs());
+            }
+            let mut next = [0.0; NR];
+            for i in 0..NR {
+                next[i] = w.lq[i] + atl[i];
+            }
+            lam = next;
+        }
+        let (mut viol, mut zmax, mut sq) = (0.0f64, 0.0f64, 0.0);
+        for (w, c) in self.work.iter().zip(self.cur.iter()) {
+            for a in 0..N_OBSTACLES {
+                viol = viol.max(w.g[a]);
+                zmax = zmax.max(c.z[a]);
+                sq += w.g[a].max(0.0) * w.g[a].max(0.0);
+            }
+        }
+        self.violation_sq = sq;
+        self.last_eval = CostAndViolation {
+            cost,
+            max_violation_m: viol,
+        };
+        self.zmax = zmax;
+        Residuals {
+            stationarity: gmax,
+            cost,
+            complementarity: comp / (NROW * n) as f64,
+            primal: rpmax,
+        }
+    }
+}
