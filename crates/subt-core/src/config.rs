@@ -12,7 +12,7 @@ pub use crate::validate::ConfigError;
 use crate::estimator::EstimatorSettings;
 use crate::heading::HeadingSettings;
 use crate::model::ModelSettings;
-use crate::navigator::NavigatorSettings;
+use crate::navigator_settings::NavigatorSettings;
 use crate::ocp::OcpSettings;
 use crate::perception::PerceptionSettings;
 use crate::settings_doc::{self, SectionDoc};

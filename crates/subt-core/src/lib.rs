@@ -11,6 +11,7 @@ pub mod estimator;
 pub mod heading;
 pub mod model;
 pub mod navigator;
+mod navigator_settings;
 pub mod ocp;
 pub mod perception;
 pub mod settings_doc;

@@ -47,6 +47,35 @@ pub const OBSTACLE_RATE: [(usize, f64); N_OBSTACLES] = [
 /// Names of the obstacle planes, in state order.
 pub const OBSTACLE_NAMES: [&str; N_OBSTACLES] = ["x+", "x-", "y+", "y-", "z+"];
 
+/// Obstacle plane indices, in the order of [`OBSTACLE_NAMES`] (state `idx::D0 + a`).
+pub mod obstacle {
+    /// `x+` (ahead).
+    pub const X_PLUS: usize = 0;
+    /// `x-` (behind).
+    pub const X_MINUS: usize = 1;
+    /// `y+` (left).
+    pub const Y_PLUS: usize = 2;
+    /// `y-` (right).
+    pub const Y_MINUS: usize = 3;
+    /// `z+` (above; the upward range finder).
+    pub const Z_PLUS: usize = 4;
+}
+
+/// The obstacle distances' rates `ddot^a = sign_a v[comp_a]` ([`OBSTACLE_RATE`]) of a state
+/// whose first entries are `[z, vx, vy, vz, ...]` in [`idx`] order (a model state or the
+/// six-entry estimate `[z, vx, vy, vz, phi, theta]`).
+#[inline]
+pub fn obstacle_rates(state: &[f64]) -> [f64; N_OBSTACLES] {
+    OBSTACLE_RATE.map(|(comp, sign)| sign * state[comp])
+}
+
+/// The hover input `u_r = [0, 0, g]` (level attitude, thrust balancing gravity): the OCP's
+/// actuation reference and the guess of a cold solve.
+#[inline]
+pub fn hover_input(m: &ModelSettings) -> [f64; NU] {
+    [0.0, 0.0, m.gravity_mps2]
+}
+
 /// Physical constants of the prediction model (paper Table 1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -173,6 +202,20 @@ pub fn euler_step_adjoint(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn obstacle_rates_are_the_dynamics_distance_rows_and_hover_is_at_rest() {
+        let m = ModelSettings::default();
+        let x = [1.0, 0.7, -0.3, 0.2, 0.1, -0.05, 3.0, 3.0, 2.0, 2.0, 4.0];
+        let f = dynamics(&m, &x, &hover_input(&m));
+        let rates = obstacle_rates(&x[..6]);
+        for a in 0..N_OBSTACLES {
+            assert_eq!(rates[a], f[idx::D0 + a], "{}", OBSTACLE_NAMES[a]);
+        }
+        assert_eq!(rates[obstacle::Z_PLUS], -x[idx::VZ]);
+        let level = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 3.0, 2.0, 2.0, 4.0];
+        assert!(dynamics(&m, &level, &hover_input(&m)).iter().all(|v| *v == 0.0));
+    }
 
     #[test]
     fn hover_is_an_equilibrium() {

@@ -11,98 +11,13 @@ use serde::{Deserialize, Serialize};
 use crate::config::Settings;
 use crate::estimator::{Ekf, EstimatorSettings, PredictOutcome, UpdateOutcome};
 use crate::heading::{free_direction, HeadingFilter};
-use crate::model::{idx, NU, NX, N_OBSTACLES};
+use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACLES};
 use crate::ocp::{shift_warm_start, OcpParams};
-use crate::perception::{classify_reading, obstacle_distances, BeamClass, LaserScan, RangeReading};
-use crate::settings_doc::{key, KeyDoc, NON_NEGATIVE, POSITIVE};
+use crate::perception::{obstacle_distances, upward_distance, LaserScan, RangeReading};
 use crate::solver::{SolveReport, Solver};
-use crate::validate::{check_non_negative, check_positive, ConfigError};
+use crate::validate::ConfigError;
 
-/// Navigator settings: the per-solve parameters the paper fixes, and the fallbacks.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct NavigatorSettings {
-    /// Safety distance `d_s` [m] of the collision constraints (paper Section 6: 1 m).
-    pub safety_distance_m: f64,
-    /// How long a sector whose beams all failed keeps its last distance (dead-reckoned with
-    /// the estimated velocity) before it counts as `unknown_distance_m` [s].
-    pub unknown_hold_s: f64,
-    /// Distance used for a sector with no usable beam and no recent value [m] (free space).
-    pub unknown_distance_m: f64,
-    /// Fallback velocity gain [rad per m/s]: tilt against the velocity to brake.
-    pub fallback_velocity_gain: f64,
-    /// Fallback altitude gain [1/s^2] and vertical-velocity gain [1/s] of the thrust law.
-    pub fallback_altitude_gain: f64,
-    /// See `fallback_altitude_gain`.
-    pub fallback_vertical_velocity_gain: f64,
-    /// Integral gain `k_i` [1/s] of the altitude reference shaping: the OCP's `z_r` becomes
-    /// `z_r + b`, `b' = k_i (z_r - z)`, so that a thrust mismatch (the OCP's hover is `T = g`)
-    /// leaves no steady altitude offset; 0 turns it off (the paper's loop).
-    pub altitude_integral_gain_per_s: f64,
-    /// Largest `|b|` [m] of the altitude reference shaping.
-    pub altitude_integral_limit_m: f64,
-    /// The integrator runs only while `|vz|` is below this [m/s] (near a steady state), so
-    /// that climbs and descents do not wind it up.
-    pub altitude_integral_max_vz_mps: f64,
-}
-
-impl Default for NavigatorSettings {
-    fn default() -> Self {
-        NavigatorSettings {
-            safety_distance_m: 1.0,
-            unknown_hold_s: 1.0,
-            unknown_distance_m: 10.0,
-            fallback_velocity_gain: 0.3,
-            fallback_altitude_gain: 2.0,
-            fallback_vertical_velocity_gain: 2.5,
-            altitude_integral_gain_per_s: 0.2,
-            altitude_integral_limit_m: 1.0,
-            altitude_integral_max_vz_mps: 0.2,
-        }
-    }
-}
-
-impl NavigatorSettings {
-    /// Key table of `[navigator]` (see [`crate::settings_doc`]).
-    #[rustfmt::skip]
-    pub const KEY_DOCS: &'static [KeyDoc] = &[
-        key("safety_distance_m", "m", NON_NEGATIVE, "Safety distance `d_s` of the collision constraints (Section 6: 1 m)"),
-        key("unknown_hold_s", "s", NON_NEGATIVE, "How long a sector with no usable beam keeps its last distance, dead-reckoned"),
-        key("unknown_distance_m", "m", POSITIVE, "Distance of a sector with no usable beam and no recent value (free space)"),
-        key("fallback_velocity_gain", "rad/(m/s)", NON_NEGATIVE, "Fallback command: tilt against the velocity to brake"),
-        key("fallback_altitude_gain", "1/s^2", NON_NEGATIVE, "Fallback command: altitude gain of the thrust law"),
-        key("fallback_vertical_velocity_gain", "1/s", NON_NEGATIVE, "Fallback command: vertical-velocity gain of the thrust law"),
-        key("altitude_integral_gain_per_s", "1/s", NON_NEGATIVE, "Integral gain `k_i` of the altitude reference shaping `z_r + b`, `b' = k_i (z_r - z)`; 0 = the paper's loop"),
-        key("altitude_integral_limit_m", "m", NON_NEGATIVE, "Largest `|b|` of the altitude reference shaping"),
-        key("altitude_integral_max_vz_mps", "m/s", NON_NEGATIVE, "The altitude integrator runs only while `|vz|` is below this"),
-    ];
-
-    /// Checks every field; names the first bad one.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        check_non_negative("navigator.safety_distance_m", self.safety_distance_m)?;
-        check_non_negative("navigator.unknown_hold_s", self.unknown_hold_s)?;
-        check_positive("navigator.unknown_distance_m", self.unknown_distance_m)?;
-        check_non_negative("navigator.fallback_velocity_gain", self.fallback_velocity_gain)?;
-        check_non_negative("navigator.fallback_altitude_gain", self.fallback_altitude_gain)?;
-        check_non_negative(
-            "navigator.fallback_vertical_velocity_gain",
-            self.fallback_vertical_velocity_gain,
-        )?;
-        check_non_negative(
-            "navigator.altitude_integral_gain_per_s",
-            self.altitude_integral_gain_per_s,
-        )?;
-        check_non_negative(
-            "navigator.altitude_integral_limit_m",
-            self.altitude_integral_limit_m,
-        )?;
-        check_non_negative(
-            "navigator.altitude_integral_max_vz_mps",
-            self.altitude_integral_max_vz_mps,
-        )?;
-        Ok(())
-    }
-}
+pub use crate::navigator_settings::NavigatorSettings;
 
 /// References of one step, set by the mission layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -186,6 +101,35 @@ pub struct StepOutput {
     pub scan_rejected: bool,
 }
 
+/// What perception measured in one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Perceived {
+    /// The five distances measured now (`None`: no usable beam or reading).
+    measured_m: [Option<f64>; N_OBSTACLES],
+    /// The scan could not be interpreted ([`crate::perception::ScanError`]).
+    scan_rejected: bool,
+}
+
+/// The heading correction of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct HeadingCommand {
+    /// Free-space direction `psi_k` [rad], when the scan gave one.
+    free_direction_rad: Option<f64>,
+    /// Filtered heading `h` [rad].
+    heading_rad: f64,
+    /// Yaw-rate command [rad/s].
+    yaw_rate_rps: f64,
+}
+
+/// How one solve ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SolveOutcome {
+    /// The solver's report, when it returned one.
+    report: Option<SolveReport>,
+    /// Why the plan cannot be flown, if it cannot.
+    fallback: Option<Fallback>,
+}
+
 /// The paper's navigation loop around one solver backend.
 pub struct Navigator {
     settings: Settings,
@@ -213,7 +157,7 @@ impl Navigator {
         let heading = HeadingFilter::new(&settings.heading)?;
         let solver = settings.build_solver();
         let mut u = vec![0.0; settings.ocp.n_decision()];
-        let hover = [0.0, 0.0, settings.model.gravity_mps2];
+        let hover = hover_input(&settings.model);
         for uj in u.chunks_exact_mut(NU) {
             uj.copy_from_slice(&hover);
         }
@@ -275,55 +219,57 @@ impl Navigator {
         let state = input
             .estimate
             .unwrap_or_else(|| self.ekf.estimate().model_state());
-        let (measured_m, scan_rejected) = self.perceive(input);
-        let distances_m = self.hold_or_age(&measured_m, &state, dt_s);
-        let (free_direction_rad, heading_rad, yaw_rate_rps) = self.correct_heading(input, dt_s);
+        let perceived = self.perceive(input);
+        let distances_m = self.hold_or_age(&perceived.measured_m, &state, dt_s);
+        let heading = self.correct_heading(input, dt_s);
         let references = self.shape_references(&state, &input.references, dt_s);
         let params = self.ocp_params(&state, &distances_m, &references);
-        let (report, fallback) = self.solve(&params);
-        let command = match fallback {
+        let outcome = self.solve(&params);
+        let command = match outcome.fallback {
             None => Command {
                 roll_rad: self.u[0],
                 pitch_rad: self.u[1],
                 thrust_mps2: self.u[2],
-                yaw_rate_rps,
+                yaw_rate_rps: heading.yaw_rate_rps,
             },
-            Some(_) => self.fallback_command(&state, &input.references, yaw_rate_rps),
+            Some(_) => self.fallback_command(&state, &input.references, heading.yaw_rate_rps),
         };
         self.last_command = command;
         StepOutput {
             command,
             distances_m,
-            measured_m,
-            free_direction_rad,
-            heading_rad,
-            report,
-            fallback,
-            scan_rejected,
+            measured_m: perceived.measured_m,
+            free_direction_rad: heading.free_direction_rad,
+            heading_rad: heading.heading_rad,
+            report: outcome.report,
+            fallback: outcome.fallback,
+            scan_rejected: perceived.scan_rejected,
         }
     }
 
-    /// Perception: the five distances measured now (paper Section 4).
-    fn perceive(&self, input: &StepInput<'_>) -> ([Option<f64>; N_OBSTACLES], bool) {
+    /// Perception: the five distances measured now (paper Section 4); without a scan only
+    /// `z+`, from the upward reading.
+    fn perceive(&self, input: &StepInput<'_>) -> Perceived {
+        let settings = &self.settings.perception;
         let Some(scan) = input.scan else {
-            let mut m = [None; N_OBSTACLES];
+            let mut measured_m = [None; N_OBSTACLES];
             if let Some(up) = &input.range_up {
-                m[4] = match classify_reading(
-                    up.range_m,
-                    up.range_min_m,
-                    up.range_max_m,
-                    &self.settings.perception,
-                ) {
-                    BeamClass::Return(r) => Some(r),
-                    BeamClass::NoReturn if up.range_max_m.is_finite() => Some(up.range_max_m),
-                    _ => None,
-                };
+                measured_m[obstacle::Z_PLUS] = upward_distance(up, settings).distance_m;
             }
-            return (m, false);
+            return Perceived {
+                measured_m,
+                scan_rejected: false,
+            };
         };
-        match obstacle_distances(scan, input.range_up.as_ref(), &self.settings.perception) {
-            Ok(d) => (d.distances_m, false),
-            Err(_) => ([None; N_OBSTACLES], true),
+        match obstacle_distances(scan, input.range_up.as_ref(), settings) {
+            Ok(d) => Perceived {
+                measured_m: d.distances_m,
+                scan_rejected: false,
+            },
+            Err(_) => Perceived {
+                measured_m: [None; N_OBSTACLES],
+                scan_rejected: true,
+            },
         }
     }
 
@@ -336,8 +282,7 @@ impl Navigator {
         dt_s: f64,
     ) -> [f64; N_OBSTACLES] {
         let nav = &self.settings.navigator;
-        let v = [state[1], state[2], state[3]];
-        let rates = [-v[0], v[0], -v[1], v[1], -v[2]];
+        let rates = obstacle_rates(state);
         for a in 0..N_OBSTACLES {
             match measured[a] {
                 Some(d) if d.is_finite() => {
@@ -359,13 +304,17 @@ impl Navigator {
     }
 
     /// Heading correction (paper Section 5): free direction, complementary filter, command.
-    fn correct_heading(&mut self, input: &StepInput<'_>, dt_s: f64) -> (Option<f64>, f64, f64) {
+    fn correct_heading(&mut self, input: &StepInput<'_>, dt_s: f64) -> HeadingCommand {
         let psi = input
             .scan
             .and_then(|scan| free_direction(scan, &self.settings.perception).ok())
             .and_then(|f| f.psi_rad);
         let step = self.heading.update_with_rate(input.yaw_rate_rps, dt_s, psi);
-        (psi, step.heading_rad, step.yaw_rate_ref_rps)
+        HeadingCommand {
+            free_direction_rad: psi,
+            heading_rad: step.heading_rad,
+            yaw_rate_rps: step.yaw_rate_ref_rps,
+        }
     }
 
     /// Altitude reference shaping (integral action without touching the OCP): `z_r + b`,
@@ -406,27 +355,26 @@ impl Navigator {
     }
 
     /// Warm-started solve; decides whether the answer can be flown.
-    fn solve(&mut self, params: &OcpParams) -> (Option<SolveReport>, Option<Fallback>) {
-        if params.first_non_finite().is_some() {
+    fn solve(&mut self, params: &OcpParams) -> SolveOutcome {
+        let (report, fallback) = if params.first_non_finite().is_some() {
+            (None, Some(Fallback::NonFiniteEstimate))
+        } else {
+            shift_warm_start(&mut self.u);
+            match self.solver.solve(params, &mut self.u) {
+                Ok(report) if self.u.iter().all(|v| v.is_finite()) => (Some(report), None),
+                Ok(report) => (Some(report), Some(Fallback::NonFiniteSolution)),
+                Err(_) => (None, Some(Fallback::SolverError)),
+            }
+        };
+        if fallback.is_some() {
             self.reset_plan();
-            return (None, Some(Fallback::NonFiniteEstimate));
         }
-        shift_warm_start(&mut self.u);
-        match self.solver.solve(params, &mut self.u) {
-            Ok(report) if self.u.iter().all(|v| v.is_finite()) => (Some(report), None),
-            Ok(report) => {
-                self.reset_plan();
-                (Some(report), Some(Fallback::NonFiniteSolution))
-            }
-            Err(_) => {
-                self.reset_plan();
-                (None, Some(Fallback::SolverError))
-            }
-        }
+        SolveOutcome { report, fallback }
     }
 
+    /// Back to the hover plan (the next solve starts cold).
     fn reset_plan(&mut self) {
-        let hover = [0.0, 0.0, self.settings.model.gravity_mps2];
+        let hover = hover_input(&self.settings.model);
         for uj in self.u.chunks_exact_mut(NU) {
             uj.copy_from_slice(&hover);
         }
@@ -440,12 +388,12 @@ impl Navigator {
         let g = self.settings.model.gravity_mps2;
         let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
         let (z, vx, vy, vz) = (
-            finite(state[0]),
-            finite(state[1]),
-            finite(state[2]),
-            finite(state[3]),
+            finite(state[idx::Z]),
+            finite(state[idx::VX]),
+            finite(state[idx::VY]),
+            finite(state[idx::VZ]),
         );
-        let z_err = if state[0].is_finite() {
+        let z_err = if state[idx::Z].is_finite() {
             r.altitude_m - z
         } else {
             0.0

@@ -280,9 +280,9 @@ impl Ocp {
         }
     }
 
-    /// The actuation reference `u_r = [0, 0, g]`.
+    /// The actuation reference `u_r = [0, 0, g]` ([`crate::model::hover_input`]).
     pub fn input_reference(&self) -> [f64; NU] {
-        [0.0, 0.0, self.model.gravity_mps2]
+        crate::model::hover_input(&self.model)
     }
 
     /// States of the last rollout, `x_0..x_N`.

@@ -44,6 +44,7 @@ mod settings;
 pub use beam_class::{beam_classes, classify_beam, classify_reading, BeamClass, BeamClasses};
 pub use laser_scan::{wrap_angle_rad, LaserScan, RangeReading, ScanError};
 pub use obstacle_distances::{
-    axis_angle_rad, obstacle_distances, ObstacleDistances, SectorBeams, HORIZONTAL_AXES,
+    axis_angle_rad, obstacle_distances, upward_distance, ObstacleDistances, SectorBeams, UpwardDistance,
+    HORIZONTAL_AXES,
 };
 pub use settings::{PerceptionSettings, ReadingMeaning, SectorProjection};

@@ -182,21 +182,60 @@ pub fn obstacle_distances(
     }
     if let Some(up) = upward {
         let count = &mut out.beams[Z_PLUS];
-        out.distances_m[Z_PLUS] = match classify_reading(up.range_m, up.range_min_m, up.range_max_m, settings)
-        {
-            BeamClass::Return(r) => {
-                count.returns += 1;
-                Some(r)
-            }
-            BeamClass::NoReturn => {
-                count.no_returns += 1;
-                Some(up.range_max_m)
-            }
-            BeamClass::Invalid | BeamClass::Dropout => {
-                count.invalid += 1;
-                None
-            }
-        };
+        let reading = upward_distance(up, settings);
+        match reading.class {
+            BeamClass::Return(_) => count.returns += 1,
+            BeamClass::NoReturn => count.no_returns += 1,
+            BeamClass::Invalid | BeamClass::Dropout => count.invalid += 1,
+        }
+        out.distances_m[Z_PLUS] = reading.distance_m;
     }
     Ok(out)
+}
+
+/// What one upward reading says about `z+`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpwardDistance {
+    /// The reading's class (rules 1 to 8 of [`PerceptionSettings`]).
+    pub class: BeamClass,
+    /// The `z+` distance \[m\]: the range of a return, the sensor's `range_max_m` for no
+    /// return within range (free up to there; `None` if that limit is not finite), `None` for
+    /// an unusable reading.
+    pub distance_m: Option<f64>,
+}
+
+/// Classifies the upward range reading (`sensor_msgs/Range`) and gives its `z+` distance;
+/// [`obstacle_distances`] uses it for the scan's `z+`, the navigator for a step without a scan.
+pub fn upward_distance(up: &RangeReading, settings: &PerceptionSettings) -> UpwardDistance {
+    let class = classify_reading(up.range_m, up.range_min_m, up.range_max_m, settings);
+    let distance_m = match class {
+        BeamClass::Return(r) => Some(r),
+        BeamClass::NoReturn if up.range_max_m.is_finite() => Some(up.range_max_m),
+        BeamClass::NoReturn | BeamClass::Invalid | BeamClass::Dropout => None,
+    };
+    UpwardDistance { class, distance_m }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn upward_reading_gives_its_range_the_free_limit_or_nothing() {
+        let s = PerceptionSettings::default();
+        let up = |range_m, range_max_m| RangeReading {
+            range_m,
+            range_min_m: 0.1,
+            range_max_m,
+        };
+        assert_eq!(upward_distance(&up(1.8, 8.0), &s).distance_m, Some(1.8));
+        let free = upward_distance(&up(f64::INFINITY, 8.0), &s);
+        assert_eq!((free.class, free.distance_m), (BeamClass::NoReturn, Some(8.0)));
+        // a no-return of a sensor without a finite limit says nothing about z+
+        assert_eq!(
+            upward_distance(&up(f64::INFINITY, f64::INFINITY), &s).distance_m,
+            None
+        );
+        assert_eq!(upward_distance(&up(f64::NAN, 8.0), &s).distance_m, None);
+    }
 }
