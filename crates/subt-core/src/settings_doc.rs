@@ -389,38 +389,3 @@ pub fn leaf_keys(root: &toml::Value) -> Vec<String> {
     walk("", root, &mut out);
     out
 }
-
-/// Key table of `[estimator]`, kept here until it moves next to
-/// [`crate::estimator::EstimatorSettings`] (its `validate()` is the one the tests hold it to).
-impl crate::estimator::EstimatorSettings {
-    /// Key table of `[estimator]` (see [`crate::settings_doc`]).
-    #[rustfmt::skip]
-    pub const KEY_DOCS: &'static [KeyDoc] = &[
-        key("gyro_noise_rps_per_sqrt_hz", "rad/s/sqrt(Hz)", POSITIVE, "Gyro white-noise density `sigma_g` (drives roll and pitch)"),
-        key("accel_noise_mps2_per_sqrt_hz", "m/s^2/sqrt(Hz)", POSITIVE, "Accelerometer white-noise density `sigma_a` (drives the velocities)"),
-        key("gyro_bias_walk_rps_per_sqrt_s", "rad/s/sqrt(s)", POSITIVE, "Random walk `sigma_bg` of the roll and pitch rate biases"),
-        key("accel_bias_walk_mps2_per_sqrt_s", "m/s^2/sqrt(s)", POSITIVE, "Random walk `sigma_ba` of the accelerometer z bias"),
-        key("flow_std_min_mps", "m/s", POSITIVE, "Floor of the optical-flow standard deviation"),
-        key("flow_std_mps", "m/s", POSITIVE, "Flow standard deviation at zero height `sigma_f0` (`sigma_f = sigma_f0 + k_f z`)"),
-        key("flow_std_per_m", "(m/s)/m", NON_NEGATIVE, "Growth `k_f` of the flow standard deviation with height"),
-        key("flow_frame", "-", Allowed::OneOf(&["body", "heading"]), "Frame of the flow velocity: the camera's body axes or the yaw-aligned frame"),
-        key("flow_gate_chi2", "-", POSITIVE, "Chi-square gate of the 2-dof flow innovation"),
-        key("flow_reinit_after_gated", "-", ANY_COUNT, "Consecutive gated flow readings after which `vx, vy` are re-initialized; 0 = never"),
-        key("range_std_m", "m", POSITIVE, "Standard deviation `sigma_r` of the downward range"),
-        key("range_min_m", "m", POSITIVE, "Shortest valid downward range"),
-        key("range_max_m", "m", Allowed::Rule("> `estimator.range_min_m`"), "Longest valid downward range (`inf` = no return is refused)"),
-        key("range_max_tilt_rad", "rad", Allowed::open(0.0, std::f64::consts::FRAC_PI_2), "Largest tilt at which the downward range is used"),
-        key("range_gate_chi2", "-", POSITIVE, "Chi-square gate of the 1-dof range innovation"),
-        key("range_reinit_after_gated", "-", ANY_COUNT, "Consecutive gated ranges after which `z` is re-initialized; 0 = never"),
-        key("init_std_z_m", "m", POSITIVE, "Initial standard deviation of `z`"),
-        key("init_std_velocity_mps", "m/s", POSITIVE, "Initial standard deviation of each velocity"),
-        key("init_std_tilt_rad", "rad", POSITIVE, "Initial standard deviation of roll and pitch"),
-        key("init_std_gyro_bias_rps", "rad/s", POSITIVE, "Initial standard deviation of the gyro biases"),
-        key("init_std_accel_bias_mps2", "m/s^2", POSITIVE, "Initial standard deviation of the accelerometer z bias"),
-        key("max_dt_s", "s", POSITIVE, "Longest accepted prediction step"),
-        key("gyro_max_rps", "rad/s", POSITIVE, "Largest plausible gyro rate per axis"),
-        key("accel_max_mps2", "m/s^2", POSITIVE, "Largest plausible specific force per axis"),
-        key("diverged_tilt_rad", "rad", Allowed::open(0.0, std::f64::consts::FRAC_PI_2), "Roll or pitch estimate beyond which the filter counts as diverged (reset)"),
-        key("diverged_speed_mps", "m/s", POSITIVE, "Velocity estimate per axis beyond which the filter counts as diverged (reset)"),
-    ];
-}
