@@ -398,11 +398,13 @@ impl Navigator {
         } else {
             0.0
         };
-        let thrust = g + nav.fallback_altitude_gain * z_err - nav.fallback_vertical_velocity_gain * vz;
+        let thrust =
+            g + nav.fallback_altitude_gain_per_s2 * z_err - nav.fallback_vertical_velocity_gain_per_s * vz;
         let cmd = Command {
             // positive roll accelerates toward -y, positive pitch toward +x
-            roll_rad: (nav.fallback_velocity_gain * vy).clamp(ocp.roll_min_rad, ocp.roll_max_rad),
-            pitch_rad: (-nav.fallback_velocity_gain * vx).clamp(ocp.pitch_min_rad, ocp.pitch_max_rad),
+            roll_rad: (nav.fallback_velocity_gain_rad_per_mps * vy).clamp(ocp.roll_min_rad, ocp.roll_max_rad),
+            pitch_rad: (-nav.fallback_velocity_gain_rad_per_mps * vx)
+                .clamp(ocp.pitch_min_rad, ocp.pitch_max_rad),
             thrust_mps2: thrust.clamp(ocp.thrust_min_mps2, ocp.thrust_max_mps2),
             yaw_rate_rps: finite(yaw_rate_rps),
         };

@@ -20,11 +20,11 @@ pub struct NavigatorSettings {
     /// Distance used for a sector with no usable beam and no recent value [m] (free space).
     pub unknown_distance_m: f64,
     /// Fallback velocity gain [rad per m/s]: tilt against the velocity to brake.
-    pub fallback_velocity_gain: f64,
+    pub fallback_velocity_gain_rad_per_mps: f64,
     /// Fallback altitude gain [1/s^2] and vertical-velocity gain [1/s] of the thrust law.
-    pub fallback_altitude_gain: f64,
-    /// See `fallback_altitude_gain`.
-    pub fallback_vertical_velocity_gain: f64,
+    pub fallback_altitude_gain_per_s2: f64,
+    /// See `fallback_altitude_gain_per_s2`.
+    pub fallback_vertical_velocity_gain_per_s: f64,
     /// Integral gain `k_i` [1/s] of the altitude reference shaping: the OCP's `z_r` becomes
     /// `z_r + b`, `b' = k_i (z_r - z)`, so that a thrust mismatch (the OCP's hover is `T = g`)
     /// leaves no steady altitude offset; 0 turns it off (the paper's loop).
@@ -42,9 +42,9 @@ impl Default for NavigatorSettings {
             safety_distance_m: 1.0,
             unknown_hold_s: 1.0,
             unknown_distance_m: 10.0,
-            fallback_velocity_gain: 0.3,
-            fallback_altitude_gain: 2.0,
-            fallback_vertical_velocity_gain: 2.5,
+            fallback_velocity_gain_rad_per_mps: 0.3,
+            fallback_altitude_gain_per_s2: 2.0,
+            fallback_vertical_velocity_gain_per_s: 2.5,
             altitude_integral_gain_per_s: 0.2,
             altitude_integral_limit_m: 1.0,
             altitude_integral_max_vz_mps: 0.2,
@@ -59,9 +59,9 @@ impl NavigatorSettings {
         key("safety_distance_m", "m", NON_NEGATIVE, "Safety distance `d_s` of the collision constraints (Section 6: 1 m)"),
         key("unknown_hold_s", "s", NON_NEGATIVE, "How long a sector with no usable beam keeps its last distance, dead-reckoned"),
         key("unknown_distance_m", "m", POSITIVE, "Distance of a sector with no usable beam and no recent value (free space)"),
-        key("fallback_velocity_gain", "rad/(m/s)", NON_NEGATIVE, "Fallback command: tilt against the velocity to brake"),
-        key("fallback_altitude_gain", "1/s^2", NON_NEGATIVE, "Fallback command: altitude gain of the thrust law"),
-        key("fallback_vertical_velocity_gain", "1/s", NON_NEGATIVE, "Fallback command: vertical-velocity gain of the thrust law"),
+        key("fallback_velocity_gain_rad_per_mps", "rad/(m/s)", NON_NEGATIVE, "Fallback command: tilt against the velocity to brake"),
+        key("fallback_altitude_gain_per_s2", "1/s^2", NON_NEGATIVE, "Fallback command: altitude gain of the thrust law"),
+        key("fallback_vertical_velocity_gain_per_s", "1/s", NON_NEGATIVE, "Fallback command: vertical-velocity gain of the thrust law"),
         key("altitude_integral_gain_per_s", "1/s", NON_NEGATIVE, "Integral gain `k_i` of the altitude reference shaping `z_r + b`, `b' = k_i (z_r - z)`; 0 = the paper's loop"),
         key("altitude_integral_limit_m", "m", NON_NEGATIVE, "Largest `|b|` of the altitude reference shaping"),
         key("altitude_integral_max_vz_mps", "m/s", NON_NEGATIVE, "The altitude integrator runs only while `|vz|` is below this"),
@@ -72,11 +72,17 @@ impl NavigatorSettings {
         check_non_negative("navigator.safety_distance_m", self.safety_distance_m)?;
         check_non_negative("navigator.unknown_hold_s", self.unknown_hold_s)?;
         check_positive("navigator.unknown_distance_m", self.unknown_distance_m)?;
-        check_non_negative("navigator.fallback_velocity_gain", self.fallback_velocity_gain)?;
-        check_non_negative("navigator.fallback_altitude_gain", self.fallback_altitude_gain)?;
         check_non_negative(
-            "navigator.fallback_vertical_velocity_gain",
-            self.fallback_vertical_velocity_gain,
+            "navigator.fallback_velocity_gain_rad_per_mps",
+            self.fallback_velocity_gain_rad_per_mps,
+        )?;
+        check_non_negative(
+            "navigator.fallback_altitude_gain_per_s2",
+            self.fallback_altitude_gain_per_s2,
+        )?;
+        check_non_negative(
+            "navigator.fallback_vertical_velocity_gain_per_s",
+            self.fallback_vertical_velocity_gain_per_s,
         )?;
         check_non_negative(
             "navigator.altitude_integral_gain_per_s",

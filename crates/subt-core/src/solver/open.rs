@@ -434,14 +434,14 @@ impl Solver for OpenSolver {
                 tolerance = s.tolerance;
                 continue;
             }
-            if infeasibility <= s.constraint_tolerance_m
+            if infeasibility <= s.tolerance_constraint_m
                 && tolerance <= s.tolerance
                 && exit == ExitStatus::Converged
             {
                 status = SolveStatus::Converged;
                 break;
             }
-            if infeasibility > s.constraint_tolerance_m
+            if infeasibility > s.tolerance_constraint_m
                 && infeasibility > s.sufficient_decrease_coefficient * infeasibility_prev
             {
                 penalty *= s.penalty_update_factor;
@@ -449,7 +449,7 @@ impl Solver for OpenSolver {
             infeasibility_prev = infeasibility;
             // Shrink the inner tolerance (OpEn's schedule); once the constraints hold, go
             // straight to the final one: the remaining work is optimality alone.
-            tolerance = if infeasibility <= s.constraint_tolerance_m {
+            tolerance = if infeasibility <= s.tolerance_constraint_m {
                 s.tolerance
             } else {
                 (tolerance * s.tolerance_update_factor).max(s.tolerance)
@@ -465,7 +465,7 @@ impl Solver for OpenSolver {
             return Err(SolverError::Backend { backend, reason });
         }
         // The soft problem's answer is the least-violating one: infeasible if it violates.
-        if self.soft_mode && max_violation_m > s.constraint_tolerance_m {
+        if self.soft_mode && max_violation_m > s.tolerance_constraint_m {
             status = SolveStatus::Infeasible;
         }
         Ok(SolveReport {

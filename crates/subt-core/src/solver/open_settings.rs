@@ -19,7 +19,7 @@ pub struct OpenSettings {
     pub tolerance_update_factor: f64,
     /// Constraint tolerance `delta` [m]: `||max(0, g)|| <= delta` (penalty) or the
     /// multiplier change test (ALM).
-    pub constraint_tolerance_m: f64,
+    pub tolerance_constraint_m: f64,
     /// Initial penalty parameter `c_0`.
     pub initial_penalty: f64,
     /// Penalty growth factor per outer iteration, > 1.
@@ -53,7 +53,7 @@ impl Default for OpenSettings {
             tolerance: 1e-8,
             initial_tolerance: 1e-4,
             tolerance_update_factor: 0.1,
-            constraint_tolerance_m: 1e-6,
+            tolerance_constraint_m: 1e-6,
             initial_penalty: 1000.0,
             penalty_update_factor: 5.0,
             sufficient_decrease_coefficient: 0.1,
@@ -76,7 +76,7 @@ impl OpenSettings {
         key("tolerance", "-", POSITIVE, "Final PANOC fixed-point residual tolerance `epsilon`"),
         key("initial_tolerance", "-", POSITIVE, "PANOC tolerance of the first outer iteration"),
         key("tolerance_update_factor", "-", OPEN_FRACTION, "Factor by which the PANOC tolerance shrinks per outer iteration"),
-        key("constraint_tolerance_m", "m", POSITIVE, "Constraint tolerance `delta`: largest violation `max(0, g)` (and ALM multiplier change) at convergence"),
+        key("tolerance_constraint_m", "m", POSITIVE, "Constraint tolerance `delta`: largest violation `max(0, g)` (and ALM multiplier change) at convergence"),
         key("initial_penalty", "-", Allowed::above(1e-12), "Initial penalty parameter `c_0`"),
         key("penalty_update_factor", "-", Allowed::above(1.0), "Penalty growth factor per outer iteration"),
         key("sufficient_decrease_coefficient", "-", OPEN_FRACTION, "Infeasibility decrease per outer iteration that keeps the penalty"),
@@ -100,7 +100,7 @@ impl OpenSettings {
                 "must be in (0, 1)",
             ));
         }
-        check_positive("solver.open.constraint_tolerance_m", self.constraint_tolerance_m)?;
+        check_positive("solver.open.tolerance_constraint_m", self.tolerance_constraint_m)?;
         if !(self.initial_penalty.is_finite() && self.initial_penalty > 1e-12) {
             return Err(ConfigError::bad(
                 "solver.open.initial_penalty",
