@@ -10,8 +10,8 @@ mod settings;
 pub mod sqp;
 
 pub use backend::{build_solver, Solver};
-pub use open::{OpenMethod, OpenSolver};
-pub use open_settings::OpenSettings;
+pub use open::OpenSolver;
+pub use open_settings::{OpenMethod, OpenSettings};
 pub use precondition::Preconditioner;
 pub use report::{SolveReport, SolveStatus, SolverError};
 pub use settings::{SolverBackend, SolverSettings};

@@ -27,30 +27,11 @@ use optimization_engine::core::ExitStatus;
 use optimization_engine::panoc::{PANOCCache, PANOCOptimizer};
 use optimization_engine::{Problem, SolverError as OpenError};
 
-use super::open_settings::OpenSettings;
+use super::open_settings::{OpenMethod, OpenSettings};
 use super::precondition::{hover_params, Preconditioner};
-use super::{SolveReport, SolveStatus, Solver, SolverBackend, SolverError};
+use super::{SolveReport, SolveStatus, Solver, SolverError};
 use crate::model::{idx, ModelSettings, N_OBSTACLES};
 use crate::ocp::{project_to_box, Ocp, OcpParams, OcpSettings};
-
-/// Which outer method runs around PANOC.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OpenMethod {
-    /// Quadratic penalty on `max(0, g) = 0` (OpEn's F2 form, the paper's): backend `open-penalty`.
-    Penalty,
-    /// Augmented Lagrangian on `g in (-inf, 0]` (OpEn's F1 form): backend `open-alm`.
-    Alm,
-}
-
-impl OpenMethod {
-    /// The backend this method is.
-    pub fn backend(self) -> SolverBackend {
-        match self {
-            OpenMethod::Penalty => SolverBackend::OpenPenalty,
-            OpenMethod::Alm => SolverBackend::OpenAlm,
-        }
-    }
-}
 
 /// What the cost closures need, behind one `RefCell` (OpEn takes `Fn` closures).
 struct Workspace {

@@ -3,8 +3,28 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::SolverBackend;
 use crate::settings_doc::{key, Allowed, KeyDoc, ANY_COUNT, AT_LEAST_ONE, OPEN_FRACTION, POSITIVE};
 use crate::validate::{check_positive, ConfigError};
+
+/// Which outer method runs around PANOC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OpenMethod {
+    /// Quadratic penalty on `max(0, g) = 0` (OpEn's F2 form, the paper's): backend `open-penalty`.
+    Penalty,
+    /// Augmented Lagrangian on `g in (-inf, 0]` (OpEn's F1 form): backend `open-alm`.
+    Alm,
+}
+
+impl OpenMethod {
+    /// The backend this method is.
+    pub fn backend(self) -> SolverBackend {
+        match self {
+            OpenMethod::Penalty => SolverBackend::OpenPenalty,
+            OpenMethod::Alm => SolverBackend::OpenAlm,
+        }
+    }
+}
 
 /// Tolerances, penalties, iteration limits and budget of the PANOC penalty / ALM solver
 /// ([`super::OpenSolver`]).
