@@ -11,8 +11,10 @@ pub mod estimator;
 pub mod heading;
 pub mod model;
 pub mod navigator;
+mod navigator_settings;
 pub mod ocp;
 pub mod perception;
+pub mod settings_doc;
 pub mod solver;
 pub mod validate;
 
