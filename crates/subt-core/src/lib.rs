@@ -9,11 +9,16 @@
 pub mod config;
 pub mod estimator;
 pub mod heading;
+pub mod instances;
 pub mod model;
 pub mod navigator;
 pub mod ocp;
 pub mod perception;
+pub mod rng;
 pub mod solver;
+pub mod stats;
+#[doc(hidden)]
+pub mod testing;
 pub mod validate;
 
 pub use config::{ConfigError, Settings};

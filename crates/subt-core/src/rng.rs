@@ -1,0 +1,166 @@
+//! The project's deterministic random number generators, one of each: [`SimRng`] (PCG32,
+//! O'Neill 2014, with Gaussian samples) for the simulator's noise and worlds, and
+//! [`SplitMix64`] (Steele, Lea and Flood 2014) with its output function [`splitmix64_mix`]
+//! for hashing (lattice noise) and for the tests' and examples' random inputs.
+//!
+//! Hand-written so that a seed gives the same stream on every platform and every version of
+//! the crate (the `rand` crates do not promise stable streams across versions); the shipped
+//! scenarios' logs depend on these streams bit for bit (`docs/log_fingerprints.txt`).
+
+/// PCG-XSH-RR 32-bit generator with a 64-bit state; `Clone` copies the stream position.
+#[derive(Debug, Clone)]
+pub struct SimRng {
+    state: u64,
+    increment: u64,
+    /// Second Box-Muller sample, kept for the next call.
+    spare_normal: Option<f64>,
+}
+
+const PCG_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+
+impl SimRng {
+    /// A generator for `seed`; `stream` selects one of 2^63 independent sequences, so each
+    /// sensor can draw from its own stream of the same run seed.
+    pub fn new(seed: u64, stream: u64) -> Self {
+        let mut rng = SimRng {
+            state: 0,
+            increment: (stream << 1) | 1,
+            spare_normal: None,
+        };
+        rng.next_u32();
+        rng.state = rng.state.wrapping_add(seed);
+        rng.next_u32();
+        rng
+    }
+
+    /// The next 32 uniformly distributed bits.
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(PCG_MULTIPLIER).wrapping_add(self.increment);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+
+    /// Uniform in [0, 1) with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        let hi = u64::from(self.next_u32()) << 21;
+        let lo = u64::from(self.next_u32()) >> 11;
+        ((hi | lo) as f64) * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// `true` with probability `p` (no draw when `p <= 0`, so a zero setting costs nothing).
+    pub fn chance(&mut self, p: f64) -> bool {
+        p > 0.0 && self.uniform() < p
+    }
+
+    /// A standard normal sample (Box-Muller, the second value cached).
+    pub fn standard_normal(&mut self) -> f64 {
+        if let Some(z) = self.spare_normal.take() {
+            return z;
+        }
+        let u1 = 1.0 - self.uniform(); // in (0, 1]
+        let u2 = self.uniform();
+        let radius = (-2.0 * u1.ln()).sqrt();
+        let angle = std::f64::consts::TAU * u2;
+        self.spare_normal = Some(radius * angle.sin());
+        radius * angle.cos()
+    }
+
+    /// A normal sample with standard deviation `std` (exactly 0 without a draw if `std == 0`).
+    pub fn normal(&mut self, std: f64) -> f64 {
+        if std > 0.0 {
+            std * self.standard_normal()
+        } else {
+            0.0
+        }
+    }
+}
+
+/// SplitMix64's increment (the golden ratio times 2^64, odd).
+pub const SPLITMIX64_GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// SplitMix64's output function: a bijective 64-bit mix, also a good hash of `z`.
+#[inline]
+pub fn splitmix64_mix(mut z: u64) -> u64 {
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// SplitMix64 generator: the state advances by [`SPLITMIX64_GAMMA`] and each output is
+/// [`splitmix64_mix`] of it. The state is public so that a test can name its seed inline.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// The next 64 uniformly distributed bits.
+    #[inline]
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(SPLITMIX64_GAMMA);
+        splitmix64_mix(self.0)
+    }
+
+    /// Uniform in [0, 1) with 53 random bits.
+    #[inline]
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Uniform in [`lo`, `hi`).
+    #[inline]
+    pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_stream_and_streams_differ() {
+        let mut a = SimRng::new(7, 1);
+        let mut b = SimRng::new(7, 1);
+        let mut c = SimRng::new(7, 2);
+        let xa: Vec<u32> = (0..8).map(|_| a.next_u32()).collect();
+        let xb: Vec<u32> = (0..8).map(|_| b.next_u32()).collect();
+        let xc: Vec<u32> = (0..8).map(|_| c.next_u32()).collect();
+        assert_eq!(xa, xb);
+        assert_ne!(xa, xc);
+    }
+
+    #[test]
+    fn normal_has_unit_variance() {
+        let mut rng = SimRng::new(1, 0);
+        let n = 20_000;
+        let samples: Vec<f64> = (0..n).map(|_| rng.standard_normal()).collect();
+        let mean = samples.iter().sum::<f64>() / n as f64;
+        let var = samples.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 0.03, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.05, "var {var}");
+        assert!((0..1000).map(|_| rng.uniform()).all(|u| (0.0..1.0).contains(&u)));
+    }
+
+    #[test]
+    fn splitmix64_matches_the_reference_stream() {
+        // First outputs of the reference implementation (Vigna's splitmix64.c) from seed 0.
+        let mut r = SplitMix64(0);
+        assert_eq!(r.next_u64(), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(r.next_u64(), 0x6E78_9E6A_A1B9_65F4);
+        assert_eq!(r.next_u64(), 0x06C4_5D18_8009_454F);
+        let mut r = SplitMix64(3);
+        assert!((0..1000)
+            .map(|_| r.uniform_in(-2.0, 5.0))
+            .all(|u| (-2.0..5.0).contains(&u)));
+    }
+
+    #[test]
+    fn pcg32_stream_is_pinned() {
+        // The simulator's logs depend on this stream: it must never change.
+        let mut r = SimRng::new(42, 54);
+        let x: Vec<u32> = (0..3).map(|_| r.next_u32()).collect();
+        // O'Neill's pcg32-demo, seed 42, sequence 54.
+        assert_eq!(x, [0xa15c_02b7, 0x7b47_f409, 0xba1d_3330]);
+    }
+}

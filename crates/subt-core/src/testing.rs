@@ -1,0 +1,139 @@
+//! Test support shared by this crate's tests and examples and by the other crates' tests:
+//! random OCP instances and initial guesses (drawn from [`crate::rng::SplitMix64`]) and the
+//! anchor instances of `data/anchors/`.
+//!
+//! Hidden from the documentation and not part of the control loop. It is a plain module
+//! rather than one behind a cargo feature because an example cannot import a `tests/` module
+//! and a feature would have to be named on every `cargo run --example` line; the module is
+//! small and has no dependency of its own.
+
+use std::path::PathBuf;
+
+use crate::instances::{parse, Instance};
+use crate::model::NX;
+use crate::ocp::OcpParams;
+use crate::rng::SplitMix64;
+
+/// Ranges [lo, hi) of a random instance's parameters (uniform draws).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamRanges {
+    /// Altitude x0[0], m.
+    pub z_m: [f64; 2],
+    /// Each of the velocities x0[1..4], m/s.
+    pub velocity_mps: [f64; 2],
+    /// Each of roll and pitch x0[4..6], rad.
+    pub angle_rad: [f64; 2],
+    /// Each of the five distances x0[6..11], m.
+    pub distance_m: [f64; 2],
+    /// Altitude reference, m.
+    pub z_ref_m: [f64; 2],
+    /// Forward velocity reference, m/s.
+    pub vx_ref_mps: [f64; 2],
+    /// Lateral velocity reference, m/s.
+    pub vy_ref_mps: [f64; 2],
+}
+
+impl ParamRanges {
+    /// Around and beyond the anchors' ranges (the `sqp` stress test and example).
+    pub const STRESS: ParamRanges = ParamRanges {
+        z_m: [0.3, 3.0],
+        velocity_mps: [-1.5, 1.5],
+        angle_rad: [-0.35, 0.35],
+        distance_m: [0.7, 6.0],
+        z_ref_m: [0.3, 4.0],
+        vx_ref_mps: [-1.5, 1.5],
+        vy_ref_mps: [-1.5, 1.5],
+    };
+    /// Close walls, so that many constraints are active (the gradient check).
+    pub const CLOSE_WALLS: ParamRanges = ParamRanges {
+        z_m: [0.5, 2.5],
+        velocity_mps: [-1.0, 1.0],
+        angle_rad: [-0.3, 0.3],
+        distance_m: [0.8, 2.0],
+        z_ref_m: [0.5, 2.0],
+        vx_ref_mps: [-1.5, 1.5],
+        vy_ref_mps: [-1.0, 1.0],
+    };
+}
+
+fn draw(rng: &mut SplitMix64, range: [f64; 2]) -> f64 {
+    rng.uniform_in(range[0], range[1])
+}
+
+/// A random instance: the state and references from `ranges`, `u_prev` = (roll, pitch in
+/// [-0.4, 0.4) rad, thrust in [5, 15) m/s^2), `d_s` = 1 m.
+pub fn random_params(rng: &mut SplitMix64, ranges: &ParamRanges) -> OcpParams {
+    let mut x0 = [0.0; NX];
+    x0[0] = draw(rng, ranges.z_m);
+    for v in &mut x0[1..4] {
+        *v = draw(rng, ranges.velocity_mps);
+    }
+    for v in &mut x0[4..6] {
+        *v = draw(rng, ranges.angle_rad);
+    }
+    for v in &mut x0[6..11] {
+        *v = draw(rng, ranges.distance_m);
+    }
+    OcpParams {
+        x0,
+        z_ref_m: draw(rng, ranges.z_ref_m),
+        vx_ref_mps: draw(rng, ranges.vx_ref_mps),
+        vy_ref_mps: draw(rng, ranges.vy_ref_mps),
+        u_prev: [
+            rng.uniform_in(-0.4, 0.4),
+            rng.uniform_in(-0.4, 0.4),
+            rng.uniform_in(5.0, 15.0),
+        ],
+        safety_distance_m: 1.0,
+    }
+}
+
+/// Fills `u` (stage-major roll, pitch, thrust) with random inputs: angles in [-0.4, 0.4)
+/// rad, thrust in `thrust_mps2`.
+pub fn random_inputs(rng: &mut SplitMix64, u: &mut [f64], thrust_mps2: [f64; 2]) {
+    for (i, v) in u.iter_mut().enumerate() {
+        *v = if i % 3 == 2 {
+            draw(rng, thrust_mps2)
+        } else {
+            rng.uniform_in(-0.4, 0.4)
+        };
+    }
+}
+
+/// The path of `data/anchors/NAME` in this repository.
+pub fn anchors_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/anchors")
+        .join(name)
+}
+
+/// The instances of `data/anchors/NAME` (`instances.json` or `instances_next.json`);
+/// panics with the path and the parser's message when it cannot be read.
+pub fn anchor_instances(name: &str) -> Vec<Instance> {
+    let path = anchors_path(name);
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_stay_in_their_ranges_and_anchors_parse() {
+        let mut rng = SplitMix64(1);
+        let r = ParamRanges::CLOSE_WALLS;
+        for _ in 0..100 {
+            let p = random_params(&mut rng, &r);
+            assert!((r.z_m[0]..r.z_m[1]).contains(&p.x0[0]));
+            assert!(p.x0[6..].iter().all(|d| (0.8..2.0).contains(d)));
+            assert!((5.0..15.0).contains(&p.u_prev[2]));
+        }
+        let mut u = vec![0.0; 9];
+        random_inputs(&mut rng, &mut u, [2.0, 18.0]);
+        assert!((2.0..18.0).contains(&u[5]) && (-0.4..0.4).contains(&u[4]));
+        let inst = anchor_instances("instances.json");
+        assert_eq!(inst.len(), 200);
+        assert!(inst.iter().all(|i| i.category.is_some()));
+    }
+}
