@@ -9,6 +9,7 @@ use anyhow::Context;
 use serde_json::{json, Value};
 use subt_core::ocp::{shift_warm_start, Ocp};
 use subt_core::solver::{build_solver, SolverBackend};
+use subt_core::stats::quantile_sorted;
 use subt_core::Settings;
 
 use crate::atomic_write::write_atomically;
@@ -62,11 +63,9 @@ fn load_reference(path: &PathBuf) -> anyhow::Result<std::collections::HashMap<St
     Ok(out)
 }
 
+/// The `q`-quantile of sorted times (nearest rank, `subt_core::stats`); NaN when empty.
 fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((q * sorted.len() as f64) as usize).min(sorted.len() - 1)]
+    quantile_sorted(sorted, q).unwrap_or(f64::NAN)
 }
 
 /// One table row: accuracy against the reference and time quantiles.

@@ -5,16 +5,8 @@ use super::merge::CampaignRow;
 /// Path coverage a run needs to count as a success (with no collision).
 pub const SUCCESS_COVERAGE: f64 = 0.9;
 
-/// The `q`-quantile of `values` by nearest rank (`q = 0.5` is the median); NaN when empty.
-pub fn quantile(values: &[f64], q: f64) -> f64 {
-    let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let k = ((q.clamp(0.0, 1.0) * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
-    v[k]
-}
+/// The workspace's one quantile rule (nearest rank, `crates/subt-core/src/stats.rs`).
+pub use subt_core::stats::quantile;
 
 /// One scenario (and noise setting) of a campaign.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,19 +93,4 @@ pub fn summarize(rows: &[CampaignRow]) -> Vec<ScenarioSummary> {
             }
         })
         .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn quantiles_by_nearest_rank() {
-        let v = [5.0, 1.0, 3.0, 2.0, 4.0];
-        assert_eq!(quantile(&v, 0.0), 1.0);
-        assert_eq!(quantile(&v, 0.5), 3.0);
-        assert_eq!(quantile(&v, 1.0), 5.0);
-        assert_eq!(quantile(&v, 0.05), 1.0);
-        assert!(quantile(&[], 0.5).is_nan());
-    }
 }

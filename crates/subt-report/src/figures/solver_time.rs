@@ -5,6 +5,7 @@
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use subt_core::stats::quantile_sorted;
 
 use super::output::Figure;
 use super::style::*;
@@ -34,15 +35,6 @@ fn status_color(status: &str) -> RGBColor {
     }
 }
 
-/// The `q`-quantile (nearest rank) of the sorted slice.
-fn quantile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len()) - 1;
-    Some(sorted[k])
-}
-
 impl Figure for SolverTimeFigure<'_> {
     fn stem(&self) -> &'static str {
         "solver_time"
@@ -66,8 +58,8 @@ impl Figure for SolverTimeFigure<'_> {
         let (median, p99, max) = match info.solver_us {
             Some([a, b, c]) => (Some(a), Some(b), Some(c)),
             None => (
-                quantile(&times, 0.5),
-                quantile(&times, 0.99),
+                quantile_sorted(&times, 0.5),
+                quantile_sorted(&times, 0.99),
                 times.last().copied(),
             ),
         };

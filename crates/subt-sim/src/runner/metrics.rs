@@ -10,6 +10,7 @@
 //! and back). Worlds without a path have no coverage (`null`).
 
 use serde::Serialize;
+use subt_core::stats::quantile_sorted;
 
 use super::log::LogRow;
 
@@ -57,17 +58,12 @@ pub struct SolverTimes {
     pub max: f64,
 }
 
-/// Median, p99, p99.9 and max (nearest rank) of step times; NaN entries are skipped.
+/// Median, p99, p99.9 and max of step times (nearest rank, `subt_core::stats`); entries that
+/// are not finite are skipped; all 0 when none is left.
 fn step_times(values: impl Iterator<Item = f64>) -> SolverTimes {
     let mut times: Vec<f64> = values.filter(|v| v.is_finite()).collect();
     times.sort_by(f64::total_cmp);
-    let pick = |q: f64| -> f64 {
-        if times.is_empty() {
-            return 0.0;
-        }
-        let rank = ((q * times.len() as f64).ceil() as usize).clamp(1, times.len());
-        times[rank - 1]
-    };
+    let pick = |q: f64| quantile_sorted(&times, q).unwrap_or(0.0);
     SolverTimes {
         median: pick(0.5),
         p99: pick(0.99),
