@@ -13,21 +13,15 @@ use subt_core::estimator::{
 };
 
 // ---------------------------------------------------------------- deterministic RNG
-/// SplitMix64 with Box-Muller normals.
-struct Rng(u64);
+use subt_core::rng::SplitMix64 as Rng;
 
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
+/// Box-Muller normals from the shared SplitMix64 (`subt_core::rng`).
+trait Normal {
+    /// A standard normal sample.
+    fn normal(&mut self) -> f64;
+}
+
+impl Normal for Rng {
     fn normal(&mut self) -> f64 {
         let u1 = self.uniform().max(1e-300);
         let u2 = self.uniform();

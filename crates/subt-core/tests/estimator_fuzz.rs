@@ -5,26 +5,20 @@
 #![allow(clippy::needless_range_loop)] // 9x9 matrix loops read as the formulas
 
 use subt_core::estimator::{Ekf, EstimatorSettings, PredictOutcome, UpdateOutcome, N_STATES};
+use subt_core::rng::SplitMix64 as Rng;
 
-/// SplitMix64.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
+/// The fuzz's distributions, drawn from the shared SplitMix64 (`subt_core::rng`).
+trait Draws {
     /// Uniform in `[-a, a]`.
+    fn sym(&mut self, a: f64) -> f64;
+    /// Mostly a plausible value around `center` of spread `a`; sometimes wild or non-finite.
+    fn value(&mut self, center: f64, a: f64) -> f64;
+}
+
+impl Draws for Rng {
     fn sym(&mut self, a: f64) -> f64 {
         a * (2.0 * self.uniform() - 1.0)
     }
-    /// Mostly a plausible value around `center` of spread `a`; sometimes wild or non-finite.
     fn value(&mut self, center: f64, a: f64) -> f64 {
         match self.next_u64() % 20 {
             0 => f64::NAN,

@@ -1,55 +1,16 @@
 //! The adjoint gradient of the OCP against central finite differences, and the cost and
 //! violation against the anchors' IPOPT/CasADi values.
 
-use subt_core::model::{NU, NX};
 use subt_core::ocp::{Ocp, OcpParams};
+use subt_core::rng::SplitMix64;
+use subt_core::testing::{anchor_instances, anchors_path, random_inputs, random_params, ParamRanges};
 use subt_core::Settings;
 
-/// A small deterministic generator (xorshift64*), so the test needs no dependency.
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = (self.0.wrapping_mul(0x2545F4914F6CDD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * x
-    }
-}
-
-fn random_point(rng: &mut Rng, n: usize) -> (OcpParams, Vec<f64>) {
-    let mut x0 = [0.0; NX];
-    x0[0] = rng.uniform(0.5, 2.5);
-    for v in &mut x0[1..4] {
-        *v = rng.uniform(-1.0, 1.0);
-    }
-    for v in &mut x0[4..6] {
-        *v = rng.uniform(-0.3, 0.3);
-    }
-    for v in &mut x0[6..11] {
-        *v = rng.uniform(0.8, 2.0); // close walls: many constraints active
-    }
-    let p = OcpParams {
-        x0,
-        z_ref_m: rng.uniform(0.5, 2.0),
-        vx_ref_mps: rng.uniform(-1.5, 1.5),
-        vy_ref_mps: rng.uniform(-1.0, 1.0),
-        u_prev: [
-            rng.uniform(-0.4, 0.4),
-            rng.uniform(-0.4, 0.4),
-            rng.uniform(5.0, 15.0),
-        ],
-        safety_distance_m: 1.0,
-    };
-    let u = (0..n)
-        .map(|i| {
-            if i % NU == 2 {
-                rng.uniform(2.0, 18.0)
-            } else {
-                rng.uniform(-0.4, 0.4)
-            }
-        })
-        .collect();
+/// A random point with close walls (many constraints active) and random inputs.
+fn random_point(rng: &mut SplitMix64, n: usize) -> (OcpParams, Vec<f64>) {
+    let p = random_params(rng, &ParamRanges::CLOSE_WALLS);
+    let mut u = vec![0.0; n];
+    random_inputs(rng, &mut u, [2.0, 18.0]);
     (p, u)
 }
 
@@ -58,7 +19,7 @@ fn adjoint_gradient_matches_central_differences_at_random_points() {
     let s = Settings::default();
     let mut ocp = Ocp::new(&s.model, &s.ocp);
     let (n, m) = (s.ocp.n_decision(), s.ocp.n_constraints());
-    let mut rng = Rng(0x9E3779B97F4A7C15);
+    let mut rng = SplitMix64(0x9E37_79B9_7F4A_7C15);
     let mut grad = vec![0.0; n];
     let mut g = vec![0.0; m];
     let mut worst = 0.0f64;
@@ -67,7 +28,7 @@ fn adjoint_gradient_matches_central_differences_at_random_points() {
         ocp.constraints(&p, &u, &mut g);
         let active = g.iter().filter(|v| **v > 0.0).count();
         assert!(active > 0, "trial {trial}: the test wants active constraints");
-        let multipliers: Vec<f64> = (0..m).map(|_| rng.uniform(0.0, 50.0)).collect();
+        let multipliers: Vec<f64> = (0..m).map(|_| rng.uniform_in(0.0, 50.0)).collect();
         for (penalty, y) in [
             (0.0, None),
             (10.0, None),
@@ -104,48 +65,23 @@ fn adjoint_gradient_matches_central_differences_at_random_points() {
 
 #[test]
 fn cost_and_violation_agree_with_the_ipopt_reference() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data/anchors");
-    let read = |f: &str| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(dir.join(f)).unwrap()).unwrap()
-    };
-    let (inst, reference) = (read("instances.json"), read("reference.json"));
+    let reference: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(anchors_path("reference.json")).unwrap()).unwrap();
+    let instances = anchor_instances("instances.json");
     let s = Settings::default();
     let mut ocp = Ocp::new(&s.model, &s.ocp);
-    let by_id: std::collections::HashMap<&str, &serde_json::Value> = inst["instances"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| (i["id"].as_str().unwrap(), i))
-        .collect();
+    let by_id: std::collections::HashMap<&str, &OcpParams> =
+        instances.iter().map(|i| (i.id.as_str(), &i.params)).collect();
     let mut checked = 0;
     for r in reference["results"].as_array().unwrap() {
-        let i = by_id[r["id"].as_str().unwrap()];
-        let f = |k: &str| i[k].as_f64().unwrap();
-        let arr = |k: &str| {
-            i[k].as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect::<Vec<_>>()
-        };
-        let mut x0 = [0.0; NX];
-        x0.copy_from_slice(&arr("x0"));
-        let up = arr("u_prev");
-        let p = OcpParams {
-            x0,
-            z_ref_m: f("z_r"),
-            vx_ref_mps: f("vx_r"),
-            vy_ref_mps: f("vy_r"),
-            u_prev: [up[0], up[1], up[2]],
-            safety_distance_m: f("d_s"),
-        };
+        let p = by_id[r["id"].as_str().unwrap()];
         let u: Vec<f64> = r["u"]
             .as_array()
             .unwrap()
             .iter()
             .map(|v| v.as_f64().unwrap())
             .collect();
-        let (cost, viol) = ocp.cost_and_violation(&p, &u);
+        let (cost, viol) = ocp.cost_and_violation(p, &u);
         let j_casadi = r["J_casadi"].as_f64().unwrap_or(r["J"].as_f64().unwrap());
         assert!(
             (cost - j_casadi).abs() / j_casadi.abs().max(1.0) < 1e-12,

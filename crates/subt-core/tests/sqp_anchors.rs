@@ -8,32 +8,12 @@
 use serde_json::Value;
 use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
 use subt_core::solver::{SolveStatus, Solver, SolverBackend, SqpSolver};
+use subt_core::testing::{anchor_instances, anchors_path};
 use subt_core::Settings;
 
-fn anchors(name: &str) -> Value {
-    let path = format!("{}/../../data/anchors/{name}", env!("CARGO_MANIFEST_DIR"));
-    serde_json::from_str(&std::fs::read_to_string(&path).expect(&path)).unwrap()
-}
-
-fn params(r: &Value) -> OcpParams {
-    let arr = |k: &str| -> Vec<f64> {
-        r[k].as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect()
-    };
-    let mut x0 = [0.0; 11];
-    x0.copy_from_slice(&arr("x0"));
-    let up = arr("u_prev");
-    OcpParams {
-        x0,
-        z_ref_m: r["z_r"].as_f64().unwrap(),
-        vx_ref_mps: r["vx_r"].as_f64().unwrap(),
-        vy_ref_mps: r["vy_r"].as_f64().unwrap(),
-        u_prev: [up[0], up[1], up[2]],
-        safety_distance_m: r["d_s"].as_f64().unwrap(),
-    }
+fn reference() -> Value {
+    let path = anchors_path("reference.json");
+    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
 /// Soft objective `J + (rho/2) sum max(0, g)^2` of `u`.
@@ -78,9 +58,9 @@ fn check(
 
 #[test]
 fn every_anchor_instance_cold_and_warm() {
-    let inst = anchors("instances.json");
-    let next = anchors("instances_next.json");
-    let refs = anchors("reference.json");
+    let base = anchor_instances("instances.json");
+    let succ = anchor_instances("instances_next.json");
+    let refs = reference();
     let mut settings = Settings::default();
     settings.solver.backend = SolverBackend::Sqp;
     // no time budget: the test must not depend on the machine's load
@@ -91,15 +71,13 @@ fn every_anchor_instance_cold_and_warm() {
     let mut failures = Vec::new();
     let (mut n_feasible, mut n_infeasible) = (0, 0);
     let (mut iters_cold, mut iters_warm) = (0, 0);
-    let base = inst["instances"].as_array().unwrap();
-    let succ = next["instances"].as_array().unwrap();
     let res = refs["results"].as_array().unwrap();
     let res_next = refs["results_next"].as_array().unwrap();
     assert_eq!(base.len(), 200);
     for i in 0..base.len() {
-        let id = base[i]["id"].as_str().unwrap();
+        let id = base[i].id.as_str();
         assert_eq!(res[i]["id"].as_str().unwrap(), id);
-        let p = params(&base[i]);
+        let p = base[i].params;
         solver.reset();
         ocp.hover_guess(&mut u);
         let rep = solver.solve(&p, &mut u).unwrap_or_else(|e| panic!("{id}: {e}"));
@@ -117,9 +95,9 @@ fn every_anchor_instance_cold_and_warm() {
         assert_eq!(rep.max_violation_m, viol, "{id}: reported violation");
 
         // warm: the successor from the shifted solution (and the solver's shifted multipliers)
-        let idn = succ[i]["id"].as_str().unwrap();
+        let idn = succ[i].id.as_str();
         assert_eq!(res_next[i]["id"].as_str().unwrap(), idn);
-        let pn = params(&succ[i]);
+        let pn = succ[i].params;
         shift_warm_start(&mut u);
         let rep_w = solver.solve(&pn, &mut u).unwrap_or_else(|e| panic!("{idn}: {e}"));
         failures.extend(check(&mut ocp, idn, &pn, &u, rep_w.status, &res_next[i]));
