@@ -1,4 +1,5 @@
 //! Micro-benchmark: one augmented cost + gradient evaluation at N = 40.
+//! `cargo run --release -p subt-core --example bench_grad_cost`
 use std::time::Instant;
 use subt_core::ocp::{Ocp, OcpParams};
 use subt_core::Settings;

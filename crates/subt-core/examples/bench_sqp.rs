@@ -4,56 +4,17 @@
 //! recomputed with `Ocp::cost_and_violation`, and OpEn (`OpenSolver`, default settings) on a
 //! subset as the baseline.
 //!
-//! `cargo run --release -p subt-core --example sqp_bench [-- --reps 5 --open-every 5 --verbose]`
+//! `cargo run --release -p subt-core --example bench_sqp [-- --reps 5 --open-every 5 --verbose]`
 //! Time: `Instant` around `solve` only; per instance the median of `reps` repeats.
 
 use std::time::Instant;
 
 use serde_json::Value;
-use subt_core::model::NU;
-use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
-use subt_core::solver::{OpenSolver, SolveStatus, Solver, SqpSolver};
+use subt_core::ocp::{shift_warm_start, Ocp};
+use subt_core::solver::{OpenSolver, SolveReport, SolveStatus, Solver, SolverError, SqpSolver};
+use subt_core::stats::quantile;
+use subt_core::testing::{anchor_instances, anchors_path};
 use subt_core::Settings;
-
-struct Inst {
-    id: String,
-    cat: String,
-    p: OcpParams,
-}
-
-fn load_instances(path: &str) -> Vec<Inst> {
-    let v: Value = serde_json::from_str(&std::fs::read_to_string(path).expect(path)).unwrap();
-    v["instances"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| {
-            let f = |k: &str| r[k].as_f64().unwrap();
-            let arr = |k: &str| -> Vec<f64> {
-                r[k].as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|x| x.as_f64().unwrap())
-                    .collect()
-            };
-            let mut x0 = [0.0; 11];
-            x0.copy_from_slice(&arr("x0"));
-            let up = arr("u_prev");
-            Inst {
-                id: r["id"].as_str().unwrap().to_string(),
-                cat: r["category"].as_str().unwrap().to_string(),
-                p: OcpParams {
-                    x0,
-                    z_ref_m: f("z_r"),
-                    vx_ref_mps: f("vx_r"),
-                    vy_ref_mps: f("vy_r"),
-                    u_prev: [up[0], up[1], up[2]],
-                    safety_distance_m: f("d_s"),
-                },
-            }
-        })
-        .collect()
-}
 
 struct Ref {
     feasible: bool,
@@ -74,17 +35,21 @@ fn load_ref(v: &Value, key: &str) -> Vec<Ref> {
         .collect()
 }
 
-fn pct(v: &mut [f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let k = ((q * (v.len() - 1) as f64).round() as usize).min(v.len() - 1);
-    v[k]
+/// The `q`-quantile (nearest rank, `subt_core::stats`); NaN when empty.
+fn pct(v: &[f64], q: f64) -> f64 {
+    quantile(v, q)
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    pct(v, 0.5)
+fn median(v: &[f64]) -> f64 {
+    quantile(v, 0.5)
+}
+
+/// Status and iterations of a solve (an error counts as not converged, 0 iterations).
+fn status_of(rep: &Result<SolveReport, SolverError>) -> (SolveStatus, usize) {
+    match rep {
+        Ok(r) => (r.status, r.iterations),
+        Err(_) => (SolveStatus::NotConverged, 0),
+    }
 }
 
 struct Row {
@@ -116,8 +81,8 @@ fn summary(label: &str, rows: &[(&str, bool, Row)], refs_viol: &[f64]) {
         if picked.is_empty() {
             continue;
         }
-        let mut t: Vec<f64> = picked.iter().map(|(_, r, _)| r.t_ms).collect();
-        let mut it: Vec<f64> = picked.iter().map(|(_, r, _)| r.iters as f64).collect();
+        let t: Vec<f64> = picked.iter().map(|(_, r, _)| r.t_ms).collect();
+        let it: Vec<f64> = picked.iter().map(|(_, r, _)| r.iters as f64).collect();
         let ok = picked
             .iter()
             .filter(|(_, r, f)| *f && r.gap <= 1e-4 && r.viol <= 1e-4 && r.status == SolveStatus::Converged)
@@ -127,7 +92,7 @@ fn summary(label: &str, rows: &[(&str, bool, Row)], refs_viol: &[f64]) {
             .iter()
             .filter(|(i, r, f)| !*f && r.status == SolveStatus::Infeasible && r.viol <= refs_viol[*i] + 1e-3)
             .count();
-        let mut gaps: Vec<f64> = picked
+        let gaps: Vec<f64> = picked
             .iter()
             .filter(|(_, _, f)| *f)
             .map(|(_, r, _)| r.gap.abs())
@@ -141,17 +106,17 @@ fn summary(label: &str, rows: &[(&str, bool, Row)], refs_viol: &[f64]) {
         println!(
             "{label:<10} {name:<12} n={:>3}  t med {:>7.4}  p90 {:>7.4}  p99 {:>7.4}  max {:>7.4} ms | it med {:>3} max {:>3} | ok {:>3}/{:<3} infeas ok {:>2}/{:<2} | |gap| med {:.1e} max {:.1e} viol max {:.1e}",
             picked.len(),
-            median(&mut t.clone()),
-            pct(&mut t.clone(), 0.9),
-            pct(&mut t.clone(), 0.99),
-            pct(&mut t, 1.0),
-            median(&mut it.clone()) as usize,
-            pct(&mut it, 1.0) as usize,
+            median(&t),
+            pct(&t, 0.9),
+            pct(&t, 0.99),
+            pct(&t, 1.0),
+            median(&it) as usize,
+            pct(&it, 1.0) as usize,
             ok,
             nf,
             inf_ok,
             picked.len() - nf,
-            if gaps.is_empty() { 0.0 } else { median(&mut gaps) },
+            if gaps.is_empty() { 0.0 } else { median(&gaps) },
             gmax,
             vmax
         );
@@ -174,11 +139,10 @@ fn main() {
         .iter()
         .position(|a| a == "--only")
         .map(|i| args[i + 1].clone());
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../data/anchors");
-    let insts = load_instances(&format!("{dir}/instances.json"));
-    let nexts = load_instances(&format!("{dir}/instances_next.json"));
+    let insts = anchor_instances("instances.json");
+    let nexts = anchor_instances("instances_next.json");
     let refv: Value =
-        serde_json::from_str(&std::fs::read_to_string(format!("{dir}/reference.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(anchors_path("reference.json")).unwrap()).unwrap();
     let refs = load_ref(&refv, "results");
     let refs_next = load_ref(&refv, "results_next");
 
@@ -249,26 +213,23 @@ fn main() {
             solver.reset();
             ocp.hover_guess(&mut u);
             let t0 = Instant::now();
-            let r = solver.solve(&inst.p, &mut u);
+            let r = solver.solve(&inst.params, &mut u);
             times.push(t0.elapsed().as_secs_f64() * 1e3);
             rep = Some(r);
         }
         let rep = rep.unwrap();
         u_cold[i].copy_from_slice(&u);
-        let (j, viol) = ocp.cost_and_violation(&inst.p, &u);
+        let (j, viol) = ocp.cost_and_violation(&inst.params, &u);
         let r = &refs[i];
         let gap = (j - r.j) / r.j.abs().max(1.0);
-        let (status, iters) = match &rep {
-            Ok(r) => (r.status, r.iterations),
-            Err(_) => (SolveStatus::NotConverged, 0),
-        };
+        let (status, iters) = status_of(&rep);
         if verbose {
             println!(
                 "cold {:<18} {:?} it {:>3} t {:.4} ms J {:.6} J* {:.6} gap {:+.2e} viol {:.2e} (ref {:.2e}) {}",
                 inst.id,
                 status,
                 iters,
-                median(&mut times.clone()),
+                median(&times),
                 j,
                 r.j,
                 gap,
@@ -278,16 +239,12 @@ fn main() {
             );
         }
         refs_viol.push(r.viol);
-        let cat: &str = if inst.cat == "b_tunnel" {
-            "b_tunnel"
-        } else {
-            &inst.cat
-        };
+        let cat = inst.category.as_deref().unwrap_or("");
         cold_rows.push((
             cat_static(cat),
             r.feasible,
             Row {
-                t_ms: median(&mut times),
+                t_ms: median(&times),
                 status,
                 gap,
                 viol,
@@ -304,27 +261,24 @@ fn main() {
         for _ in 0..reps {
             solver.reset();
             ocp.hover_guess(&mut uw);
-            let _ = solver.solve(&inst.p, &mut uw);
+            let _ = solver.solve(&inst.params, &mut uw);
             shift_warm_start(&mut uw);
             let t0 = Instant::now();
-            let r = solver.solve(&nx.p, &mut uw);
+            let r = solver.solve(&nx.params, &mut uw);
             times.push(t0.elapsed().as_secs_f64() * 1e3);
             rep = Some(r);
         }
         let rep = rep.unwrap();
-        let (j, viol) = ocp.cost_and_violation(&nx.p, &uw);
+        let (j, viol) = ocp.cost_and_violation(&nx.params, &uw);
         let gap = (j - rn.j) / rn.j.abs().max(1.0);
-        let (status, iters) = match &rep {
-            Ok(r) => (r.status, r.iterations),
-            Err(_) => (SolveStatus::NotConverged, 0),
-        };
+        let (status, iters) = status_of(&rep);
         if verbose {
             println!(
                 "warm {:<18} {:?} it {:>3} t {:.4} ms J {:.6} J* {:.6} gap {:+.2e} viol {:.2e}",
                 nx.id,
                 status,
                 iters,
-                median(&mut times.clone()),
+                median(&times),
                 j,
                 rn.j,
                 gap,
@@ -337,14 +291,14 @@ fn main() {
                 "id": inst.id, "cold_status": st(cold_rows.last().map(|r: &(&str, bool, Row)| r.2.status).unwrap()),
                 "cold_t_ms": cold_rows.last().map(|r: &(&str, bool, Row)| r.2.t_ms).unwrap(),
                 "u_cold": u_cold[i], "id_next": nx.id, "warm_status": st(status),
-                "warm_t_ms": median(&mut times.clone()), "u_warm": uw,
+                "warm_t_ms": median(&times), "u_warm": uw,
             }));
         }
         warm_rows.push((
             cat_static(cat),
             rn.feasible,
             Row {
-                t_ms: median(&mut times),
+                t_ms: median(&times),
                 status,
                 gap,
                 viol,
@@ -352,7 +306,6 @@ fn main() {
             },
         ));
     }
-    let _ = NU;
     if let Some(path) = &dump {
         std::fs::write(path, serde_json::to_string(&dumped).unwrap()).expect("write --dump file");
         println!("wrote {path}");
@@ -373,18 +326,15 @@ fn main() {
             }
             ocp.hover_guess(&mut u);
             let t0 = Instant::now();
-            let rep = open.solve(&inst.p, &mut u);
+            let rep = open.solve(&inst.params, &mut u);
             let t_ms = t0.elapsed().as_secs_f64() * 1e3;
-            let (j, viol) = ocp.cost_and_violation(&inst.p, &u);
+            let (j, viol) = ocp.cost_and_violation(&inst.params, &u);
             let r = &refs[i];
             let gap = (j - r.j) / r.j.abs().max(1.0);
-            let (status, iters) = match &rep {
-                Ok(r) => (r.status, r.iterations),
-                Err(_) => (SolveStatus::NotConverged, 0),
-            };
+            let (status, iters) = status_of(&rep);
             rv.push(r.viol);
             rows.push((
-                cat_static(&inst.cat),
+                cat_static(inst.category.as_deref().unwrap_or("")),
                 r.feasible,
                 Row {
                     t_ms,

@@ -1,5 +1,5 @@
 //! Micro-benchmark of the `sqp` backend on one instance (the minimum over many repeats, so
-//! that machine load matters less): `cargo run --release -p subt-core --example sqp_micro`.
+//! that machine load matters less): `cargo run --release -p subt-core --example bench_sqp_micro`.
 
 use std::time::Instant;
 

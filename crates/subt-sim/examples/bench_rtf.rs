@@ -1,6 +1,6 @@
 //! Real-time factor of the closed loop (simulated seconds per wall second, one thread) for
 //! every shipped scenario, or the ones named on the command line:
-//! `cargo run --release -p subt-sim --example rtf [NAME ...]`.
+//! `cargo run --release -p subt-sim --example bench_rtf [NAME ...]`.
 
 use std::time::Instant;
 

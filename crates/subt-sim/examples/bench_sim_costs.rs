@@ -1,6 +1,6 @@
 //! Prints what the simulator's pieces cost on this machine: BVH build per built-in world, one
 //! 360-beam lidar scan, one clearance query, one plant step. Run with
-//! `cargo run --release -p subt-sim --example sim_costs`.
+//! `cargo run --release -p subt-sim --example bench_sim_costs`.
 
 use std::time::Instant;
 
