@@ -15,23 +15,11 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("repository root")
-}
-
-/// A fresh scratch folder under the system temp dir (no tempfile crate in the workspace).
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("subt-anchors-eval-{}-{}", std::process::id(), name));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create scratch dir");
-    dir
-}
+mod support;
+use support::{repo_root, scratch, subt, text};
 
 fn run_solve(instances: &Path, output: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_subt"))
+    subt()
         .arg("solve")
         .arg("--instances")
         .arg(instances)
@@ -39,10 +27,6 @@ fn run_solve(instances: &Path, output: &Path) -> Output {
         .arg(output)
         .output()
         .expect("run subt")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
 }
 
 #[test]

@@ -1,19 +1,10 @@
 //! `subt campaign`: runs are deterministic per seed, shards split the campaign without
 //! overlap, `merge` of the shards equals the whole, and a finished run is not flown again.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn subt() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_subt"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("subt-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::{scratch, subt};
 
 /// A short campaign: one shipped scenario and one random tunnel, two seeds, 3 s each.
 fn campaign(out: &Path, shard: &str) -> String {
@@ -66,7 +57,7 @@ fn metrics(dir: &Path) -> Vec<(String, serde_json::Value)> {
 
 #[test]
 fn shards_merge_to_the_whole_and_runs_are_deterministic() {
-    let root = temp_dir("campaign");
+    let root = scratch("campaign");
     let whole = root.join("whole");
     campaign(&whole, "1/1");
     let all = metrics(&whole);
@@ -119,7 +110,7 @@ fn shards_merge_to_the_whole_and_runs_are_deterministic() {
 
 #[test]
 fn bad_arguments_are_named() {
-    let root = temp_dir("campaign-bad");
+    let root = scratch("campaign-bad");
     for (args, needle) in [
         (vec!["--shard", "3/2"], "--shard"),
         (vec!["--seeds", "0"], "--seeds"),

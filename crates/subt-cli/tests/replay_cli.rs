@@ -4,23 +4,11 @@
 //! `$SUBT_SHARED/data/...`); it skips when that is absent, except with `CI=true`.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+
+mod support;
+use support::{run as subt, scratch};
 
 const HEADER: &str = "index,line,t_s,x_m,y_m,yaw_rad,d_x_plus_m,d_x_minus_m,d_y_plus_m,d_y_minus_m,d_z_plus_m,psi_rad,h_rad,yaw_rate_ref_rps,saturated,yaw_increment_rad,gyro_source,valid_beams,skipped_beams";
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("subt-replay-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn subt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_subt"))
-        .args(args)
-        .output()
-        .expect("run subt")
-}
 
 fn carmen_log(name: &str) -> Option<PathBuf> {
     let shared = match std::env::var_os("SUBT_SHARED") {
@@ -53,6 +41,17 @@ fn read_rows(path: &Path) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// `subt replay FORMAT INPUT --output OUTPUT`, FORMAT `--csv` or `--carmen`.
+fn replay(format: &str, input: &Path, output: &Path) -> std::process::Output {
+    subt(&[
+        "replay",
+        format,
+        input.to_str().unwrap(),
+        "--output",
+        output.to_str().unwrap(),
+    ])
+}
+
 fn col(name: &str) -> usize {
     HEADER.split(',').position(|c| c == name).unwrap()
 }
@@ -64,13 +63,7 @@ fn replay_of_the_aces_log_writes_one_full_row_per_scan() {
     };
     let dir = scratch("aces");
     let out = dir.join("aces.csv");
-    let run = subt(&[
-        "replay",
-        "--carmen",
-        log.to_str().unwrap(),
-        "--output",
-        out.to_str().unwrap(),
-    ]);
+    let run = replay("--carmen", &log, &out);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{stderr}");
     assert!(stderr.contains("replayed 440 scans"), "{stderr}");
@@ -163,13 +156,7 @@ fn replay_of_a_csv_log_uses_the_gyro_and_the_upward_range() {
     );
     std::fs::write(&input, text).unwrap();
     let out = dir.join("out.csv");
-    let run = subt(&[
-        "replay",
-        "--csv",
-        input.to_str().unwrap(),
-        "--output",
-        out.to_str().unwrap(),
-    ]);
+    let run = replay("--csv", &input, &out);
     assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
     let rows = read_rows(&out);
     assert_eq!(rows.len(), 3);
@@ -202,13 +189,7 @@ fn a_malformed_log_is_an_error_naming_line_and_field_and_writes_nothing() {
     )
     .unwrap();
     let out = dir.join("out.csv");
-    let run = subt(&[
-        "replay",
-        "--csv",
-        input.to_str().unwrap(),
-        "--output",
-        out.to_str().unwrap(),
-    ]);
+    let run = replay("--csv", &input, &out);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success());
     assert!(stderr.contains("line 3") && stderr.contains("`r_1`"), "{stderr}");
@@ -217,13 +198,7 @@ fn a_malformed_log_is_an_error_naming_line_and_field_and_writes_nothing() {
     // An unwritable output leaves nothing either.
     std::fs::write(&input, format!("{CSV_HEADER},r_0\n,,,,,,,,0,0.1,0.1,30,1\n")).unwrap();
     let missing = dir.join("no/such/dir/out.csv");
-    let run = subt(&[
-        "replay",
-        "--csv",
-        input.to_str().unwrap(),
-        "--output",
-        missing.to_str().unwrap(),
-    ]);
+    let run = replay("--csv", &input, &missing);
     assert!(!run.status.success());
     // Exactly one input is required.
     let run = subt(&["replay", "--output", out.to_str().unwrap()]);

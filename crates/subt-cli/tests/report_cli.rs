@@ -1,19 +1,10 @@
 //! `subt sim` draws the figures of its run, and `subt report DIR` draws them again; bad run
 //! directories are reported by file.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-fn subt() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_subt"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("subt-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::{scratch, subt};
 
 const FIGURES: [&str; 4] = ["distances", "heading_rate", "top_view", "solver_time"];
 
@@ -29,7 +20,7 @@ fn assert_figures(dir: &Path) {
 
 #[test]
 fn sim_draws_its_figures_and_report_redraws_them() {
-    let root = temp_dir("report");
+    let root = scratch("report");
     let run = root.join("run");
     let out = subt()
         .args([
@@ -77,7 +68,7 @@ fn sim_draws_its_figures_and_report_redraws_them() {
 
 #[test]
 fn report_names_the_missing_file() {
-    let root = temp_dir("report-missing");
+    let root = scratch("report-missing");
     let out = subt().arg("report").arg(&root).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);

@@ -2,31 +2,15 @@
 //! metrics, world outline, effective scenario that flies the same run again), resolves
 //! shipped names from any directory, and leaves nothing behind on error.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("subt-sim-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Runs `subt` in `cwd` (a scratch folder: shipped names must resolve without the repo).
-fn subt(cwd: &PathBuf, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_subt"))
-        .current_dir(cwd)
-        .args(args)
-        .output()
-        .expect("run subt")
-}
+mod support;
+use support::{run_in, scratch};
 
 const COLUMNS: &str = "t_s,x_m,y_m,z_m,yaw_rad,roll_rad,pitch_rad,vx_body_mps,vy_body_mps,vz_mps,est_z_m,est_vx_mps,est_vy_mps,est_vz_mps,est_roll_rad,est_pitch_rad,meas_dxp_m,meas_dxm_m,meas_dyp_m,meas_dym_m,meas_dzp_m,true_dxp_m,true_dxm_m,true_dyp_m,true_dym_m,true_dzp_m,clearance_m,cmd_roll_rad,cmd_pitch_rad,cmd_thrust_mps2,cmd_yaw_rate_rps,psi_rad,heading_rad,solve_us,solver_status,fallback,mission_phase,solve_cpu_us";
 
 #[test]
 fn sim_writes_a_complete_run_directory() {
     let dir = scratch("run");
-    let out = subt(
+    let out = run_in(
         &dir,
         &[
             "sim",
@@ -80,7 +64,7 @@ fn sim_writes_a_complete_run_directory() {
     assert!(outline.lines().filter(|l| l.starts_with("wall,")).count() > 50);
     assert!(outline.lines().any(|l| l.starts_with("path,")));
     // the effective scenario flies the same run
-    let again = subt(
+    let again = run_in(
         &dir,
         &[
             "sim",
@@ -120,7 +104,7 @@ fn sim_writes_a_complete_run_directory() {
 #[test]
 fn errors_leave_no_run_directory() {
     let dir = scratch("errors");
-    let out = subt(&dir, &["sim", "--scenario", "no_such_scenario", "--out", "run"]);
+    let out = run_in(&dir, &["sim", "--scenario", "no_such_scenario", "--out", "run"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("no_such_scenario"));
     std::fs::write(
@@ -128,11 +112,11 @@ fn errors_leave_no_run_directory() {
         "[world]\nbuiltin = \"subt_tunnel_tile_5\"\n[controller.ocp]\nhorizonn = 3\n",
     )
     .unwrap();
-    let out = subt(&dir, &["sim", "--scenario", "bad.toml", "--out", "run"]);
+    let out = run_in(&dir, &["sim", "--scenario", "bad.toml", "--out", "run"]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("horizonn") && err.contains("bad.toml"), "{err}");
-    let out = subt(
+    let out = run_in(
         &dir,
         &[
             "sim",
@@ -168,7 +152,7 @@ fn the_scenario_controller_overrides_the_config_file() {
          [controller.solver]\nbackend = \"sqp\"\n[controller.ocp]\nweight_altitude = 3.0\n",
     )
     .unwrap();
-    let out = subt(
+    let out = run_in(
         &dir,
         &[
             "--config",

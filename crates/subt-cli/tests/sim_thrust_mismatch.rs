@@ -2,23 +2,17 @@
 //! (the OCP's hover is `T = g`): with 5 % too much or too little thrust the vehicle still
 //! cruises at the reference, and without the shaping (the paper's loop) it does not.
 
-use std::path::PathBuf;
-use std::process::Command;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod support;
+use support::{repo_root, scratch, subt};
 
 /// Flies the 6 x 4 m tunnel trial (60 s) with `extra` appended to its scenario file and
 /// returns the mean and extremes of the true altitude in cruise after 20 s.
 fn cruise_altitude(tag: &str, extra: &str) -> (f64, f64, f64) {
-    let dir = std::env::temp_dir().join(format!("subt-mismatch-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let base = std::fs::read_to_string(repo().join("scenarios/paper_tunnel_6x4.toml")).unwrap();
+    let dir = scratch(tag);
+    let base = std::fs::read_to_string(repo_root().join("scenarios/paper_tunnel_6x4.toml")).unwrap();
     let scenario = dir.join("scenario.toml");
     std::fs::write(&scenario, format!("{base}\n{extra}\n")).unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_subt"))
+    let out = subt()
         .args(["sim", "--quiet", "--duration", "60", "--scenario"])
         .arg(&scenario)
         .arg("--out")

@@ -1,38 +1,13 @@
 //! After set-up, a control step of the closed loop (plant sub-steps, sensors, EKF, navigator
 //! with the `sqp` backend, mission, log row into the preallocated log) allocates nothing.
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use subt_core::Settings;
 use subt_sim::runner::{ClosedLoop, Scenario};
 
-struct Counting;
-
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        System.alloc(layout)
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        System.dealloc(ptr, layout)
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        }
-        System.realloc(ptr, layout, new_size)
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod support;
+use support::counting_alloc::{counted, counter_is_live};
 
 #[test]
 fn a_control_step_does_not_allocate() {
@@ -54,11 +29,8 @@ backend = "sqp"
     for _ in 0..120 {
         assert!(closed_loop.step());
     }
-    COUNTING.store(true, Ordering::SeqCst);
-    for _ in 0..100 {
-        assert!(closed_loop.step());
-    }
-    COUNTING.store(false, Ordering::SeqCst);
-    let n = ALLOCATIONS.load(Ordering::SeqCst);
+    let (steps, n) = counted(|| (0..100).filter(|_| closed_loop.step()).count());
+    assert_eq!(steps, 100, "the loop ended early");
+    assert!(counter_is_live());
     assert_eq!(n, 0, "{n} allocations in 100 control steps");
 }

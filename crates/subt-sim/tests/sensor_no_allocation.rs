@@ -1,31 +1,10 @@
-//! Sensor sampling and plant stepping allocate nothing after set-up (a counting allocator).
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+//! Sensor sampling and plant stepping allocate nothing after set-up (the counting allocator of `tests/support/`).
 
 use subt_sim::world::{CrossSection, TunnelSpec};
 use subt_sim::{AttitudeCommand, Plant, PlantSettings, SensorSuite, SensorSuiteSettings};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
+mod support;
+use support::counting_alloc::{counted, counter_is_live};
 
 #[test]
 fn flying_and_sensing_does_not_allocate() {
@@ -64,14 +43,8 @@ fn flying_and_sensing_does_not_allocate() {
         }
     };
     run(100, &mut checksum, &mut plant, &mut suite, 0); // warm-up
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    run(2000, &mut checksum, &mut plant, &mut suite, 100);
-    let after = ALLOCATIONS.load(Ordering::Relaxed);
+    let ((), n) = counted(|| run(2000, &mut checksum, &mut plant, &mut suite, 100));
     assert!(checksum.is_finite());
-    assert_eq!(
-        after - before,
-        0,
-        "{} allocations in 5 simulated seconds",
-        after - before
-    );
+    assert!(counter_is_live());
+    assert_eq!(n, 0, "{n} allocations in 5 simulated seconds");
 }

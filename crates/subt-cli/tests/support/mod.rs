@@ -1,0 +1,47 @@
+//! Helpers shared by the `subt` binary's end-to-end tests (each test file has `mod support;`):
+//! the binary under test, fresh scratch folders, the repository root.
+#![allow(dead_code)] // each test binary uses what it needs
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The `subt` binary that Cargo built for these tests.
+pub fn subt() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_subt"))
+}
+
+/// Runs `subt ARGS` and returns its output.
+pub fn run(args: &[&str]) -> Output {
+    subt().args(args).output().expect("run subt")
+}
+
+/// Runs `subt ARGS` in `cwd` (a scratch folder: shipped names must resolve without the repo).
+pub fn run_in(cwd: &Path, args: &[&str]) -> Output {
+    subt().current_dir(cwd).args(args).output().expect("run subt")
+}
+
+/// Standard output or error as text.
+pub fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+/// A fresh, empty scratch folder under the system temp dir, unique per test binary, process
+/// and `name` (no tempfile crate in the workspace).
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "subt-{}-{}-{name}",
+        env!("CARGO_CRATE_NAME"),
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create scratch dir");
+    dir
+}
+
+/// The repository root (the workspace's `Cargo.toml`, `scenarios/`, `data/`, `docs/`).
+pub fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .expect("repository root")
+}
