@@ -5,6 +5,7 @@ use std::time::Instant;
 use serde::Serialize;
 use subt_core::ocp::OcpParams;
 use subt_core::solver::Solver;
+use subt_core::stats::quantile_sorted;
 
 /// One solved instance, as written by `subt solve` and `subt bench`.
 #[derive(Debug, Clone, Serialize)]
@@ -23,7 +24,8 @@ pub struct SolveRecord {
     pub iterations: usize,
     /// Outer iterations.
     pub outer_iterations: usize,
-    /// Solve time [us]: the median over the repeats, measured around `solve` alone.
+    /// Solve time [us]: the median over the repeats (nearest rank, `subt_core::stats`: the
+    /// lower middle one of an even count), measured around `solve` alone.
     pub solve_time_us: f64,
     /// Error message, when the solver returned an error.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -65,7 +67,7 @@ pub fn solve_timed_after(
         last = Some(r);
     }
     times.sort_by(f64::total_cmp);
-    let solve_time_us = times[times.len() / 2];
+    let solve_time_us = quantile_sorted(&times, 0.5).unwrap_or(f64::NAN);
     match last.expect("at least one repeat") {
         Ok(rep) => SolveRecord {
             id: id.to_string(),
