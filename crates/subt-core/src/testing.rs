@@ -1,6 +1,6 @@
 //! Test support shared by this crate's tests and examples and by the other crates' tests:
-//! random OCP instances and initial guesses (drawn from [`crate::rng::SplitMix64`]) and the
-//! anchor instances of `data/anchors/`.
+//! random OCP instances and initial guesses (drawn from [`crate::rng::SplitMix64`]),
+//! synthetic scans of a box around the vehicle, and the anchor instances of `data/anchors/`.
 //!
 //! Hidden from the documentation and not part of the control loop. It is a plain module
 //! rather than one behind a cargo feature because an example cannot import a `tests/` module
@@ -12,6 +12,7 @@ use std::path::PathBuf;
 use crate::instances::{parse, Instance};
 use crate::model::NX;
 use crate::ocp::OcpParams;
+use crate::perception::LaserScan;
 use crate::rng::SplitMix64;
 
 /// Ranges [lo, hi) of a random instance's parameters (uniform draws).
@@ -100,6 +101,45 @@ pub fn random_inputs(rng: &mut SplitMix64, u: &mut [f64], thrust_mps2: [f64; 2])
     }
 }
 
+/// A 360-beam scan (1 deg apart from -180 deg, 0.1 to 15 m), every beam `inf` (no return).
+pub fn scan360() -> LaserScan {
+    LaserScan {
+        angle_min_rad: -std::f64::consts::PI,
+        angle_increment_rad: std::f64::consts::PI / 180.0,
+        range_min_m: 0.1,
+        range_max_m: 15.0,
+        ranges: vec![f64::INFINITY; 360],
+    }
+}
+
+/// Fills `scan` with the ranges of an axis-aligned box around the vehicle: walls at
+/// `d = [x+, x-, y+, y-]` metres (a level vehicle, so the box is its body frame); beams that
+/// reach `range_max_m` read `inf`.
+pub fn box_scan(d: [f64; 4], scan: &mut LaserScan) {
+    for (i, r) in scan.ranges.iter_mut().enumerate() {
+        let a = scan.angle_min_rad + i as f64 * scan.angle_increment_rad;
+        let (s, c) = a.sin_cos();
+        let mut best = f64::INFINITY;
+        if c > 1e-9 {
+            best = best.min(d[0] / c);
+        }
+        if c < -1e-9 {
+            best = best.min(d[1] / -c);
+        }
+        if s > 1e-9 {
+            best = best.min(d[2] / s);
+        }
+        if s < -1e-9 {
+            best = best.min(d[3] / -s);
+        }
+        *r = if best < scan.range_max_m {
+            best
+        } else {
+            f64::INFINITY
+        };
+    }
+}
+
 /// The path of `data/anchors/NAME` in this repository.
 pub fn anchors_path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -132,6 +172,11 @@ mod tests {
         let mut u = vec![0.0; 9];
         random_inputs(&mut rng, &mut u, [2.0, 18.0]);
         assert!((2.0..18.0).contains(&u[5]) && (-0.4..0.4).contains(&u[4]));
+        let mut scan = scan360();
+        box_scan([4.0, 10.0, 1.5, 2.0], &mut scan);
+        assert!((scan.ranges[180] - 4.0).abs() < 1e-12); // straight ahead (0 deg)
+        assert!((scan.ranges[270] - 1.5).abs() < 1e-12); // left (+90 deg)
+        assert!(scan.ranges[0].is_finite()); // behind: 10 m, within range
         let inst = anchor_instances("instances.json");
         assert_eq!(inst.len(), 200);
         assert!(inst.iter().all(|i| i.category.is_some()));

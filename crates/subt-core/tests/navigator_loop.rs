@@ -5,44 +5,8 @@ use subt_core::model::{euler_step, NX};
 use subt_core::navigator::{Fallback, Navigator, References, StepInput};
 use subt_core::perception::LaserScan;
 use subt_core::solver::SolverBackend;
+use subt_core::testing::{box_scan, scan360};
 use subt_core::Settings;
-
-/// A 360-beam scan of an axis-aligned box around the vehicle: walls at `dxp`, `dxm`, `dyp`,
-/// `dym` metres (the vehicle is level, so the box is its body frame).
-fn box_scan(d: [f64; 4], scan: &mut LaserScan) {
-    for (i, r) in scan.ranges.iter_mut().enumerate() {
-        let a = scan.angle_min_rad + i as f64 * scan.angle_increment_rad;
-        let (s, c) = a.sin_cos();
-        let mut best = f64::INFINITY;
-        if c > 1e-9 {
-            best = best.min(d[0] / c);
-        }
-        if c < -1e-9 {
-            best = best.min(d[1] / -c);
-        }
-        if s > 1e-9 {
-            best = best.min(d[2] / s);
-        }
-        if s < -1e-9 {
-            best = best.min(d[3] / -s);
-        }
-        *r = if best < scan.range_max_m {
-            best
-        } else {
-            f64::INFINITY
-        };
-    }
-}
-
-fn scan360() -> LaserScan {
-    LaserScan {
-        angle_min_rad: -std::f64::consts::PI,
-        angle_increment_rad: std::f64::consts::PI / 180.0,
-        range_min_m: 0.1,
-        range_max_m: 15.0,
-        ranges: vec![f64::INFINITY; 360],
-    }
-}
 
 #[test]
 fn flying_at_a_wall_stops_at_the_safety_distance() {
