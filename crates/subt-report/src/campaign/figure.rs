@@ -12,7 +12,8 @@ use super::summary::{quantile, ScenarioSummary, SUCCESS_COVERAGE};
 use crate::figures::style::*;
 use crate::figures::Figure;
 
-/// Tolerance under `d_s` that the clearance should stay within (issue 3's "done when") [m].
+/// Tolerance under `d_s` that the clearance should stay within [m]: the margin that
+/// `crates/subt-sim/tests/closed_loop_paper.rs` asserts (`CLEARANCE_MARGIN_M`).
 pub const CLEARANCE_TOLERANCE_M: f64 = 0.15;
 
 /// Fill of the nearest-wall boxes: light orange.
