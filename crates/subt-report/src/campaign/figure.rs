@@ -276,13 +276,7 @@ impl CampaignFigure<'_> {
                     + Circle::new((6, 0), 4, MEASURED.filled())
                     + Circle::new((18, 0), 4, LIMIT.filled())
             });
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(GUIDE)
-            .label_font(font(LEGEND_PX))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 0.9)?;
         let bottom = lo;
         self.draw_categories(root, |x| chart.backend_coord(&(x, bottom)))
     }

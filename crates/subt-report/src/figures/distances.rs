@@ -102,16 +102,9 @@ impl Figure for DistancesFigure<'_> {
                 .x_label_area_size(if last { 50 } else { 28 })
                 .y_label_area_size(80)
                 .build_cartesian_2d(t0..t1, 0.0..y_max)?;
-            chart
-                .configure_mesh()
-                .bold_line_style(GRID)
-                .light_line_style(GRID_LIGHT)
+            mesh(&mut chart)
                 .x_desc(if last { "time [s]" } else { "" })
                 .y_desc("distance [m]")
-                .axis_desc_style(font(AXIS_DESC_PX))
-                .label_style(font(LABEL_PX))
-                .x_label_formatter(&tick)
-                .y_label_formatter(&tick)
                 .y_labels(5)
                 .draw()?;
             for &(t, phase) in &phases {
@@ -153,13 +146,7 @@ impl Figure for DistancesFigure<'_> {
                 .label("safety distance d_s")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], LIMIT.stroke_width(2)));
             if k == 0 {
-                chart
-                    .configure_series_labels()
-                    .position(SeriesLabelPosition::UpperRight)
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(GUIDE)
-                    .label_font(font(LEGEND_PX))
-                    .draw()?;
+                draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85)?;
             }
         }
         Ok(())

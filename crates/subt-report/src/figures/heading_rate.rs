@@ -83,16 +83,7 @@ impl Figure for HeadingRateFigure<'_> {
             .x_label_area_size(30)
             .y_label_area_size(90)
             .build_cartesian_2d(t0..t1, -r..r)?;
-        chart
-            .configure_mesh()
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
-            .y_desc("yaw rate [rad/s]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .draw()?;
+        mesh(&mut chart).y_desc("yaw rate [rad/s]").draw()?;
         chart.draw_series(std::iter::once(PathElement::new(
             vec![(t0, 0.0), (t1, 0.0)],
             GUIDE.stroke_width(1),
@@ -118,13 +109,7 @@ impl Figure for HeadingRateFigure<'_> {
             )?
             .label("commanded yaw rate")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], COMMAND.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(GUIDE)
-            .label_font(font(LEGEND_PX))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85)?;
 
         // Free-space direction and filtered heading.
         let a = symmetric_limit(&[&log.psi_rad, &log.heading_rad], 0.05);
@@ -138,17 +123,7 @@ impl Figure for HeadingRateFigure<'_> {
             .x_label_area_size(30)
             .y_label_area_size(90)
             .build_cartesian_2d(t0..t1, -a..a)?;
-        chart
-            .configure_mesh()
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
-            .y_desc("angle [rad]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
-            .y_labels(5)
-            .draw()?;
+        mesh(&mut chart).y_desc("angle [rad]").y_labels(5).draw()?;
         chart.draw_series(std::iter::once(PathElement::new(
             vec![(t0, 0.0), (t1, 0.0)],
             GUIDE.stroke_width(1),
@@ -172,13 +147,7 @@ impl Figure for HeadingRateFigure<'_> {
             )?
             .label("h (filtered)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], MEASURED.stroke_width(2)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(GUIDE)
-            .label_font(font(LEGEND_PX))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85)?;
 
         // True yaw.
         let yaw = unwrap_angle(&log.yaw_rad);
@@ -192,16 +161,9 @@ impl Figure for HeadingRateFigure<'_> {
             .x_label_area_size(50)
             .y_label_area_size(90)
             .build_cartesian_2d(t0..t1, lo..hi)?;
-        chart
-            .configure_mesh()
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
+        mesh(&mut chart)
             .x_desc("time [s]")
             .y_desc("yaw [rad]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
             .y_labels(5)
             .draw()?;
         chart.draw_series(

@@ -173,13 +173,7 @@ impl Figure for SolverTimeFigure<'_> {
                 .label(format!("fallback command ({} steps)", fallback.len()))
                 .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 5, color.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(GUIDE)
-            .label_font(font(LEGEND_PX))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85)?;
         Ok(())
     }
 }

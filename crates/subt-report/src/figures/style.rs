@@ -1,5 +1,8 @@
 //! Shared look of the figures: fonts, colours, sizes, and small data helpers.
 
+use plotters::chart::{ChartContext, MeshStyle};
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
@@ -53,6 +56,45 @@ pub fn draw_title<DB: DrawingBackend>(
     let (w, h) = area.dim_in_pixel();
     let style = font(TITLE_PX).pos(Pos::new(HPos::Center, VPos::Center));
     area.draw_text(text, &style, ((w / 2) as i32, (h / 2) as i32))
+}
+
+/// A chart on linear axes in metres, seconds, radians, ...
+pub type LinearChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The mesh of the figures' linear charts: light grid, axis descriptions and tick labels in
+/// the figures' fonts, [`tick`] labels; the caller adds descriptions and label counts.
+pub fn mesh<'a, 'b, DB: DrawingBackend>(
+    chart: &'b mut LinearChart<'a, DB>,
+) -> MeshStyle<'a, 'b, RangedCoordf64, RangedCoordf64, DB> {
+    let mut style = chart.configure_mesh();
+    style
+        .bold_line_style(GRID)
+        .light_line_style(GRID_LIGHT)
+        .axis_desc_style(font(AXIS_DESC_PX))
+        .label_style(font(LABEL_PX))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick);
+    style
+}
+
+/// Draws the legend of `chart`: the figures' legend font on white of `opacity`, framed in
+/// [`GUIDE`], at `position`.
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    opacity: f64,
+) -> Drawn<DB>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(opacity))
+        .border_style(GUIDE)
+        .label_font(font(LEGEND_PX))
+        .draw()
 }
 
 /// Largest time gap [s] a line bridges: sensors slower than the control loop leave unknown

@@ -217,16 +217,9 @@ impl Figure for TopViewFigure<'_> {
                 self.x_range_m.0..self.x_range_m.1,
                 self.y_range_m.0..self.y_range_m.1,
             )?;
-        chart
-            .configure_mesh()
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
+        mesh(&mut chart)
             .x_desc("x (world) [m]")
             .y_desc("y (world) [m]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
-            .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
             .draw()?;
 
         if let Some(map) = &self.run.map {
@@ -345,13 +338,7 @@ impl Figure for TopViewFigure<'_> {
                 .label("collision")
                 .legend(|(x, y)| Cross::new((x + 12, y), 7, LIMIT.stroke_width(3)));
         }
-        chart
-            .configure_series_labels()
-            .position(self.legend_corner())
-            .background_style(WHITE.mix(0.9))
-            .border_style(GUIDE)
-            .label_font(font(LEGEND_PX))
-            .draw()?;
+        draw_legend(&mut chart, self.legend_corner(), 0.9)?;
 
         draw_colorbar(&bar_area, self.colour)
     }
