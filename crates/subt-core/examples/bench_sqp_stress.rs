@@ -4,11 +4,11 @@
 
 use std::time::Instant;
 
-use subt_core::ocp::{shift_warm_start, Ocp};
+use subt_core::ocp::Ocp;
 use subt_core::rng::SplitMix64;
 use subt_core::solver::{SolveStatus, Solver, SqpSolver};
 use subt_core::stats::{quantile_sorted, sorted_without_nan};
-use subt_core::testing::{random_inputs, random_params, ParamRanges};
+use subt_core::testing::{random_params, stress_guess, ParamRanges};
 use subt_core::Settings;
 
 fn main() {
@@ -29,15 +29,7 @@ fn main() {
     let mut bad = Vec::new();
     for k in 0..count {
         let p = random_params(&mut rng, &ParamRanges::STRESS);
-        // guess: hover, random, or the previous answer
-        match k % 3 {
-            0 => ocp.hover_guess(&mut u),
-            1 => random_inputs(&mut rng, &mut u, [0.0, 19.6]),
-            _ => shift_warm_start(&mut u),
-        }
-        if k % 3 != 2 {
-            solver.reset();
-        }
+        stress_guess(k, &mut rng, &ocp, &mut solver, &mut u);
         let t0 = Instant::now();
         let r = solver.solve(&p, &mut u);
         let t = t0.elapsed().as_secs_f64() * 1e3;

@@ -11,9 +11,10 @@ use std::path::PathBuf;
 
 use crate::instances::{parse, Instance};
 use crate::model::NX;
-use crate::ocp::OcpParams;
+use crate::ocp::{shift_warm_start, Ocp, OcpParams};
 use crate::perception::LaserScan;
 use crate::rng::SplitMix64;
+use crate::solver::SqpSolver;
 
 /// Ranges [lo, hi) of a random instance's parameters (uniform draws).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,6 +99,20 @@ pub fn random_inputs(rng: &mut SplitMix64, u: &mut [f64], thrust_mps2: [f64; 2])
         } else {
             rng.uniform_in(-0.4, 0.4)
         };
+    }
+}
+
+/// The stress runs' initial guess for their `k`-th solve, in `u`: hover (`k % 3 == 0`),
+/// random inputs (`1`, thrust in [0, 19.6) m/s^2) or the previous answer shifted one stage
+/// (`2`, keeping the solver's warm start); the solver is reset for the first two.
+pub fn stress_guess(k: usize, rng: &mut SplitMix64, ocp: &Ocp, solver: &mut SqpSolver, u: &mut [f64]) {
+    match k % 3 {
+        0 => ocp.hover_guess(u),
+        1 => random_inputs(rng, u, [0.0, 19.6]),
+        _ => shift_warm_start(u),
+    }
+    if k % 3 != 2 {
+        solver.reset();
     }
 }
 

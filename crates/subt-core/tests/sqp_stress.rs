@@ -2,10 +2,10 @@
 //! guesses: the `sqp` backend always returns a finite `u` in the box with a consistent report,
 //! and nearly always `Converged` or `Infeasible`.
 
-use subt_core::ocp::{shift_warm_start, Ocp};
+use subt_core::ocp::Ocp;
 use subt_core::rng::SplitMix64;
 use subt_core::solver::{SolveStatus, Solver, SqpSolver};
-use subt_core::testing::{random_inputs, random_params, ParamRanges};
+use subt_core::testing::{random_params, stress_guess, ParamRanges};
 use subt_core::Settings;
 
 #[test]
@@ -21,14 +21,7 @@ fn random_instances_and_guesses() {
     let mut solved = 0;
     for k in 0..count {
         let p = random_params(&mut rng, &ParamRanges::STRESS);
-        match k % 3 {
-            0 => ocp.hover_guess(&mut u),
-            1 => random_inputs(&mut rng, &mut u, [0.0, 19.6]),
-            _ => shift_warm_start(&mut u),
-        }
-        if k % 3 != 2 {
-            solver.reset();
-        }
+        stress_guess(k, &mut rng, &ocp, &mut solver, &mut u);
         let r = solver.solve(&p, &mut u).unwrap_or_else(|e| panic!("{k}: {e}"));
         assert!(u.iter().all(|v| v.is_finite()), "{k}");
         assert!(
