@@ -1,5 +1,6 @@
-//! A counting global allocator for the no-allocation tests, shared by them with
-//! `#[path = "support/counting_alloc.rs"] mod counting_alloc;`.
+//! The workspace's one counting global allocator for the no-allocation tests: subt-core's
+//! include it with `#[path = "support/counting_alloc.rs"] mod counting_alloc;`, subt-sim's
+//! through `crates/subt-sim/tests/support/mod.rs`.
 //!
 //! Only the allocations of the thread inside [`counted`] are counted, so the test harness's
 //! own threads cannot make a test flaky.

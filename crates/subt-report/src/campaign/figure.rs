@@ -207,16 +207,10 @@ impl CampaignFigure<'_> {
             .x_label_area_size(96)
             .y_label_area_size(80)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)?;
-        chart
-            .configure_mesh()
+        mesh(&mut chart)
             .disable_x_mesh()
             .x_labels(0)
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
             .y_desc("distance [m]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
-            .y_label_formatter(&tick)
             .draw()?;
         if let Some(d) = d_s {
             chart
@@ -295,15 +289,10 @@ impl CampaignFigure<'_> {
             .x_label_area_size(96)
             .y_label_area_size(70)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..110.0)?;
-        chart
-            .configure_mesh()
+        mesh(&mut chart)
             .disable_x_mesh()
             .x_labels(0)
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
             .y_desc("success [%]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
             .y_label_formatter(&|v| {
                 if *v <= 100.0 {
                     format!("{v:.0}")
