@@ -152,14 +152,8 @@ def expand(inputs, explicit):
 
 
 # ---- statistics and formatting ----------------------------------------------------------------
-def pct(vals, q):
-    v = sorted(x for x in vals if x is not None and math.isfinite(x))
-    if not v:
-        return None
-    k = (len(v) - 1) * q
-    lo = int(math.floor(k))
-    hi = min(lo + 1, len(v) - 1)
-    return v[lo] + (v[hi] - v[lo]) * (k - lo)
+# Quantiles by nearest rank, the rule of `subt bench` and the run metrics (check_solutions.quantile).
+pct = CS.quantile
 
 
 def fmt_time(us):
@@ -302,8 +296,8 @@ def build_table(series, sets, modes):
                "ocp_eval's to 1e-9; all recomputed from u with data/anchors/ocp_eval.py. "
                "cold = instances.json from hover, warm = instances_next.json from the shifted "
                "previous solution. Times over all answered instances (per solve: the median of "
-               "the bench's repeats, for subt and OpEn alike); percentiles interpolate linearly "
-               "between order statistics; iterations: subt as reported, OpEn inner (PANOC) "
+               "the bench's repeats, for subt and OpEn alike); percentiles by nearest rank "
+               "(always one of the values); iterations: subt as reported, OpEn inner (PANOC) "
                "iterations.")
     out.append("")
     out.append("Sources:")

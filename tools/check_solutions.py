@@ -236,12 +236,18 @@ def infeasible_table(checks):
     return lines
 
 
-def _median(v):
-    v = sorted(v)
+def quantile(vals, q):
+    """The q-quantile by nearest rank (the k-th smallest finite value, k = ceil(q n) clamped to
+    1..n), the workspace's one rule (crates/subt-core/src/stats.rs); None when empty."""
+    v = sorted(x for x in vals if x is not None and math.isfinite(x))
     if not v:
         return None
-    m = len(v) // 2
-    return v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])
+    k = min(max(int(math.ceil(min(max(q, 0.0), 1.0) * len(v))), 1), len(v))
+    return v[k - 1]
+
+
+def _median(v):
+    return quantile(v, 0.5)
 
 
 def main(argv=None):
