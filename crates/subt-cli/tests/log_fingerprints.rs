@@ -140,20 +140,36 @@ fn every_shipped_scenario_flies_as_recorded() {
     let dir = scratch("flights");
     let mut mismatches = Vec::new();
     for ((scenario, name), (_, expected)) in scenarios.iter().zip(&names).zip(&recorded) {
-        let out = dir.join(name);
-        let sim = run(&[
-            "sim",
-            "--scenario",
-            scenario.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ]);
-        assert!(sim.status.success(), "{name}: {}", text(&sim.stderr));
-        let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
-        let got = fingerprint(&log);
+        // The `sqp` backend has a wall-clock budget per solve: on a machine loaded enough
+        // for a solve to run out of time the flight differs, and says so in its log. Such a
+        // flight is flown again (at most twice more) instead of being taken as a change.
+        let mut attempt = 0;
+        let (got, out_of_time) = loop {
+            let out = dir.join(format!("{name}-{attempt}"));
+            let sim = run(&[
+                "sim",
+                "--scenario",
+                scenario.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ]);
+            assert!(sim.status.success(), "{name}: {}", text(&sim.stderr));
+            let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+            let got = fingerprint(&log);
+            let out_of_time = log.contains(",out_of_time,");
+            attempt += 1;
+            if &got == expected || !out_of_time || attempt == 3 {
+                break (got, out_of_time);
+            }
+        };
         if &got != expected {
-            mismatches.push(format!("{name}: {got} (recorded {expected})"));
+            let load = if out_of_time {
+                " (some solves ran out of their wall-clock budget: the machine may be too loaded)"
+            } else {
+                ""
+            };
+            mismatches.push(format!("{name}: {got} (recorded {expected}){load}"));
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
