@@ -9,13 +9,18 @@
 pub mod config;
 pub mod estimator;
 pub mod heading;
+pub mod instances;
 pub mod model;
 pub mod navigator;
 mod navigator_settings;
 pub mod ocp;
 pub mod perception;
+pub mod rng;
 pub mod settings_doc;
 pub mod solver;
+pub mod stats;
+#[doc(hidden)]
+pub mod testing;
 pub mod validate;
 
 pub use config::{ConfigError, Settings};

@@ -12,7 +12,8 @@ use super::summary::{quantile, ScenarioSummary, SUCCESS_COVERAGE};
 use crate::figures::style::*;
 use crate::figures::Figure;
 
-/// Tolerance under `d_s` that the clearance should stay within (issue 3's "done when") [m].
+/// Tolerance under `d_s` that the clearance should stay within [m]: the margin that
+/// `crates/subt-sim/tests/closed_loop_paper.rs` asserts (`CLEARANCE_MARGIN_M`).
 pub const CLEARANCE_TOLERANCE_M: f64 = 0.15;
 
 /// Fill of the nearest-wall boxes: light orange.
@@ -206,16 +207,10 @@ impl CampaignFigure<'_> {
             .x_label_area_size(96)
             .y_label_area_size(80)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), lo..hi)?;
-        chart
-            .configure_mesh()
+        mesh(&mut chart)
             .disable_x_mesh()
             .x_labels(0)
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
             .y_desc("distance [m]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
-            .y_label_formatter(&tick)
             .draw()?;
         if let Some(d) = d_s {
             chart
@@ -275,13 +270,7 @@ impl CampaignFigure<'_> {
                     + Circle::new((6, 0), 4, MEASURED.filled())
                     + Circle::new((18, 0), 4, LIMIT.filled())
             });
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(GUIDE)
-            .label_font(font(LEGEND_PX))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 0.9)?;
         let bottom = lo;
         self.draw_categories(root, |x| chart.backend_coord(&(x, bottom)))
     }
@@ -300,15 +289,10 @@ impl CampaignFigure<'_> {
             .x_label_area_size(96)
             .y_label_area_size(70)
             .build_cartesian_2d(-0.5..(n as f64 - 0.5), 0.0..110.0)?;
-        chart
-            .configure_mesh()
+        mesh(&mut chart)
             .disable_x_mesh()
             .x_labels(0)
-            .bold_line_style(GRID)
-            .light_line_style(GRID_LIGHT)
             .y_desc("success [%]")
-            .axis_desc_style(font(AXIS_DESC_PX))
-            .label_style(font(LABEL_PX))
             .y_label_formatter(&|v| {
                 if *v <= 100.0 {
                     format!("{v:.0}")
