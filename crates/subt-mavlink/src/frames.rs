@@ -1,0 +1,206 @@
+//! Every frame conversion between MAVLink and the onboard core, in one place.
+//!
+//! MAVLink: world `MAV_FRAME_LOCAL_NED` (x north, y east, z down), body `BODY_FRD` (x
+//! forward, y right, z down), Euler angles ZYX with pitch positive nose up, yaw clockwise from
+//! north. The core (`crates/subt-onboard`, `crates/subt-core/src/model.rs`): body FLU (x
+//! forward, y left, z up), world z up (x north, y west), pitch positive nose *down* (it
+//! accelerates toward +x), yaw counter-clockwise. So, for the same physical rotation:
+//! `roll_flu = roll_frd`, `pitch_flu = -pitch_frd`, `yaw_flu = -yaw_ned`, body vectors
+//! `(x, y, z)_flu = (x, -y, -z)_frd`.
+
+use std::f64::consts::TAU;
+
+use subt_core::perception::wrap_angle_rad;
+use subt_onboard::{Attitude, ScanHeader};
+
+/// FRD body vector -> FLU.
+pub fn frd_to_flu(v: [f64; 3]) -> [f64; 3] {
+    [v[0], -v[1], -v[2]]
+}
+
+/// MAVLink ATTITUDE (NED/FRD; roll, pitch, yaw, rollspeed, pitchspeed, yawspeed) -> core.
+pub fn attitude_from_ned(roll: f64, pitch: f64, yaw: f64, rates_frd: [f64; 3]) -> Attitude {
+    Attitude {
+        roll_rad: roll,
+        pitch_rad: -pitch,
+        yaw_rad: -yaw,
+        rates_radps: frd_to_flu(rates_frd),
+    }
+}
+
+/// A NED velocity -> the core's heading frame (forward, left, up) given the NED yaw.
+pub fn velocity_ned_to_heading_flu(v_ned: [f64; 3], yaw_ned_rad: f64) -> [f64; 3] {
+    let (s, c) = yaw_ned_rad.sin_cos();
+    let forward = c * v_ned[0] + s * v_ned[1];
+    let right = -s * v_ned[0] + c * v_ned[1];
+    [forward, -right, -v_ned[2]]
+}
+
+/// Core attitude setpoint (FLU roll, pitch, yaw) -> the SET_ATTITUDE_TARGET quaternion
+/// `q = (w, x, y, z)`: the rotation MAV_FRAME_LOCAL_NED -> BODY_FRD.
+pub fn quaternion_ned_frd(roll_flu: f64, pitch_flu: f64, yaw_flu: f64) -> [f64; 4] {
+    euler_to_quaternion(roll_flu, -pitch_flu, wrap_angle_rad(-yaw_flu))
+}
+
+/// ZYX Euler angles (roll, pitch, yaw) -> unit quaternion `(w, x, y, z)`.
+pub fn euler_to_quaternion(roll: f64, pitch: f64, yaw: f64) -> [f64; 4] {
+    let (sr, cr) = (0.5 * roll).sin_cos();
+    let (sp, cp) = (0.5 * pitch).sin_cos();
+    let (sy, cy) = (0.5 * yaw).sin_cos();
+    [
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ]
+}
+
+/// Unit quaternion `(w, x, y, z)` -> ZYX Euler angles (roll, pitch, yaw).
+pub fn quaternion_to_euler(q: [f64; 4]) -> (f64, f64, f64) {
+    let [w, x, y, z] = q;
+    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+    (roll, pitch, yaw)
+}
+
+/// Core yaw rate (CCW) -> MAVLink body yaw rate (FRD, clockwise).
+pub fn yaw_rate_flu_to_frd(r_flu: f64) -> f64 {
+    -r_flu
+}
+
+/// OBSTACLE_DISTANCE bin geometry: how many bins a message uses and where they point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleGeometry {
+    /// Bins in use (`min(72, round(360 / increment))`).
+    pub bins: usize,
+    /// The scan header in the core's convention (CCW from body x, bins reversed).
+    pub header: ScanHeader,
+}
+
+/// The scan geometry of an OBSTACLE_DISTANCE message: increment [deg] (`increment_f` when
+/// > 0, else `increment`), `angle_offset` [deg] clockwise from forward (body frame) or from
+/// north (`north_aligned`, then `yaw_ned_rad` is needed), limits in cm. The bins are
+/// clockwise; the core wants counter-clockwise, so beam `j` of the core's scan is bin
+/// `bins - 1 - j`. `None` for an unusable increment or limits.
+pub fn obstacle_geometry(
+    increment_deg: f64,
+    angle_offset_deg: f64,
+    min_distance_cm: u16,
+    max_distance_cm: u16,
+    north_aligned: Option<f64>,
+) -> Option<ObstacleGeometry> {
+    if !(increment_deg.is_finite() && increment_deg > 0.0 && angle_offset_deg.is_finite()) {
+        return None;
+    }
+    if max_distance_cm <= min_distance_cm {
+        return None;
+    }
+    let bins = ((360.0 / increment_deg).round() as usize).clamp(1, 72);
+    let inc = increment_deg.to_radians();
+    // clockwise angle of the last bin, from body forward
+    let mut last_cw = angle_offset_deg.to_radians() + (bins - 1) as f64 * inc;
+    if let Some(yaw_ned) = north_aligned {
+        if !yaw_ned.is_finite() {
+            return None;
+        }
+        last_cw -= yaw_ned;
+    }
+    Some(ObstacleGeometry {
+        bins,
+        header: ScanHeader {
+            angle_min_rad: wrap_angle_rad(-last_cw % TAU),
+            angle_increment_rad: inc,
+            range_min_m: f64::from(min_distance_cm) / 100.0,
+            range_max_m: f64::from(max_distance_cm) / 100.0,
+        },
+    })
+}
+
+/// One OBSTACLE_DISTANCE bin [cm] -> a core reading [m]: `65535` (unknown) -> NaN,
+/// above `max_distance` (max + 1 = clear) -> `+inf` (no return), else `d / 100` (a 0 reading
+/// stays 0, which perception treats as invalid).
+pub fn obstacle_bin_m(d_cm: u16, max_distance_cm: u16) -> f64 {
+    if d_cm == u16::MAX {
+        f64::NAN
+    } else if d_cm > max_distance_cm {
+        f64::INFINITY
+    } else {
+        f64::from(d_cm) / 100.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn nose_down_in_the_core_is_nose_down_in_frd() {
+        // core pitch +0.2 (nose down, accelerate forward) -> FRD pitch -0.2
+        let q = quaternion_ned_frd(0.0, 0.2, 0.0);
+        let (r, p, y) = quaternion_to_euler(q);
+        assert!(r.abs() < 1e-12 && (p + 0.2).abs() < 1e-12 && y.abs() < 1e-12);
+        // the body x axis in NED: (cos p, 0, -sin p) -> z down component positive = nose down
+        let [w, x, yq, z] = q;
+        let xz = 2.0 * (x * z - w * yq);
+        assert!(xz > 0.0, "body x points down: {xz}");
+    }
+
+    #[test]
+    fn yaw_left_in_the_core_is_negative_ned_yaw() {
+        let (_, _, y) = quaternion_to_euler(quaternion_ned_frd(0.0, 0.0, 0.3));
+        assert!((y + 0.3).abs() < 1e-12);
+        let a = attitude_from_ned(0.1, 0.2, 0.3, [0.01, 0.02, 0.03]);
+        assert_eq!((a.roll_rad, a.pitch_rad, a.yaw_rad), (0.1, -0.2, -0.3));
+        assert_eq!(a.rates_radps, [0.01, -0.02, -0.03]);
+        assert_eq!(yaw_rate_flu_to_frd(0.4), -0.4);
+    }
+
+    #[test]
+    fn roll_keeps_its_sign() {
+        let (r, _, _) = quaternion_to_euler(quaternion_ned_frd(0.25, 0.0, 1.0));
+        assert!((r - 0.25).abs() < 1e-12);
+    }
+
+    #[test]
+    fn velocity_to_heading_frame() {
+        // heading east (yaw_ned = +90 deg), moving east at 1 m/s, north at 0.5 m/s, climbing
+        let v = velocity_ned_to_heading_flu([0.5, 1.0, -0.2], FRAC_PI_2);
+        assert!((v[0] - 1.0).abs() < 1e-12, "forward {v:?}");
+        assert!(
+            (v[1] - 0.5).abs() < 1e-12,
+            "north is to the left when facing east {v:?}"
+        );
+        assert!((v[2] - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn obstacle_bins_reverse_to_ccw() {
+        let g = obstacle_geometry(5.0, 0.0, 20, 1200, None).unwrap();
+        assert_eq!(g.bins, 72);
+        assert!((g.header.angle_increment_rad - 5f64.to_radians()).abs() < 1e-12);
+        // core beam j = bin 71 - j; bin 18 is 90 deg clockwise (right) -> core beam 53
+        let j = 71 - 18;
+        let a = wrap_angle_rad(g.header.angle_min_rad + j as f64 * g.header.angle_increment_rad);
+        assert!((a + FRAC_PI_2).abs() < 1e-9, "right is -90 deg CCW, got {a}");
+        // bin 0 (forward) -> beam 71 at angle 0
+        let a0 = wrap_angle_rad(g.header.angle_min_rad + 71.0 * g.header.angle_increment_rad);
+        assert!(a0.abs() < 1e-9, "{a0}");
+        // north-aligned, heading east: the north bin (0) is on the left (+90 CCW)
+        let g = obstacle_geometry(5.0, 0.0, 20, 1200, Some(FRAC_PI_2)).unwrap();
+        let a = wrap_angle_rad(g.header.angle_min_rad + 71.0 * g.header.angle_increment_rad);
+        assert!((a - FRAC_PI_2).abs() < 1e-9, "{a}");
+        assert_eq!(obstacle_geometry(0.0, 0.0, 20, 1200, None), None);
+        assert_eq!(obstacle_geometry(5.0, 0.0, 20, 20, None), None);
+        assert_eq!(obstacle_geometry(10.0, 0.0, 20, 1200, None).unwrap().bins, 36);
+    }
+
+    #[test]
+    fn obstacle_bin_values() {
+        assert!(obstacle_bin_m(65535, 1200).is_nan());
+        assert_eq!(obstacle_bin_m(1201, 1200), f64::INFINITY);
+        assert_eq!(obstacle_bin_m(150, 1200), 1.5);
+        assert_eq!(obstacle_bin_m(0, 1200), 0.0);
+    }
+}

@@ -1,0 +1,436 @@
+//! [`Onboard`]: one real-flight control step around `Navigator::step`
+//! (`crates/subt-core/src/navigator.rs`), with no I/O and no clock (every time stamp is an
+//! input). It keeps the latest sample of each sensor, brakes to a hover when one goes stale,
+//! runs the mission, integrates the heading correction's yaw rate into a yaw setpoint and
+//! normalizes the thrust; the adapters (MAVLink, ROS 2) only convert frames and move bytes.
+
+use std::f64::consts::PI;
+
+use subt_core::navigator::{Command, Fallback, Navigator, References, StepInput, StepOutput};
+use subt_core::perception::{wrap_angle_rad, RangeReading};
+use subt_core::{ConfigError, Settings};
+
+use crate::log::LogRow;
+use crate::mission::{Mission, MissionEvent, MissionPhase};
+use crate::sensors::{Attitude, Flow, Imu, Rejection, ScanHeader, Sensor, SensorSet, Velocity};
+use crate::settings::{OnboardSettings, VelocitySource};
+
+/// The attitude target of one step, FLU, relative to the z-up world frame of [`Attitude`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeTarget {
+    /// Roll setpoint `phi_d` [rad].
+    pub roll_rad: f64,
+    /// Pitch setpoint `theta_d` [rad] (positive: nose down, the model's sign).
+    pub pitch_rad: f64,
+    /// Yaw setpoint [rad], CCW: the integral of the yaw-rate command since engagement.
+    pub yaw_rad: f64,
+    /// Yaw-rate command [rad/s], CCW (a feed-forward for the autopilot).
+    pub yaw_rate_radps: f64,
+    /// Normalized thrust `T / g * hover_throttle`, clamped to 0..1.
+    pub thrust: f64,
+}
+
+/// Event counters of a flight.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Control steps that started later than one period after the previous one.
+    pub overruns: u64,
+    /// Times a brake started because a sensor went stale.
+    pub stale_events: u64,
+    /// Incoming messages dropped for a missing or wrong signature.
+    pub signing_drops: u64,
+    /// Steps flown with the navigator's fallback command.
+    pub fallbacks: u64,
+}
+
+/// Something the pilot must know (the adapter turns it into a status text and a log line).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Notice {
+    /// Braking to a hover: this sensor went stale.
+    Brake(Sensor),
+    /// Fresh data again: the mission resumes.
+    Resume,
+    /// The mission entered this phase.
+    Phase(MissionPhase),
+}
+
+/// What one step produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OnboardStep {
+    /// The setpoint to send.
+    pub target: AttitudeTarget,
+    /// The sensor whose staleness holds the vehicle in a brake, if any.
+    pub brake: Option<Sensor>,
+    /// What the pilot must know from this step: a phase change, a brake or a resume.
+    pub notices: [Option<Notice>; 2],
+    /// The step's log row (the adapter fills `solve_us`).
+    pub row: LogRow,
+}
+
+/// The onboard adapter core.
+pub struct Onboard {
+    settings: OnboardSettings,
+    gravity_mps2: f64,
+    navigator: Navigator,
+    sensors: SensorSet,
+    mission: Mission,
+    counters: Counters,
+    yaw_sp_rad: f64,
+    last_step_s: Option<f64>,
+    last_imu_s: Option<f64>,
+    brake: Option<Sensor>,
+    last_phase: MissionPhase,
+}
+
+impl Onboard {
+    /// Validates both settings and builds the navigator.
+    pub fn new(settings: &Settings, onboard: &OnboardSettings) -> Result<Self, ConfigError> {
+        onboard.validate()?;
+        let navigator = Navigator::new(settings)?;
+        Ok(Onboard {
+            settings: onboard.clone(),
+            gravity_mps2: settings.model.gravity_mps2,
+            navigator,
+            sensors: SensorSet::default(),
+            mission: Mission::new(onboard),
+            counters: Counters::default(),
+            yaw_sp_rad: 0.0,
+            last_step_s: None,
+            last_imu_s: None,
+            brake: None,
+            last_phase: MissionPhase::Idle,
+        })
+    }
+
+    /// The onboard settings.
+    pub fn settings(&self) -> &OnboardSettings {
+        &self.settings
+    }
+
+    /// The sensor store (read-only).
+    pub fn sensors(&self) -> &SensorSet {
+        &self.sensors
+    }
+
+    /// The counters.
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// The mission's phase.
+    pub fn phase(&self) -> MissionPhase {
+        self.mission.phase()
+    }
+
+    /// Counts a message dropped for its signature.
+    pub fn count_signing_drop(&mut self) {
+        self.counters.signing_drops += 1;
+    }
+
+    /// Attitude sample at `t_s`.
+    pub fn on_attitude(&mut self, a: Attitude, t_s: f64) -> Result<(), Rejection> {
+        self.sensors.set_attitude(a, t_s, &self.settings)
+    }
+
+    /// Velocity estimate (heading frame) at `t_s`.
+    pub fn on_velocity(&mut self, v: Velocity, t_s: f64) -> Result<(), Rejection> {
+        self.sensors.set_velocity(v, t_s, &self.settings)
+    }
+
+    /// Downward range at `t_s` (also an EKF update with the `ekf` velocity source).
+    pub fn on_range_down(&mut self, r: RangeReading, t_s: f64) -> Result<(), Rejection> {
+        self.sensors.set_range_down(r, t_s)?;
+        if self.settings.velocity_source == VelocitySource::Ekf {
+            let _ = self.navigator.on_range_down(r.range_m);
+        }
+        Ok(())
+    }
+
+    /// Upward range at `t_s`.
+    pub fn on_range_up(&mut self, r: RangeReading, t_s: f64) -> Result<(), Rejection> {
+        self.sensors.set_range_up(r, t_s)
+    }
+
+    /// IMU sample at `t_s` (an EKF prediction with the `ekf` velocity source).
+    pub fn on_imu(&mut self, imu: Imu, t_s: f64) -> Result<(), Rejection> {
+        self.sensors.set_imu(imu, t_s)?;
+        let dt = self.last_imu_s.map(|t0| t_s - t0);
+        self.last_imu_s = Some(t_s);
+        if self.settings.velocity_source == VelocitySource::Ekf {
+            if let Some(dt) = dt.filter(|dt| *dt > 0.0 && *dt <= self.settings.imu_timeout_s) {
+                let _ = self.navigator.on_imu(imu.gyro_radps, imu.accel_mps2, dt);
+            }
+        }
+        Ok(())
+    }
+
+    /// Optical-flow velocity at `t_s` (an EKF update with the `ekf` velocity source).
+    pub fn on_flow(&mut self, f: Flow, t_s: f64) -> Result<(), Rejection> {
+        self.sensors.set_flow(f, t_s, &self.settings)?;
+        if self.settings.velocity_source == VelocitySource::Ekf {
+            let _ = self.navigator.on_flow(f.v_body_mps, self.settings.flow_std_mps);
+        }
+        Ok(())
+    }
+
+    /// A scan at `t_s` (CCW, radians, metres).
+    pub fn on_scan(
+        &mut self,
+        header: ScanHeader,
+        ranges_m: impl ExactSizeIterator<Item = f64>,
+        t_s: f64,
+    ) -> Result<(), Rejection> {
+        self.sensors.set_scan(header, ranges_m, t_s, &self.settings)
+    }
+
+    /// A mission event; returns the new phase when it changed.
+    pub fn event(&mut self, event: MissionEvent) -> Option<MissionPhase> {
+        let z = self.altitude_m(f64::NAN);
+        let was_idle = !self.mission.phase().is_flying();
+        if self.mission.handle(event, z) {
+            if was_idle && self.mission.phase().is_flying() {
+                self.yaw_sp_rad = self.current_yaw();
+            }
+            Some(self.mission.phase())
+        } else {
+            None
+        }
+    }
+
+    fn current_yaw(&self) -> f64 {
+        self.sensors.attitude.as_ref().map_or(0.0, |a| a.value.yaw_rad)
+    }
+
+    /// Tilt-corrected downward range, when it is fresh at `now_s` (NaN: do not check).
+    fn altitude_m(&self, now_s: f64) -> Option<f64> {
+        if !now_s.is_nan() && !self.sensors.is_fresh(Sensor::RangeDown, now_s, &self.settings) {
+            return None;
+        }
+        let r = self.sensors.range_down.as_ref()?.value.range_m;
+        let (phi, theta) = self
+            .sensors
+            .attitude
+            .as_ref()
+            .map_or((0.0, 0.0), |a| (a.value.roll_rad, a.value.pitch_rad));
+        Some(r * phi.cos() * theta.cos())
+    }
+
+    /// The sensors a flight needs, stale first-found at `now_s`.
+    fn stale_state_sensor(&self, now_s: f64) -> Option<Sensor> {
+        let s = &self.settings;
+        let needed: &[Sensor] = match s.velocity_source {
+            VelocitySource::Autopilot => &[Sensor::Attitude, Sensor::RangeDown, Sensor::Velocity],
+            VelocitySource::Ekf => &[Sensor::Attitude, Sensor::RangeDown, Sensor::Imu, Sensor::Flow],
+        };
+        needed
+            .iter()
+            .copied()
+            .find(|x| !self.sensors.is_fresh(*x, now_s, s))
+    }
+
+    /// One control step at `now_s`.
+    pub fn step(&mut self, now_s: f64) -> OnboardStep {
+        let period = self.settings.control_period_s();
+        let dt_s = match self.last_step_s {
+            Some(t0) if now_s > t0 => now_s - t0,
+            _ => period,
+        };
+        if self.last_step_s.is_some() && dt_s > 1.5 * period {
+            self.counters.overruns += 1;
+        }
+        self.last_step_s = Some(now_s);
+
+        let z = self.altitude_m(now_s);
+        let att = self
+            .sensors
+            .attitude
+            .as_ref()
+            .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
+            .map(|a| a.value);
+        let gyro_z = att.map_or(0.0, |a| a.rates_radps[2]);
+        let mission = self.mission.update(z, gyro_z, dt_s);
+        let phase = self.mission.phase();
+        let mut notices = [(phase != self.last_phase).then_some(Notice::Phase(phase)), None];
+        self.last_phase = phase;
+
+        let stale = self.stale_state_sensor(now_s).or_else(|| {
+            (!self.sensors.is_fresh(Sensor::Scan, now_s, &self.settings)).then_some(Sensor::Scan)
+        });
+        if phase.is_flying() && stale != self.brake {
+            match stale {
+                Some(sensor) => {
+                    if self.brake.is_none() {
+                        self.counters.stale_events += 1;
+                    }
+                    notices[1] = Some(Notice::Brake(sensor));
+                }
+                None => notices[1] = Some(Notice::Resume),
+            }
+        }
+        self.brake = if phase.is_flying() { stale } else { None };
+
+        let estimate = match (
+            self.settings.velocity_source,
+            z,
+            att,
+            self.sensors.velocity.as_ref(),
+        ) {
+            (VelocitySource::Autopilot, Some(z), Some(a), Some(v)) => {
+                let v = v.value.v_mps;
+                Some([z, v[0], v[1], v[2], a.roll_rad, a.pitch_rad])
+            }
+            _ => None,
+        };
+        let mut row = LogRow::empty(now_s);
+        if let Some(a) = att {
+            row.attitude_rad = [a.roll_rad, a.pitch_rad, a.yaw_rad];
+        }
+        if let Some(v) = self.sensors.velocity.as_ref() {
+            row.velocity_mps = v.value.v_mps;
+        }
+        row.mission_phase = phase.as_str();
+
+        let hover = Command {
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            thrust_mps2: self.gravity_mps2,
+            yaw_rate_rps: 0.0,
+        };
+        let command = if !phase.is_flying() {
+            self.yaw_sp_rad = self.current_yaw();
+            if phase == MissionPhase::Landed {
+                Command {
+                    thrust_mps2: 0.0,
+                    ..hover
+                }
+            } else {
+                hover
+            }
+        } else if let Some(sensor) = self.stale_state_sensor(now_s) {
+            // no trustworthy state: nothing goes into the NMPC; level hover, yaw held
+            row.fallback = stale_name(sensor);
+            hover
+        } else {
+            let references = if self.brake == Some(Sensor::Scan) {
+                References {
+                    vx_mps: 0.0,
+                    vy_mps: 0.0,
+                    ..mission.references
+                }
+            } else {
+                mission.references
+            };
+            let out = self.navigator_step(estimate, gyro_z, references, dt_s);
+            let mut c = out.command;
+            if let Some(r) = mission.yaw_rate_override_radps {
+                c.yaw_rate_rps = r;
+            }
+            row.fill_from_step(
+                &out,
+                estimate.unwrap_or_else(|| self.navigator.estimator().estimate().model_state()),
+            );
+            row.fallback = match (self.brake, out.fallback) {
+                (Some(s), _) => stale_name(s),
+                (None, Some(f)) => {
+                    self.counters.fallbacks += 1;
+                    fallback_name(f)
+                }
+                (None, None) => "",
+            };
+            c
+        };
+        let yaw_rate = if command.yaw_rate_rps.is_finite() {
+            command.yaw_rate_rps
+        } else {
+            0.0
+        };
+        if phase.is_flying() {
+            self.yaw_sp_rad = wrap_angle_rad(self.yaw_sp_rad + yaw_rate * dt_s);
+        }
+        let thrust = (command.thrust_mps2 / self.gravity_mps2 * self.settings.hover_throttle).clamp(0.0, 1.0);
+        let target = AttitudeTarget {
+            roll_rad: finite_or_zero(command.roll_rad).clamp(-PI / 2.0, PI / 2.0),
+            pitch_rad: finite_or_zero(command.pitch_rad).clamp(-PI / 2.0, PI / 2.0),
+            yaw_rad: self.yaw_sp_rad,
+            yaw_rate_radps: yaw_rate,
+            thrust: if thrust.is_finite() {
+                thrust
+            } else {
+                self.settings.hover_throttle
+            },
+        };
+        row.command = Command {
+            yaw_rate_rps: yaw_rate,
+            ..command
+        };
+        OnboardStep {
+            target,
+            brake: self.brake,
+            notices,
+            row,
+        }
+    }
+
+    fn navigator_step(
+        &mut self,
+        estimate: Option<[f64; 6]>,
+        gyro_z: f64,
+        references: References,
+        dt_s: f64,
+    ) -> StepOutput {
+        let fresh_scan = self.sensors.scan_is_new && self.brake != Some(Sensor::Scan);
+        self.sensors.scan_is_new = false;
+        let range_up = self
+            .sensors
+            .range_up
+            .as_ref()
+            .filter(|_| {
+                self.sensors
+                    .is_fresh(Sensor::RangeUp, self.last_step_s.unwrap_or(0.0), &self.settings)
+            })
+            .map(|r| r.value);
+        let scan = self
+            .sensors
+            .scan
+            .as_ref()
+            .filter(|_| fresh_scan)
+            .map(|s| &s.value);
+        let input = StepInput {
+            scan,
+            range_up,
+            yaw_rate_rps: gyro_z,
+            estimate,
+            references,
+        };
+        self.navigator.step(&input, dt_s)
+    }
+}
+
+fn finite_or_zero(v: f64) -> f64 {
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// The `fallback` column of a stale-sensor brake.
+pub fn stale_name(s: Sensor) -> &'static str {
+    match s {
+        Sensor::Scan => "stale_scan",
+        Sensor::Attitude => "stale_attitude",
+        Sensor::Velocity => "stale_velocity",
+        Sensor::RangeDown => "stale_range_down",
+        Sensor::RangeUp => "stale_range_up",
+        Sensor::Imu => "stale_imu",
+        Sensor::Flow => "stale_flow",
+    }
+}
+
+fn fallback_name(f: Fallback) -> &'static str {
+    match f {
+        Fallback::SolverError => "solver_error",
+        Fallback::NonFiniteSolution => "non_finite_solution",
+        Fallback::NonFiniteEstimate => "non_finite_estimate",
+    }
+}
