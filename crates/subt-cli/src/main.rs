@@ -8,6 +8,7 @@
 mod atomic_write;
 mod bench;
 mod campaign;
+mod fly;
 mod instances;
 mod replay;
 mod report;
@@ -43,6 +44,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Fly seeds x scenarios (+ random tunnels) in parallel, by shard; or `merge` campaign dirs.
     Campaign(campaign::CampaignArgs),
+    /// Fly a real vehicle over MAVLink (PX4, ArduCopter) with the onboard NMPC loop.
+    Fly(fly::FlyArgs),
     /// Print the effective settings (defaults merged with --config) as TOML.
     Config,
 }
@@ -56,6 +59,7 @@ fn main() {
         Command::Sim(args) => sim::run(args, &settings),
         Command::Report(args) => report::run(args),
         Command::Campaign(args) => campaign::run(args, &settings),
+        Command::Fly(args) => fly::run(args, cli.config.as_deref(), &settings),
         Command::Config => {
             print!("{}", settings.to_toml_string());
             Ok(())

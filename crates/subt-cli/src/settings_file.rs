@@ -5,12 +5,21 @@ use std::path::Path;
 use anyhow::Context;
 use subt_core::Settings;
 
-/// Reads and validates `path`, or returns the paper's defaults when there is none.
+/// Sections of the settings file that belong to `subt fly`'s adapters, not to the core.
+const ADAPTER_SECTIONS: [&str; 2] = ["onboard", "mavlink"];
+
+/// Reads and validates `path`, or returns the paper's defaults when there is none. The
+/// `[onboard]` and `[mavlink]` sections are left to `subt fly` (`fly.rs`).
 pub fn load(path: Option<&Path>) -> anyhow::Result<Settings> {
     match path {
         None => Ok(Settings::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            let mut text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+            if let Ok(mut table) = text.parse::<toml::Table>() {
+                if ADAPTER_SECTIONS.iter().any(|s| table.remove(*s).is_some()) {
+                    text = toml::to_string(&table)?;
+                }
+            }
             Settings::from_toml_str(&text).with_context(|| format!("in settings file {}", p.display()))
         }
     }
