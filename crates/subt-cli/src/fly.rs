@@ -32,7 +32,7 @@ pub struct FlyArgs {
     /// count) every unsigned or wrongly signed message received.
     #[arg(long)]
     signing_key: Option<PathBuf>,
-    /// Run directory: `log.csv` (the simulator's columns, for `subt report`) and `flight.json`.
+    /// Run directory: `log.csv` (the simulator's columns, for `subt report`) and `metrics.json` (counters).
     #[arg(long)]
     log: Option<PathBuf>,
     /// Switch the autopilot to its offboard mode and arm it (otherwise the pilot does).

@@ -32,7 +32,7 @@ pub struct FlyOptions {
     pub duration_s: Option<f64>,
     /// MAVLink 2 signing key.
     pub signing_key: Option<[u8; 32]>,
-    /// Run directory for `log.csv` and `flight.json`.
+    /// Run directory for `log.csv` and `metrics.json` (the counters).
     pub log_dir: Option<PathBuf>,
 }
 
@@ -254,8 +254,16 @@ pub fn fly(
         w.flush()?;
     }
     if let Some(dir) = &opts.log_dir {
-        let path = dir.join("flight.json");
-        std::fs::write(&path, serde_json::to_string_pretty(&summary)?)
+        // `subt report` reads the keys it knows (safety distance, control period) anywhere in it
+        let path = dir.join("metrics.json");
+        let metrics = serde_json::json!({
+            "scenario": "flight",
+            "safety_distance_m": settings.navigator.safety_distance_m,
+            "control_period_s": onboard_settings.control_period_s(),
+            "autopilot": mav.autopilot.as_str(),
+            "flight": summary,
+        });
+        std::fs::write(&path, serde_json::to_string_pretty(&metrics)?)
             .with_context(|| format!("writing {}", path.display()))?;
     }
     stop.store(true, Ordering::Relaxed);

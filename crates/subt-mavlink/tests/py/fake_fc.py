@@ -11,7 +11,7 @@ up axis, linear drag. Like PX4 it grants OFFBOARD only after > 2 Hz of setpoints
 
 World: NED, corridor along north between walls at east = -half_width and +half_width, an
 optional wall across it at north = wall_north_m. Everything ends after --duration seconds;
-the result is one JSON object on stdout.
+the result is one JSON object on stdout or in --out.
 """
 
 import argparse
@@ -126,6 +126,7 @@ def main():
     ap.add_argument("--scan-gap", type=float, nargs=2, default=None, help="no scans in [t0, t1)")
     ap.add_argument("--key", default=None, help="64 hex chars: sign, and accept only signed")
     ap.add_argument("--spoof-from", type=float, default=None, help="send unsigned walls at 0.5 m from t")
+    ap.add_argument("--out", default=None, help="write the JSON record here (default: stdout)")
     ap.add_argument("--companion-timeout", type=float, default=20.0, help="give up without setpoints")
     args = ap.parse_args()
 
@@ -176,7 +177,7 @@ def main():
                     first_sp = t
                 q = list(msg.q)
                 roll, pitch, yaw = quat_to_euler(q)
-                out["setpoints"].append([t, msg.type_mask, *q, msg.body_roll_rate, msg.body_pitch_rate,
+                out["setpoints"].append([t, msg.time_boot_ms, msg.type_mask, *q, msg.body_roll_rate, msg.body_pitch_rate,
                                          msg.body_yaw_rate, msg.thrust, msg.target_system, msg.target_component])
                 veh.sp = (roll, pitch, yaw, max(0.0, min(1.0, msg.thrust)))
             elif typ == "STATUSTEXT":
@@ -243,8 +244,12 @@ def main():
         if due("state", t):
             out["states"].append([t, veh.n, veh.e, veh.z, veh.vn, veh.ve, veh.vz, veh.yaw, int(engaged)])
         time.sleep(0.004)
-    json.dump(out, sys.stdout)
-    sys.stdout.write("\n")
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(out, f)
+    else:
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
 
 
 if __name__ == "__main__":
