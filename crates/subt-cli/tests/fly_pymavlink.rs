@@ -515,8 +515,7 @@ fn stale_scan_brakes_then_resumes() {
         .setpoints()
         .iter()
         .map(sp)
-        .filter(|s| s[0] < t_brake - 0.03)
-        .last()
+        .rfind(|s| s[0] < t_brake - 0.03)
         .unwrap();
     assert!(
         euler(&cruise).1 < 0.01,

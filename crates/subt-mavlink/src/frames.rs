@@ -78,9 +78,9 @@ pub struct ObstacleGeometry {
     pub header: ScanHeader,
 }
 
-/// The scan geometry of an OBSTACLE_DISTANCE message: increment [deg] (`increment_f` when
-/// > 0, else `increment`), `angle_offset` [deg] clockwise from forward (body frame) or from
-/// north (`north_aligned`, then `yaw_ned_rad` is needed), limits in cm. The bins are
+/// The scan geometry of an OBSTACLE_DISTANCE message: increment [deg] (`increment_f` if
+/// positive, else `increment`), `angle_offset` [deg] clockwise from forward (body frame) or
+/// from north (`north_aligned` = `Some(yaw_ned_rad)`, the current NED yaw), limits in cm. The bins are
 /// clockwise; the core wants counter-clockwise, so beam `j` of the core's scan is bin
 /// `bins - 1 - j`. `None` for an unusable increment or limits.
 pub fn obstacle_geometry(
