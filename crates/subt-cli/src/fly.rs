@@ -121,3 +121,34 @@ pub fn run(args: &FlyArgs, config: Option<&Path>, settings: &Settings) -> anyhow
     println!("{}", serde_json::to_string(&summary)?);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_flight_log_has_the_simulators_columns() {
+        assert_eq!(subt_onboard::log::LOG_COLUMNS, subt_sim::runner::LOG_COLUMNS);
+    }
+
+    #[test]
+    fn adapter_sections_load_and_errors_name_the_key() {
+        let dir = std::env::temp_dir().join(format!("subt_fly_cfg_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("fly.toml");
+        let text = "[navigator]\nsafety_distance_m = 0.8\n[onboard]\nhover_throttle = 0.35\n[mavlink]\nautopilot = \"ardupilot\"\n";
+        std::fs::write(&p, text).unwrap();
+        let (onboard, mav) = load_sections(Some(&p)).unwrap();
+        assert_eq!(onboard.hover_throttle, 0.35);
+        assert_eq!(mav.autopilot, Autopilot::Ardupilot);
+        let core = crate::settings_file::load(Some(&p)).unwrap();
+        assert_eq!(core.navigator.safety_distance_m, 0.8);
+        std::fs::write(&p, "[onboard]\nhover_throttle = 1.5\n").unwrap();
+        let e = format!("{:#}", load_sections(Some(&p)).unwrap_err());
+        assert!(e.contains("onboard.hover_throttle"), "{e}");
+        std::fs::write(&p, "[mavlink]\nrate = 3\n").unwrap();
+        let e = format!("{:#}", load_sections(Some(&p)).unwrap_err());
+        assert!(e.contains("rate"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -16,7 +16,11 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<Settings> {
         Some(p) => {
             let mut text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
             if let Ok(mut table) = text.parse::<toml::Table>() {
-                if ADAPTER_SECTIONS.iter().any(|s| table.remove(*s).is_some()) {
+                let removed = ADAPTER_SECTIONS
+                    .iter()
+                    .filter(|s| table.remove(**s).is_some())
+                    .count();
+                if removed > 0 {
                     text = toml::to_string(&table)?;
                 }
             }
