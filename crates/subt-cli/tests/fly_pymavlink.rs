@@ -332,6 +332,9 @@ fn px4_handshake_rate_frames_yaw_and_report() {
     });
     assert!(braking, "no nose-up setpoint while approaching the wall");
     assert_eq!(f.summary["signing_drops"], 0);
+    // without --engage it never switched mode or armed by itself
+    let commands = f.fc["commands_in"].as_array().unwrap();
+    assert!(commands.is_empty(), "commands without --engage: {commands:?}");
     // the run directory makes the report's figures
     let out = Command::new(env!("CARGO_BIN_EXE_subt"))
         .arg("report")
@@ -534,5 +537,55 @@ fn stale_scan_brakes_then_resumes() {
     assert!(f.summary["stale_events"].as_u64().unwrap() >= 1, "{}", f.summary);
     let log = std::fs::read_to_string(f.dir.join("log.csv")).unwrap();
     assert!(log.contains("stale_scan"), "the log names the brake");
+    let _ = std::fs::remove_dir_all(&f.dir);
+}
+
+#[test]
+fn engage_then_return_to_launch() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    if !pymavlink_available() {
+        return;
+    }
+    // no pilot: only --engage switches to OFFBOARD and arms; the FC then sends RTL to comp 191
+    let f = fly("rtl", 20.0, &["--engage"], &["--pilot", "no", "--rtl-at", "7.5"]);
+    let commands: Vec<u64> = f.fc["commands_in"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c[1].as_u64().unwrap())
+        .collect();
+    assert!(
+        commands.contains(&176) && commands.contains(&400),
+        "DO_SET_MODE and ARM expected: {commands:?}"
+    );
+    let t_eng = f.t_engaged();
+    assert!(
+        t_eng > 1.0,
+        "engaged at {t_eng}: PX4 wants > 1 s of setpoints first"
+    );
+    let ack = f.fc["acks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|a| a[1].as_u64() == Some(20))
+        .expect("RTL ack");
+    assert_eq!(ack[2].as_u64(), Some(0), "RTL accepted");
+    let t_turn = f.text_time("mission turn", 7.5).expect("turn");
+    let t_back = f.text_time("mission return", t_turn).expect("return");
+    let (y0, y1) = (f.state_at(t_turn)[7], f.state_at(t_back + 0.5)[7]);
+    let turned = wrap(y1 - y0).abs();
+    assert!(
+        (turned - std::f64::consts::PI).abs() < 0.35,
+        "turned {turned} rad"
+    );
+    let before = f.state_at(7.4);
+    let end = f.state_at(19.8);
+    assert!(
+        before[4] > 0.35,
+        "not cruising north before the RTL: {}",
+        before[4]
+    );
+    assert!(end[4] < -0.2, "not flying back south: vn {}", end[4]);
+    assert_eq!(f.summary["commands"], 1);
     let _ = std::fs::remove_dir_all(&f.dir);
 }

@@ -126,6 +126,8 @@ def main():
     ap.add_argument("--scan-gap", type=float, nargs=2, default=None, help="no scans in [t0, t1)")
     ap.add_argument("--key", default=None, help="64 hex chars: sign, and accept only signed")
     ap.add_argument("--spoof-from", type=float, default=None, help="send unsigned walls at 0.5 m from t")
+    ap.add_argument("--pilot", choices=["yes", "no"], default="yes", help="no: only commands arm / switch")
+    ap.add_argument("--rtl-at", type=float, default=None, help="send RETURN_TO_LAUNCH to the companion")
     ap.add_argument("--out", default=None, help="write the JSON record here (default: stdout)")
     ap.add_argument("--companion-timeout", type=float, default=20.0, help="give up without setpoints")
     args = ap.parse_args()
@@ -186,15 +188,25 @@ def main():
                 out["heartbeats"].append([t, msg.type, msg.get_srcComponent()])
             elif typ == "COMMAND_LONG":
                 out["commands_in"].append([t, msg.command, msg.param1, msg.param2])
+                if msg.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE:
+                    want = int(msg.param2) << 16 if px4 else int(msg.param2)
+                    if want == offboard_mode:
+                        offboard_wanted = True
+                elif msg.command == mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM and msg.param1 == 1.0:
+                    if not armed:
+                        armed = True
+                        out["t_armed"] = t
+            elif typ == "COMMAND_ACK":
+                out["acks"].append([t, msg.command, msg.result])
         # the pilot, and PX4's offboard rule: > 2 Hz for the last second
-        if t >= args.pilot_offboard_at:
+        if args.pilot == "yes" and t >= args.pilot_offboard_at:
             offboard_wanted = True
         if offboard_wanted and mode != offboard_mode:
             recent = [s[0] for s in out["setpoints"] if s[0] > t - 1.0]
             if (not px4) or (len(recent) > 2 and first_sp is not None and t - first_sp > 1.0):
                 mode = offboard_mode
                 out["t_offboard"] = t
-        if t >= args.pilot_arm_at and not armed:
+        if args.pilot == "yes" and t >= args.pilot_arm_at and not armed:
             armed = True
             out["t_armed"] = t
         engaged = armed and mode == offboard_mode
@@ -241,6 +253,9 @@ def main():
                                        mavutil.mavlink.MAV_FRAME_BODY_FRD)
             m.mav.srcComponent = src
             m.mav.signing.sign_outgoing = signing
+        if args.rtl_at is not None and t >= args.rtl_at:
+            args.rtl_at = None
+            mav.command_long_send(1, 191, mavutil.mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0, 0)
         if due("state", t):
             out["states"].append([t, veh.n, veh.e, veh.z, veh.vn, veh.ve, veh.vz, veh.yaw, int(engaged)])
         time.sleep(0.004)
