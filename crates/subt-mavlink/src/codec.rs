@@ -235,6 +235,23 @@ pub fn feed(onboard: &mut Onboard, msg: &MavMessage, t_s: f64, yaw_ned_rad: f64)
             let v = frames::velocity_ned_to_heading_flu([f(m.vx), f(m.vy), f(m.vz)], yaw_ned_rad);
             fed(onboard.on_velocity(Velocity { v_mps: v }, t_s))
         }
+        MavMessage::ODOMETRY(m) => {
+            let v = [f(m.vx), f(m.vy), f(m.vz)];
+            let heading = match m.child_frame_id {
+                MavFrame::MAV_FRAME_BODY_FRD => {
+                    let Some(a) = onboard.sensors().attitude.as_ref() else {
+                        return Fed::Ignored;
+                    };
+                    // the core's attitude is FLU: roll as FRD, pitch flipped
+                    frames::velocity_frd_body_to_heading_flu(v, a.value.roll_rad, -a.value.pitch_rad)
+                }
+                MavFrame::MAV_FRAME_LOCAL_NED if yaw_ned_rad.is_finite() => {
+                    frames::velocity_ned_to_heading_flu(v, yaw_ned_rad)
+                }
+                _ => return Fed::Ignored,
+            };
+            fed(onboard.on_velocity(Velocity { v_mps: heading }, t_s))
+        }
         MavMessage::DISTANCE_SENSOR(m) => {
             let reading = RangeReading {
                 range_m: if m.current_distance == u16::MAX {

@@ -36,6 +36,20 @@ pub fn velocity_ned_to_heading_flu(v_ned: [f64; 3], yaw_ned_rad: f64) -> [f64; 3
     [forward, -right, -v_ned[2]]
 }
 
+/// A body FRD velocity (ODOMETRY with `child_frame_id = BODY_FRD`) -> the core's heading
+/// frame (forward, left, up): un-tilted by the FRD roll and pitch, `R_y(pitch) R_x(roll) v`.
+pub fn velocity_frd_body_to_heading_flu(v_frd: [f64; 3], roll_frd: f64, pitch_frd: f64) -> [f64; 3] {
+    let (sr, cr) = roll_frd.sin_cos();
+    let (sp, cp) = pitch_frd.sin_cos();
+    let w = [
+        v_frd[0],
+        cr * v_frd[1] - sr * v_frd[2],
+        sr * v_frd[1] + cr * v_frd[2],
+    ];
+    let h = [cp * w[0] + sp * w[2], w[1], -sp * w[0] + cp * w[2]];
+    [h[0], -h[1], -h[2]]
+}
+
 /// Core attitude setpoint (FLU roll, pitch, yaw) -> the SET_ATTITUDE_TARGET quaternion
 /// `q = (w, x, y, z)`: the rotation MAV_FRAME_LOCAL_NED -> BODY_FRD.
 pub fn quaternion_ned_frd(roll_flu: f64, pitch_flu: f64, yaw_flu: f64) -> [f64; 4] {
@@ -173,6 +187,25 @@ mod tests {
             "north is to the left when facing east {v:?}"
         );
         assert!((v[2] - 0.2).abs() < 1e-12);
+    }
+
+    #[test]
+    fn body_velocity_untilts() {
+        // nose up 30 deg (FRD pitch +), flying level forward at 1 m/s: the body sees it
+        // partly along +x and partly along +z (down in the body is toward the tail-down)
+        let p = 30f64.to_radians();
+        let v_body = [p.cos(), 0.0, p.sin()];
+        let h = velocity_frd_body_to_heading_flu(v_body, 0.0, p);
+        assert!(
+            (h[0] - 1.0).abs() < 1e-12 && h[1].abs() < 1e-12 && h[2].abs() < 1e-12,
+            "{h:?}"
+        );
+        // right wing down 90 deg: body -z (up) is world right... body y (right) points down
+        let h = velocity_frd_body_to_heading_flu([0.0, 1.0, 0.0], FRAC_PI_2, 0.0);
+        assert!(
+            (h[2] + 1.0).abs() < 1e-12,
+            "moving along body y = descending: {h:?}"
+        );
     }
 
     #[test]
