@@ -589,3 +589,37 @@ fn engage_then_return_to_launch() {
     assert_eq!(f.summary["commands"], 1);
     let _ = std::fs::remove_dir_all(&f.dir);
 }
+
+#[test]
+fn ekf_velocity_source_flies_on_flow_imu_and_range() {
+    let _g = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    if !pymavlink_available() {
+        return;
+    }
+    let cfg = std::env::temp_dir().join(format!("subt_fly_ekf_{}.toml", std::process::id()));
+    std::fs::write(&cfg, "[onboard]\nvelocity_source = \"ekf\"\n").unwrap();
+    let f = fly(
+        "ekf",
+        11.0,
+        &["--config", cfg.to_str().unwrap()],
+        &["--pilot-offboard-at", "1.2", "--pilot-arm-at", "1.3"],
+    );
+    let end = f.state_at(10.8);
+    assert!(end[3] > 0.7, "no take-off: z {}", end[3]);
+    assert!(
+        (end[4] - 0.5).abs() < 0.1,
+        "the EKF's velocity should hold vx_r = 0.5: vn {}",
+        end[4]
+    );
+    let log = std::fs::read_to_string(f.dir.join("log.csv")).unwrap();
+    let est_vx: Vec<f64> = log
+        .lines()
+        .skip(1)
+        .filter(|l| l.contains(",cruise,"))
+        .filter_map(|l| l.split(',').nth(11).and_then(|v| v.parse().ok()))
+        .collect();
+    let last = *est_vx.last().expect("cruise rows with an estimate");
+    assert!((last - end[4]).abs() < 0.1, "EKF vx {last} vs truth {}", end[4]);
+    let _ = std::fs::remove_file(cfg);
+    let _ = std::fs::remove_dir_all(&f.dir);
+}

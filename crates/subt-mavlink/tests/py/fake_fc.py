@@ -4,7 +4,7 @@ tests of `subt fly` (crates/subt-mavlink/tests/fly_pymavlink.rs).
 
 It speaks as PX4 or ArduCopter (HEARTBEAT with the autopilot's custom_mode for OFFBOARD /
 GUIDED_NOGPS and the armed flag), streams ATTITUDE, HIGHRES_IMU, DISTANCE_SENSOR (down 25, up
-24), LOCAL_POSITION_NED and OBSTACLE_DISTANCE (72 bins of 5 deg, clockwise, BODY_FRD, cm,
+24), LOCAL_POSITION_NED, OPTICAL_FLOW_RAD and OBSTACLE_DISTANCE (72 bins of 5 deg, clockwise, BODY_FRD, cm,
 max + 1 = clear) of a 2D corridor, and flies a point mass from the SET_ATTITUDE_TARGET it
 receives: attitude from q (first-order), thrust = thrust / hover_throttle * g along the body's
 up axis, linear drag. Like PX4 it grants OFFBOARD only after > 2 Hz of setpoints for > 1 s.
@@ -145,8 +145,8 @@ def main():
     mode, armed, offboard_wanted = manual_mode, False, False
     t0 = time.monotonic()
     now = lambda: time.monotonic() - t0  # noqa: E731
-    last = {"hb": -1, "att": -1, "imu": -1, "pos": -1, "rng": -1, "up": -1, "scan": -1, "state": -1, "spoof": -1}
-    rates = {"hb": 1.0, "att": 50.0, "imu": 50.0, "pos": 30.0, "rng": 20.0, "up": 10.0, "scan": 10.0, "state": 10.0,
+    last = {"flow": -1, "hb": -1, "att": -1, "imu": -1, "pos": -1, "rng": -1, "up": -1, "scan": -1, "state": -1, "spoof": -1}
+    rates = {"flow": 20.0, "hb": 1.0, "att": 50.0, "imu": 50.0, "pos": 30.0, "rng": 20.0, "up": 10.0, "scan": 10.0, "state": 10.0,
              "spoof": 20.0}
     out = {"setpoints": [], "states": [], "statustexts": [], "heartbeats": [], "t_offboard": None, "t_armed": None,
            "acks": [], "commands_in": []}
@@ -230,6 +230,16 @@ def main():
         if due("rng", t):
             d = int(round((veh.z + SENSOR_OFFSET_M) * 100))
             mav.distance_sensor_send(tb, 5, 1200, d, 0, 0, 25, 0)
+        if due("flow", t):
+            # PX4's OPTICAL_FLOW_RAD: motion along +x (FRD) = positive flow about y, along +y =
+            # negative flow about x; gyro-compensated terms zero (no rotation in this model)
+            dt_i = 1.0 / rates["flow"]
+            c, s_ = math.cos(veh.yaw), math.sin(veh.yaw)
+            vx_b = c * veh.vn + s_ * veh.ve
+            vy_b = -s_ * veh.vn + c * veh.ve
+            d = veh.z + SENSOR_OFFSET_M
+            mav.optical_flow_rad_send(int(t * 1e6), 0, int(dt_i * 1e6), -vy_b * dt_i / d, vx_b * dt_i / d,
+                                      0.0, 0.0, 0.0, 20, 255, int(dt_i * 1e6), d)
         if due("up", t):
             mav.distance_sensor_send(tb, 5, 800, 801, 0, 1, 24, 0)
         gap = args.scan_gap is not None and args.scan_gap[0] <= t < args.scan_gap[1]
