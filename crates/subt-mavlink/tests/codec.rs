@@ -135,7 +135,7 @@ fn malformed_fields_never_reach_the_core() {
         Fed::Rejected(_)
     ));
     let mut f = full;
-    f.frame = MavFrame::MAV_FRAME_BODY_NED;
+    f.frame = MavFrame::MAV_FRAME_LOCAL_FRD;
     assert!(matches!(
         codec::feed(&mut c, &MavMessage::OBSTACLE_DISTANCE(f), 0.0, 0.0),
         Fed::Rejected(_)
