@@ -8,6 +8,7 @@
 mod atomic_write;
 mod bench;
 mod campaign;
+mod fly;
 mod instances;
 mod replay;
 mod report;
@@ -44,6 +45,8 @@ enum Command {
     Report(report::ReportArgs),
     /// Fly seeds x scenarios (+ random tunnels) in parallel, by shard; or `merge` campaign dirs.
     Campaign(campaign::CampaignArgs),
+    /// Fly a real vehicle over MAVLink (PX4, ArduCopter) with the onboard NMPC loop.
+    Fly(fly::FlyArgs),
     /// Print the effective settings (defaults merged with --config) as TOML, or with `--doc`
     /// the reference of every key (unit, default, allowed values) as Markdown.
     Config(ConfigArgs),
@@ -67,6 +70,7 @@ fn main() {
         Command::Sim(args) => sim::run(args, &settings),
         Command::Report(args) => report::run(args),
         Command::Campaign(args) => campaign::run(args, &settings),
+        Command::Fly(args) => fly::run(args, cli.config.as_deref(), &settings),
         Command::Config(args) if args.doc => {
             print!("{}", Settings::reference_markdown());
             Ok(())
