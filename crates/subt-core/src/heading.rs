@@ -1,4 +1,4 @@
-//! Heading correction (paper Section 5; `../spec/ocp.md` "Heading correction").
+//! Heading correction (paper Section 5; `docs/ocp.md` "Heading correction").
 //!
 //! Three plain steps, each a function:
 //! 1. [`free_direction`]: the direction of free space in the front half of the scan,

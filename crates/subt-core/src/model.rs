@@ -1,5 +1,5 @@
 //! The NMPC's prediction model: 11 states, 3 inputs, body frame, yaw-free (paper Section 3,
-//! `../spec/ocp.md` "Dynamics"), discretized with explicit Euler.
+//! `docs/ocp.md` "Dynamics"), discretized with explicit Euler.
 //!
 //! State `x = [z, vx, vy, vz, phi, theta, dxp, dxm, dyp, dym, dzp]`, input
 //! `u = [phi_d, theta_d, T]` (rad, rad, m/s^2 mass-normalized thrust).

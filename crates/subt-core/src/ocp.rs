@@ -1,4 +1,4 @@
-//! The optimal control problem of `../spec/ocp.md` (paper Section 4, eqs. for cost and
+//! The optimal control problem of `docs/ocp.md` (paper Section 4, eqs. for cost and
 //! collision constraints), single shooting over `u_0..u_{N-1}` (stage-major, 3N numbers).
 //!
 //! Plain functions over caller-owned buffers, as OpEn's problems: [`Ocp`] owns the rollout

@@ -59,7 +59,7 @@ pub fn set_attitude_target(
     let yaw_rate = if mask.contains(AttitudeTargetTypemask::ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE) {
         0.0
     } else {
-        frames::yaw_rate_flu_to_frd(t.yaw_rate_radps)
+        frames::yaw_rate_flu_to_frd(t.yaw_rate_rps)
     };
     MavMessage::SET_ATTITUDE_TARGET(SET_ATTITUDE_TARGET_DATA {
         time_boot_ms,
@@ -213,7 +213,7 @@ pub fn feed(onboard: &mut Onboard, msg: &MavMessage, t_s: f64, yaw_ned_rad: f64)
         )),
         MavMessage::HIGHRES_IMU(m) => fed(onboard.on_imu(
             Imu {
-                gyro_radps: frames::frd_to_flu([f(m.xgyro), f(m.ygyro), f(m.zgyro)]),
+                gyro_rps: frames::frd_to_flu([f(m.xgyro), f(m.ygyro), f(m.zgyro)]),
                 accel_mps2: frames::frd_to_flu([f(m.xacc), f(m.yacc), f(m.zacc)]),
             },
             t_s,
@@ -222,7 +222,7 @@ pub fn feed(onboard: &mut Onboard, msg: &MavMessage, t_s: f64, yaw_ned_rad: f64)
             let mg = 9.80665e-3;
             fed(onboard.on_imu(
                 Imu {
-                    gyro_radps: frames::frd_to_flu([m.xgyro, m.ygyro, m.zgyro].map(|v| f64::from(v) * 1e-3)),
+                    gyro_rps: frames::frd_to_flu([m.xgyro, m.ygyro, m.zgyro].map(|v| f64::from(v) * 1e-3)),
                     accel_mps2: frames::frd_to_flu([m.xacc, m.yacc, m.zacc].map(|v| f64::from(v) * mg)),
                 },
                 t_s,

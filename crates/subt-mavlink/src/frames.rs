@@ -24,7 +24,7 @@ pub fn attitude_from_ned(roll: f64, pitch: f64, yaw: f64, rates_frd: [f64; 3]) -
         roll_rad: roll,
         pitch_rad: -pitch,
         yaw_rad: -yaw,
-        rates_radps: frd_to_flu(rates_frd),
+        rates_rps: frd_to_flu(rates_frd),
     }
 }
 
@@ -167,7 +167,7 @@ mod tests {
         assert!((y + 0.3).abs() < 1e-12);
         let a = attitude_from_ned(0.1, 0.2, 0.3, [0.01, 0.02, 0.03]);
         assert_eq!((a.roll_rad, a.pitch_rad, a.yaw_rad), (0.1, -0.2, -0.3));
-        assert_eq!(a.rates_radps, [0.01, -0.02, -0.03]);
+        assert_eq!(a.rates_rps, [0.01, -0.02, -0.03]);
         assert_eq!(yaw_rate_flu_to_frd(0.4), -0.4);
     }
 

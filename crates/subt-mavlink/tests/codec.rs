@@ -178,7 +178,7 @@ fn autopilot_modes_and_masks() {
         roll_rad: 0.1,
         pitch_rad: 0.2,
         yaw_rad: 0.5,
-        yaw_rate_radps: 0.3,
+        yaw_rate_rps: 0.3,
         thrust: 1.7,
     };
     for (ap, rate) in [(Autopilot::Px4, -0.3f32), (Autopilot::Ardupilot, 0.0)] {

@@ -25,7 +25,7 @@ pub struct AttitudeTarget {
     /// Yaw setpoint [rad], CCW: the integral of the yaw-rate command since engagement.
     pub yaw_rad: f64,
     /// Yaw-rate command [rad/s], CCW (a feed-forward for the autopilot).
-    pub yaw_rate_radps: f64,
+    pub yaw_rate_rps: f64,
     /// Normalized thrust `T / g * hover_throttle`, clamped to 0..1.
     pub thrust: f64,
 }
@@ -158,7 +158,7 @@ impl Onboard {
         self.last_imu_s = Some(t_s);
         if self.settings.velocity_source == VelocitySource::Ekf {
             if let Some(dt) = dt.filter(|dt| *dt > 0.0 && *dt <= self.settings.imu_timeout_s) {
-                let _ = self.navigator.on_imu(imu.gyro_radps, imu.accel_mps2, dt);
+                let _ = self.navigator.on_imu(imu.gyro_rps, imu.accel_mps2, dt);
             }
         }
         Ok(())
@@ -247,7 +247,7 @@ impl Onboard {
             .as_ref()
             .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
             .map(|a| a.value);
-        let gyro_z = att.map_or(0.0, |a| a.rates_radps[2]);
+        let gyro_z = att.map_or(0.0, |a| a.rates_rps[2]);
         let mission = self.mission.update(z, gyro_z, dt_s);
         let phase = self.mission.phase();
         let mut notices = [(phase != self.last_phase).then_some(Notice::Phase(phase)), None];
@@ -322,7 +322,7 @@ impl Onboard {
             };
             let out = self.navigator_step(estimate, gyro_z, references, dt_s);
             let mut c = out.command;
-            if let Some(r) = mission.yaw_rate_override_radps {
+            if let Some(r) = mission.yaw_rate_override_rps {
                 c.yaw_rate_rps = r;
             }
             row.fill_from_step(
@@ -352,7 +352,7 @@ impl Onboard {
             roll_rad: finite_or_zero(command.roll_rad).clamp(-PI / 2.0, PI / 2.0),
             pitch_rad: finite_or_zero(command.pitch_rad).clamp(-PI / 2.0, PI / 2.0),
             yaw_rad: self.yaw_sp_rad,
-            yaw_rate_radps: yaw_rate,
+            yaw_rate_rps: yaw_rate,
             thrust: if thrust.is_finite() {
                 thrust
             } else {

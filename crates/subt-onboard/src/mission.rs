@@ -80,7 +80,7 @@ pub struct MissionOutput {
     /// References for `Navigator::step`.
     pub references: References,
     /// Yaw-rate command replacing the heading correction's [rad/s] (turn, land).
-    pub yaw_rate_override_radps: Option<f64>,
+    pub yaw_rate_override_rps: Option<f64>,
 }
 
 /// The mission state machine.
@@ -157,9 +157,9 @@ impl Mission {
         self.phase != before
     }
 
-    /// Advances the phase by one step: `z_m` is the altitude (None: unknown), `yaw_rate_radps`
+    /// Advances the phase by one step: `z_m` is the altitude (None: unknown), `yaw_rate_rps`
     /// the gyro z rate (CCW) over `dt_s`.
-    pub fn update(&mut self, z_m: Option<f64>, yaw_rate_radps: f64, dt_s: f64) -> MissionOutput {
+    pub fn update(&mut self, z_m: Option<f64>, yaw_rate_rps: f64, dt_s: f64) -> MissionOutput {
         let s = &self.settings;
         let dt_s = if dt_s.is_finite() && dt_s > 0.0 { dt_s } else { 0.0 };
         match self.phase {
@@ -169,8 +169,8 @@ impl Mission {
                 }
             }
             MissionPhase::Turn => {
-                if yaw_rate_radps.is_finite() {
-                    self.turned_rad += yaw_rate_radps * dt_s;
+                if yaw_rate_rps.is_finite() {
+                    self.turned_rad += yaw_rate_rps * dt_s;
                 }
                 if self.turned_rad.abs() >= s.turn_angle_deg.to_radians() {
                     self.phase = MissionPhase::Return;
@@ -192,7 +192,7 @@ impl Mission {
         let s = &self.settings;
         let (altitude_m, vx_mps, yaw) = match self.phase {
             MissionPhase::Cruise | MissionPhase::Return => (s.altitude_m, s.velocity_mps, None),
-            MissionPhase::Turn => (s.altitude_m, 0.0, Some(s.turn_rate_radps)),
+            MissionPhase::Turn => (s.altitude_m, 0.0, Some(s.turn_rate_rps)),
             MissionPhase::Idle | MissionPhase::Takeoff | MissionPhase::Hover => (s.altitude_m, 0.0, None),
             MissionPhase::Land | MissionPhase::Landed => (self.land_z_ref_m, 0.0, Some(0.0)),
         };
@@ -202,7 +202,7 @@ impl Mission {
                 vx_mps,
                 vy_mps: 0.0,
             },
-            yaw_rate_override_radps: yaw,
+            yaw_rate_override_rps: yaw,
         }
     }
 }
@@ -231,7 +231,7 @@ mod tests {
         let mut steps = 0;
         while m.phase() == MissionPhase::Turn {
             let out = m.update(Some(1.0), 0.5, 0.05);
-            assert!(out.yaw_rate_override_radps.is_some() || m.phase() == MissionPhase::Return);
+            assert!(out.yaw_rate_override_rps.is_some() || m.phase() == MissionPhase::Return);
             steps += 1;
             assert!(steps < 1000);
         }

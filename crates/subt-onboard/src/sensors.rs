@@ -19,14 +19,14 @@ pub struct Attitude {
     /// Yaw [rad], counter-clockwise.
     pub yaw_rad: f64,
     /// Body rates `[p, q, r]` [rad/s], FLU.
-    pub rates_radps: [f64; 3],
+    pub rates_rps: [f64; 3],
 }
 
 /// One IMU sample, FLU body frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Imu {
     /// Angular velocity `[p, q, r]` [rad/s].
-    pub gyro_radps: [f64; 3],
+    pub gyro_rps: [f64; 3],
     /// Specific force [m/s^2] (reads `+g` on z at rest).
     pub accel_mps2: [f64; 3],
 }
@@ -182,7 +182,7 @@ impl SensorSet {
 
     /// Stores an attitude: finite, `|roll|, |pitch| <= max_tilt_rad`.
     pub fn set_attitude(&mut self, a: Attitude, t_s: f64, s: &OnboardSettings) -> Result<(), Rejection> {
-        let r = if !all_finite(&[a.roll_rad, a.pitch_rad, a.yaw_rad]) || !all_finite(&a.rates_radps) {
+        let r = if !all_finite(&[a.roll_rad, a.pitch_rad, a.yaw_rad]) || !all_finite(&a.rates_rps) {
             Err(Rejection::NonFinite)
         } else if a.roll_rad.abs() > s.max_tilt_rad || a.pitch_rad.abs() > s.max_tilt_rad {
             Err(Rejection::OutOfRange)
@@ -226,7 +226,7 @@ impl SensorSet {
 
     /// Stores an IMU sample: finite.
     pub fn set_imu(&mut self, imu: Imu, t_s: f64) -> Result<(), Rejection> {
-        let r = if all_finite(&imu.gyro_radps) && all_finite(&imu.accel_mps2) {
+        let r = if all_finite(&imu.gyro_rps) && all_finite(&imu.accel_mps2) {
             Ok(())
         } else {
             Err(Rejection::NonFinite)

@@ -33,7 +33,7 @@ pub struct OnboardSettings {
     /// Take-off ends when the altitude is within this of `z_r` [m].
     pub takeoff_tolerance_m: f64,
     /// Yaw rate of the turn of a `return` [rad/s] (positive: to the left, CCW).
-    pub turn_rate_radps: f64,
+    pub turn_rate_rps: f64,
     /// Angle of the turn of a `return` [deg].
     pub turn_angle_deg: f64,
     /// Descent rate of the altitude reference while landing [m/s].
@@ -75,7 +75,7 @@ impl Default for OnboardSettings {
             altitude_m: 1.0,
             velocity_mps: 0.5,
             takeoff_tolerance_m: 0.1,
-            turn_rate_radps: 0.5,
+            turn_rate_rps: 0.5,
             turn_angle_deg: 180.0,
             land_descent_rate_mps: 0.3,
             landed_altitude_m: 0.15,
@@ -123,10 +123,10 @@ impl OnboardSettings {
         check_positive("onboard.altitude_m", self.altitude_m)?;
         check_non_negative("onboard.velocity_mps", self.velocity_mps)?;
         check_positive("onboard.takeoff_tolerance_m", self.takeoff_tolerance_m)?;
-        if !(self.turn_rate_radps.is_finite() && self.turn_rate_radps != 0.0) {
+        if !(self.turn_rate_rps.is_finite() && self.turn_rate_rps != 0.0) {
             return Err(ConfigError::bad(
-                "onboard.turn_rate_radps",
-                format!("must be finite and non-zero, got {}", self.turn_rate_radps),
+                "onboard.turn_rate_rps",
+                format!("must be finite and non-zero, got {}", self.turn_rate_rps),
             ));
         }
         check_positive("onboard.turn_angle_deg", self.turn_angle_deg)?;

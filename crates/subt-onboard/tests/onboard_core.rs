@@ -68,7 +68,7 @@ impl Rig {
                 roll_rad: 0.0,
                 pitch_rad: 0.0,
                 yaw_rad: self.yaw_rad,
-                rates_radps: [0.0; 3],
+                rates_rps: [0.0; 3],
             },
             t,
         )
@@ -113,7 +113,7 @@ impl Rig {
 
 fn finite(o: &OnboardStep) -> bool {
     let t = &o.target;
-    [t.roll_rad, t.pitch_rad, t.yaw_rad, t.yaw_rate_radps, t.thrust]
+    [t.roll_rad, t.pitch_rad, t.yaw_rad, t.yaw_rate_rps, t.thrust]
         .iter()
         .all(|v| v.is_finite())
 }
@@ -159,14 +159,14 @@ fn yaw_setpoint_is_the_integral_of_the_yaw_rate_and_thrust_is_normalized() {
         rig.core.on_scan(h, r.into_iter(), rig.t_s).unwrap();
         let o = rig.core.step(rig.t_s);
         rig.t_s += PERIOD_S;
-        let expected = yaw + o.target.yaw_rate_radps * PERIOD_S;
+        let expected = yaw + o.target.yaw_rate_rps * PERIOD_S;
         assert!(
             (o.target.yaw_rad - expected).abs() < 1e-12,
             "{} vs {}",
             o.target.yaw_rad,
             expected
         );
-        turned += o.target.yaw_rate_radps * PERIOD_S;
+        turned += o.target.yaw_rate_rps * PERIOD_S;
         yaw = o.target.yaw_rad;
         let g = Settings::default().model.gravity_mps2;
         let thrust = (o.row.command.thrust_mps2 / g * 0.5).clamp(0.0, 1.0);
@@ -243,7 +243,7 @@ fn malformed_samples_are_rejected_and_counted() {
         roll_rad: f64::NAN,
         pitch_rad: 0.0,
         yaw_rad: 0.0,
-        rates_radps: [0.0; 3],
+        rates_rps: [0.0; 3],
     };
     assert_eq!(c.on_attitude(bad, 0.2), Err(Rejection::NonFinite));
     let tilted = Attitude { roll_rad: 2.0, ..bad };

@@ -81,7 +81,7 @@ fn main() {
     let mut plant = Plant::new(PlantSettings::default(), &start, 1).expect("plant");
     let cmd = AttitudeCommand {
         pitch_rad: 0.05,
-        yaw_rate_radps: 0.1,
+        yaw_rate_rps: 0.1,
         ..AttitudeCommand::hover(9.8)
     };
     let steps = 100_000;

@@ -80,7 +80,7 @@ fn positive_roll_moves_toward_minus_y() {
 fn positive_yaw_rate_turns_left() {
     let mut plant = Plant::new(PlantSettings::default(), &start(0.0), 1).unwrap();
     let cmd = AttitudeCommand {
-        yaw_rate_radps: 0.5,
+        yaw_rate_rps: 0.5,
         ..AttitudeCommand::hover(G)
     };
     fly(&mut plant, cmd, 2.0);
@@ -88,7 +88,7 @@ fn positive_yaw_rate_turns_left() {
     let expected = 0.5 * (2.0 - 0.1 * (1.0 - (-20.0f64).exp()));
     let yaw = plant.state().yaw_rad;
     assert!((yaw - expected).abs() < 1e-6, "yaw {yaw} expected {expected}");
-    assert!(plant.state().angular_velocity_body_radps()[2] > 0.49);
+    assert!(plant.state().angular_velocity_body_rps()[2] > 0.49);
     // Pitching forward now moves toward +y (the nose points left of +x).
     let cmd = AttitudeCommand {
         pitch_rad: 0.1,
@@ -187,7 +187,7 @@ fn integrators_agree() {
         let cmd = AttitudeCommand {
             roll_rad: -0.1,
             pitch_rad: 0.2,
-            yaw_rate_radps: 0.3,
+            yaw_rate_rps: 0.3,
             thrust_mps2: 10.5,
         };
         fly(&mut plant, cmd, 3.0);

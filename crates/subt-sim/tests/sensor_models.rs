@@ -147,12 +147,12 @@ fn imu_at_hover_reads_gravity_and_its_biases() {
     let mut ideal = SensorSuite::new(&SensorSuiteSettings::ideal(), 3).unwrap();
     ideal.update(0.0, &plant, &world);
     let s = ideal.imu.poll(0.0).unwrap();
-    assert_eq!(s.angular_velocity_body_radps, [0.0; 3]);
+    assert_eq!(s.angular_velocity_body_rps, [0.0; 3]);
     assert!((s.specific_force_body_mps2[2] - G).abs() < 1e-12);
 
     let settings = SensorSuiteSettings {
         imu: ImuSettings {
-            gyro_bias_walk_radps_per_sqrt_s: 0.0,
+            gyro_bias_walk_rps_per_sqrt_s: 0.0,
             accel_bias_walk_mps2_per_sqrt_s: 0.0,
             ..ImuSettings::default()
         },
@@ -167,14 +167,14 @@ fn imu_at_hover_reads_gravity_and_its_biases() {
         suite.update(t, &plant, &world);
         while let Some(s) = suite.imu.poll(t) {
             for i in 0..3 {
-                gyro_sum[i] += s.angular_velocity_body_radps[i];
+                gyro_sum[i] += s.angular_velocity_body_rps[i];
                 accel_sum[i] += s.specific_force_body_mps2[i];
             }
             n += 1.0;
         }
     }
     assert_eq!(n, 2000.0, "200 Hz for 10 s");
-    let (gb, ab) = (suite.imu.gyro_bias_radps(), suite.imu.accel_bias_mps2());
+    let (gb, ab) = (suite.imu.gyro_bias_rps(), suite.imu.accel_bias_mps2());
     for i in 0..3 {
         // Mean = truth + bias, within 4 sigma of the mean's noise.
         assert!((gyro_sum[i] / n - gb[i]).abs() < 4.0 * 0.003 / n.sqrt());
@@ -313,7 +313,7 @@ fn sensor_noise_is_deterministic_per_seed() {
                 log.push(s.reading.range_m);
             }
             while let Some(s) = suite.imu.poll(t) {
-                log.extend_from_slice(&s.angular_velocity_body_radps);
+                log.extend_from_slice(&s.angular_velocity_body_rps);
                 log.extend_from_slice(&s.specific_force_body_mps2);
             }
             while let Some(s) = suite.flow.poll(t) {

@@ -43,9 +43,9 @@ impl Plant {
             roll_rad: 0.0,
             pitch_rad: 0.0,
             yaw_rad: start.yaw_rad,
-            roll_rate_radps: 0.0,
-            pitch_rate_radps: 0.0,
-            yaw_rate_radps: 0.0,
+            roll_rate_rps: 0.0,
+            pitch_rate_rps: 0.0,
+            yaw_rate_rps: 0.0,
             throttle: settings.hover_throttle,
         };
         let command = AttitudeCommand::hover(settings.gravity_mps2);
@@ -180,7 +180,7 @@ impl Plant {
         [
             self.command.roll_rad.clamp(-tilt, tilt),
             self.command.pitch_rad.clamp(-tilt, tilt),
-            self.command.yaw_rate_radps.clamp(-yaw_rate, yaw_rate),
+            self.command.yaw_rate_rps.clamp(-yaw_rate, yaw_rate),
             self.settings.throttle_from_thrust(self.command.thrust_mps2),
         ]
     }
@@ -197,9 +197,9 @@ impl Plant {
             s.roll_rad,
             s.pitch_rad,
             s.yaw_rad,
-            s.roll_rate_radps,
-            s.pitch_rate_radps,
-            s.yaw_rate_radps,
+            s.roll_rate_rps,
+            s.pitch_rate_rps,
+            s.yaw_rate_rps,
             s.throttle,
         ]
     }
@@ -211,9 +211,9 @@ impl Plant {
         s.roll_rad = x[6];
         s.pitch_rad = x[7];
         s.yaw_rad = x[8];
-        s.roll_rate_radps = x[9];
-        s.pitch_rate_radps = x[10];
-        s.yaw_rate_radps = x[11];
+        s.roll_rate_rps = x[9];
+        s.pitch_rate_rps = x[10];
+        s.yaw_rate_rps = x[11];
         s.throttle = x[12];
     }
 
@@ -248,7 +248,7 @@ impl Plant {
         let (roll_acc, pitch_acc) = match a.response {
             AttitudeResponse::FirstOrder => (0.0, 0.0),
             AttitudeResponse::SecondOrder => {
-                let (wn, zeta) = (a.natural_frequency_radps, a.damping_ratio);
+                let (wn, zeta) = (a.natural_frequency_rps, a.damping_ratio);
                 (
                     wn * wn * (a.roll_gain * targets[0] - x[6]) - 2.0 * zeta * wn * x[9],
                     wn * wn * (a.pitch_gain * targets[1] - x[7]) - 2.0 * zeta * wn * x[10],

@@ -28,7 +28,7 @@ pub struct AttitudeLoopSettings {
     /// Pitch time constant (first order), s. Default 0.5 (the paper's `tau_theta`).
     pub pitch_time_constant_s: f64,
     /// Natural frequency of the second-order response, rad/s. Default 4.
-    pub natural_frequency_radps: f64,
+    pub natural_frequency_rps: f64,
     /// Damping ratio of the second-order response. Default 0.8.
     pub damping_ratio: f64,
     /// Steady-state roll per commanded roll (`K_phi`). Default 1.
@@ -51,7 +51,7 @@ impl Default for AttitudeLoopSettings {
             response: AttitudeResponse::FirstOrder,
             roll_time_constant_s: 0.5,
             pitch_time_constant_s: 0.5,
-            natural_frequency_radps: 4.0,
+            natural_frequency_rps: 4.0,
             damping_ratio: 0.8,
             roll_gain: 1.0,
             pitch_gain: 1.0,
@@ -182,10 +182,7 @@ impl PlantSettings {
         let a = &self.attitude;
         check_positive("plant.attitude.roll_time_constant_s", a.roll_time_constant_s)?;
         check_positive("plant.attitude.pitch_time_constant_s", a.pitch_time_constant_s)?;
-        check_positive(
-            "plant.attitude.natural_frequency_radps",
-            a.natural_frequency_radps,
-        )?;
+        check_positive("plant.attitude.natural_frequency_rps", a.natural_frequency_rps)?;
         check_positive("plant.attitude.damping_ratio", a.damping_ratio)?;
         check_positive("plant.attitude.roll_gain", a.roll_gain)?;
         check_positive("plant.attitude.pitch_gain", a.pitch_gain)?;

@@ -13,7 +13,7 @@ pub struct AttitudeCommand {
     pub pitch_rad: f64,
     /// Desired yaw rate, rad/s (positive: turn left). Taken as the rate of the yaw angle
     /// (about world z); at the small tilts of this vehicle it equals the body z rate.
-    pub yaw_rate_radps: f64,
+    pub yaw_rate_rps: f64,
     /// Mass-normalized thrust `T`, m/s^2 (hover is `g`).
     pub thrust_mps2: f64,
 }
@@ -28,14 +28,9 @@ impl AttitudeCommand {
     }
 
     pub(super) fn is_finite(&self) -> bool {
-        [
-            self.roll_rad,
-            self.pitch_rad,
-            self.yaw_rate_radps,
-            self.thrust_mps2,
-        ]
-        .iter()
-        .all(|v| v.is_finite())
+        [self.roll_rad, self.pitch_rad, self.yaw_rate_rps, self.thrust_mps2]
+            .iter()
+            .all(|v| v.is_finite())
     }
 }
 
@@ -53,11 +48,11 @@ pub struct PlantState {
     /// Yaw, rad (not wrapped: it counts turns).
     pub yaw_rad: f64,
     /// Roll angle rate, rad/s.
-    pub roll_rate_radps: f64,
+    pub roll_rate_rps: f64,
     /// Pitch angle rate, rad/s.
-    pub pitch_rate_radps: f64,
+    pub pitch_rate_rps: f64,
     /// Yaw angle rate, rad/s.
-    pub yaw_rate_radps: f64,
+    pub yaw_rate_rps: f64,
     /// Throttle, 0..1.
     pub throttle: f64,
 }
@@ -87,11 +82,11 @@ impl PlantState {
     }
 
     /// Angular velocity in the body frame `[p, q, r]`, rad/s (what a gyro measures).
-    pub fn angular_velocity_body_radps(&self) -> [f64; 3] {
+    pub fn angular_velocity_body_rps(&self) -> [f64; 3] {
         euler_rates_to_body(
             self.roll_rad,
             self.pitch_rad,
-            [self.roll_rate_radps, self.pitch_rate_radps, self.yaw_rate_radps],
+            [self.roll_rate_rps, self.pitch_rate_rps, self.yaw_rate_rps],
         )
     }
 }
@@ -149,9 +144,9 @@ mod tests {
             roll_rad: 0.3,
             pitch_rad: -0.2,
             yaw_rad: 1.1,
-            roll_rate_radps: 0.0,
-            pitch_rate_radps: 0.0,
-            yaw_rate_radps: 0.0,
+            roll_rate_rps: 0.0,
+            pitch_rate_rps: 0.0,
+            yaw_rate_rps: 0.0,
             throttle: 0.5,
         };
         let [w, x, y, z] = s.q_world_body();

@@ -120,7 +120,7 @@ fn attitude_command(c: &Command) -> AttitudeCommand {
     AttitudeCommand {
         roll_rad: c.roll_rad,
         pitch_rad: c.pitch_rad,
-        yaw_rate_radps: c.yaw_rate_rps,
+        yaw_rate_rps: c.yaw_rate_rps,
         thrust_mps2: c.thrust_mps2,
     }
 }
@@ -385,10 +385,10 @@ impl ClosedLoop {
                 let dt = imu.stamp_s - last;
                 let _ =
                     self.navigator
-                        .on_imu(imu.angular_velocity_body_radps, imu.specific_force_body_mps2, dt);
+                        .on_imu(imu.angular_velocity_body_rps, imu.specific_force_body_mps2, dt);
             }
             self.last_imu_stamp_s = Some(imu.stamp_s);
-            self.gyro_z_last = imu.angular_velocity_body_radps[2];
+            self.gyro_z_last = imu.angular_velocity_body_rps[2];
             self.gyro_z_sum += self.gyro_z_last;
             self.gyro_z_count += 1;
         }

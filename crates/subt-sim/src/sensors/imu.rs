@@ -18,15 +18,15 @@ pub struct ImuSettings {
     /// Delay from measurement to delivery, s. Default 0.
     pub latency_s: f64,
     /// Gyro white noise per sample, rad/s. Default 0.003.
-    pub gyro_noise_std_radps: f64,
+    pub gyro_noise_std_rps: f64,
     /// Accelerometer white noise per sample, m/s^2. Default 0.03.
     pub accel_noise_std_mps2: f64,
     /// Standard deviation of the gyro's initial bias per axis, rad/s. Default 0.005.
-    pub gyro_bias_initial_std_radps: f64,
+    pub gyro_bias_initial_std_rps: f64,
     /// Standard deviation of the accelerometer's initial bias per axis, m/s^2. Default 0.05.
     pub accel_bias_initial_std_mps2: f64,
     /// Gyro bias random walk, rad/s per sqrt(s). Default 1e-4.
-    pub gyro_bias_walk_radps_per_sqrt_s: f64,
+    pub gyro_bias_walk_rps_per_sqrt_s: f64,
     /// Accelerometer bias random walk, m/s^2 per sqrt(s). Default 1e-3.
     pub accel_bias_walk_mps2_per_sqrt_s: f64,
     /// Probability that a sample is lost. Default 0.
@@ -38,11 +38,11 @@ impl Default for ImuSettings {
         ImuSettings {
             rate_hz: 200.0,
             latency_s: 0.0,
-            gyro_noise_std_radps: 0.003,
+            gyro_noise_std_rps: 0.003,
             accel_noise_std_mps2: 0.03,
-            gyro_bias_initial_std_radps: 0.005,
+            gyro_bias_initial_std_rps: 0.005,
             accel_bias_initial_std_mps2: 0.05,
-            gyro_bias_walk_radps_per_sqrt_s: 1e-4,
+            gyro_bias_walk_rps_per_sqrt_s: 1e-4,
             accel_bias_walk_mps2_per_sqrt_s: 1e-3,
             dropout_probability: 0.0,
         }
@@ -54,11 +54,11 @@ impl ImuSettings {
     pub fn ideal() -> Self {
         ImuSettings {
             latency_s: 0.0,
-            gyro_noise_std_radps: 0.0,
+            gyro_noise_std_rps: 0.0,
             accel_noise_std_mps2: 0.0,
-            gyro_bias_initial_std_radps: 0.0,
+            gyro_bias_initial_std_rps: 0.0,
             accel_bias_initial_std_mps2: 0.0,
-            gyro_bias_walk_radps_per_sqrt_s: 0.0,
+            gyro_bias_walk_rps_per_sqrt_s: 0.0,
             accel_bias_walk_mps2_per_sqrt_s: 0.0,
             dropout_probability: 0.0,
             ..ImuSettings::default()
@@ -69,19 +69,19 @@ impl ImuSettings {
     pub fn validate(&self) -> Result<(), SimError> {
         check_rate("sensors.imu.rate_hz", self.rate_hz)?;
         check_latency("sensors.imu.latency_s", self.latency_s)?;
-        check_non_negative("sensors.imu.gyro_noise_std_radps", self.gyro_noise_std_radps)?;
+        check_non_negative("sensors.imu.gyro_noise_std_rps", self.gyro_noise_std_rps)?;
         check_non_negative("sensors.imu.accel_noise_std_mps2", self.accel_noise_std_mps2)?;
         check_non_negative(
-            "sensors.imu.gyro_bias_initial_std_radps",
-            self.gyro_bias_initial_std_radps,
+            "sensors.imu.gyro_bias_initial_std_rps",
+            self.gyro_bias_initial_std_rps,
         )?;
         check_non_negative(
             "sensors.imu.accel_bias_initial_std_mps2",
             self.accel_bias_initial_std_mps2,
         )?;
         check_non_negative(
-            "sensors.imu.gyro_bias_walk_radps_per_sqrt_s",
-            self.gyro_bias_walk_radps_per_sqrt_s,
+            "sensors.imu.gyro_bias_walk_rps_per_sqrt_s",
+            self.gyro_bias_walk_rps_per_sqrt_s,
         )?;
         check_non_negative(
             "sensors.imu.accel_bias_walk_mps2_per_sqrt_s",
@@ -98,7 +98,7 @@ pub struct ImuSample {
     /// Simulated time of the measurement, s.
     pub stamp_s: f64,
     /// Gyro: body angular velocity `[p, q, r]` with noise and bias, rad/s.
-    pub angular_velocity_body_radps: [f64; 3],
+    pub angular_velocity_body_rps: [f64; 3],
     /// Accelerometer: specific force in the body frame (`+g` on z at hover), m/s^2.
     pub specific_force_body_mps2: [f64; 3],
 }
@@ -110,7 +110,7 @@ pub struct Imu {
     schedule: Schedule,
     pending: DelayLine<ImuSample>,
     rng: SimRng,
-    gyro_bias_radps: [f64; 3],
+    gyro_bias_rps: [f64; 3],
     accel_bias_mps2: [f64; 3],
     last_sample_s: Option<f64>,
 }
@@ -120,13 +120,13 @@ impl Imu {
     pub fn new(settings: ImuSettings, seed: u64, stream: u64) -> Result<Self, SimError> {
         settings.validate()?;
         let mut rng = SimRng::new(seed, stream);
-        let gyro_bias_radps = [0; 3].map(|_| rng.normal(settings.gyro_bias_initial_std_radps));
+        let gyro_bias_rps = [0; 3].map(|_| rng.normal(settings.gyro_bias_initial_std_rps));
         let accel_bias_mps2 = [0; 3].map(|_| rng.normal(settings.accel_bias_initial_std_mps2));
         Ok(Imu {
             schedule: Schedule::new(settings.rate_hz),
             pending: DelayLine::new(settings.latency_s, settings.rate_hz, ImuSample::default()),
             rng,
-            gyro_bias_radps,
+            gyro_bias_rps,
             accel_bias_mps2,
             last_sample_s: None,
             settings,
@@ -139,8 +139,8 @@ impl Imu {
     }
 
     /// The true gyro bias now, rad/s (for tests and metrics).
-    pub fn gyro_bias_radps(&self) -> [f64; 3] {
-        self.gyro_bias_radps
+    pub fn gyro_bias_rps(&self) -> [f64; 3] {
+        self.gyro_bias_rps
     }
 
     /// The true accelerometer bias now, m/s^2.
@@ -157,22 +157,22 @@ impl Imu {
         let dt = self.last_sample_s.map_or(0.0, |t| (time_s - t).max(0.0));
         self.last_sample_s = Some(time_s);
         let (gw, aw) = (
-            s.gyro_bias_walk_radps_per_sqrt_s * dt.sqrt(),
+            s.gyro_bias_walk_rps_per_sqrt_s * dt.sqrt(),
             s.accel_bias_walk_mps2_per_sqrt_s * dt.sqrt(),
         );
         for k in 0..3 {
-            self.gyro_bias_radps[k] += self.rng.normal(gw);
+            self.gyro_bias_rps[k] += self.rng.normal(gw);
             self.accel_bias_mps2[k] += self.rng.normal(aw);
         }
-        let omega = plant.state().angular_velocity_body_radps();
+        let omega = plant.state().angular_velocity_body_rps();
         let force = plant.specific_force_body_mps2();
         let mut sample = ImuSample {
             stamp_s: time_s,
             ..ImuSample::default()
         };
         for k in 0..3 {
-            sample.angular_velocity_body_radps[k] =
-                omega[k] + self.gyro_bias_radps[k] + self.rng.normal(s.gyro_noise_std_radps);
+            sample.angular_velocity_body_rps[k] =
+                omega[k] + self.gyro_bias_rps[k] + self.rng.normal(s.gyro_noise_std_rps);
             sample.specific_force_body_mps2[k] =
                 force[k] + self.accel_bias_mps2[k] + self.rng.normal(s.accel_noise_std_mps2);
         }
