@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::config::Settings;
-use crate::estimator::{Ekf, EstimatorSettings, PredictOutcome, UpdateOutcome};
+use crate::estimator::{Ekf, PredictOutcome, UpdateOutcome};
 use crate::heading::{free_direction, HeadingFilter};
 use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACLES};
 use crate::ocp::{shift_warm_start, OcpParams};
@@ -149,11 +149,7 @@ impl Navigator {
     /// Validates the settings and builds every workspace.
     pub fn new(settings: &Settings) -> Result<Self, ConfigError> {
         settings.validate()?;
-        let estimator = EstimatorSettings {
-            gravity_mps2: settings.model.gravity_mps2,
-            ..settings.estimator.clone()
-        };
-        let ekf = Ekf::new(&estimator)?;
+        let ekf = Ekf::new(&settings.estimator, settings.model.gravity_mps2)?;
         let heading = HeadingFilter::new(&settings.heading)?;
         let solver = settings.build_solver();
         let mut u = vec![0.0; settings.ocp.n_decision()];

@@ -12,7 +12,7 @@ use subt_core::estimator::{Ekf, EstimatorSettings, PredictOutcome, Prior, Update
 
 #[test]
 fn predict_and_updates_do_not_allocate() {
-    let mut ekf = Ekf::new(&EstimatorSettings::default()).unwrap();
+    let mut ekf = Ekf::new(&EstimatorSettings::default(), 9.8).unwrap();
     ekf.reset(&Prior {
         z_m: 1.0,
         ..Default::default()

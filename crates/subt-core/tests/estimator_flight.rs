@@ -318,7 +318,7 @@ fn fly(sc: &Scenario, settings: &EstimatorSettings) -> Log {
         v: sc.start.v,
         r: sc.start.r,
     };
-    let mut ekf = Ekf::new(settings).unwrap();
+    let mut ekf = Ekf::new(settings, 9.8).unwrap();
     ekf.reset(&sc.prior).unwrap();
     let dt = 1.0 / TRUTH_HZ as f64;
     let (imu_div, aiding_div) = sc.rates;
@@ -740,7 +740,7 @@ fn nan_and_bad_dt_are_refused_and_the_state_stays_finite() {
 
 #[test]
 fn an_ekf_fed_only_garbage_keeps_its_state() {
-    let mut ekf = Ekf::new(&EstimatorSettings::default()).unwrap();
+    let mut ekf = Ekf::new(&EstimatorSettings::default(), 9.8).unwrap();
     ekf.reset(&Prior {
         z_m: 1.0,
         ..Default::default()

@@ -58,7 +58,7 @@ fn random_and_hostile_input_never_breaks_the_filter() {
     let (mut resets, mut propagated, mut fused) = (0usize, 0usize, 0usize);
     for seed in 0..8u64 {
         let mut rng = Rng(seed);
-        let mut ekf = Ekf::new(&settings).unwrap();
+        let mut ekf = Ekf::new(&settings, 9.8).unwrap();
         for _ in 0..20_000 {
             let gyro = [rng.value(0.0, 40.0), rng.value(0.0, 40.0), rng.value(0.0, 40.0)];
             let accel = [rng.value(0.0, 30.0), rng.value(0.0, 30.0), rng.value(9.8, 30.0)];

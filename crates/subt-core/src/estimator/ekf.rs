@@ -16,7 +16,7 @@ use super::kinematics::{derivative, euler_rate_map, jacobian, sidx, N_STATES};
 use super::linalg::{all_finite, cholesky, identity, mul, mul_bt, symmetrize, Mat};
 use super::outcome::{PredictOutcome, Rejection, ResetReason, UpdateOutcome};
 use super::settings::EstimatorSettings;
-use crate::validate::ConfigError;
+use crate::validate::{check_positive, ConfigError};
 
 /// Smallest variance kept on the diagonal of `P` (keeps it positive definite).
 const MIN_VARIANCE: f64 = 1e-12;
@@ -28,6 +28,9 @@ const MAX_VARIANCE: f64 = 1e8;
 #[derive(Debug, Clone)]
 pub struct Ekf {
     settings: EstimatorSettings,
+    /// Gravity `g` [m/s^2] subtracted from the vertical specific force (`model.gravity_mps2`;
+    /// a mismatch with the world's gravity is absorbed by the accel-z bias).
+    gravity_mps2: f64,
     x: [f64; N_STATES],
     p: Mat<N_STATES, N_STATES>,
     range_gated_run: u32,
@@ -37,12 +40,14 @@ pub struct Ekf {
 }
 
 impl Ekf {
-    /// Validates the settings, then builds a filter at the default [`Prior`] (level, at rest,
+    /// Validates the settings and gravity `g` [m/s^2] (the model's, `model.gravity_mps2`), then builds a filter at the default [`Prior`] (level, at rest,
     /// `z = 0`).
-    pub fn new(settings: &EstimatorSettings) -> Result<Self, ConfigError> {
+    pub fn new(settings: &EstimatorSettings, gravity_mps2: f64) -> Result<Self, ConfigError> {
         settings.validate()?;
+        check_positive("model.gravity_mps2", gravity_mps2)?;
         let mut ekf = Ekf {
             settings: settings.clone(),
+            gravity_mps2,
             x: [0.0; N_STATES],
             p: [[0.0; N_STATES]; N_STATES],
             range_gated_run: 0,
@@ -168,7 +173,7 @@ impl Ekf {
     fn propagate_state(&mut self, gyro: &[f64; 3], accel: &[f64; 3], dt: f64) {
         let s = &self.settings;
         let a = jacobian(&self.x, gyro, accel);
-        let d = derivative(&self.x, gyro, accel, s.gravity_mps2);
+        let d = derivative(&self.x, gyro, accel, self.gravity_mps2);
         for (xi, di) in self.x.iter_mut().zip(d.iter()) {
             *xi += di * dt;
         }
@@ -268,7 +273,7 @@ mod tests {
     use super::*;
 
     fn ekf() -> Ekf {
-        Ekf::new(&EstimatorSettings::default()).unwrap()
+        Ekf::new(&EstimatorSettings::default(), 9.8).unwrap()
     }
 
     const HOVER_F: [f64; 3] = [0.0, 0.0, 9.8];

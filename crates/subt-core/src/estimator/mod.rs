@@ -29,7 +29,7 @@
 //! ```
 //! use subt_core::estimator::{Ekf, EstimatorSettings, Prior, UpdateOutcome};
 //!
-//! let mut ekf = Ekf::new(&EstimatorSettings::default()).unwrap();
+//! let mut ekf = Ekf::new(&EstimatorSettings::default(), 9.8).unwrap();
 //! ekf.reset(&Prior { z_m: 1.0, ..Default::default() }).unwrap();
 //! for k in 0..400 {
 //!     // 200 Hz IMU at hover: no rotation, specific force +g up.

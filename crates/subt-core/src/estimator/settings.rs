@@ -28,13 +28,6 @@ pub enum FlowFrame {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct EstimatorSettings {
-    /// Gravity `g` [m/s^2], subtracted from the vertical specific force. Default 9.8 (the
-    /// paper's `g`); a mismatch with the world's gravity is absorbed by the accel-z bias.
-    /// Not a key of `[estimator]`: gravity is set once, as `model.gravity_mps2`, and
-    /// `Navigator::new` (`crates/subt-core/src/navigator.rs`) copies it here.
-    #[serde(skip)]
-    pub gravity_mps2: f64,
-
     /// Gyro white-noise density `sigma_g` [rad/s/sqrt(Hz)] (drives roll and pitch).
     /// Default 0.002.
     pub gyro_noise_rps_per_sqrt_hz: f64,
@@ -107,7 +100,6 @@ pub struct EstimatorSettings {
 impl Default for EstimatorSettings {
     fn default() -> Self {
         EstimatorSettings {
-            gravity_mps2: 9.8,
             gyro_noise_rps_per_sqrt_hz: 0.002,
             accel_noise_mps2_per_sqrt_hz: 0.1,
             gyro_bias_walk_rps_per_sqrt_s: 1e-4,
@@ -173,7 +165,6 @@ impl EstimatorSettings {
     /// Checks every field; names the first bad one (`estimator.range_std_m`, ...).
     pub fn validate(&self) -> Result<(), ConfigError> {
         let positive = [
-            ("estimator.gravity_mps2", self.gravity_mps2),
             (
                 "estimator.gyro_noise_rps_per_sqrt_hz",
                 self.gyro_noise_rps_per_sqrt_hz,
@@ -241,12 +232,6 @@ impl EstimatorSettings {
                     format!("must be in (0, pi/2) rad, got {value}"),
                 ));
             }
-        }
-        if self.gravity_mps2 > 100.0 {
-            return Err(ConfigError::bad(
-                "estimator.gravity_mps2",
-                format!("must be <= 100 m/s^2, got {}", self.gravity_mps2),
-            ));
         }
         Ok(())
     }
