@@ -21,9 +21,10 @@ use std::time::Instant;
 
 use super::cpu_time::thread_cpu_time_s;
 
-use subt_core::navigator::{Command, Fallback, Navigator, StepInput};
+use subt_core::navigator::{Command, Fallback, StepInput};
 use subt_core::perception::{LaserScan, RangeReading};
 
+use super::controller::{ControlContext, Controller, InProcess};
 use super::log::LogRow;
 use super::metrics::{MetricsAccumulator, MetricsHeader, RunMetrics};
 use super::mission::{Mission, MissionInput};
@@ -77,13 +78,14 @@ pub struct RunOutcome {
     pub end_reason: EndReason,
 }
 
-/// A scenario being flown.
-pub struct ClosedLoop {
+/// A scenario being flown; `C` turns the sensor samples into the command (the navigator in
+/// process by default, `crates/subt-sim/src/runner/controller.rs`).
+pub struct ClosedLoop<C: Controller = InProcess> {
     scenario: Scenario,
     world: World,
     plant: Plant,
     sensors: SensorSuite,
-    navigator: Navigator,
+    controller: C,
     mission: Mission,
     progress: Option<PathTracker>,
     /// The newest scan (copied out of the lidar), and whether it is new since the last step.
@@ -128,6 +130,20 @@ impl ClosedLoop {
     /// Builds the world, the plant at the start pose (standing on the floor if the start is
     /// below the landing gear), the sensors, the navigator and the mission.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
+        let controller =
+            InProcess::new(&scenario.controller).map_err(|e| SimError::bad("controller", e.to_string()))?;
+        Self::with_controller(scenario, controller)
+    }
+
+    /// The navigator.
+    pub fn navigator(&self) -> &subt_core::navigator::Navigator {
+        self.controller.navigator()
+    }
+}
+
+impl<C: Controller> ClosedLoop<C> {
+    /// [`ClosedLoop::new`] with another controller in place of the in-process navigator.
+    pub fn with_controller(scenario: &Scenario, controller: C) -> Result<Self, SimError> {
         let scenario = scenario.clone();
         let world = scenario.build_world()?;
         let mut start = scenario.start_pose(&world)?;
@@ -141,8 +157,6 @@ impl ClosedLoop {
         let mut plant = Plant::new(scenario.plant.clone(), &start, seed)?;
         plant.set_ground_height(floor);
         let mut sensors = SensorSuite::new(&scenario.sensors, seed)?;
-        let navigator =
-            Navigator::new(&scenario.controller).map_err(|e| SimError::bad("controller", e.to_string()))?;
         let ts_s = scenario.controller.ocp.sample_time_s;
         let substeps = (ts_s * p.integration_rate_hz).ceil().max(1.0) as usize;
         let substep_s = ts_s / substeps as f64;
@@ -187,7 +201,7 @@ impl ClosedLoop {
             world,
             plant,
             sensors,
-            navigator,
+            controller,
             mission,
             progress,
             scan,
@@ -226,9 +240,14 @@ impl ClosedLoop {
         &self.plant
     }
 
-    /// The navigator.
-    pub fn navigator(&self) -> &Navigator {
-        &self.navigator
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The controller, mutably (e.g. to shut a link down).
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.controller
     }
 
     /// Simulated time of the next control step, s.
@@ -272,7 +291,7 @@ impl ClosedLoop {
         }
         let t_s = self.time_s();
         let state = *self.plant.state();
-        let estimate = self.navigator.estimator().estimate().model_state();
+        let estimate = self.controller.estimate();
         let projection = self.progress.as_mut().map(|p| p.update(state.position_world_m));
         let gyro_z_rps = if self.gyro_z_count > 0 {
             self.gyro_z_sum / f64::from(self.gyro_z_count)
@@ -298,14 +317,18 @@ impl ClosedLoop {
         };
         let started = Instant::now();
         let cpu_started_s = thread_cpu_time_s();
-        let out = self.navigator.step(&input, self.ts_s);
+        let context = ControlContext {
+            t_s,
+            ts_s: self.ts_s,
+            yaw_rate_override_rps: mission.yaw_rate_override_rps,
+            phase: self.mission.phase(),
+            plant: &self.plant,
+        };
+        let out = self.controller.step(&input, &context);
         let solve_us = started.elapsed().as_secs_f64() * 1e6;
         let solve_cpu_us = (thread_cpu_time_s() - cpu_started_s) * 1e6;
         self.scan_fresh = false;
-        let mut command = out.command;
-        if let Some(r) = mission.yaw_rate_override_rps {
-            command.yaw_rate_rps = r;
-        }
+        let command = out.command;
         let floor = self
             .world
             .floor_height_below_m(state.position_world_m, FLOOR_SEARCH_M);
@@ -373,6 +396,7 @@ impl ClosedLoop {
             }
             self.sensors.update(t_s, &self.plant, &self.world);
             self.deliver_sensors(t_s);
+            self.controller.on_substep(t_s, &self.plant);
         }
     }
 
@@ -380,29 +404,26 @@ impl ClosedLoop {
     /// the next step).
     fn deliver_sensors(&mut self, t_s: f64) {
         while let Some(imu) = self.sensors.imu.poll(t_s) {
-            if let Some(last) = self.last_imu_stamp_s {
-                let dt = imu.stamp_s - last;
-                let _ =
-                    self.navigator
-                        .on_imu(imu.angular_velocity_body_radps, imu.specific_force_body_mps2, dt);
-            }
+            let dt = self.last_imu_stamp_s.map(|last| imu.stamp_s - last);
+            self.controller.on_imu(&imu, dt);
             self.last_imu_stamp_s = Some(imu.stamp_s);
             self.gyro_z_last = imu.angular_velocity_body_radps[2];
             self.gyro_z_sum += self.gyro_z_last;
             self.gyro_z_count += 1;
         }
         while let Some(flow) = self.sensors.flow.poll(t_s) {
-            let _ = self
-                .navigator
-                .on_flow(flow.v_body_mps, flow.std_mps.max(FLOW_STD_FLOOR_MPS));
+            self.controller
+                .on_flow(&flow, flow.std_mps.max(FLOW_STD_FLOOR_MPS));
         }
         while let Some(range) = self.sensors.range_down.poll(t_s) {
-            let _ = self.navigator.on_range_down(range.reading.range_m);
+            self.controller.on_range_down(&range);
         }
         while let Some(range) = self.sensors.range_up.poll(t_s) {
+            self.controller.on_range_up(&range);
             self.range_up = Some(range.reading);
         }
         while let Some(scan) = self.sensors.lidar.poll(t_s) {
+            self.controller.on_scan(scan);
             self.scan.ranges.copy_from_slice(&scan.scan.ranges);
             self.scan_fresh = true;
         }

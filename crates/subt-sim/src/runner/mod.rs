@@ -11,6 +11,7 @@
 //! ```
 
 mod closed_loop;
+mod controller;
 mod cpu_time;
 mod log;
 mod metrics;
@@ -21,6 +22,7 @@ mod scenario;
 mod shipped;
 
 pub use closed_loop::{ClosedLoop, EndReason, RunOutcome, FLOW_STD_FLOOR_MPS};
+pub use controller::{ControlContext, Controller, InProcess};
 pub use cpu_time::thread_cpu_time_s;
 pub use log::{write_log_csv, LogRow, LOG_COLUMNS};
 pub use metrics::{
