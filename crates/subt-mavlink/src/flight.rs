@@ -19,6 +19,7 @@ use subt_onboard::{MissionEvent, Notice, Onboard, OnboardSettings};
 
 use crate::codec;
 use crate::link::Link;
+use crate::lockstep;
 use crate::settings::MavlinkSettings;
 
 /// What `subt fly` was asked for beyond the settings.
@@ -34,6 +35,9 @@ pub struct FlyOptions {
     pub signing_key: Option<[u8; 32]>,
     /// Run directory for `log.csv` and `flight.json`.
     pub log_dir: Option<PathBuf>,
+    /// Step on the flight controller's ticks and time stamps instead of the wall clock
+    /// (the simulator playing the flight controller, `crate::lockstep`).
+    pub lockstep: bool,
 }
 
 /// Counters of a flight.
@@ -120,6 +124,7 @@ pub fn fly(
     let mut last_autopilot: Option<Instant> = None;
     let mut engaged = false;
     let mut yaw_ned = f64::NAN;
+    let mut fc_time_s = 0.0;
     let mut summary = FlySummary::default();
     let statustext = |link: &mut Link, severity: MavSeverity, text: &str| {
         eprintln!("subt fly: {text}");
@@ -140,20 +145,34 @@ pub fn fly(
                 break;
             }
         }
-        if now < next_tick {
-            std::thread::sleep((next_tick - now).min(Duration::from_millis(50)));
-            continue;
-        }
-        // skip missed ticks rather than bursting to catch up (the core counts the overrun)
-        next_tick += period;
-        if next_tick < now {
-            next_tick = now + period;
+        if !opts.lockstep {
+            if now < next_tick {
+                std::thread::sleep((next_tick - now).min(Duration::from_millis(50)));
+                continue;
+            }
+            // skip missed ticks rather than bursting to catch up (the core counts the overrun)
+            next_tick += period;
+            if next_tick < now {
+                next_tick = now + period;
+            }
         }
 
+        let mut tick_s = None;
         while let Some(r) = link.try_recv() {
-            let t = secs(r.at);
+            let t = if opts.lockstep {
+                lockstep::message_time_s(&r.msg).unwrap_or(fc_time_s)
+            } else {
+                secs(r.at)
+            };
             let from_autopilot = r.header.system_id == u32::from(mav.target_system)
                 && r.header.component_id == mav.target_component;
+            if let (true, true, Some(t)) = (opts.lockstep, from_autopilot, lockstep::tick_time_s(&r.msg)) {
+                // lockstep: the period ends here; the rest of the queue is the next period's
+                last_autopilot = Some(r.at);
+                fc_time_s = t;
+                tick_s = Some(t);
+                break;
+            }
             match &r.msg {
                 MavMessage::HEARTBEAT(hb) if from_autopilot => {
                     last_autopilot = Some(r.at);
@@ -204,10 +223,15 @@ pub fn fly(
             );
         }
 
+        if opts.lockstep && tick_s.is_none() {
+            std::thread::sleep(Duration::from_micros(100));
+            continue;
+        }
+        let now_s = tick_s.unwrap_or_else(|| secs(now));
         let t_step = Instant::now();
-        let mut step = onboard.step(secs(now));
+        let mut step = onboard.step(now_s);
         step.row.solve_us = t_step.elapsed().as_secs_f64() * 1e6;
-        let time_boot_ms = (secs(now) * 1000.0) as u32;
+        let time_boot_ms = tick_s.map_or((secs(now) * 1000.0) as u32, crate::autopilot_sim::boot_ms);
         link.send(&codec::set_attitude_target(
             &step.target,
             mav.autopilot,

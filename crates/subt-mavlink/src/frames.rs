@@ -130,6 +130,97 @@ pub fn obstacle_bin_m(d_cm: u16, max_distance_cm: u16) -> f64 {
     }
 }
 
+// The other direction, for the simulator playing the flight controller
+// (`crates/subt-mavlink/src/autopilot_sim.rs`). The simulator's world is the core's: z up,
+// x north, y west, so NED = (x, -y, -z).
+
+/// FLU body vector -> FRD (the same flip as [`frd_to_flu`]).
+pub fn flu_to_frd(v: [f64; 3]) -> [f64; 3] {
+    frd_to_flu(v)
+}
+
+/// A z-up world vector (x north, y west) -> NED.
+pub fn world_zup_to_ned(v: [f64; 3]) -> [f64; 3] {
+    [v[0], -v[1], -v[2]]
+}
+
+/// Core attitude -> MAVLink ATTITUDE `(roll, pitch, yaw, rates_frd)` (inverse of
+/// [`attitude_from_ned`]); the yaw is wrapped to (-pi, pi].
+pub fn attitude_to_ned(a: &Attitude) -> (f64, f64, f64, [f64; 3]) {
+    (
+        a.roll_rad,
+        -a.pitch_rad,
+        wrap_angle_rad(-a.yaw_rad),
+        flu_to_frd(a.rates_radps),
+    )
+}
+
+/// A SET_ATTITUDE_TARGET quaternion (MAV_FRAME_LOCAL_NED -> BODY_FRD) -> the core's
+/// `(roll, pitch, yaw)` (inverse of [`quaternion_ned_frd`]).
+pub fn attitude_setpoint_from_quaternion(q: [f64; 4]) -> (f64, f64, f64) {
+    let (roll, pitch, yaw) = quaternion_to_euler(q);
+    (roll, -pitch, -yaw)
+}
+
+/// MAVLink body yaw rate (FRD, clockwise) -> core (CCW).
+pub fn yaw_rate_frd_to_flu(r_frd: f64) -> f64 {
+    -r_frd
+}
+
+/// Bins of an OBSTACLE_DISTANCE in BODY_FRD with `angle_offset = 0`: bin `i` points
+/// `i * 5` deg clockwise from forward.
+pub const OBSTACLE_BINS: usize = 72;
+/// Width of one OBSTACLE_DISTANCE bin [deg].
+pub const OBSTACLE_INCREMENT_DEG: f64 = 5.0;
+
+/// A core scan (CCW from body x, radians, metres; `inf` = no return, NaN = dropout) -> the
+/// 72 clockwise OBSTACLE_DISTANCE bins [cm] (inverse of [`obstacle_geometry`] with
+/// increment 5 deg, offset 0, BODY_FRD). Each bin takes the nearest finite return within
+/// +-2.5 deg of its centre, at least `min_cm`; a bin whose beams are all no-returns (or
+/// beyond `max_cm`) is clear (`max_cm + 1`); a bin with no usable beam at all is unknown
+/// (65535).
+pub fn obstacle_bins_cm(
+    angle_min_rad: f64,
+    angle_increment_rad: f64,
+    ranges_m: &[f64],
+    min_cm: u16,
+    max_cm: u16,
+    out: &mut [u16; OBSTACLE_BINS],
+) {
+    #[derive(Clone, Copy)]
+    enum Bin {
+        Unknown,
+        Clear,
+        Cm(u16),
+    }
+    let mut bins = [Bin::Unknown; OBSTACLE_BINS];
+    let inc = OBSTACLE_INCREMENT_DEG.to_radians();
+    for (j, r) in ranges_m.iter().enumerate() {
+        let ccw = angle_min_rad + j as f64 * angle_increment_rad;
+        let cw = (-ccw).rem_euclid(TAU);
+        let i = ((cw / inc).round() as usize) % OBSTACLE_BINS;
+        let here = if r.is_nan() || *r <= 0.0 {
+            continue;
+        } else if !r.is_finite() || *r * 100.0 > f64::from(max_cm) {
+            Bin::Clear
+        } else {
+            Bin::Cm(((*r * 100.0).round() as u16).max(min_cm))
+        };
+        bins[i] = match (bins[i], here) {
+            (Bin::Cm(a), Bin::Cm(b)) => Bin::Cm(a.min(b)),
+            (Bin::Cm(a), _) | (_, Bin::Cm(a)) => Bin::Cm(a),
+            _ => Bin::Clear,
+        };
+    }
+    for (o, b) in out.iter_mut().zip(bins) {
+        *o = match b {
+            Bin::Unknown => u16::MAX,
+            Bin::Clear => max_cm.saturating_add(1),
+            Bin::Cm(d) => d,
+        };
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -202,5 +293,58 @@ mod tests {
         assert_eq!(obstacle_bin_m(1201, 1200), f64::INFINITY);
         assert_eq!(obstacle_bin_m(150, 1200), 1.5);
         assert_eq!(obstacle_bin_m(0, 1200), 0.0);
+    }
+    #[test]
+    fn the_flight_controller_side_inverts_the_companion_side() {
+        let q = quaternion_ned_frd(0.1, -0.2, 2.5);
+        let (r, p, y) = attitude_setpoint_from_quaternion(q);
+        assert!((r - 0.1).abs() < 1e-12 && (p + 0.2).abs() < 1e-12 && (y - 2.5).abs() < 1e-12);
+        let a = Attitude {
+            roll_rad: 0.1,
+            pitch_rad: 0.2,
+            yaw_rad: 0.3,
+            rates_radps: [0.01, 0.02, 0.03],
+        };
+        let (r, p, y, w) = attitude_to_ned(&a);
+        assert_eq!(attitude_from_ned(r, p, y, w), a);
+        assert_eq!(yaw_rate_frd_to_flu(yaw_rate_flu_to_frd(0.7)), 0.7);
+        // moving north-west and up in the z-up world: north, -east, -down
+        assert_eq!(world_zup_to_ned([1.0, 2.0, 0.5]), [1.0, -2.0, -0.5]);
+    }
+
+    #[test]
+    fn scan_to_obstacle_bins_and_back() {
+        // 360 beams CCW from -pi: a wall 1.5 m to the left (+90 deg CCW), nothing elsewhere,
+        // one dropout straight ahead
+        let n = 360;
+        let inc = TAU / n as f64;
+        let amin = -std::f64::consts::PI;
+        let ranges: Vec<f64> = (0..n)
+            .map(|j| {
+                let a = wrap_angle_rad(amin + j as f64 * inc);
+                if (a - FRAC_PI_2).abs() < 0.02 {
+                    1.5
+                } else if a.abs() < 0.01 {
+                    f64::NAN
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let mut bins = [0u16; OBSTACLE_BINS];
+        obstacle_bins_cm(amin, inc, &ranges, 20, 1200, &mut bins);
+        // left = 270 deg clockwise = bin 54
+        assert_eq!(bins[54], 150);
+        assert_eq!(bins[18], 1201, "right is clear");
+        assert_eq!(bins[0], 1201, "the dropout's neighbours are clear");
+        // the companion side reads bin 54 as the core beam at +90 deg CCW, 1.5 m
+        let g = obstacle_geometry(5.0, 0.0, 20, 1200, None).unwrap();
+        let j = OBSTACLE_BINS - 1 - 54;
+        let a = wrap_angle_rad(g.header.angle_min_rad + j as f64 * g.header.angle_increment_rad);
+        assert!((a - FRAC_PI_2).abs() < 1e-9, "{a}");
+        assert_eq!(obstacle_bin_m(bins[54], 1200), 1.5);
+        // every beam a dropout: unknown
+        obstacle_bins_cm(amin, inc, &vec![f64::NAN; n], 20, 1200, &mut bins);
+        assert!(bins.iter().all(|b| *b == u16::MAX));
     }
 }

@@ -6,10 +6,12 @@
 //! PX4/ArduCopter, heartbeats, status texts and message signing.
 #![deny(missing_docs)]
 
+pub mod autopilot_sim;
 pub mod codec;
 pub mod flight;
 pub mod frames;
 pub mod link;
+pub mod lockstep;
 pub mod settings;
 
 pub use flight::{fly, FlyOptions, FlySummary};
