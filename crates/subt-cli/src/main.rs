@@ -14,6 +14,7 @@ mod report;
 mod runner;
 mod settings_file;
 mod sim;
+mod sim_link;
 mod solve;
 
 use clap::{Parser, Subcommand};

@@ -10,6 +10,12 @@
 //! DIR/scenario.toml` flies the same run). Everything is written into a staging folder
 //! next to DIR first and moved in only when complete, so an error leaves nothing
 //! half-written.
+//!
+//! `--link mavlink:URL [--lockstep] [--autopilot px4|ardupilot]`: the simulator plays the
+//! flight controller over MAVLink and a separate `subt fly` is the navigator
+//! (`sim_link.rs`); the run directory is the same, `metrics.json` gets a `link` object with
+//! the flight controller's and the link's counters, and the estimate columns of `log.csv`
+//! are the flight controller's estimate (the navigator's own is in its `subt fly --log`).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -18,10 +24,13 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use subt_core::Settings;
+use subt_mavlink::autopilot_sim::Personality;
 use subt_sim::runner::{
-    world_outline, write_log_csv, write_outline_csv, ClosedLoop, RunMetrics, RunOutcome, Scenario,
-    AXIS_NAMES, SHIPPED_SCENARIOS,
+    world_outline, write_log_csv, write_outline_csv, ClosedLoop, Controller, OutlineSegment, RunMetrics,
+    RunOutcome, Scenario, AXIS_NAMES, SHIPPED_SCENARIOS,
 };
+
+use crate::sim_link::{self, LinkOptions, MavlinkController};
 
 /// Arguments of `subt sim`.
 #[derive(clap::Args, Debug)]
@@ -41,6 +50,28 @@ pub struct SimArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Play the flight controller over MAVLink (`mavlink:udpout:127.0.0.1:14540`); the
+    /// navigator is a separate `subt fly --mavlink udpin:...` process.
+    #[arg(long)]
+    pub link: Option<String>,
+    /// With `--link`: tick each control period and wait for the answering setpoint (pair
+    /// with `subt fly --lockstep`) instead of running in real time.
+    #[arg(long, requires = "link")]
+    pub lockstep: bool,
+    /// With `--link`: the flight controller's firmware, `px4` (default) or `ardupilot`.
+    #[arg(long, requires = "link")]
+    pub autopilot: Option<String>,
+    /// With `--link`: no simulated pilot (the navigator must switch the mode and arm,
+    /// `subt fly --engage`).
+    #[arg(long, requires = "link")]
+    pub no_pilot: bool,
+    /// With `--link` and `ardupilot`: `GUID_OPTIONS` (default 8: thrust is a thrust; 0:
+    /// a climb rate).
+    #[arg(long, requires = "link")]
+    pub guid_options: Option<u32>,
+    /// With `--link`: the flight controller's hover throttle (`MPC_THR_HOVER`), default 0.5.
+    #[arg(long, requires = "link")]
+    pub hover_throttle: Option<f64>,
 }
 
 /// Files written into the run directory.
@@ -107,14 +138,76 @@ pub fn run(args: &SimArgs, settings: &Settings) -> anyhow::Result<()> {
         .validate("--seed/--duration")
         .context("after the command-line overrides")?;
     let scenario_toml = scenario.to_toml_string()?;
-    let mut closed_loop = ClosedLoop::new(&scenario).context("setting up the run")?;
+    let flown = match &args.link {
+        None => fly(
+            ClosedLoop::new(&scenario).context("setting up the run")?,
+            &scenario,
+            args.quiet,
+            |_| None,
+        ),
+        Some(link) => {
+            let opts = link_options(args, link)?;
+            let controller = MavlinkController::open(opts, &scenario)?;
+            let closed_loop =
+                ClosedLoop::with_controller(&scenario, controller).context("setting up the run")?;
+            fly(closed_loop, &scenario, args.quiet, |c| Some(c.report()))
+        }
+    };
+    let (outcome, outline, wall_s, link_report) = flown;
+    write_run_dir(
+        &args.out,
+        &outcome,
+        &outline,
+        &scenario_toml,
+        link_report.as_ref(),
+    )?;
+    subt_report::render_run(&args.out)
+        .with_context(|| format!("drawing the figures of {}", args.out.display()))?;
+    print_summary(&outcome.metrics, wall_s, &args.out);
+    Ok(())
+}
+
+/// `--link` and its options.
+fn link_options(args: &SimArgs, link: &str) -> anyhow::Result<LinkOptions> {
+    let url = sim_link::parse_link(link)?;
+    let autopilot = match &args.autopilot {
+        Some(a) => sim_link::parse_autopilot(a)?,
+        None => subt_mavlink::Autopilot::Px4,
+    };
+    let hover_throttle = args.hover_throttle.unwrap_or(0.5);
+    if !(hover_throttle > 0.0 && hover_throttle <= 1.0) {
+        bail!("bad value for `--hover-throttle`: must be in (0, 1], got {hover_throttle}");
+    }
+    let mut personality = Personality::new(autopilot, hover_throttle);
+    personality.pilot_engages = !args.no_pilot;
+    if let Some(g) = args.guid_options {
+        personality.guid_options = g;
+    }
+    Ok(LinkOptions {
+        url,
+        lockstep: args.lockstep,
+        personality,
+        step_timeout_s: 2.0,
+        connect_timeout_s: 30.0,
+        verbose: !args.quiet,
+    })
+}
+
+/// Flies the run to its end: the outcome, the map, the wall time and what `report` makes of
+/// the controller.
+fn fly<C: Controller>(
+    mut closed_loop: ClosedLoop<C>,
+    scenario: &Scenario,
+    quiet: bool,
+    report: impl FnOnce(&C) -> Option<serde_json::Value>,
+) -> (RunOutcome, Vec<OutlineSegment>, f64, Option<serde_json::Value>) {
     let outline = {
         let world = closed_loop.world();
         let p = closed_loop.plant().state().position_world_m;
         let floor = world.floor_height_below_m(p, 50.0).unwrap_or(p[2]);
         world_outline(world, floor + scenario.reference.altitude)
     };
-    let bar = progress_bar(closed_loop.step_count(), args.quiet);
+    let bar = progress_bar(closed_loop.step_count(), quiet);
     let started = Instant::now();
     let mut k = 0u64;
     while closed_loop.step() {
@@ -128,12 +221,8 @@ pub fn run(args: &SimArgs, settings: &Settings) -> anyhow::Result<()> {
     }
     let wall_s = started.elapsed().as_secs_f64();
     bar.finish_and_clear();
-    let outcome = closed_loop.finish();
-    write_run_dir(&args.out, &outcome, &outline, &scenario_toml)?;
-    subt_report::render_run(&args.out)
-        .with_context(|| format!("drawing the figures of {}", args.out.display()))?;
-    print_summary(&outcome.metrics, wall_s, &args.out);
-    Ok(())
+    let extra = report(closed_loop.controller());
+    (closed_loop.finish(), outline, wall_s, extra)
 }
 
 fn progress_bar(steps: u64, quiet: bool) -> ProgressBar {
@@ -151,8 +240,9 @@ fn progress_bar(steps: u64, quiet: bool) -> ProgressBar {
 fn write_run_dir(
     out: &Path,
     outcome: &RunOutcome,
-    outline: &[subt_sim::runner::OutlineSegment],
+    outline: &[OutlineSegment],
     scenario_toml: &str,
+    link: Option<&serde_json::Value>,
 ) -> anyhow::Result<()> {
     let name = out
         .file_name()
@@ -165,7 +255,7 @@ fn write_run_dir(
     };
     std::fs::create_dir_all(&parent).with_context(|| format!("creating {}", parent.display()))?;
     let staging = parent.join(format!(".{name}.partial-{}", std::process::id()));
-    let result = write_files(&staging, outcome, outline, scenario_toml).and_then(|()| {
+    let result = write_files(&staging, outcome, outline, scenario_toml, link).and_then(|()| {
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
         for file in RUN_FILES {
             std::fs::rename(staging.join(file), out.join(file))
@@ -180,8 +270,9 @@ fn write_run_dir(
 fn write_files(
     dir: &Path,
     outcome: &RunOutcome,
-    outline: &[subt_sim::runner::OutlineSegment],
+    outline: &[OutlineSegment],
     scenario_toml: &str,
+    link: Option<&serde_json::Value>,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let create = |file: &str| -> anyhow::Result<std::io::BufWriter<std::fs::File>> {
@@ -193,7 +284,17 @@ fn write_files(
     write_log_csv(&mut log, &outcome.rows).context("writing log.csv")?;
     log.flush().context("writing log.csv")?;
     let mut metrics = create("metrics.json")?;
-    serde_json::to_writer_pretty(&mut metrics, &outcome.metrics).context("writing metrics.json")?;
+    match link {
+        None => serde_json::to_writer_pretty(&mut metrics, &outcome.metrics),
+        Some(link) => {
+            let mut value = serde_json::to_value(&outcome.metrics).context("writing metrics.json")?;
+            if let Some(m) = value.as_object_mut() {
+                m.insert("link".to_string(), link.clone());
+            }
+            serde_json::to_writer_pretty(&mut metrics, &value)
+        }
+    }
+    .context("writing metrics.json")?;
     writeln!(metrics).context("writing metrics.json")?;
     metrics.flush().context("writing metrics.json")?;
     let mut map = create("world_outline.csv")?;

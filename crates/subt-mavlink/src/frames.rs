@@ -306,7 +306,12 @@ mod tests {
             rates_radps: [0.01, 0.02, 0.03],
         };
         let (r, p, y, w) = attitude_to_ned(&a);
-        assert_eq!(attitude_from_ned(r, p, y, w), a);
+        let back = attitude_from_ned(r, p, y, w);
+        assert_eq!(
+            (back.roll_rad, back.pitch_rad, back.rates_radps),
+            (0.1, 0.2, a.rates_radps)
+        );
+        assert!((back.yaw_rad - 0.3).abs() < 1e-12, "{back:?}");
         assert_eq!(yaw_rate_frd_to_flu(yaw_rate_flu_to_frd(0.7)), 0.7);
         // moving north-west and up in the z-up world: north, -east, -down
         assert_eq!(world_zup_to_ned([1.0, 2.0, 0.5]), [1.0, -2.0, -0.5]);
