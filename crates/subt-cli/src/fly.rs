@@ -41,6 +41,10 @@ pub struct FlyArgs {
     /// Stop after this many seconds.
     #[arg(long)]
     duration: Option<f64>,
+    /// Step on the flight controller's ticks and time stamps, not the wall clock: only with
+    /// the simulator as the flight controller (`subt sim --link ... --lockstep`).
+    #[arg(long)]
+    lockstep: bool,
 }
 
 /// Reads `[onboard]` and `[mavlink]` of the settings file (defaults without one).
@@ -103,6 +107,7 @@ pub fn run(args: &FlyArgs, config: Option<&Path>, settings: &Settings) -> anyhow
         duration_s: args.duration,
         signing_key,
         log_dir: args.log.clone(),
+        lockstep: args.lockstep,
     };
     eprintln!(
         "subt fly: {} on {} (z_r {} m, vx_r {} m/s, hover throttle {}{})",
