@@ -1,0 +1,195 @@
+//! The paper's S-tunnel and blockage trials flown with the navigator in its own process over
+//! MAVLink: `subt sim --link mavlink:udpout:127.0.0.1:P --lockstep` plays PX4
+//! (`crates/subt-cli/src/sim_link.rs`), `subt fly --mavlink udpin:127.0.0.1:P --lockstep`
+//! navigates on its own EKF (`[onboard] velocity_source = "ekf"`: IMU, optical flow and
+//! downward range, as in process). Each must end like the in-process run of the same
+//! scenario and seed (flown here too): no collision, the mission completed (returned and
+//! landed for the blockage), min clearance and nearest wall within 0.1 m. Loopback, free
+//! ports, every process bounded by a time-out.
+
+use std::net::UdpSocket;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// One pair of processes at a time (the machine is small; lockstep keeps them deterministic
+/// anyway).
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// Wall-time bound of one flight (both processes) on a loaded 2-core machine.
+const FLIGHT_LIMIT: Duration = Duration::from_secs(60);
+
+const TOLERANCE_M: f64 = 0.1;
+
+fn subt() -> &'static str {
+    env!("CARGO_BIN_EXE_subt")
+}
+
+fn free_udp_port() -> u16 {
+    UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("subt-sim-link-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn wait_bounded(child: &mut Child, limit: Duration, what: &str) -> ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not end within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn metrics(dir: &Path) -> Value {
+    let text = std::fs::read_to_string(dir.join("metrics.json")).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// The smallest true distance along the four horizontal axes, m.
+fn nearest_wall_m(m: &Value) -> f64 {
+    ["dxp", "dxm", "dyp", "dym"]
+        .iter()
+        .map(|a| m["axes"][a]["min_true_m"].as_f64().unwrap())
+        .fold(f64::INFINITY, f64::min)
+}
+
+fn in_process(scenario: &str, dir: &Path) -> Value {
+    let mut child = Command::new(subt())
+        .args(["sim", "--scenario", scenario, "--quiet", "--out"])
+        .arg(dir)
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    assert!(wait_bounded(&mut child, FLIGHT_LIMIT, "in-process subt sim").success());
+    metrics(dir)
+}
+
+/// Flies `scenario` with `subt fly` as the navigator; the simulator's metrics and the
+/// navigator's flight summary.
+fn over_mavlink(scenario: &str, velocity_mps: f64, dir: &Path) -> (Value, Value) {
+    let port = free_udp_port();
+    let config = dir.join("fly.toml");
+    std::fs::write(&config, "[onboard]\nvelocity_source = \"ekf\"\n").unwrap();
+    let fly_dir = dir.join("fly");
+    let sim_dir = dir.join("sim");
+    let mut fly = Command::new(subt())
+        .arg("--config")
+        .arg(&config)
+        .args([
+            "fly",
+            "--mavlink",
+            &format!("udpin:127.0.0.1:{port}"),
+            "--lockstep",
+        ])
+        .args([
+            "--velocity",
+            &velocity_mps.to_string(),
+            "--duration",
+            "120",
+            "--log",
+        ])
+        .arg(&fly_dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut sim = Command::new(subt())
+        .args(["sim", "--scenario", scenario, "--quiet", "--lockstep"])
+        .args(["--link", &format!("mavlink:udpout:127.0.0.1:{port}"), "--out"])
+        .arg(&sim_dir)
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let sim_status = wait_bounded(&mut sim, FLIGHT_LIMIT, "subt sim --link");
+    // Ctrl-C: the navigator writes its metrics.json and ends
+    let _ = Command::new("kill")
+        .args(["-INT", &fly.id().to_string()])
+        .status();
+    let fly_status = wait_bounded(&mut fly, Duration::from_secs(10), "subt fly --lockstep");
+    assert!(sim_status.success(), "subt sim --link failed");
+    assert!(fly_status.success(), "subt fly failed");
+    let flight: Value =
+        serde_json::from_str(&std::fs::read_to_string(fly_dir.join("metrics.json")).unwrap()).unwrap();
+    (metrics(&sim_dir), flight["flight"].clone())
+}
+
+fn check(scenario: &str, velocity_mps: f64, final_phase: &str) {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = out_dir(scenario);
+    let started = Instant::now();
+    let reference = in_process(scenario, &dir.join("in_process"));
+    let (remote, flight) = over_mavlink(scenario, velocity_mps, &dir);
+    let wall_s = started.elapsed().as_secs_f64();
+
+    let (c0, c1) = (
+        reference["min_clearance_m"].as_f64().unwrap(),
+        remote["min_clearance_m"].as_f64().unwrap(),
+    );
+    let (w0, w1) = (nearest_wall_m(&reference), nearest_wall_m(&remote));
+    eprintln!(
+        "{scenario}: min clearance {c0:.3} m in process, {c1:.3} m over MAVLink; nearest wall \
+         {w0:.3} / {w1:.3} m; ended {} / {} ({} / {}); {wall_s:.1} s wall",
+        reference["end_reason"], remote["end_reason"], reference["final_phase"], remote["final_phase"]
+    );
+    assert_eq!(reference["collided"], false);
+    assert_eq!(remote["collided"], false, "collided over MAVLink");
+    assert_eq!(remote["end_reason"], "mission_done", "{remote:#}");
+    assert_eq!(remote["final_phase"], final_phase);
+    assert_eq!(remote["final_phase"], reference["final_phase"]);
+    assert_eq!(remote["returned"], reference["returned"]);
+    assert!(
+        (c1 - c0).abs() <= TOLERANCE_M,
+        "min clearance {c1} vs {c0} in process"
+    );
+    assert!(
+        (w1 - w0).abs() <= TOLERANCE_M,
+        "nearest wall {w1} vs {w0} in process"
+    );
+
+    // the link itself: every tick answered, offboard entered once by the simulated pilot and
+    // never lost, every setpoint usable; the navigator flew without fallbacks or brakes
+    let link = &remote["link"];
+    assert_eq!(link["lockstep"], true);
+    assert_eq!(link["link"]["lockstep_timeouts"], 0, "{link:#}");
+    let fc = &link["flight_controller"];
+    assert_eq!(fc["engagements"], 1, "{link:#}");
+    assert_eq!(fc["offboard_losses"], 0, "{link:#}");
+    assert_eq!(fc["rejected_setpoints"], 0, "{link:#}");
+    assert!(fc["setpoints"].as_u64().unwrap() > 500, "{link:#}");
+    assert_eq!(flight["fallbacks"], 0, "{flight:#}");
+    assert_eq!(flight["stale_events"], 0, "{flight:#}");
+    // the simulator's mission reached the navigator: `return` and `land` for the blockage
+    assert_eq!(
+        flight["commands"], link["link"]["commands_sent"],
+        "{flight:#} {link:#}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn s_tunnel_over_mavlink_ends_like_in_process() {
+    check("paper_s_tunnel_3p5x3", 1.2, "done");
+}
+
+#[test]
+fn blockage_return_over_mavlink_ends_like_in_process() {
+    check("paper_blockage_return", 0.5, "landed");
+}
