@@ -101,7 +101,6 @@ pub struct MavlinkController {
     yaw_rad: f64,
     vz_up_mps: f64,
     last_phase: MissionPhase,
-    answered: bool,
 }
 
 impl MavlinkController {
@@ -111,7 +110,7 @@ impl MavlinkController {
         let link = Link::open(&opts.url, None, SYSTEM_ID, COMPONENT_ID, stop.clone())
             .with_context(|| format!("--link mavlink:{}", opts.url))?;
         let g = scenario.controller.model.gravity_mps2;
-        Ok(MavlinkController {
+        let mut controller = MavlinkController {
             fc: AutopilotSim::new(opts.personality.clone(), g),
             opts,
             link,
@@ -129,8 +128,41 @@ impl MavlinkController {
             yaw_rad: 0.0,
             vz_up_mps: 0.0,
             last_phase: MissionPhase::Takeoff,
-            answered: false,
-        })
+        };
+        controller.connect()?;
+        Ok(controller)
+    }
+
+    /// Waits for the navigator before the first sample is sent (a sample sent before its
+    /// socket is up would be lost, and a lockstep flight would depend on the race): HEARTBEAT
+    /// (and, in lockstep, the tick of time 0) every 0.2 s until a setpoint comes back; what
+    /// arrives meanwhile is discarded.
+    fn connect(&mut self) -> anyhow::Result<()> {
+        let started = Instant::now();
+        let mut resend = started;
+        loop {
+            if Instant::now() >= resend {
+                self.send(&self.fc.heartbeat());
+                if self.opts.lockstep {
+                    self.send(&lockstep::tick(0));
+                }
+                resend += Duration::from_millis(200);
+            }
+            while let Some(r) = self.link.try_recv() {
+                if matches!(r.msg, MavMessage::SET_ATTITUDE_TARGET(_)) {
+                    return Ok(());
+                }
+            }
+            if started.elapsed().as_secs_f64() > self.opts.connect_timeout_s {
+                anyhow::bail!(
+                    "--link mavlink:{}: no setpoint from the navigator within {} s (is `subt fly --mavlink udpin:...{}` running?)",
+                    self.opts.url,
+                    self.opts.connect_timeout_s,
+                    if self.opts.lockstep { " --lockstep" } else { "" }
+                );
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
     }
 
     /// The counters of the flight controller and of the link, for `metrics.json`.
@@ -210,32 +242,14 @@ impl MavlinkController {
         answered
     }
 
-    /// Lockstep: the tick of `t_s` and the wait for its answer (the first one, until the
-    /// navigator is there, re-sent every 0.2 s).
+    /// Lockstep: the tick of `t_s` and the bounded wait for its answer.
     fn tick_and_wait(&mut self, t_s: f64) {
         let tick_ms = fc::boot_ms(t_s);
-        let first = !self.answered;
-        let timeout = Duration::from_secs_f64(if first {
-            self.opts.connect_timeout_s
-        } else {
-            self.opts.step_timeout_s
-        });
+        let timeout = Duration::from_secs_f64(self.opts.step_timeout_s);
         let started = Instant::now();
-        let mut resend = started;
+        self.send(&lockstep::tick(tick_ms));
         loop {
-            if Instant::now() >= resend {
-                if first {
-                    self.send(&self.fc.heartbeat());
-                }
-                self.send(&lockstep::tick(tick_ms));
-                resend = if first {
-                    resend + Duration::from_millis(200)
-                } else {
-                    started + timeout
-                };
-            }
             if self.drain(t_s, Some(tick_ms)) {
-                self.answered = true;
                 return;
             }
             if started.elapsed() >= timeout {
@@ -377,9 +391,6 @@ impl Controller for MavlinkController {
             self.tick_and_wait(ctx.t_s);
         } else {
             self.pace(ctx.t_s);
-            if ctx.t_s == 0.0 {
-                self.send(&self.fc.heartbeat());
-            }
             self.drain(ctx.t_s, None);
         }
         let c = self.fc.command(ctx.t_s, self.yaw_rad, self.vz_up_mps);

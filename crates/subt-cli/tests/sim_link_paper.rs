@@ -5,7 +5,8 @@
 //! downward range, as in process). Each must end like the in-process run of the same
 //! scenario and seed (flown here too): no collision, the mission completed (returned and
 //! landed for the blockage), min clearance and nearest wall within 0.1 m. Loopback, free
-//! ports, every process bounded by a time-out.
+//! ports, every process bounded by a time-out. The S-tunnel is flown once more with the
+//! ArduCopter personality (GUIDED_NOGPS, `GUID_OPTIONS` = 8).
 
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
@@ -84,7 +85,7 @@ fn in_process(scenario: &str, dir: &Path) -> Value {
 
 /// Flies `scenario` with `subt fly` as the navigator; the simulator's metrics and the
 /// navigator's flight summary.
-fn over_mavlink(scenario: &str, velocity_mps: f64, dir: &Path) -> (Value, Value) {
+fn over_mavlink(scenario: &str, velocity_mps: f64, autopilot: &str, dir: &Path) -> (Value, Value) {
     let port = free_udp_port();
     let config = dir.join("fly.toml");
     std::fs::write(&config, "[onboard]\nvelocity_source = \"ekf\"\n").unwrap();
@@ -102,6 +103,8 @@ fn over_mavlink(scenario: &str, velocity_mps: f64, dir: &Path) -> (Value, Value)
         .args([
             "--velocity",
             &velocity_mps.to_string(),
+            "--autopilot",
+            autopilot,
             "--duration",
             "120",
             "--log",
@@ -112,7 +115,15 @@ fn over_mavlink(scenario: &str, velocity_mps: f64, dir: &Path) -> (Value, Value)
         .spawn()
         .unwrap();
     let mut sim = Command::new(subt())
-        .args(["sim", "--scenario", scenario, "--quiet", "--lockstep"])
+        .args([
+            "sim",
+            "--scenario",
+            scenario,
+            "--quiet",
+            "--lockstep",
+            "--autopilot",
+            autopilot,
+        ])
         .args(["--link", &format!("mavlink:udpout:127.0.0.1:{port}"), "--out"])
         .arg(&sim_dir)
         .stdout(Stdio::null())
@@ -131,12 +142,12 @@ fn over_mavlink(scenario: &str, velocity_mps: f64, dir: &Path) -> (Value, Value)
     (metrics(&sim_dir), flight["flight"].clone())
 }
 
-fn check(scenario: &str, velocity_mps: f64, final_phase: &str) {
+fn check(scenario: &str, velocity_mps: f64, autopilot: &str, final_phase: &str) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = out_dir(scenario);
+    let dir = out_dir(&format!("{scenario}-{autopilot}"));
     let started = Instant::now();
     let reference = in_process(scenario, &dir.join("in_process"));
-    let (remote, flight) = over_mavlink(scenario, velocity_mps, &dir);
+    let (remote, flight) = over_mavlink(scenario, velocity_mps, autopilot, &dir);
     let wall_s = started.elapsed().as_secs_f64();
 
     let (c0, c1) = (
@@ -145,7 +156,7 @@ fn check(scenario: &str, velocity_mps: f64, final_phase: &str) {
     );
     let (w0, w1) = (nearest_wall_m(&reference), nearest_wall_m(&remote));
     eprintln!(
-        "{scenario}: min clearance {c0:.3} m in process, {c1:.3} m over MAVLink; nearest wall \
+        "{scenario} ({autopilot}): min clearance {c0:.3} m in process, {c1:.3} m over MAVLink; nearest wall \
          {w0:.3} / {w1:.3} m; ended {} / {} ({} / {}); {wall_s:.1} s wall",
         reference["end_reason"], remote["end_reason"], reference["final_phase"], remote["final_phase"]
     );
@@ -186,10 +197,53 @@ fn check(scenario: &str, velocity_mps: f64, final_phase: &str) {
 
 #[test]
 fn s_tunnel_over_mavlink_ends_like_in_process() {
-    check("paper_s_tunnel_3p5x3", 1.2, "done");
+    check("paper_s_tunnel_3p5x3", 1.2, "px4", "done");
+}
+
+#[test]
+fn s_tunnel_with_ardupilot_over_mavlink_ends_like_in_process() {
+    check("paper_s_tunnel_3p5x3", 1.2, "ardupilot", "done");
 }
 
 #[test]
 fn blockage_return_over_mavlink_ends_like_in_process() {
-    check("paper_blockage_return", 0.5, "landed");
+    check("paper_blockage_return", 0.5, "px4", "landed");
+}
+
+/// `log.csv` without its timing columns (wall and CPU time of each step).
+fn log_without_timing(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("log.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<bool> = header.iter().map(|c| !c.starts_with("solve_")).collect();
+    assert!(keep.iter().any(|k| !k), "no timing column in {header:?}");
+    text.lines()
+        .map(|l| {
+            l.split(',')
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn lockstep_flights_are_deterministic() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let logs: Vec<Vec<String>> = (0..2)
+        .map(|k| {
+            let dir = out_dir(&format!("repeat-{k}"));
+            over_mavlink("paper_s_tunnel_3p5x3", 1.2, "px4", &dir);
+            let log = log_without_timing(&dir.join("sim"));
+            let _ = std::fs::remove_dir_all(&dir);
+            log
+        })
+        .collect();
+    assert!(logs[0].len() > 1000, "{} rows", logs[0].len());
+    assert_eq!(logs[0].len(), logs[1].len());
+    for (k, (a, b)) in logs[0].iter().zip(&logs[1]).enumerate() {
+        assert_eq!(a, b, "row {k} differs between two lockstep flights");
+    }
 }
