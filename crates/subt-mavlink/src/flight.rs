@@ -231,7 +231,7 @@ pub fn fly(
         let t_step = Instant::now();
         let mut step = onboard.step(now_s);
         step.row.solve_us = t_step.elapsed().as_secs_f64() * 1e6;
-        let time_boot_ms = tick_s.map_or((secs(now) * 1000.0) as u32, crate::autopilot_sim::boot_ms);
+        let time_boot_ms = tick_s.map_or((secs(now) * 1000.0) as u32, crate::fc_messages::boot_ms);
         link.send(&codec::set_attitude_target(
             &step.target,
             mav.autopilot,

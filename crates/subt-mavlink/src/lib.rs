@@ -8,6 +8,7 @@
 
 pub mod autopilot_sim;
 pub mod codec;
+pub mod fc_messages;
 pub mod flight;
 pub mod frames;
 pub mod link;

@@ -51,7 +51,7 @@ pub fn answers(setpoint_ms: u32, tick_ms: u32) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::autopilot_sim::{boot_ms, highres_imu};
+    use crate::fc_messages::{boot_ms, highres_imu};
 
     #[test]
     fn ticks_and_stamps_round_trip() {
