@@ -111,3 +111,90 @@ impl Controller for InProcess {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::{shipped_scenario, ClosedLoop};
+
+    /// The in-process navigator behind the seam, counting the calls.
+    struct Counting {
+        inner: InProcess,
+        calls: [u64; 7],
+    }
+
+    impl Controller for Counting {
+        fn on_imu(&mut self, imu: &ImuSample, dt_s: Option<f64>) {
+            self.calls[0] += 1;
+            self.inner.on_imu(imu, dt_s);
+        }
+        fn on_flow(&mut self, flow: &FlowSample, std_mps: f64) {
+            self.calls[1] += 1;
+            self.inner.on_flow(flow, std_mps);
+        }
+        fn on_range_down(&mut self, range: &RangeSample) {
+            self.calls[2] += 1;
+            self.inner.on_range_down(range);
+        }
+        fn on_range_up(&mut self, _range: &RangeSample) {
+            self.calls[3] += 1;
+        }
+        fn on_scan(&mut self, _scan: &LidarScanSample) {
+            self.calls[4] += 1;
+        }
+        fn on_substep(&mut self, _t_s: f64, _plant: &Plant) {
+            self.calls[5] += 1;
+        }
+        fn estimate(&self) -> [f64; 6] {
+            self.inner.estimate()
+        }
+        fn step(&mut self, input: &StepInput<'_>, ctx: &ControlContext<'_>) -> StepOutput {
+            self.calls[6] += 1;
+            self.inner.step(input, ctx)
+        }
+    }
+
+    #[test]
+    fn a_controller_behind_the_seam_flies_the_in_process_run_exactly() {
+        let mut scenario = shipped_scenario("paper_tunnel_6x4").unwrap();
+        scenario.run.duration = 4.0;
+        let reference = ClosedLoop::new(&scenario).unwrap().finish();
+        let counting = Counting {
+            inner: InProcess::new(&scenario.controller).unwrap(),
+            calls: [0; 7],
+        };
+        let mut closed_loop = ClosedLoop::with_controller(&scenario, counting).unwrap();
+        closed_loop.run_to_end();
+        let calls = closed_loop.controller().calls;
+        let steps = (4.0 / scenario.controller.ocp.sample_time_s).round() as u64;
+        let ts = scenario.controller.ocp.sample_time_s;
+        let substeps = (ts * scenario.plant.integration_rate_hz).ceil() as u64;
+        let outcome = closed_loop.finish();
+        assert_eq!(outcome.rows.len(), reference.rows.len());
+        for (a, b) in outcome.rows.iter().zip(&reference.rows) {
+            let strip = |r: &crate::runner::LogRow| crate::runner::LogRow {
+                solve_us: 0.0,
+                solve_cpu_us: 0.0,
+                ..*r
+            };
+            assert_eq!(strip(a), strip(b), "at t = {} s", a.t_s);
+        }
+        assert_eq!(calls[6], steps, "one step per period");
+        assert_eq!(calls[5], steps * substeps, "one on_substep per plant sub-step");
+        let s = &scenario.sensors;
+        for (k, rate_hz) in [
+            (0, s.imu.rate_hz),
+            (1, s.flow.rate_hz),
+            (3, s.range_up.rate_hz),
+            (4, s.lidar.rate_hz),
+        ] {
+            let expected = 4.0 * rate_hz;
+            assert!(
+                (calls[k] as f64 - expected).abs() <= 0.05 * expected + 2.0,
+                "call {k}: {} for {expected} expected",
+                calls[k]
+            );
+        }
+        assert!(calls[2] > 0);
+    }
+}
