@@ -299,7 +299,9 @@ impl AutopilotSim {
     }
 
     /// The command the vehicle flies from `t_s` (after [`AutopilotSim::update`]), given the
-    /// autopilot's yaw estimate (CCW) and vertical velocity (up).
+    /// autopilot's yaw estimate (CCW) and vertical velocity (up). The simulator evaluates it
+    /// once per control period and holds it (its plant has its own attitude loop), so the
+    /// yaw and climb-rate P loops here run at the control rate, not at the autopilot's.
     pub fn command(&mut self, t_s: f64, yaw_rad: f64, vz_up_mps: f64) -> FcCommand {
         self.update(t_s);
         let g = self.gravity_mps2;
