@@ -1,0 +1,200 @@
+//! The closed loop's one seam: what turns the sensor samples into the attitude command that
+//! the plant flies (`crates/subt-sim/src/runner/closed_loop.rs`).
+//!
+//! [`InProcess`] (the default) is `Navigator::step` (`crates/subt-core/src/navigator.rs`)
+//! in the simulator's own thread, exactly as the loop has always called it. Another
+//! implementation can put anything between the samples and the command: `subt sim --link
+//! mavlink:URL` (`crates/subt-cli/src/sim_link.rs`) plays a flight controller over MAVLink
+//! and lets a separate `subt fly` process be the navigator.
+//!
+//! The loop calls, in this order: [`Controller::on_imu`], [`Controller::on_flow`],
+//! [`Controller::on_range_down`], [`Controller::on_range_up`], [`Controller::on_scan`] for
+//! every sample as it is delivered (after each plant sub-step), then
+//! [`Controller::on_substep`] once per sub-step, and [`Controller::step`] once per control
+//! period `Ts`. The command `step` returns is held for `Ts`.
+
+use subt_core::navigator::{Navigator, StepInput, StepOutput};
+use subt_core::{ConfigError, Settings};
+
+use super::mission::MissionPhase;
+use crate::plant::Plant;
+use crate::sensors::{FlowSample, ImuSample, LidarScanSample, RangeSample};
+
+/// What one control step hands the controller besides the navigator's input.
+#[derive(Debug, Clone, Copy)]
+pub struct ControlContext<'a> {
+    /// Simulated time of the step, s.
+    pub t_s: f64,
+    /// The control period `Ts`, s.
+    pub ts_s: f64,
+    /// The mission's yaw-rate override (the turn of a `return`), rad/s.
+    pub yaw_rate_override_rps: Option<f64>,
+    /// The mission's phase after this step's update.
+    pub phase: MissionPhase,
+    /// The plant (the truth, for a flight controller's own estimator).
+    pub plant: &'a Plant,
+}
+
+/// Turns sensor samples into the attitude command the plant flies.
+pub trait Controller {
+    /// An IMU sample; `dt_s` is the time since the previous one (`None` for the first).
+    fn on_imu(&mut self, imu: &ImuSample, dt_s: Option<f64>);
+    /// An optical-flow sample; `std_mps` is its standard deviation as handed to an EKF
+    /// (floored at `FLOW_STD_FLOOR_MPS` of `closed_loop.rs`).
+    fn on_flow(&mut self, flow: &FlowSample, std_mps: f64);
+    /// A downward range.
+    fn on_range_down(&mut self, range: &RangeSample);
+    /// An upward range (the loop also buffers it for [`StepInput::range_up`]).
+    fn on_range_up(&mut self, _range: &RangeSample) {}
+    /// A 2D scan (the loop also buffers it for [`StepInput::scan`]).
+    fn on_scan(&mut self, _scan: &LidarScanSample) {}
+    /// After each plant sub-step and its sensors, at simulated time `t_s`.
+    fn on_substep(&mut self, _t_s: f64, _plant: &Plant) {}
+    /// The estimate `[z, vx, vy, vz, phi, theta]` the mission and the log use.
+    fn estimate(&self) -> [f64; 6];
+    /// One control step: the output whose `command` (always finite) the plant flies for `Ts`.
+    fn step(&mut self, input: &StepInput<'_>, ctx: &ControlContext<'_>) -> StepOutput;
+}
+
+/// The navigator in process (the simulator's default): EKF on the IMU, flow and downward
+/// range; `Navigator::step` every period; the mission's yaw-rate override replaces the
+/// heading correction's command.
+pub struct InProcess {
+    navigator: Navigator,
+}
+
+impl InProcess {
+    /// Builds the navigator from the scenario's controller settings.
+    pub fn new(settings: &Settings) -> Result<Self, ConfigError> {
+        Ok(InProcess {
+            navigator: Navigator::new(settings)?,
+        })
+    }
+
+    /// The navigator.
+    pub fn navigator(&self) -> &Navigator {
+        &self.navigator
+    }
+}
+
+impl Controller for InProcess {
+    #[inline]
+    fn on_imu(&mut self, imu: &ImuSample, dt_s: Option<f64>) {
+        if let Some(dt) = dt_s {
+            let _ = self
+                .navigator
+                .on_imu(imu.angular_velocity_body_rps, imu.specific_force_body_mps2, dt);
+        }
+    }
+
+    #[inline]
+    fn on_flow(&mut self, flow: &FlowSample, std_mps: f64) {
+        let _ = self.navigator.on_flow(flow.v_body_mps, std_mps);
+    }
+
+    #[inline]
+    fn on_range_down(&mut self, range: &RangeSample) {
+        let _ = self.navigator.on_range_down(range.reading.range_m);
+    }
+
+    #[inline]
+    fn estimate(&self) -> [f64; 6] {
+        self.navigator.estimator().estimate().model_state()
+    }
+
+    #[inline]
+    fn step(&mut self, input: &StepInput<'_>, ctx: &ControlContext<'_>) -> StepOutput {
+        let mut out = self.navigator.step(input, ctx.ts_s);
+        if let Some(r) = ctx.yaw_rate_override_rps {
+            out.command.yaw_rate_rps = r;
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::{shipped_scenario, ClosedLoop};
+
+    /// The in-process navigator behind the seam, counting the calls.
+    struct Counting {
+        inner: InProcess,
+        calls: [u64; 7],
+    }
+
+    impl Controller for Counting {
+        fn on_imu(&mut self, imu: &ImuSample, dt_s: Option<f64>) {
+            self.calls[0] += 1;
+            self.inner.on_imu(imu, dt_s);
+        }
+        fn on_flow(&mut self, flow: &FlowSample, std_mps: f64) {
+            self.calls[1] += 1;
+            self.inner.on_flow(flow, std_mps);
+        }
+        fn on_range_down(&mut self, range: &RangeSample) {
+            self.calls[2] += 1;
+            self.inner.on_range_down(range);
+        }
+        fn on_range_up(&mut self, _range: &RangeSample) {
+            self.calls[3] += 1;
+        }
+        fn on_scan(&mut self, _scan: &LidarScanSample) {
+            self.calls[4] += 1;
+        }
+        fn on_substep(&mut self, _t_s: f64, _plant: &Plant) {
+            self.calls[5] += 1;
+        }
+        fn estimate(&self) -> [f64; 6] {
+            self.inner.estimate()
+        }
+        fn step(&mut self, input: &StepInput<'_>, ctx: &ControlContext<'_>) -> StepOutput {
+            self.calls[6] += 1;
+            self.inner.step(input, ctx)
+        }
+    }
+
+    #[test]
+    fn a_controller_behind_the_seam_flies_the_in_process_run_exactly() {
+        let mut scenario = shipped_scenario("paper_tunnel_6x4").unwrap();
+        scenario.run.duration = 4.0;
+        let reference = ClosedLoop::new(&scenario).unwrap().finish();
+        let counting = Counting {
+            inner: InProcess::new(&scenario.controller).unwrap(),
+            calls: [0; 7],
+        };
+        let mut closed_loop = ClosedLoop::with_controller(&scenario, counting).unwrap();
+        closed_loop.run_to_end();
+        let calls = closed_loop.controller().calls;
+        let steps = (4.0 / scenario.controller.ocp.sample_time_s).round() as u64;
+        let ts = scenario.controller.ocp.sample_time_s;
+        let substeps = (ts * scenario.plant.integration_rate_hz).ceil() as u64;
+        let outcome = closed_loop.finish();
+        assert_eq!(outcome.rows.len(), reference.rows.len());
+        for (a, b) in outcome.rows.iter().zip(&reference.rows) {
+            let strip = |r: &crate::runner::LogRow| crate::runner::LogRow {
+                solve_us: 0.0,
+                solve_cpu_us: 0.0,
+                ..*r
+            };
+            assert_eq!(strip(a), strip(b), "at t = {} s", a.t_s);
+        }
+        assert_eq!(calls[6], steps, "one step per period");
+        assert_eq!(calls[5], steps * substeps, "one on_substep per plant sub-step");
+        let s = &scenario.sensors;
+        for (k, rate_hz) in [
+            (0, s.imu.rate_hz),
+            (1, s.flow.rate_hz),
+            (3, s.range_up.rate_hz),
+            (4, s.lidar.rate_hz),
+        ] {
+            let expected = 4.0 * rate_hz;
+            assert!(
+                (calls[k] as f64 - expected).abs() <= 0.05 * expected + 2.0,
+                "call {k}: {} for {expected} expected",
+                calls[k]
+            );
+        }
+        assert!(calls[2] > 0);
+    }
+}
