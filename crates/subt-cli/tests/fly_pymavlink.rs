@@ -4,11 +4,13 @@
 //! bounded by time-outs. Without pymavlink these tests fail under `CI=true` and skip
 //! otherwise (`tools/ci_python.sh` installs it).
 
-use std::net::UdpSocket;
+mod support;
+use support::{free_udp_port, wait_bounded};
+
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serde_json::Value;
 
@@ -35,29 +37,6 @@ fn pymavlink_available() -> bool {
         eprintln!("SKIPPED: pymavlink is not installed (run tools/ci_python.sh)");
     }
     ok
-}
-
-fn free_udp_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-fn wait_bounded(child: &mut Child, limit: Duration, what: &str) -> std::process::ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return status;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what} did not end within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
 }
 
 /// One flight: the FC's record, `subt fly`'s summary (stdout JSON), its stderr.

@@ -4,38 +4,19 @@
 //! does not collide. About 10 s of wall time (the flight is 9 s in real time); loopback, a
 //! free port, every process bounded.
 
-use std::net::UdpSocket;
-use std::process::{Child, Command, ExitStatus, Stdio};
-use std::time::{Duration, Instant};
+mod support;
+use support::{free_udp_port, scratch, wait_bounded};
+
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 use serde_json::Value;
-
-fn wait_bounded(child: &mut Child, limit: Duration, what: &str) -> ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return status;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what} did not end within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
 
 #[test]
 fn killing_the_navigator_in_real_time_is_an_offboard_loss_and_a_hold() {
     let subt = env!("CARGO_BIN_EXE_subt");
-    let port = UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
-    let dir = std::env::temp_dir().join(format!("subt-sim-link-failsafe-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let port = free_udp_port();
+    let dir = scratch("failsafe");
     let config = dir.join("fly.toml");
     std::fs::write(&config, "[onboard]\nvelocity_source = \"ekf\"\n").unwrap();
     let mut fly = Command::new(subt)

@@ -8,9 +8,11 @@
 //! ports, every process bounded by a time-out. The S-tunnel is flown once more with the
 //! ArduCopter personality (GUIDED_NOGPS, `GUID_OPTIONS` = 8).
 
-use std::net::UdpSocket;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitStatus, Stdio};
+mod support;
+use support::{free_udp_port, scratch, wait_bounded};
+
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -27,36 +29,6 @@ const TOLERANCE_M: f64 = 0.1;
 
 fn subt() -> &'static str {
     env!("CARGO_BIN_EXE_subt")
-}
-
-fn free_udp_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port()
-}
-
-fn out_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("subt-sim-link-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn wait_bounded(child: &mut Child, limit: Duration, what: &str) -> ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            return status;
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what} did not end within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 fn metrics(dir: &Path) -> Value {
@@ -144,7 +116,7 @@ fn over_mavlink(scenario: &str, velocity_mps: f64, autopilot: &str, dir: &Path) 
 
 fn check(scenario: &str, velocity_mps: f64, autopilot: &str, final_phase: &str) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = out_dir(&format!("{scenario}-{autopilot}"));
+    let dir = scratch(&format!("{scenario}-{autopilot}"));
     let started = Instant::now();
     let reference = in_process(scenario, &dir.join("in_process"));
     let (remote, flight) = over_mavlink(scenario, velocity_mps, autopilot, &dir);
@@ -234,7 +206,7 @@ fn lockstep_flights_are_deterministic() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let logs: Vec<Vec<String>> = (0..2)
         .map(|k| {
-            let dir = out_dir(&format!("repeat-{k}"));
+            let dir = scratch(&format!("repeat-{k}"));
             over_mavlink("paper_s_tunnel_3p5x3", 1.2, "px4", &dir);
             let log = log_without_timing(&dir.join("sim"));
             let _ = std::fs::remove_dir_all(&dir);

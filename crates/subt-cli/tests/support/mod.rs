@@ -45,3 +45,34 @@ pub fn repo_root() -> PathBuf {
         .canonicalize()
         .expect("repository root")
 }
+
+/// A free UDP port on the loopback interface (bound and released; the tests' peers bind it
+/// again at once).
+pub fn free_udp_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .expect("bind a loopback UDP port")
+        .local_addr()
+        .expect("local address")
+        .port()
+}
+
+/// Waits for `child` at most `limit`; past it the child is killed and the test fails naming
+/// `what`. Every spawned process of the network tests ends through this (bounded loops).
+pub fn wait_bounded(
+    child: &mut std::process::Child,
+    limit: std::time::Duration,
+    what: &str,
+) -> std::process::ExitStatus {
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("poll child") {
+            return status;
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} did not end within {limit:?}");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
