@@ -10,6 +10,7 @@ mod bench;
 mod campaign;
 mod fly;
 mod instances;
+mod node;
 mod replay;
 mod report;
 mod runner;
@@ -46,6 +47,8 @@ enum Command {
     Campaign(campaign::CampaignArgs),
     /// Fly a real vehicle over MAVLink (PX4, ArduCopter) with the onboard NMPC loop.
     Fly(fly::FlyArgs),
+    /// Run the onboard NMPC loop as a ROS 2 node (MAVROS topics; no ROS install needed).
+    Node(node::NodeArgs),
     /// Print the effective settings (defaults merged with --config) as TOML.
     Config,
 }
@@ -60,6 +63,7 @@ fn main() {
         Command::Report(args) => report::run(args),
         Command::Campaign(args) => campaign::run(args, &settings),
         Command::Fly(args) => fly::run(args, cli.config.as_deref(), &settings),
+        Command::Node(args) => node::run(args, cli.config.as_deref(), &settings),
         Command::Config => {
             print!("{}", settings.to_toml_string());
             Ok(())

@@ -5,8 +5,8 @@ use std::path::Path;
 use anyhow::Context;
 use subt_core::Settings;
 
-/// Sections of the settings file that belong to `subt fly`'s adapters, not to the core.
-const ADAPTER_SECTIONS: [&str; 2] = ["onboard", "mavlink"];
+/// Sections of the settings file that belong to the adapters (`subt fly`, `subt node`), not to the core.
+const ADAPTER_SECTIONS: [&str; 3] = ["onboard", "mavlink", "ros2"];
 
 /// Reads and validates `path`, or returns the paper's defaults when there is none. The
 /// `[onboard]` and `[mavlink]` sections are left to `subt fly` (`fly.rs`).

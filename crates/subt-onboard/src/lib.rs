@@ -15,16 +15,19 @@
 //!   `T / g * hover_throttle` clamped to 0..1, event counters;
 //! * [`mission`]: idle -> take-off when engaged -> cruise; `return` = 180 deg turn then
 //!   cruise back; land; hold;
+//! * [`engage`]: armed and in the offboard mode, with the autopilot's timeout;
 //! * [`log`]: the log row, in the simulator's `log.csv` columns.
 #![deny(missing_docs)]
 
 pub mod core;
+pub mod engage;
 pub mod log;
 pub mod mission;
 pub mod sensors;
 pub mod settings;
 
 pub use crate::core::{AttitudeTarget, Counters, Notice, Onboard, OnboardStep};
+pub use engage::Engagement;
 pub use mission::{Mission, MissionEvent, MissionPhase};
 pub use sensors::{Attitude, Flow, Imu, Rejection, ScanHeader, Sensor, Velocity};
 pub use settings::{OnboardSettings, VelocitySource};

@@ -1,0 +1,177 @@
+//! The node's subscriptions and publishers: topic names and QoS from `[ros2]`
+//! (`crate::settings`), type names as ROS 2 puts them on the wire (`rt/<topic>`,
+//! `pkg::msg::dds_::Type_`, via ros2-client), and the distro-dependent layouts of
+//! `sensor_msgs/Range` and `visualization_msgs/Marker` behind one type each.
+
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, ReadResult, Subscription, WriteResult};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::msg::{
+    AttitudeTarget, DiagnosticArray, Imu, LaserScan, MarkerArray, MarkerHumble, MarkerJazzy, MavrosState,
+    RangeHumble, RangeJazzy, RosType, StringMsg, TwistStamped,
+};
+use crate::node::topic_name;
+use crate::settings::{Distro, Qos, Ros2Settings};
+
+/// The ros2-client QoS profile of a `[ros2.qos]` value.
+pub fn qos_profile(q: Qos, depth: usize) -> QosProfile {
+    let base = QosProfile::subscription_default().history(History::KeepLast { depth });
+    match q {
+        Qos::BestEffort => base.reliability_best_effort().durability(Durability::Volatile),
+        Qos::Reliable => base
+            .reliability_reliable(WhenFull::DEFAULT)
+            .durability(Durability::Volatile),
+        Qos::TransientLocal => base
+            .reliability_reliable(WhenFull::DEFAULT)
+            .durability(Durability::TransientLocal),
+    }
+}
+
+fn subscribe<M: RosType + DeserializeOwned + 'static>(
+    node: &mut Node,
+    field: &str,
+    name: &str,
+    qos: Qos,
+    depth: usize,
+) -> anyhow::Result<Subscription<M>> {
+    let profile = qos_profile(qos, depth);
+    let topic = node
+        .create_topic(
+            &topic_name(field, name)?,
+            MessageTypeName::new(M::PACKAGE, M::NAME),
+            &profile,
+        )
+        .map_err(|e| anyhow::anyhow!("creating topic {name}: {e:?}"))?;
+    node.create_subscription::<M>(&topic, Some(profile))
+        .map_err(|e| anyhow::anyhow!("subscribing to {name}: {e:?}"))
+}
+
+fn advertise<M: RosType + Serialize>(
+    node: &mut Node,
+    field: &str,
+    name: &str,
+    qos: Qos,
+    depth: usize,
+) -> anyhow::Result<Publisher<M>> {
+    let profile = qos_profile(qos, depth);
+    let topic = node
+        .create_topic(
+            &topic_name(field, name)?,
+            MessageTypeName::new(M::PACKAGE, M::NAME),
+            &profile,
+        )
+        .map_err(|e| anyhow::anyhow!("creating topic {name}: {e:?}"))?;
+    node.create_publisher::<M>(&topic, Some(profile))
+        .map_err(|e| anyhow::anyhow!("advertising {name}: {e:?}"))
+}
+
+/// A `sensor_msgs/Range` subscription in the distro's layout.
+pub enum RangeSub {
+    /// Humble (no `variance`).
+    Humble(Subscription<RangeHumble>),
+    /// Iron and later.
+    Jazzy(Subscription<RangeJazzy>),
+}
+
+impl RangeSub {
+    /// The next reading, as the common (Humble) fields.
+    pub fn take(&self) -> ReadResult<Option<RangeHumble>> {
+        match self {
+            RangeSub::Humble(s) => Ok(s.take()?.map(|(m, _)| m)),
+            RangeSub::Jazzy(s) => Ok(s.take()?.map(|(m, _)| m.into())),
+        }
+    }
+}
+
+/// A `visualization_msgs/MarkerArray` publisher in the distro's layout.
+pub enum MarkerPub {
+    /// Humble.
+    Humble(Publisher<MarkerArray<MarkerHumble>>),
+    /// Iron and later.
+    Jazzy(Publisher<MarkerArray<MarkerJazzy>>),
+}
+
+impl MarkerPub {
+    /// Publishes the markers (Humble fields; the later fields stay empty); whether it went out.
+    pub fn publish(&self, markers: Vec<MarkerHumble>) -> bool {
+        fn ok<T, D>(r: WriteResult<T, D>) -> bool {
+            r.is_ok()
+        }
+        match self {
+            MarkerPub::Humble(p) => ok(p.publish(MarkerArray { markers })),
+            MarkerPub::Jazzy(p) => ok(p.publish(MarkerArray {
+                markers: markers.into_iter().map(MarkerJazzy::from).collect(),
+            })),
+        }
+    }
+}
+
+/// The node's inputs.
+pub struct Subs {
+    /// `sensor_msgs/LaserScan`.
+    pub scan: Subscription<LaserScan>,
+    /// Upward `sensor_msgs/Range`.
+    pub range_up: RangeSub,
+    /// Downward `sensor_msgs/Range`.
+    pub range_down: RangeSub,
+    /// `sensor_msgs/Imu`.
+    pub imu: Subscription<Imu>,
+    /// `geometry_msgs/TwistStamped` (body FLU).
+    pub velocity: Subscription<TwistStamped>,
+    /// `std_msgs/String` commands.
+    pub command: Subscription<StringMsg>,
+    /// `mavros_msgs/State`.
+    pub state: Subscription<MavrosState>,
+}
+
+impl Subs {
+    /// Subscribes to every input.
+    pub fn create(node: &mut Node, ros: &Ros2Settings) -> anyhow::Result<Self> {
+        let (t, q, d) = (&ros.topics, &ros.qos, ros.history_depth);
+        let mut range = |field: &str, name: &str, qos: Qos| -> anyhow::Result<RangeSub> {
+            Ok(match ros.distro {
+                Distro::Humble => RangeSub::Humble(subscribe(node, field, name, qos, d)?),
+                Distro::Jazzy => RangeSub::Jazzy(subscribe(node, field, name, qos, d)?),
+            })
+        };
+        let range_up = range("range_up", &t.range_up, q.range_up)?;
+        let range_down = range("range_down", &t.range_down, q.range_down)?;
+        Ok(Subs {
+            scan: subscribe(node, "scan", &t.scan, q.scan, d)?,
+            range_up,
+            range_down,
+            imu: subscribe(node, "imu", &t.imu, q.imu, d)?,
+            velocity: subscribe(node, "velocity", &t.velocity, q.velocity, d)?,
+            command: subscribe(node, "command", &t.command, q.command, d.max(10))?,
+            state: subscribe(node, "state", &t.state, q.state, d)?,
+        })
+    }
+}
+
+/// The node's outputs.
+pub struct Pubs {
+    /// `mavros_msgs/AttitudeTarget`.
+    pub attitude: Publisher<AttitudeTarget>,
+    /// `diagnostic_msgs/DiagnosticArray`.
+    pub diagnostics: Publisher<DiagnosticArray>,
+    /// `visualization_msgs/MarkerArray`.
+    pub obstacles: MarkerPub,
+}
+
+impl Pubs {
+    /// Advertises every output.
+    pub fn create(node: &mut Node, ros: &Ros2Settings) -> anyhow::Result<Self> {
+        let (t, q, d) = (&ros.topics, &ros.qos, ros.history_depth);
+        let obstacles = match ros.distro {
+            Distro::Humble => MarkerPub::Humble(advertise(node, "obstacles", &t.obstacles, q.obstacles, d)?),
+            Distro::Jazzy => MarkerPub::Jazzy(advertise(node, "obstacles", &t.obstacles, q.obstacles, d)?),
+        };
+        Ok(Pubs {
+            attitude: advertise(node, "attitude_target", &t.attitude_target, q.attitude_target, d)?,
+            diagnostics: advertise(node, "diagnostics", &t.diagnostics, q.diagnostics, d)?,
+            obstacles,
+        })
+    }
+}
