@@ -4,14 +4,14 @@ tests of `subt fly` (crates/subt-mavlink/tests/fly_pymavlink.rs).
 
 It speaks as PX4 or ArduCopter (HEARTBEAT with the autopilot's custom_mode for OFFBOARD /
 GUIDED_NOGPS and the armed flag), streams ATTITUDE, HIGHRES_IMU, DISTANCE_SENSOR (down 25, up
-24), LOCAL_POSITION_NED and OBSTACLE_DISTANCE (72 bins of 5 deg, clockwise, BODY_FRD, cm,
+24), LOCAL_POSITION_NED, OPTICAL_FLOW_RAD and OBSTACLE_DISTANCE (72 bins of 5 deg, clockwise, BODY_FRD, cm,
 max + 1 = clear) of a 2D corridor, and flies a point mass from the SET_ATTITUDE_TARGET it
 receives: attitude from q (first-order), thrust = thrust / hover_throttle * g along the body's
 up axis, linear drag. Like PX4 it grants OFFBOARD only after > 2 Hz of setpoints for > 1 s.
 
 World: NED, corridor along north between walls at east = -half_width and +half_width, an
 optional wall across it at north = wall_north_m. Everything ends after --duration seconds;
-the result is one JSON object on stdout.
+the result is one JSON object on stdout or in --out.
 """
 
 import argparse
@@ -126,6 +126,9 @@ def main():
     ap.add_argument("--scan-gap", type=float, nargs=2, default=None, help="no scans in [t0, t1)")
     ap.add_argument("--key", default=None, help="64 hex chars: sign, and accept only signed")
     ap.add_argument("--spoof-from", type=float, default=None, help="send unsigned walls at 0.5 m from t")
+    ap.add_argument("--pilot", choices=["yes", "no"], default="yes", help="no: only commands arm / switch")
+    ap.add_argument("--rtl-at", type=float, default=None, help="send RETURN_TO_LAUNCH to the companion")
+    ap.add_argument("--out", default=None, help="write the JSON record here (default: stdout)")
     ap.add_argument("--companion-timeout", type=float, default=20.0, help="give up without setpoints")
     args = ap.parse_args()
 
@@ -142,8 +145,8 @@ def main():
     mode, armed, offboard_wanted = manual_mode, False, False
     t0 = time.monotonic()
     now = lambda: time.monotonic() - t0  # noqa: E731
-    last = {"hb": -1, "att": -1, "imu": -1, "pos": -1, "rng": -1, "up": -1, "scan": -1, "state": -1, "spoof": -1}
-    rates = {"hb": 1.0, "att": 50.0, "imu": 50.0, "pos": 30.0, "rng": 20.0, "up": 10.0, "scan": 10.0, "state": 10.0,
+    last = {"flow": -1, "hb": -1, "att": -1, "imu": -1, "pos": -1, "rng": -1, "up": -1, "scan": -1, "state": -1, "spoof": -1}
+    rates = {"flow": 20.0, "hb": 1.0, "att": 50.0, "imu": 50.0, "pos": 30.0, "rng": 20.0, "up": 10.0, "scan": 10.0, "state": 10.0,
              "spoof": 20.0}
     out = {"setpoints": [], "states": [], "statustexts": [], "heartbeats": [], "t_offboard": None, "t_armed": None,
            "acks": [], "commands_in": []}
@@ -176,7 +179,7 @@ def main():
                     first_sp = t
                 q = list(msg.q)
                 roll, pitch, yaw = quat_to_euler(q)
-                out["setpoints"].append([t, msg.type_mask, *q, msg.body_roll_rate, msg.body_pitch_rate,
+                out["setpoints"].append([t, msg.time_boot_ms, msg.type_mask, *q, msg.body_roll_rate, msg.body_pitch_rate,
                                          msg.body_yaw_rate, msg.thrust, msg.target_system, msg.target_component])
                 veh.sp = (roll, pitch, yaw, max(0.0, min(1.0, msg.thrust)))
             elif typ == "STATUSTEXT":
@@ -185,15 +188,25 @@ def main():
                 out["heartbeats"].append([t, msg.type, msg.get_srcComponent()])
             elif typ == "COMMAND_LONG":
                 out["commands_in"].append([t, msg.command, msg.param1, msg.param2])
+                if msg.command == mavutil.mavlink.MAV_CMD_DO_SET_MODE:
+                    want = int(msg.param2) << 16 if px4 else int(msg.param2)
+                    if want == offboard_mode:
+                        offboard_wanted = True
+                elif msg.command == mavutil.mavlink.MAV_CMD_COMPONENT_ARM_DISARM and msg.param1 == 1.0:
+                    if not armed:
+                        armed = True
+                        out["t_armed"] = t
+            elif typ == "COMMAND_ACK":
+                out["acks"].append([t, msg.command, msg.result])
         # the pilot, and PX4's offboard rule: > 2 Hz for the last second
-        if t >= args.pilot_offboard_at:
+        if args.pilot == "yes" and t >= args.pilot_offboard_at:
             offboard_wanted = True
         if offboard_wanted and mode != offboard_mode:
             recent = [s[0] for s in out["setpoints"] if s[0] > t - 1.0]
             if (not px4) or (len(recent) > 2 and first_sp is not None and t - first_sp > 1.0):
                 mode = offboard_mode
                 out["t_offboard"] = t
-        if t >= args.pilot_arm_at and not armed:
+        if args.pilot == "yes" and t >= args.pilot_arm_at and not armed:
             armed = True
             out["t_armed"] = t
         engaged = armed and mode == offboard_mode
@@ -217,6 +230,16 @@ def main():
         if due("rng", t):
             d = int(round((veh.z + SENSOR_OFFSET_M) * 100))
             mav.distance_sensor_send(tb, 5, 1200, d, 0, 0, 25, 0)
+        if due("flow", t):
+            # PX4's OPTICAL_FLOW_RAD: motion along +x (FRD) = positive flow about y, along +y =
+            # negative flow about x; gyro-compensated terms zero (no rotation in this model)
+            dt_i = 1.0 / rates["flow"]
+            c, s_ = math.cos(veh.yaw), math.sin(veh.yaw)
+            vx_b = c * veh.vn + s_ * veh.ve
+            vy_b = -s_ * veh.vn + c * veh.ve
+            d = veh.z + SENSOR_OFFSET_M
+            mav.optical_flow_rad_send(int(t * 1e6), 0, int(dt_i * 1e6), -vy_b * dt_i / d, vx_b * dt_i / d,
+                                      0.0, 0.0, 0.0, 20, 255, int(dt_i * 1e6), d)
         if due("up", t):
             mav.distance_sensor_send(tb, 5, 800, 801, 0, 1, 24, 0)
         gap = args.scan_gap is not None and args.scan_gap[0] <= t < args.scan_gap[1]
@@ -240,11 +263,18 @@ def main():
                                        mavutil.mavlink.MAV_FRAME_BODY_FRD)
             m.mav.srcComponent = src
             m.mav.signing.sign_outgoing = signing
+        if args.rtl_at is not None and t >= args.rtl_at:
+            args.rtl_at = None
+            mav.command_long_send(1, 191, mavutil.mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, 0, 0, 0, 0, 0, 0, 0, 0)
         if due("state", t):
             out["states"].append([t, veh.n, veh.e, veh.z, veh.vn, veh.ve, veh.vz, veh.yaw, int(engaged)])
         time.sleep(0.004)
-    json.dump(out, sys.stdout)
-    sys.stdout.write("\n")
+    if args.out:
+        with open(args.out, "w") as f:
+            json.dump(out, f)
+    else:
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
 
 
 if __name__ == "__main__":
