@@ -12,6 +12,7 @@ mod fly;
 mod instances;
 mod node;
 mod replay;
+mod replay_mcap;
 mod report;
 mod runner;
 mod settings_file;

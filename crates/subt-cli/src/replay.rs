@@ -1,8 +1,8 @@
 //! `subt replay`: perception and heading correction over a recorded scan log.
 //!
-//! Reads a CARMEN log (`--carmen`) or a CSV scan log (`--csv`, the format of
-//! `subt_logs::csv_scans`), runs [`obstacle_distances`] and the heading correction
-//! ([`free_direction`], [`HeadingFilter`]) on every scan with the effective settings, and
+//! Reads a CARMEN log (`--carmen`), a CSV scan log (`--csv`, the format of
+//! `subt_logs::csv_scans`) or a rosbag2 MCAP (`--mcap`, `replay_mcap.rs`), runs
+//! [`obstacle_distances`] and the heading correction ([`free_direction`], [`HeadingFilter`]) on every scan with the effective settings, and
 //! writes one CSV row per scan to `--output`:
 //!
 //! | column | meaning |
@@ -37,7 +37,7 @@ use crate::atomic_write::write_atomically;
 
 /// Arguments of `subt replay`.
 #[derive(clap::Args, Debug)]
-#[command(group(clap::ArgGroup::new("input").required(true).args(["carmen", "csv"])))]
+#[command(group(clap::ArgGroup::new("input").required(true).args(["carmen", "csv", "mcap"])))]
 pub struct ReplayArgs {
     /// CARMEN log to replay (its FLASER lines).
     #[arg(long, value_name = "FILE")]
@@ -52,6 +52,9 @@ pub struct ReplayArgs {
     /// file, the no-return sentinel or 50 m).
     #[arg(long, value_name = "M", requires = "carmen")]
     pub range_max_m: Option<f64>,
+    /// `--mcap` and its topics (`replay_mcap.rs`).
+    #[command(flatten)]
+    pub bag: crate::replay_mcap::McapArgs,
 }
 
 /// Header of the output CSV.
@@ -219,6 +222,7 @@ fn summary(source: &str, scans: &[LoggedScan], rows: &[ReplayRow]) -> String {
 /// Runs `subt replay`.
 pub fn run(args: &ReplayArgs, settings: &Settings) -> anyhow::Result<()> {
     let (scans, source) = match (&args.carmen, &args.csv) {
+        (None, None) if args.bag.mcap.is_some() => crate::replay_mcap::load(&args.bag)?.unwrap_or_default(),
         (Some(path), None) => {
             let options = CarmenOptions {
                 range_max_m: args.range_max_m,
@@ -242,7 +246,7 @@ pub fn run(args: &ReplayArgs, settings: &Settings) -> anyhow::Result<()> {
             let log = read_csv_scans(path).with_context(|| format!("in CSV scan log {}", path.display()))?;
             (log.scans, format!("{} (CSV scans)", path.display()))
         }
-        _ => anyhow::bail!("give exactly one of --carmen FILE and --csv FILE"),
+        _ => anyhow::bail!("give exactly one of --carmen FILE, --csv FILE and --mcap BAG"),
     };
     if scans.is_empty() {
         anyhow::bail!("{source} holds no scans");

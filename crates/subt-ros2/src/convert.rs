@@ -98,13 +98,56 @@ pub fn range_reading(range: f32, min_range: f32, max_range: f32) -> RangeReading
     }
 }
 
-/// The geometry of a `sensor_msgs/LaserScan` (CCW from the lidar's x, taken as base_link's).
+/// An f32 angle [rad] of a LaserScan, widened: when it is the f32 rounding of a simple
+/// fraction of pi (`m pi / q`, `q` in 1, 2, 4, 8, 180, 360, 720, 1440, or `pi / n` for an
+/// integer `n`: what drivers compute, e.g. `-pi/2` and `pi/180`), that fraction in f64, else
+/// the plain widening. Without this the f32 rounding (about 1e-6 rad over 180 beams) moves a
+/// beam that lies on a perception sector boundary (+-45 deg) across it.
+pub fn widen_angle_f32(a: f32) -> f64 {
+    use std::f64::consts::PI;
+    let plain = f64::from(a);
+    if !plain.is_finite() || a == 0.0 {
+        return plain;
+    }
+    let n = (PI / plain).round();
+    if n.abs() >= 1.0 && n.abs() <= 1e5 && (PI / n) as f32 == a {
+        return PI / n;
+    }
+    for q in [1.0, 2.0, 4.0, 8.0, 180.0, 360.0, 720.0, 1440.0] {
+        let m = (plain * q / PI).round();
+        if m.abs() <= 4.0 * q && (m * PI / q) as f32 == a {
+            return m * PI / q;
+        }
+    }
+    plain
+}
+
+/// An f32 reading [m], widened to the shortest decimal that rounds to it (a value logged as
+/// `10.25375` comes back as that, not `10.253749847...`); non-finite values stay as they are.
+pub fn widen_decimal_f32(x: f32) -> f64 {
+    if !x.is_finite() {
+        return f64::from(x);
+    }
+    let mut buf = [0u8; 48];
+    let mut w = std::io::Cursor::new(&mut buf[..]);
+    if std::io::Write::write_fmt(&mut w, format_args!("{x}")).is_err() {
+        return f64::from(x);
+    }
+    let len = w.position() as usize;
+    std::str::from_utf8(&buf[..len])
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .unwrap_or(f64::from(x))
+}
+
+/// The geometry of a `sensor_msgs/LaserScan` (CCW from the lidar's x, taken as base_link's),
+/// angles through [`widen_angle_f32`], limits through [`widen_decimal_f32`].
 pub fn scan_header(m: &LaserScan) -> ScanHeader {
     ScanHeader {
-        angle_min_rad: f64::from(m.angle_min),
-        angle_increment_rad: f64::from(m.angle_increment),
-        range_min_m: f64::from(m.range_min),
-        range_max_m: f64::from(m.range_max),
+        angle_min_rad: widen_angle_f32(m.angle_min),
+        angle_increment_rad: widen_angle_f32(m.angle_increment),
+        range_min_m: widen_decimal_f32(m.range_min),
+        range_max_m: widen_decimal_f32(m.range_max),
     }
 }
 
@@ -158,6 +201,20 @@ mod tests {
         // right side down by phi: body left speed has an upward component
         let v = velocity_heading_from_body([0.0, 1.0, 0.0], 0.2, 0.0);
         assert!((v.v_mps[2] - 0.2f64.sin()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn f32_widening_recovers_pi_fractions_and_decimals() {
+        use std::f64::consts::PI;
+        assert_eq!(widen_angle_f32((-PI / 2.0) as f32), -PI / 2.0);
+        assert_eq!(widen_angle_f32((PI / 180.0) as f32), PI / 180.0);
+        assert_eq!(widen_angle_f32((2.0 * PI / 720.0) as f32), PI / 360.0);
+        assert_eq!(widen_angle_f32(-PI as f32), -PI);
+        assert_eq!(widen_angle_f32(0.3), f64::from(0.3f32), "not a fraction of pi");
+        assert_eq!(widen_decimal_f32(10.25375), 10.25375);
+        assert_eq!(widen_decimal_f32(0.1), 0.1);
+        assert_eq!(widen_decimal_f32(f32::INFINITY), f64::INFINITY);
+        assert!(widen_decimal_f32(f32::NAN).is_nan());
     }
 
     #[test]

@@ -9,9 +9,12 @@
 //!
 //! * [`msg`]: the ROS 2 messages as serde structs in `.msg` field order (CDR layout);
 //! * [`settings`]: `[ros2]` (domain, distro, topics, QoS, rates);
-//! * [`outputs`]: diagnostics and obstacle markers of a step.
+//! * [`outputs`]: diagnostics and obstacle markers of a step;
+//! * [`bag`]: rosbag2 MCAP: the scans of a bag for `subt replay --mcap`, a run as a bag for
+//!   `subt sim --mcap`.
 #![deny(missing_docs)]
 
+pub mod bag;
 pub mod convert;
 pub mod msg;
 pub mod node;
