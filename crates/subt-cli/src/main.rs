@@ -18,6 +18,7 @@ mod runner;
 mod settings_file;
 mod sim;
 mod sim_link;
+mod sim_mcap;
 mod solve;
 
 use clap::{Parser, Subcommand};

@@ -72,6 +72,9 @@ pub struct SimArgs {
     /// With `--link`: the flight controller's hover throttle (`MPC_THR_HOVER`), default 0.5.
     #[arg(long, requires = "link")]
     pub hover_throttle: Option<f64>,
+    /// Also write the run as `run.mcap` (rosbag2 MCAP with ROS 2 messages, `sim_mcap.rs`).
+    #[arg(long, conflicts_with = "link")]
+    pub mcap: bool,
 }
 
 /// Files written into the run directory.
@@ -138,7 +141,17 @@ pub fn run(args: &SimArgs, settings: &Settings) -> anyhow::Result<()> {
         .validate("--seed/--duration")
         .context("after the command-line overrides")?;
     let scenario_toml = scenario.to_toml_string()?;
+    let mut bag = None;
     let flown = match &args.link {
+        None if args.mcap => {
+            let recorder = crate::sim_mcap::Recorder::create(&scenario, &args.out)?;
+            let closed_loop =
+                ClosedLoop::with_controller(&scenario, recorder).context("setting up the run")?;
+            fly(closed_loop, &scenario, args.quiet, |c| {
+                bag = Some(c.finish());
+                None
+            })
+        }
         None => fly(
             ClosedLoop::new(&scenario).context("setting up the run")?,
             &scenario,
@@ -161,6 +174,9 @@ pub fn run(args: &SimArgs, settings: &Settings) -> anyhow::Result<()> {
         &scenario_toml,
         link_report.as_ref(),
     )?;
+    if let Some(partial) = bag {
+        crate::sim_mcap::install(&partial?, &args.out)?;
+    }
     subt_report::render_run(&args.out)
         .with_context(|| format!("drawing the figures of {}", args.out.display()))?;
     print_summary(&outcome.metrics, wall_s, &args.out);

@@ -1,0 +1,33 @@
+"""Read a run.mcap with the Python MCAP reader and its ROS 2 decoder (mcap, mcap-ros2-support:
+independent of subt's writer) and print a JSON summary: the profile, per topic the schema
+and the message count, the /tf poses, the setpoints' thrust and the scans' sizes."""
+import json
+import sys
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+topics, tf, thrust, scans, markers, path_len = {}, [], [], [], [], 0
+with open(sys.argv[1], "rb") as f:
+    r = make_reader(f, decoder_factories=[DecoderFactory()])
+    profile = r.get_header().profile
+    for schema, channel, message, m in r.iter_decoded_messages():
+        t = topics.setdefault(channel.topic, {"schema": schema.name, "encoding": channel.message_encoding, "count": 0})
+        t["count"] += 1
+        stamp = lambda h: h.stamp.sec + h.stamp.nanosec * 1e-9
+        if channel.topic == "/tf":
+            for tr in m.transforms:
+                p = tr.transform.translation
+                tf.append({"t": stamp(tr.header), "frame": tr.header.frame_id, "child": tr.child_frame_id,
+                           "x": p.x, "y": p.y, "z": p.z})
+        elif channel.topic == "/mavros/setpoint_raw/attitude":
+            thrust.append(m.thrust)
+        elif channel.topic == "/scan":
+            scans.append({"n": len(m.ranges), "inc": m.angle_increment, "max": m.range_max})
+        elif channel.topic == "/subt/obstacles":
+            markers.append(len(m.markers))
+        elif channel.topic == "/subt/path":
+            path_len = len(m.poses)
+json.dump({"profile": profile, "topics": topics, "tf": tf, "thrust": thrust, "scans": scans,
+           "markers": markers, "path_len": path_len}, sys.stdout)
+print()
