@@ -3,8 +3,9 @@
 //! (`crates/subt-onboard`), one `Onboard::step`, one `mavros_msgs/AttitudeTarget`;
 //! diagnostics and obstacle markers at their own rates. Setpoints stream from the start
 //! (PX4 needs them before it accepts OFFBOARD); the mission starts only when
-//! `mavros_msgs/State` reports armed and in an offboard mode. Stamps are the node's own
-//! clock at arrival (as `subt fly`), not the senders' header stamps.
+//! `mavros_msgs/State` reports armed and in an offboard mode. Samples are stamped with the
+//! node's own clock at arrival (as `subt fly`), not the senders' header stamps; the headers
+//! the node sends carry the system clock (ROS time).
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -145,6 +146,9 @@ pub fn run(
     let diag_period = Duration::from_secs_f64(1.0 / ros.diagnostics_rate_hz);
     let marker_period = Duration::from_secs_f64(1.0 / ros.obstacles_rate_hz);
     let start = Instant::now();
+    let epoch_s = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
     let secs = |t: Instant| t.saturating_duration_since(start).as_secs_f64();
     let (mut next_tick, mut next_diag, mut next_marker) = (start, start, start);
     let mut engagement = Engagement::new(ros.state_timeout_s);
@@ -196,7 +200,8 @@ pub fn run(
         let t_step = Instant::now();
         let mut step = onboard.step(t);
         step.row.solve_us = t_step.elapsed().as_secs_f64() * 1e6;
-        let header = Header::new(t, &ros.base_frame);
+        // ROS time (the system clock) in the headers, so that rviz finds the TF at that stamp
+        let header = Header::new(epoch_s + t, &ros.base_frame);
         let msg = convert::attitude_target_msg(&step.target, ros.type_mask, header.clone());
         if pubs.attitude.publish(msg).is_err() {
             summary.publish_errors += 1;

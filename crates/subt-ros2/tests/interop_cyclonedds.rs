@@ -182,6 +182,11 @@ fn check(v: &Value, summary: &subt_ros2::NodeSummary) {
     for s in &wall {
         assert_eq!(s["type_mask"], 3);
         assert_eq!(s["frame"], "base_link");
+        let lag = s["stamp_minus_wall"].as_f64().unwrap();
+        assert!(
+            lag.abs() < 5.0,
+            "headers carry ROS time (the system clock): {lag} s off"
+        );
         assert!(s["thrust"].as_f64().unwrap().is_finite());
     }
     let diags = v["diagnostics"].as_array().unwrap();

@@ -117,7 +117,8 @@ while True:
         yaw_sp = math.atan2(2 * (o.w * o.z + o.x * o.y), 1 - 2 * (o.y * o.y + o.z * o.z))
         att.append({"t": t, "phase": phase, "roll": roll, "pitch": pitch, "yaw": yaw_sp,
                     "yaw_rate": s.body_rate.z, "thrust": s.thrust, "type_mask": s.type_mask,
-                    "frame": s.header.frame_id})
+                    "frame": s.header.frame_id,
+                    "stamp_minus_wall": s.header.stamp.sec + s.header.stamp.nanosec * 1e-9 - time.time()})
     for s in r_diag.take(N=10):
         if not isinstance(s, m.DiagnosticArray):
             continue
