@@ -3,7 +3,8 @@
 //! mavros State, and receives the node's AttitudeTarget and DiagnosticArray; on loopback
 //! only, on a random domain. A wall inside `d_s` ahead must give a braking (nose-up, negative
 //! FLU) pitch, the orientation's yaw must be the vehicle's own, and in hover the thrust must
-//! be near the hover throttle. Without Python `cyclonedds` the test skips (fails under CI=true).
+//! be near the hover throttle; when the lidar falls silent the node brakes (the core's stale
+//! brake) and says so in its diagnostics. Without Python `cyclonedds` the test skips (fails under CI=true).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -79,7 +80,7 @@ fn run_case(distro: Distro) -> Option<(Value, subt_ros2::NodeSummary)> {
         interfaces: vec!["127.0.0.1".into()],
         ..Ros2Settings::default()
     };
-    let duration_s = 12.0;
+    let duration_s = 15.0;
     let stop = Arc::new(AtomicBool::new(false));
     let node = {
         let (ros, stop) = (ros.clone(), stop.clone());

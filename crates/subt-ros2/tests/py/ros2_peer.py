@@ -3,8 +3,9 @@ node`: publishes LaserScan (reliable, as lidar drivers do), Range up/down, Imu a
 TwistStamped (best effort, as MAVROS does), mavros State (armed, OFFBOARD) and commands;
 receives the node's AttitudeTarget and DiagnosticArray. Prints one JSON object.
 
-Phase "wall" (0 .. T/2): a corridor 3 m wide with a wall 0.6 m ahead, flying at 0.3 m/s.
-Phase "hover" (T/2 .. T): the command `hover`, no wall ahead, at rest at the altitude reference.
+Phase "wall" (0 .. 0.4 T): a corridor 3 m wide with a wall 0.6 m ahead, flying at 0.3 m/s.
+Phase "hover" (0.4 T .. 0.8 T): the command `hover`, no wall ahead, at rest at z_r.
+Phase "stale" (0.8 T .. T): as "hover", but the lidar falls silent.
 """
 import argparse
 import json
@@ -24,7 +25,7 @@ import ros2_types as m
 ap = argparse.ArgumentParser()
 ap.add_argument("--domain", type=int, required=True)
 ap.add_argument("--distro", default="jazzy")
-ap.add_argument("--duration", type=float, default=12.0)
+ap.add_argument("--duration", type=float, default=15.0)
 ap.add_argument("--yaw", type=float, default=0.7)
 args = ap.parse_args()
 
@@ -89,7 +90,7 @@ while True:
     t = time.monotonic() - t0
     if t >= args.duration:
         break
-    phase = "wall" if t < args.duration / 2 else "hover"
+    phase = "wall" if t < 0.4 * args.duration else "hover" if t < 0.8 * args.duration else "stale"
     if t >= next_fast:
         next_fast += 0.02
         w_imu.write(m.Imu(header=stamp(t), orientation=q,
@@ -100,12 +101,13 @@ while True:
         w_up.write(rng(t, math.inf))  # REP-117: nothing within max_range
     if t >= next_scan:
         next_scan += 0.1
-        w_scan.write(scan(t, 0.6 if phase == "wall" else None))
+        if phase != "stale":
+            w_scan.write(scan(t, 0.6 if phase == "wall" else None))
     if t >= next_state:
         next_state += 0.2
         w_state.write(m.State(header=stamp(t), connected=True, armed=True, guided=True,
                               mode="OFFBOARD"))
-        if phase == "hover" and hover_sent < 5:
+        if phase != "wall" and hover_sent < 5:
             w_cmd.write(m.StringMsg(data="hover"))
             hover_sent += 1
     for s in r_att.take(N=100):
