@@ -26,8 +26,8 @@ use subt_onboard::OnboardSettings;
 use subt_ros2::bag::{schemas, BagWriter, Channel};
 use subt_ros2::convert::{attitude_target_msg, quaternion_from_rpy};
 use subt_ros2::msg::{
-    Header, Imu, LaserScan, MarkerArray, MarkerJazzy, PathMsg, Pose, PoseStamped, RangeJazzy, TfMessage,
-    Transform, TransformStamped, Vector3,
+    Header, Imu, LaserScan, MarkerArray, PathMsg, Pose, PoseStamped, RangeJazzy, TfMessage, Transform,
+    TransformStamped, Vector3,
 };
 use subt_ros2::outputs::obstacle_markers;
 use subt_ros2::Distro;
@@ -121,10 +121,7 @@ impl Recorder {
                 "/mavros/setpoint_raw/attitude",
                 &schemas::attitude_target(),
             )?,
-            obstacles: writer.channel::<MarkerArray<MarkerJazzy>>(
-                "/subt/obstacles",
-                &schemas::marker_array(Distro::Jazzy),
-            )?,
+            obstacles: writer.channel::<MarkerArray>("/subt/obstacles", &schemas::marker_array())?,
             tf: writer.channel::<TfMessage>("/tf", &schemas::tf_message())?,
             path: writer.channel::<PathMsg>("/subt/path", &schemas::path())?,
         };
@@ -265,10 +262,7 @@ impl Controller for Recorder {
                 t,
                 &attitude_target_msg(&target, 3, Header::new(t, "base_link")),
             );
-            let markers: Vec<MarkerJazzy> = obstacle_markers(&measured, d_s, &Header::new(t, "base_link"))
-                .into_iter()
-                .map(MarkerJazzy::from)
-                .collect();
+            let markers = obstacle_markers(&measured, d_s, &Header::new(t, "base_link"));
             b.put(|c| c.obstacles, t, &MarkerArray { markers });
             let pose = pose_of(&s);
             let tf = TfMessage {

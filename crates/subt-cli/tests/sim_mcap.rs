@@ -1,6 +1,7 @@
 //! `subt sim --mcap`: the run's `run.mcap` is read back by the Python MCAP reader with its ROS 2
 //! decoder (`crates/subt-ros2/tests/py/read_run_mcap.py`): every topic with its ROS 2 type, the
-//! `/tf` poses equal to `log.csv`'s true pose, thrust within 0..1; and the flight is the one
+//! `/tf` poses equal to `log.csv`'s true pose, thrust within 0..1, every message type's bytes
+//! those of rosbags' ROS 2 Jazzy definitions; and the flight is the one
 //! `subt sim` flies without `--mcap` (`log.csv` equal but for the timing columns). Skips
 //! without Python `mcap-ros2-support`, except with CI=true.
 
@@ -86,6 +87,10 @@ fn run_mcap_reads_back_with_the_python_ros2_decoder() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["profile"], "ros2");
+    // the CDR layout of every type is ROS 2 Jazzy's, byte for byte (rosbags' definitions)
+    let rt = v["rosbags_roundtrip"].as_object().unwrap();
+    assert_eq!(rt.len(), 7, "{rt:?}");
+    assert!(rt.values().all(|ok| ok == true), "{rt:?}");
     let steps = 6.0 / 0.05;
     for (topic, schema, at_least) in [
         ("/scan", "sensor_msgs/msg/LaserScan", steps / 2.0 - 2.0),

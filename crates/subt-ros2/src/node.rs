@@ -21,7 +21,7 @@ use subt_onboard::log::{write_header, write_row};
 use subt_onboard::{Engagement, MissionEvent, Notice, Onboard, OnboardSettings, Sensor};
 
 use crate::convert;
-use crate::msg::{Header, Imu, LaserScan, MavrosState, StringMsg, TwistStamped};
+use crate::msg::{Header, Imu, LaserScan, MarkerArray, MavrosState, StringMsg, TwistStamped};
 use crate::outputs::{diagnostics, obstacle_markers, DiagContext};
 use crate::pubsub::{Pubs, Subs};
 use crate::settings::Ros2Settings;
@@ -240,7 +240,7 @@ pub fn run(
         if now >= next_marker {
             next_marker = now + marker_period;
             let markers = obstacle_markers(&step.row.measured_m, d_s, &header);
-            if !pubs.obstacles.publish(markers) {
+            if pubs.obstacles.publish(MarkerArray { markers }).is_err() {
                 summary.publish_errors += 1;
             }
         }

@@ -7,7 +7,7 @@
 use subt_onboard::{Counters, MissionPhase, OnboardStep, Sensor};
 
 use crate::msg::{
-    ColorRgba, DiagnosticArray, DiagnosticStatus, Header, KeyValue, MarkerHumble, Pose, Vector3, DIAG_ERROR,
+    ColorRgba, DiagnosticArray, DiagnosticStatus, Header, KeyValue, Marker, Pose, Vector3, DIAG_ERROR,
     DIAG_OK, DIAG_WARN,
 };
 
@@ -31,7 +31,7 @@ const NORMALS: [[f64; 3]; 5] = [
 
 /// The obstacle markers: five planes at `distances_m` (x+, x-, y+, y-, z+; NaN: deleted),
 /// red when closer than `d_s`, green otherwise, and a yellow disc of radius `d_s`.
-pub fn obstacle_markers(distances_m: &[f64; 5], d_s_m: f64, header: &Header) -> Vec<MarkerHumble> {
+pub fn obstacle_markers(distances_m: &[f64; 5], d_s_m: f64, header: &Header) -> Vec<Marker> {
     let mut out = Vec::with_capacity(6);
     for (i, (n, d)) in NORMALS.iter().zip(distances_m).enumerate() {
         let known = d.is_finite() && *d > 0.0;
@@ -45,7 +45,7 @@ pub fn obstacle_markers(distances_m: &[f64; 5], d_s_m: f64, header: &Header) -> 
             [2.0, thin, 1.0]
         };
         let close = d < d_s_m;
-        out.push(MarkerHumble {
+        out.push(Marker {
             header: header.clone(),
             ns: "subt_planes".into(),
             id: i as i32,
@@ -62,10 +62,10 @@ pub fn obstacle_markers(distances_m: &[f64; 5], d_s_m: f64, header: &Header) -> 
                 b: 0.1,
                 a: 0.5,
             },
-            ..MarkerHumble::default()
+            ..Marker::default()
         });
     }
-    out.push(MarkerHumble {
+    out.push(Marker {
         header: header.clone(),
         ns: "subt_safety_distance".into(),
         id: 0,
@@ -78,7 +78,7 @@ pub fn obstacle_markers(distances_m: &[f64; 5], d_s_m: f64, header: &Header) -> 
             b: 0.0,
             a: 0.25,
         },
-        ..MarkerHumble::default()
+        ..Marker::default()
     });
     out
 }

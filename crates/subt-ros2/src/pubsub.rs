@@ -1,16 +1,16 @@
 //! The node's subscriptions and publishers: topic names and QoS from `[ros2]`
 //! (`crate::settings`), type names as ROS 2 puts them on the wire (`rt/<topic>`,
-//! `pkg::msg::dds_::Type_`, via ros2-client), and the distro-dependent layouts of
-//! `sensor_msgs/Range` and `visualization_msgs/Marker` behind one type each.
+//! `pkg::msg::dds_::Type_`, via ros2-client), and the distro-dependent layout of
+//! `sensor_msgs/Range` behind one type.
 
 use ros2_client::qos::{Durability, History, WhenFull};
-use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, ReadResult, Subscription, WriteResult};
+use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, ReadResult, Subscription};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::msg::{
-    AttitudeTarget, DiagnosticArray, Imu, LaserScan, MarkerArray, MarkerHumble, MarkerJazzy, MavrosState,
-    RangeHumble, RangeJazzy, RosType, StringMsg, TwistStamped,
+    AttitudeTarget, DiagnosticArray, Imu, LaserScan, MarkerArray, MavrosState, RangeHumble, RangeJazzy,
+    RosType, StringMsg, TwistStamped,
 };
 use crate::node::topic_name;
 use crate::settings::{Distro, Qos, Ros2Settings};
@@ -85,29 +85,6 @@ impl RangeSub {
     }
 }
 
-/// A `visualization_msgs/MarkerArray` publisher in the distro's layout.
-pub enum MarkerPub {
-    /// Humble.
-    Humble(Publisher<MarkerArray<MarkerHumble>>),
-    /// Iron and later.
-    Jazzy(Publisher<MarkerArray<MarkerJazzy>>),
-}
-
-impl MarkerPub {
-    /// Publishes the markers (Humble fields; the later fields stay empty); whether it went out.
-    pub fn publish(&self, markers: Vec<MarkerHumble>) -> bool {
-        fn ok<T, D>(r: WriteResult<T, D>) -> bool {
-            r.is_ok()
-        }
-        match self {
-            MarkerPub::Humble(p) => ok(p.publish(MarkerArray { markers })),
-            MarkerPub::Jazzy(p) => ok(p.publish(MarkerArray {
-                markers: markers.into_iter().map(MarkerJazzy::from).collect(),
-            })),
-        }
-    }
-}
-
 /// The node's inputs.
 pub struct Subs {
     /// `sensor_msgs/LaserScan`.
@@ -157,21 +134,17 @@ pub struct Pubs {
     /// `diagnostic_msgs/DiagnosticArray`.
     pub diagnostics: Publisher<DiagnosticArray>,
     /// `visualization_msgs/MarkerArray`.
-    pub obstacles: MarkerPub,
+    pub obstacles: Publisher<MarkerArray>,
 }
 
 impl Pubs {
     /// Advertises every output.
     pub fn create(node: &mut Node, ros: &Ros2Settings) -> anyhow::Result<Self> {
         let (t, q, d) = (&ros.topics, &ros.qos, ros.history_depth);
-        let obstacles = match ros.distro {
-            Distro::Humble => MarkerPub::Humble(advertise(node, "obstacles", &t.obstacles, q.obstacles, d)?),
-            Distro::Jazzy => MarkerPub::Jazzy(advertise(node, "obstacles", &t.obstacles, q.obstacles, d)?),
-        };
         Ok(Pubs {
             attitude: advertise(node, "attitude_target", &t.attitude_target, q.attitude_target, d)?,
             diagnostics: advertise(node, "diagnostics", &t.diagnostics, q.diagnostics, d)?,
-            obstacles,
+            obstacles: advertise(node, "obstacles", &t.obstacles, q.obstacles, d)?,
         })
     }
 }

@@ -3,7 +3,7 @@
 //! ```toml
 //! [ros2]
 //! domain_id = 7               # default: ROS_DOMAIN_ID, else 0
-//! distro = "humble"           # or "jazzy": sensor_msgs/Range and Marker layouts differ
+//! distro = "humble"           # or "jazzy": the sensor_msgs/Range layouts differ
 //! [ros2.topics]
 //! scan = "/front_lidar/scan"  # remap
 //! [ros2.qos]
@@ -19,9 +19,9 @@ use crate::msg::{IGNORE_ATTITUDE, IGNORE_THRUST};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Distro {
-    /// Humble: `sensor_msgs/Range` without `variance`, `Marker` without texture/mesh file.
+    /// Humble: `sensor_msgs/Range` without `variance`.
     Humble,
-    /// Jazzy (also Iron, Kilted): `Range` with `variance`, `Marker` with texture/mesh file.
+    /// Jazzy (also Iron, Kilted): `sensor_msgs/Range` with `variance`.
     Jazzy,
 }
 

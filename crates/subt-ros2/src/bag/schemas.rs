@@ -72,36 +72,29 @@ pub fn attitude_target() -> String {
     )
 }
 
-/// `visualization_msgs/msg/MarkerArray` of the distro.
-pub fn marker_array(distro: Distro) -> String {
-    let mut marker = "int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\nint32 LINE_LIST=5\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\nstd_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\n".to_string();
-    let mut deps = vec![
-        ("std_msgs/Header", HEADER),
-        ("builtin_interfaces/Time", TIME),
-        ("geometry_msgs/Pose", POSE),
-        ("geometry_msgs/Point", POINT),
-        ("geometry_msgs/Quaternion", QUATERNION),
-        ("geometry_msgs/Vector3", VECTOR3),
-        ("std_msgs/ColorRGBA", COLOR),
-        ("builtin_interfaces/Duration", TIME),
-    ];
-    match distro {
-        Distro::Humble => {
-            marker.push_str("string text\nstring mesh_resource\nbool mesh_use_embedded_materials\n")
-        }
-        Distro::Jazzy => {
-            marker.push_str("string texture_resource\nsensor_msgs/CompressedImage texture\nUVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\nMeshFile mesh_file\nbool mesh_use_embedded_materials\n");
-            deps.push((
+/// `visualization_msgs/msg/MarkerArray` (the same in Humble and Jazzy).
+pub fn marker_array() -> String {
+    let marker = "int32 ARROW=0\nint32 CUBE=1\nint32 SPHERE=2\nint32 CYLINDER=3\nint32 LINE_STRIP=4\nint32 LINE_LIST=5\nint32 ADD=0\nint32 MODIFY=0\nint32 DELETE=2\nint32 DELETEALL=3\nstd_msgs/Header header\nstring ns\nint32 id\nint32 type\nint32 action\ngeometry_msgs/Pose pose\ngeometry_msgs/Vector3 scale\nstd_msgs/ColorRGBA color\nbuiltin_interfaces/Duration lifetime\nbool frame_locked\ngeometry_msgs/Point[] points\nstd_msgs/ColorRGBA[] colors\nstring texture_resource\nsensor_msgs/CompressedImage texture\nUVCoordinate[] uv_coordinates\nstring text\nstring mesh_resource\nMeshFile mesh_file\nbool mesh_use_embedded_materials\n";
+    with_deps(
+        "Marker[] markers\n",
+        &[
+            ("visualization_msgs/Marker", marker),
+            ("std_msgs/Header", HEADER),
+            ("builtin_interfaces/Time", TIME),
+            ("geometry_msgs/Pose", POSE),
+            ("geometry_msgs/Point", POINT),
+            ("geometry_msgs/Quaternion", QUATERNION),
+            ("geometry_msgs/Vector3", VECTOR3),
+            ("std_msgs/ColorRGBA", COLOR),
+            ("builtin_interfaces/Duration", TIME),
+            (
                 "sensor_msgs/CompressedImage",
                 "std_msgs/Header header\nstring format\nuint8[] data\n",
-            ));
-            deps.push(("visualization_msgs/UVCoordinate", "float32 u\nfloat32 v\n"));
-            deps.push(("visualization_msgs/MeshFile", "string filename\nuint8[] data\n"));
-        }
-    }
-    let mut all = vec![("visualization_msgs/Marker", marker.as_str())];
-    all.extend(deps);
-    with_deps("Marker[] markers\n", &all)
+            ),
+            ("visualization_msgs/UVCoordinate", "float32 u\nfloat32 v\n"),
+            ("visualization_msgs/MeshFile", "string filename\nuint8[] data\n"),
+        ],
+    )
 }
 
 /// `tf2_msgs/msg/TFMessage`.

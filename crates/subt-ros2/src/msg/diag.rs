@@ -1,6 +1,5 @@
 //! `diagnostic_msgs` and `visualization_msgs` types, fields in the order of their `.msg`
-//! files. `visualization_msgs/Marker` gained texture and mesh-file fields in Iron: Humble
-//! has [`MarkerHumble`], Iron and later (Jazzy) [`MarkerJazzy`].
+//! files (`Marker` has the same layout in Humble and Jazzy).
 
 use serde::{Deserialize, Serialize};
 
@@ -46,41 +45,6 @@ pub struct DiagnosticArray {
     pub status: Vec<DiagnosticStatus>,
 }
 
-/// `visualization_msgs/Marker` as Humble has it.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct MarkerHumble {
-    /// Header.
-    pub header: Header,
-    /// Namespace.
-    pub ns: String,
-    /// Id within the namespace.
-    pub id: i32,
-    /// Shape: 0 arrow, 1 cube, 2 sphere, 3 cylinder, 4 line strip, 5 line list, 9 text.
-    pub r#type: i32,
-    /// 0 add/modify, 2 delete, 3 delete all.
-    pub action: i32,
-    /// Pose.
-    pub pose: Pose,
-    /// Scale [m].
-    pub scale: Vector3,
-    /// Colour.
-    pub color: ColorRgba,
-    /// Lifetime (0: forever).
-    pub lifetime: Duration,
-    /// Re-transform every frame.
-    pub frame_locked: bool,
-    /// Points (line and list types).
-    pub points: Vec<Point>,
-    /// Per-point colours.
-    pub colors: Vec<ColorRgba>,
-    /// Text (text type).
-    pub text: String,
-    /// Mesh resource.
-    pub mesh_resource: String,
-    /// Use the mesh's materials.
-    pub mesh_use_embedded_materials: bool,
-}
-
 /// `sensor_msgs/CompressedImage` (a Marker's texture; always empty here).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct CompressedImage {
@@ -110,9 +74,10 @@ pub struct MeshFile {
     pub data: Vec<u8>,
 }
 
-/// `visualization_msgs/Marker` as Iron and later (Jazzy) have it.
+/// `visualization_msgs/Marker` (Humble, Iron, Jazzy: the texture and mesh-file fields came
+/// in Humble).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct MarkerJazzy {
+pub struct Marker {
     /// Header.
     pub header: Header,
     /// Namespace.
@@ -153,32 +118,9 @@ pub struct MarkerJazzy {
     pub mesh_use_embedded_materials: bool,
 }
 
-impl From<MarkerHumble> for MarkerJazzy {
-    fn from(m: MarkerHumble) -> Self {
-        MarkerJazzy {
-            header: m.header,
-            ns: m.ns,
-            id: m.id,
-            r#type: m.r#type,
-            action: m.action,
-            pose: m.pose,
-            scale: m.scale,
-            color: m.color,
-            lifetime: m.lifetime,
-            frame_locked: m.frame_locked,
-            points: m.points,
-            colors: m.colors,
-            text: m.text,
-            mesh_resource: m.mesh_resource,
-            mesh_use_embedded_materials: m.mesh_use_embedded_materials,
-            ..MarkerJazzy::default()
-        }
-    }
-}
-
-/// `visualization_msgs/MarkerArray` over either layout.
+/// `visualization_msgs/MarkerArray`.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct MarkerArray<M> {
+pub struct MarkerArray {
     /// The markers.
-    pub markers: Vec<M>,
+    pub markers: Vec<Marker>,
 }

@@ -1,7 +1,7 @@
 //! [`RosType`]: each message's ROS 2 package and type name.
 
 use super::common::{Odometry, PathMsg, StringMsg, TfMessage, TwistStamped};
-use super::diag::{DiagnosticArray, MarkerArray, MarkerHumble, MarkerJazzy};
+use super::diag::{DiagnosticArray, MarkerArray};
 use super::sensor::{AttitudeTarget, Imu, LaserScan, MavrosState, RangeHumble, RangeJazzy};
 
 /// A ROS 2 message type: `PACKAGE/msg/NAME`.
@@ -40,8 +40,7 @@ ros_type!(StringMsg, "std_msgs", "String");
 ros_type!(MavrosState, "mavros_msgs", "State");
 ros_type!(AttitudeTarget, "mavros_msgs", "AttitudeTarget");
 ros_type!(DiagnosticArray, "diagnostic_msgs", "DiagnosticArray");
-ros_type!(MarkerArray<MarkerHumble>, "visualization_msgs", "MarkerArray");
-ros_type!(MarkerArray<MarkerJazzy>, "visualization_msgs", "MarkerArray");
+ros_type!(MarkerArray, "visualization_msgs", "MarkerArray");
 ros_type!(TfMessage, "tf2_msgs", "TFMessage");
 ros_type!(PathMsg, "nav_msgs", "Path");
 ros_type!(Odometry, "nav_msgs", "Odometry");

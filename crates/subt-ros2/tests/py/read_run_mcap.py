@@ -1,11 +1,28 @@
 """Read a run.mcap with the Python MCAP reader and its ROS 2 decoder (mcap, mcap-ros2-support:
 independent of subt's writer) and print a JSON summary: the profile, per topic the schema
-and the message count, the /tf poses, the setpoints' thrust and the scans' sizes."""
+and the message count, the /tf poses, the setpoints' thrust and the scans' sizes. And the CDR
+layout against rosbags' own ROS 2 Jazzy definitions (mavros_msgs/AttitudeTarget from MAVROS's
+.msg): the first message of each type must deserialize and serialize back to the same bytes."""
 import json
 import sys
 
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+ts = get_typestore(Stores.ROS2_JAZZY)
+ts.register(get_types_from_msg("""std_msgs/Header header
+uint8 type_mask
+uint8 IGNORE_ROLL_RATE = 1
+uint8 IGNORE_PITCH_RATE = 2
+uint8 IGNORE_YAW_RATE = 4
+uint8 IGNORE_THRUST = 64
+uint8 IGNORE_ATTITUDE = 128
+geometry_msgs/Quaternion orientation
+geometry_msgs/Vector3 body_rate
+float32 thrust
+""", "mavros_msgs/msg/AttitudeTarget"))
+roundtrip = {}
 
 topics, tf, thrust, scans, markers, path_len = {}, [], [], [], [], 0
 with open(sys.argv[1], "rb") as f:
@@ -14,6 +31,9 @@ with open(sys.argv[1], "rb") as f:
     for schema, channel, message, m in r.iter_decoded_messages():
         t = topics.setdefault(channel.topic, {"schema": schema.name, "encoding": channel.message_encoding, "count": 0})
         t["count"] += 1
+        if schema.name not in roundtrip:
+            back = ts.serialize_cdr(ts.deserialize_cdr(message.data, schema.name), schema.name)
+            roundtrip[schema.name] = bytes(back) == bytes(message.data)
         stamp = lambda h: h.stamp.sec + h.stamp.nanosec * 1e-9
         if channel.topic == "/tf":
             for tr in m.transforms:
@@ -29,5 +49,5 @@ with open(sys.argv[1], "rb") as f:
         elif channel.topic == "/subt/path":
             path_len = len(m.poses)
 json.dump({"profile": profile, "topics": topics, "tf": tf, "thrust": thrust, "scans": scans,
-           "markers": markers, "path_len": path_len}, sys.stdout)
+           "markers": markers, "path_len": path_len, "rosbags_roundtrip": roundtrip}, sys.stdout)
 print()
