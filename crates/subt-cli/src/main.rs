@@ -10,12 +10,15 @@ mod bench;
 mod campaign;
 mod fly;
 mod instances;
+mod node;
 mod replay;
+mod replay_mcap;
 mod report;
 mod runner;
 mod settings_file;
 mod sim;
 mod sim_link;
+mod sim_mcap;
 mod solve;
 
 use clap::{Parser, Subcommand};
@@ -48,6 +51,8 @@ enum Command {
     Campaign(campaign::CampaignArgs),
     /// Fly a real vehicle over MAVLink (PX4, ArduCopter) with the onboard NMPC loop.
     Fly(fly::FlyArgs),
+    /// Run the onboard NMPC loop as a ROS 2 node (MAVROS topics; no ROS install needed).
+    Node(node::NodeArgs),
     /// Print the effective settings (defaults merged with --config) as TOML, or with `--doc`
     /// the reference of every key (unit, default, allowed values) as Markdown.
     Config(ConfigArgs),
@@ -72,6 +77,7 @@ fn main() {
         Command::Report(args) => report::run(args),
         Command::Campaign(args) => campaign::run(args, &settings),
         Command::Fly(args) => fly::run(args, cli.config.as_deref(), &settings),
+        Command::Node(args) => node::run(args, cli.config.as_deref(), &settings),
         Command::Config(args) if args.doc => {
             print!("{}", Settings::reference_markdown());
             Ok(())
