@@ -3,15 +3,21 @@
 //! input). It keeps the latest sample of each sensor, brakes to a hover when one goes stale,
 //! runs the mission, integrates the heading correction's yaw rate into a yaw setpoint and
 //! normalizes the thrust; the adapters (MAVLink, ROS 2) only convert frames and move bytes.
+//!
+//! A host that runs its own mission (the simulator's in-process navigator,
+//! `crates/subt-sim/src/runner/controller.rs`) calls [`Onboard::guarded_step`] instead of
+//! [`Onboard::step`]: the same freshness checks, stale brake and navigator call, with the
+//! mission's references, the yaw rate and the period handed in.
 
 use std::f64::consts::PI;
 
+use subt_core::model::N_OBSTACLES;
 use subt_core::navigator::{Command, Fallback, Navigator, References, StepInput, StepOutput};
 use subt_core::perception::{wrap_angle_rad, RangeReading};
 use subt_core::{ConfigError, Settings};
 
 use crate::log::LogRow;
-use crate::mission::{Mission, MissionEvent, MissionPhase};
+use crate::mission::{Mission, MissionEvent, MissionOutput, MissionPhase};
 use crate::sensors::{Attitude, Flow, Imu, Rejection, ScanHeader, Sensor, SensorSet, Velocity};
 use crate::settings::{OnboardSettings, VelocitySource};
 
@@ -67,6 +73,18 @@ pub struct OnboardStep {
     pub row: LogRow,
 }
 
+/// What one [`Onboard::guarded_step`] produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuardedStep {
+    /// The navigator's output (with the mission's yaw-rate override); under a brake on a
+    /// stale state sensor a level hover that the NMPC never saw (no report).
+    pub output: StepOutput,
+    /// The sensor whose staleness holds the vehicle in a brake, if any.
+    pub brake: Option<Sensor>,
+    /// A brake that started or ended in this step.
+    pub notice: Option<Notice>,
+}
+
 /// The onboard adapter core.
 pub struct Onboard {
     settings: OnboardSettings,
@@ -80,6 +98,7 @@ pub struct Onboard {
     last_imu_s: Option<f64>,
     brake: Option<Sensor>,
     last_phase: MissionPhase,
+    attitude_required: bool,
 }
 
 impl Onboard {
@@ -99,7 +118,21 @@ impl Onboard {
             last_imu_s: None,
             brake: None,
             last_phase: MissionPhase::Idle,
+            attitude_required: true,
         })
+    }
+
+    /// Whether a fresh attitude is part of a trustworthy state (default: yes; the yaw
+    /// setpoint and the tilt correction need it). A host without an attitude source (the
+    /// simulator's in-process navigator: its EKF estimates roll and pitch, the plant flies
+    /// the yaw rate) turns it off; a stale IMU, flow or downward range still brakes.
+    pub fn set_attitude_required(&mut self, required: bool) {
+        self.attitude_required = required;
+    }
+
+    /// The navigator (read-only).
+    pub fn navigator(&self) -> &Navigator {
+        &self.navigator
     }
 
     /// The onboard settings.
@@ -166,9 +199,14 @@ impl Onboard {
 
     /// Optical-flow velocity at `t_s` (an EKF update with the `ekf` velocity source).
     pub fn on_flow(&mut self, f: Flow, t_s: f64) -> Result<(), Rejection> {
+        self.on_flow_with_std(f, self.settings.flow_std_mps, t_s)
+    }
+
+    /// [`Self::on_flow`] with the sample's own standard deviation [m/s] for the EKF.
+    pub fn on_flow_with_std(&mut self, f: Flow, std_mps: f64, t_s: f64) -> Result<(), Rejection> {
         self.sensors.set_flow(f, t_s, &self.settings)?;
         if self.settings.velocity_source == VelocitySource::Ekf {
-            let _ = self.navigator.on_flow(f.v_body_mps, self.settings.flow_std_mps);
+            let _ = self.navigator.on_flow(f.v_body_mps, std_mps);
         }
         Ok(())
     }
@@ -225,7 +263,124 @@ impl Onboard {
         needed
             .iter()
             .copied()
+            .filter(|x| self.attitude_required || *x != Sensor::Attitude)
             .find(|x| !self.sensors.is_fresh(*x, now_s, s))
+    }
+
+    /// The stale sensor a flight brakes for at `now_s`: a state sensor first, then the scan.
+    fn stale_sensor(&self, now_s: f64) -> Option<Sensor> {
+        self.stale_state_sensor(now_s)
+            .or_else(|| (!self.sensors.is_fresh(Sensor::Scan, now_s, &self.settings)).then_some(Sensor::Scan))
+    }
+
+    /// Updates the brake (only while `flying`) and counts a new one; the notice of a change.
+    fn update_brake(&mut self, stale: Option<Sensor>, flying: bool) -> Option<Notice> {
+        let notice = if flying && stale != self.brake {
+            match stale {
+                Some(sensor) => {
+                    if self.brake.is_none() {
+                        self.counters.stale_events += 1;
+                    }
+                    Some(Notice::Brake(sensor))
+                }
+                None => Some(Notice::Resume),
+            }
+        } else {
+            None
+        };
+        self.brake = if flying { stale } else { None };
+        notice
+    }
+
+    /// The external estimate `[z, vx, vy, vz, phi, theta]` (autopilot velocity source), from
+    /// the fresh altitude `z` and attitude `att`.
+    fn external_estimate(&self, z: Option<f64>, att: Option<Attitude>) -> Option<[f64; 6]> {
+        match (
+            self.settings.velocity_source,
+            z,
+            att,
+            self.sensors.velocity.as_ref(),
+        ) {
+            (VelocitySource::Autopilot, Some(z), Some(a), Some(v)) => {
+                let v = v.value.v_mps;
+                Some([z, v[0], v[1], v[2], a.roll_rad, a.pitch_rad])
+            }
+            _ => None,
+        }
+    }
+
+    fn fresh_attitude(&self, now_s: f64) -> Option<Attitude> {
+        self.sensors
+            .attitude
+            .as_ref()
+            .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
+            .map(|a| a.value)
+    }
+
+    /// One control step at `now_s` for a host that runs its own mission: `mission` (its
+    /// references and yaw-rate override), `flying` (whether a brake applies: not before
+    /// take-off or after the end), the gyro z rate `yaw_rate_rps` for the heading filter and
+    /// the period `dt_s` handed to `Navigator::step`. The checks are [`Self::step`]'s: a stale
+    /// state sensor holds a level hover without the NMPC; a stale scan zeroes the velocity
+    /// references and keeps the old scan out. Mission, yaw setpoint and thrust are the host's.
+    pub fn guarded_step(
+        &mut self,
+        now_s: f64,
+        dt_s: f64,
+        yaw_rate_rps: f64,
+        mission: &MissionOutput,
+        flying: bool,
+    ) -> GuardedStep {
+        self.last_step_s = Some(now_s);
+        let notice = self.update_brake(self.stale_sensor(now_s), flying);
+        let mut output = match self.brake {
+            Some(sensor) if sensor != Sensor::Scan => self.hover_output(),
+            brake => {
+                let references = if brake == Some(Sensor::Scan) {
+                    References {
+                        vx_mps: 0.0,
+                        vy_mps: 0.0,
+                        ..mission.references
+                    }
+                } else {
+                    mission.references
+                };
+                let estimate = self.external_estimate(self.altitude_m(now_s), self.fresh_attitude(now_s));
+                let out = self.navigator_step(estimate, yaw_rate_rps, references, dt_s);
+                if brake.is_none() && out.fallback.is_some() {
+                    self.counters.fallbacks += 1;
+                }
+                out
+            }
+        };
+        if let Some(r) = mission.yaw_rate_override_rps {
+            output.command.yaw_rate_rps = r;
+        }
+        GuardedStep {
+            output,
+            brake: self.brake,
+            notice,
+        }
+    }
+
+    /// A level hover that did not go through the NMPC (the sectors count as free).
+    fn hover_output(&self) -> StepOutput {
+        let free_m = self.navigator.settings().navigator.unknown_distance_m;
+        StepOutput {
+            command: Command {
+                roll_rad: 0.0,
+                pitch_rad: 0.0,
+                thrust_mps2: self.gravity_mps2,
+                yaw_rate_rps: 0.0,
+            },
+            distances_m: [free_m; N_OBSTACLES],
+            measured_m: [None; N_OBSTACLES],
+            free_direction_rad: None,
+            heading_rad: 0.0,
+            report: None,
+            fallback: None,
+            scan_rejected: false,
+        }
     }
 
     /// One control step at `now_s`.
@@ -241,46 +396,15 @@ impl Onboard {
         self.last_step_s = Some(now_s);
 
         let z = self.altitude_m(now_s);
-        let att = self
-            .sensors
-            .attitude
-            .as_ref()
-            .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
-            .map(|a| a.value);
+        let att = self.fresh_attitude(now_s);
         let gyro_z = att.map_or(0.0, |a| a.rates_rps[2]);
         let mission = self.mission.update(z, gyro_z, dt_s);
         let phase = self.mission.phase();
         let mut notices = [(phase != self.last_phase).then_some(Notice::Phase(phase)), None];
         self.last_phase = phase;
 
-        let stale = self.stale_state_sensor(now_s).or_else(|| {
-            (!self.sensors.is_fresh(Sensor::Scan, now_s, &self.settings)).then_some(Sensor::Scan)
-        });
-        if phase.is_flying() && stale != self.brake {
-            match stale {
-                Some(sensor) => {
-                    if self.brake.is_none() {
-                        self.counters.stale_events += 1;
-                    }
-                    notices[1] = Some(Notice::Brake(sensor));
-                }
-                None => notices[1] = Some(Notice::Resume),
-            }
-        }
-        self.brake = if phase.is_flying() { stale } else { None };
-
-        let estimate = match (
-            self.settings.velocity_source,
-            z,
-            att,
-            self.sensors.velocity.as_ref(),
-        ) {
-            (VelocitySource::Autopilot, Some(z), Some(a), Some(v)) => {
-                let v = v.value.v_mps;
-                Some([z, v[0], v[1], v[2], a.roll_rad, a.pitch_rad])
-            }
-            _ => None,
-        };
+        notices[1] = self.update_brake(self.stale_sensor(now_s), phase.is_flying());
+        let estimate = self.external_estimate(z, att);
         let mut row = LogRow::empty(now_s);
         if let Some(a) = att {
             row.attitude_rad = [a.roll_rad, a.pitch_rad, a.yaw_rad];

@@ -24,7 +24,7 @@ pub mod mission;
 pub mod sensors;
 pub mod settings;
 
-pub use crate::core::{AttitudeTarget, Counters, Notice, Onboard, OnboardStep};
-pub use mission::{Mission, MissionEvent, MissionPhase};
+pub use crate::core::{AttitudeTarget, Counters, GuardedStep, Notice, Onboard, OnboardStep};
+pub use mission::{Mission, MissionConfig, MissionEvent, MissionOutput, MissionPhase};
 pub use sensors::{Attitude, Flow, Imu, Rejection, ScanHeader, Sensor, Velocity};
 pub use settings::{OnboardSettings, VelocitySource};

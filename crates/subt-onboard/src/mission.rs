@@ -1,17 +1,24 @@
-//! The mission of a real flight, driven by events rather than by a simulator's truth:
+//! The one mission state machine, driven by events rather than by anybody's truth:
 //!
 //! ```text
 //! idle --Engaged(true)--> takeoff --(|z - z_r| < tol)--> cruise --Return--> turn --(yaw
 //!   turned by turn_angle)--> return (cruise back)
-//! any flying phase --Land--> land --(z < landed_altitude)--> landed
-//! any flying phase --Hold--> hover;  --Cruise--> resumes cruise (or return, if homebound)
+//! any flying phase --Land--> land --(z_ref = 0 and on the ground)--> landed
+//! any flying phase but land --Hold--> hover;  --Cruise--> resumes cruise (or return, if homebound)
+//! any flying phase --Stop--> done
 //! any phase --Engaged(false)--> idle (the pilot or the autopilot took over)
 //! ```
 //!
 //! `Engaged` is the adapter's verdict "armed and in the offboard mode" (PX4 OFFBOARD,
-//! ArduCopter GUIDED_NOGPS). The simulator's mission (`crates/subt-sim/src/runner/mission.rs`)
-//! has the same phases; its truth-based triggers (target reached, back home, on the ground)
-//! map to the events `Return`/`Land`/`Hold` and can drive this machine.
+//! ArduCopter GUIDED_NOGPS); `subt fly` (`crates/subt-mavlink/src/flight.rs`) sends it and
+//! the MAVLink mission commands (`Return`, `Land`, `Hold`, `Cruise`). The simulator
+//! (`crates/subt-sim/src/runner/mission.rs`) is another event source: engaged from the start,
+//! its timed `[[command]]`s and its truth-based triggers (target reached, back home) become
+//! `Return`/`Land`/`Hold`/`Stop`, its ground contact `OnGround`.
+//!
+//! "On the ground" after a landing is `z < landed_altitude_m` (when set) or a reported
+//! [`MissionEvent::OnGround`]. [`Mission::update`] makes at most one phase change per step,
+//! after the events of that step.
 
 use subt_core::navigator::References;
 
@@ -36,10 +43,12 @@ pub enum MissionPhase {
     Land,
     /// Down after a landing.
     Landed,
+    /// Stopped (a `Stop` event: the simulator's run ends).
+    Done,
 }
 
 impl MissionPhase {
-    /// Name as written in the log (`mission_phase`, as the simulator's).
+    /// Name as written in the log (`mission_phase`, the simulator's and `subt fly`'s).
     pub fn as_str(&self) -> &'static str {
         match self {
             MissionPhase::Idle => "idle",
@@ -50,12 +59,35 @@ impl MissionPhase {
             MissionPhase::Hover => "hover",
             MissionPhase::Land => "land",
             MissionPhase::Landed => "landed",
+            MissionPhase::Done => "done",
         }
     }
 
-    /// Whether the NMPC's command is flown (engaged and not landed).
+    /// Whether the NMPC's command is flown (engaged, not landed, not stopped).
     pub fn is_flying(&self) -> bool {
-        !matches!(self, MissionPhase::Idle | MissionPhase::Landed)
+        !matches!(
+            self,
+            MissionPhase::Idle | MissionPhase::Landed | MissionPhase::Done
+        )
+    }
+
+    /// Whether the mission is over (landed or stopped).
+    pub fn is_final(&self) -> bool {
+        matches!(self, MissionPhase::Landed | MissionPhase::Done)
+    }
+
+    /// Whether the vehicle is meant to be flying clear of every surface (not idle, taking
+    /// off, landing or landed).
+    pub fn is_in_flight(&self) -> bool {
+        !matches!(
+            self,
+            MissionPhase::Idle | MissionPhase::Takeoff | MissionPhase::Land | MissionPhase::Landed
+        )
+    }
+
+    /// Whether this is the turn or the cruise back of a `return`.
+    pub fn is_homebound(&self) -> bool {
+        matches!(self, MissionPhase::Turn | MissionPhase::Return)
     }
 }
 
@@ -64,14 +96,18 @@ impl MissionPhase {
 pub enum MissionEvent {
     /// Armed and in the offboard mode (`true`), or not (`false`).
     Engaged(bool),
-    /// Turn 180 deg and fly back (MAVLink MAV_CMD_NAV_RETURN_TO_LAUNCH).
+    /// Turn 180 deg and fly back (MAVLink MAV_CMD_NAV_RETURN_TO_LAUNCH); once per mission.
     Return,
     /// Land (MAV_CMD_NAV_LAND).
     Land,
     /// Hold: hover in place.
     Hold,
-    /// Resume the cruise.
+    /// Resume the cruise after a hold.
     Cruise,
+    /// End the mission now (the simulator's `stop`).
+    Stop,
+    /// Whether the vehicle rests on the ground (a landing detector; the simulator's contact).
+    OnGround(bool),
 }
 
 /// What the mission asks of the navigator this step.
@@ -83,25 +119,67 @@ pub struct MissionOutput {
     pub yaw_rate_override_rps: Option<f64>,
 }
 
+/// The mission's references and tolerances (from [`OnboardSettings`] for `subt fly`, from
+/// the scenario's `[reference]` and `[mission]` for the simulator).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionConfig {
+    /// Altitude reference `z_r` of take-off and cruise [m].
+    pub altitude_m: f64,
+    /// Velocity references `[vx_r, vy_r]` of the cruise, heading frame [m/s].
+    pub velocity_mps: [f64; 2],
+    /// Take-off ends when the altitude is within this of `z_r` [m].
+    pub takeoff_tolerance_m: f64,
+    /// Yaw rate of the turn of a `return` [rad/s] (positive: CCW).
+    pub turn_rate_rps: f64,
+    /// Angle of the turn of a `return` [deg] (integrated gyro z).
+    pub turn_angle_deg: f64,
+    /// Descent rate of the altitude reference while landing [m/s].
+    pub land_descent_rate_mps: f64,
+    /// Below this altitude a landing counts as done [m]; `None`: only a reported
+    /// [`MissionEvent::OnGround`] does.
+    pub landed_altitude_m: Option<f64>,
+}
+
+impl From<&OnboardSettings> for MissionConfig {
+    fn from(s: &OnboardSettings) -> Self {
+        MissionConfig {
+            altitude_m: s.altitude_m,
+            velocity_mps: [s.velocity_mps, 0.0],
+            takeoff_tolerance_m: s.takeoff_tolerance_m,
+            turn_rate_rps: s.turn_rate_rps,
+            turn_angle_deg: s.turn_angle_deg,
+            land_descent_rate_mps: s.land_descent_rate_mps,
+            landed_altitude_m: Some(s.landed_altitude_m),
+        }
+    }
+}
+
 /// The mission state machine.
 #[derive(Debug, Clone)]
 pub struct Mission {
-    settings: OnboardSettings,
+    config: MissionConfig,
     phase: MissionPhase,
     engaged: bool,
+    on_ground: bool,
     land_z_ref_m: f64,
     turned_rad: f64,
     homebound: bool,
 }
 
 impl Mission {
-    /// A mission waiting in `idle`.
+    /// A mission waiting in `idle`, with `subt fly`'s settings.
     pub fn new(settings: &OnboardSettings) -> Self {
+        Self::with_config(MissionConfig::from(settings))
+    }
+
+    /// A mission waiting in `idle`.
+    pub fn with_config(config: MissionConfig) -> Self {
         Mission {
-            settings: settings.clone(),
+            land_z_ref_m: config.altitude_m,
+            config,
             phase: MissionPhase::Idle,
             engaged: false,
-            land_z_ref_m: settings.altitude_m,
+            on_ground: false,
             turned_rad: 0.0,
             homebound: false,
         }
@@ -112,7 +190,18 @@ impl Mission {
         self.phase
     }
 
-    /// Applies one event; returns whether the phase changed.
+    /// Whether a `return` has been started (it stays so for the rest of the mission).
+    pub fn homebound(&self) -> bool {
+        self.homebound
+    }
+
+    /// The references and tolerances.
+    pub fn config(&self) -> &MissionConfig {
+        &self.config
+    }
+
+    /// Applies one event (`z_m`: the altitude now, for the start of a landing); returns
+    /// whether the phase changed.
     pub fn handle(&mut self, event: MissionEvent, z_m: Option<f64>) -> bool {
         let before = self.phase;
         let flying = self.phase.is_flying();
@@ -137,8 +226,8 @@ impl Mission {
                 if self.phase != MissionPhase::Land {
                     self.land_z_ref_m = z_m
                         .filter(|z| z.is_finite())
-                        .unwrap_or(self.settings.altitude_m)
-                        .min(self.settings.altitude_m);
+                        .unwrap_or(self.config.altitude_m)
+                        .min(self.config.altitude_m);
                 }
                 self.phase = MissionPhase::Land;
             }
@@ -152,6 +241,8 @@ impl Mission {
                     MissionPhase::Cruise
                 };
             }
+            MissionEvent::Stop if flying => self.phase = MissionPhase::Done,
+            MissionEvent::OnGround(on_ground) => self.on_ground = on_ground,
             _ => {}
         }
         self.phase != before
@@ -160,11 +251,11 @@ impl Mission {
     /// Advances the phase by one step: `z_m` is the altitude (None: unknown), `yaw_rate_rps`
     /// the gyro z rate (CCW) over `dt_s`.
     pub fn update(&mut self, z_m: Option<f64>, yaw_rate_rps: f64, dt_s: f64) -> MissionOutput {
-        let s = &self.settings;
+        let c = &self.config;
         let dt_s = if dt_s.is_finite() && dt_s > 0.0 { dt_s } else { 0.0 };
         match self.phase {
             MissionPhase::Takeoff => {
-                if matches!(z_m, Some(z) if (z - s.altitude_m).abs() < s.takeoff_tolerance_m) {
+                if matches!(z_m, Some(z) if (z - c.altitude_m).abs() < c.takeoff_tolerance_m) {
                     self.phase = MissionPhase::Cruise;
                 }
             }
@@ -172,13 +263,14 @@ impl Mission {
                 if yaw_rate_rps.is_finite() {
                     self.turned_rad += yaw_rate_rps * dt_s;
                 }
-                if self.turned_rad.abs() >= s.turn_angle_deg.to_radians() {
+                if self.turned_rad.abs() >= c.turn_angle_deg.to_radians() {
                     self.phase = MissionPhase::Return;
                 }
             }
             MissionPhase::Land => {
-                self.land_z_ref_m = (self.land_z_ref_m - s.land_descent_rate_mps * dt_s).max(0.0);
-                if self.land_z_ref_m <= 0.0 && matches!(z_m, Some(z) if z < s.landed_altitude_m) {
+                self.land_z_ref_m = (self.land_z_ref_m - c.land_descent_rate_mps * dt_s).max(0.0);
+                let low = matches!((z_m, c.landed_altitude_m), (Some(z), Some(h)) if z < h);
+                if self.land_z_ref_m <= 0.0 && (low || self.on_ground) {
                     self.phase = MissionPhase::Landed;
                 }
             }
@@ -189,18 +281,20 @@ impl Mission {
 
     /// The references of the current phase.
     pub fn output(&self) -> MissionOutput {
-        let s = &self.settings;
-        let (altitude_m, vx_mps, yaw) = match self.phase {
-            MissionPhase::Cruise | MissionPhase::Return => (s.altitude_m, s.velocity_mps, None),
-            MissionPhase::Turn => (s.altitude_m, 0.0, Some(s.turn_rate_rps)),
-            MissionPhase::Idle | MissionPhase::Takeoff | MissionPhase::Hover => (s.altitude_m, 0.0, None),
-            MissionPhase::Land | MissionPhase::Landed => (self.land_z_ref_m, 0.0, Some(0.0)),
+        let c = &self.config;
+        let (altitude_m, [vx_mps, vy_mps], yaw) = match self.phase {
+            MissionPhase::Cruise | MissionPhase::Return => (c.altitude_m, c.velocity_mps, None),
+            MissionPhase::Turn => (c.altitude_m, [0.0, 0.0], Some(c.turn_rate_rps)),
+            MissionPhase::Idle | MissionPhase::Takeoff | MissionPhase::Hover | MissionPhase::Done => {
+                (c.altitude_m, [0.0, 0.0], None)
+            }
+            MissionPhase::Land | MissionPhase::Landed => (self.land_z_ref_m, [0.0, 0.0], Some(0.0)),
         };
         MissionOutput {
             references: References {
                 altitude_m,
                 vx_mps,
-                vy_mps: 0.0,
+                vy_mps,
             },
             yaw_rate_override_rps: yaw,
         }

@@ -131,8 +131,7 @@ impl ClosedLoop {
     /// Builds the world, the plant at the start pose (standing on the floor if the start is
     /// below the landing gear), the sensors, the navigator and the mission.
     pub fn new(scenario: &Scenario) -> Result<Self, SimError> {
-        let controller =
-            InProcess::new(&scenario.controller).map_err(|e| SimError::bad("controller", e.to_string()))?;
+        let controller = InProcess::new(scenario).map_err(|e| SimError::bad("controller", e.to_string()))?;
         Self::with_controller(scenario, controller)
     }
 

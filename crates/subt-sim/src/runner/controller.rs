@@ -2,10 +2,14 @@
 //! the plant flies (`crates/subt-sim/src/runner/closed_loop.rs`).
 //!
 //! [`InProcess`] (the default) is `Navigator::step` (`crates/subt-core/src/navigator.rs`)
-//! in the simulator's own thread, exactly as the loop has always called it. Another
-//! implementation can put anything between the samples and the command: `subt sim --link
-//! mavlink:URL` (`crates/subt-cli/src/sim_link.rs`) plays a flight controller over MAVLink
-//! and lets a separate `subt fly` process be the navigator.
+//! in the simulator's own thread, behind the same `subt_onboard::Onboard` checks that
+//! `subt fly` runs (`crates/subt-onboard/src/core.rs`): every sample is validated (a
+//! malformed one never reaches the EKF or the NMPC), each sensor's freshness is checked every
+//! step, and a stale one brakes (a stale scan: zero velocity references; a stale IMU, flow or
+//! downward range: a level hover without the NMPC) until fresh data resumes the mission.
+//! Another implementation can put anything between the samples and the command: `subt sim
+//! --link mavlink:URL` (`crates/subt-cli/src/sim_link.rs`) plays a flight controller over
+//! MAVLink and lets a separate `subt fly` process be the navigator.
 //!
 //! The loop calls, in this order: [`Controller::on_imu`], [`Controller::on_flow`],
 //! [`Controller::on_range_down`], [`Controller::on_range_up`], [`Controller::on_scan`] for
@@ -15,10 +19,12 @@
 
 use subt_core::navigator::{Navigator, StepInput, StepOutput};
 use subt_core::{ConfigError, Settings};
+use subt_onboard::{Flow, Imu, MissionOutput, Onboard, OnboardSettings, ScanHeader, VelocitySource};
 
 use super::mission::MissionPhase;
+use super::scenario::Scenario;
 use crate::plant::Plant;
-use crate::sensors::{FlowSample, ImuSample, LidarScanSample, RangeSample};
+use crate::sensors::{FlowSample, ImuSample, LidarScanSample, RangeSample, SensorSuiteSettings};
 
 /// What one control step hands the controller besides the navigator's input.
 #[derive(Debug, Clone, Copy)]
@@ -56,59 +62,130 @@ pub trait Controller {
     fn step(&mut self, input: &StepInput<'_>, ctx: &ControlContext<'_>) -> StepOutput;
 }
 
-/// The navigator in process (the simulator's default): EKF on the IMU, flow and downward
-/// range; `Navigator::step` every period; the mission's yaw-rate override replaces the
-/// heading correction's command.
+/// The navigator in process (the simulator's default): `subt_onboard::Onboard` around
+/// `Navigator::step`, with its EKF on the IMU, flow and downward range (there is no attitude
+/// source: the EKF estimates roll and pitch, the plant flies the yaw rate). The simulator's
+/// mission ([`ControlContext`]) gives the references and the turn's yaw-rate override;
+/// every sample is stamped with its measurement time. `StepInput::scan` and
+/// `StepInput::range_up` are not read: the onboard core keeps the latest valid sample itself.
 pub struct InProcess {
-    navigator: Navigator,
+    onboard: Onboard,
+}
+
+/// The onboard settings of the simulated vehicle: `subt fly`'s defaults with the EKF as the
+/// velocity source and the control rate `1 / Ts`; a sensor slower than its default timeout
+/// allows gets `latency + 3` periods instead (so only a real outage goes stale).
+pub fn onboard_settings(ts_s: f64, sensors: &SensorSuiteSettings) -> OnboardSettings {
+    let d = OnboardSettings::default();
+    let timeout = |default_s: f64, rate_hz: f64, latency_s: f64| default_s.max(latency_s + 3.0 / rate_hz);
+    let s = sensors;
+    OnboardSettings {
+        control_rate_hz: 1.0 / ts_s,
+        velocity_source: VelocitySource::Ekf,
+        scan_timeout_s: timeout(d.scan_timeout_s, s.lidar.rate_hz, s.lidar.latency_s),
+        range_down_timeout_s: timeout(
+            d.range_down_timeout_s,
+            s.range_down.rate_hz,
+            s.range_down.latency_s,
+        ),
+        range_up_timeout_s: timeout(d.range_up_timeout_s, s.range_up.rate_hz, s.range_up.latency_s),
+        imu_timeout_s: timeout(d.imu_timeout_s, s.imu.rate_hz, s.imu.latency_s),
+        flow_timeout_s: timeout(d.flow_timeout_s, s.flow.rate_hz, s.flow.latency_s),
+        min_scan_beams: d.min_scan_beams.min(s.lidar.beam_count).max(3),
+        ..d
+    }
 }
 
 impl InProcess {
-    /// Builds the navigator from the scenario's controller settings.
-    pub fn new(settings: &Settings) -> Result<Self, ConfigError> {
-        Ok(InProcess {
-            navigator: Navigator::new(settings)?,
-        })
+    /// Builds the navigator and its onboard core from the scenario's controller settings
+    /// and sensor suite.
+    pub fn new(scenario: &Scenario) -> Result<Self, ConfigError> {
+        Self::with_settings(
+            &scenario.controller,
+            &onboard_settings(scenario.controller.ocp.sample_time_s, &scenario.sensors),
+        )
+    }
+
+    /// Builds the navigator and its onboard core from explicit settings.
+    pub fn with_settings(settings: &Settings, onboard: &OnboardSettings) -> Result<Self, ConfigError> {
+        let mut onboard = Onboard::new(settings, onboard)?;
+        onboard.set_attitude_required(false);
+        Ok(InProcess { onboard })
     }
 
     /// The navigator.
     pub fn navigator(&self) -> &Navigator {
-        &self.navigator
+        self.onboard.navigator()
+    }
+
+    /// The onboard core (its counters, its sensor store).
+    pub fn onboard(&self) -> &Onboard {
+        &self.onboard
     }
 }
 
 impl Controller for InProcess {
     #[inline]
-    fn on_imu(&mut self, imu: &ImuSample, dt_s: Option<f64>) {
-        if let Some(dt) = dt_s {
-            let _ = self
-                .navigator
-                .on_imu(imu.angular_velocity_body_rps, imu.specific_force_body_mps2, dt);
-        }
+    fn on_imu(&mut self, imu: &ImuSample, _dt_s: Option<f64>) {
+        let sample = Imu {
+            gyro_rps: imu.angular_velocity_body_rps,
+            accel_mps2: imu.specific_force_body_mps2,
+        };
+        let _ = self.onboard.on_imu(sample, imu.stamp_s);
     }
 
     #[inline]
     fn on_flow(&mut self, flow: &FlowSample, std_mps: f64) {
-        let _ = self.navigator.on_flow(flow.v_body_mps, std_mps);
+        let sample = Flow {
+            v_body_mps: flow.v_body_mps,
+        };
+        let _ = self.onboard.on_flow_with_std(sample, std_mps, flow.stamp_s);
     }
 
     #[inline]
     fn on_range_down(&mut self, range: &RangeSample) {
-        let _ = self.navigator.on_range_down(range.reading.range_m);
+        let _ = self.onboard.on_range_down(range.reading, range.stamp_s);
+    }
+
+    #[inline]
+    fn on_range_up(&mut self, range: &RangeSample) {
+        let _ = self.onboard.on_range_up(range.reading, range.stamp_s);
+    }
+
+    #[inline]
+    fn on_scan(&mut self, sample: &LidarScanSample) {
+        let scan = &sample.scan;
+        let header = ScanHeader {
+            angle_min_rad: scan.angle_min_rad,
+            angle_increment_rad: scan.angle_increment_rad,
+            range_min_m: scan.range_min_m,
+            range_max_m: scan.range_max_m,
+        };
+        let _ = self
+            .onboard
+            .on_scan(header, scan.ranges.iter().copied(), sample.stamp_s);
     }
 
     #[inline]
     fn estimate(&self) -> [f64; 6] {
-        self.navigator.estimator().estimate().model_state()
+        self.navigator().estimator().estimate().model_state()
     }
 
     #[inline]
     fn step(&mut self, input: &StepInput<'_>, ctx: &ControlContext<'_>) -> StepOutput {
-        let mut out = self.navigator.step(input, ctx.ts_s);
-        if let Some(r) = ctx.yaw_rate_override_rps {
-            out.command.yaw_rate_rps = r;
-        }
-        out
+        let mission = MissionOutput {
+            references: input.references,
+            yaw_rate_override_rps: ctx.yaw_rate_override_rps,
+        };
+        self.onboard
+            .guarded_step(
+                ctx.t_s,
+                ctx.ts_s,
+                input.yaw_rate_rps,
+                &mission,
+                ctx.phase.is_flying(),
+            )
+            .output
     }
 }
 
@@ -136,11 +213,13 @@ mod tests {
             self.calls[2] += 1;
             self.inner.on_range_down(range);
         }
-        fn on_range_up(&mut self, _range: &RangeSample) {
+        fn on_range_up(&mut self, range: &RangeSample) {
             self.calls[3] += 1;
+            self.inner.on_range_up(range);
         }
-        fn on_scan(&mut self, _scan: &LidarScanSample) {
+        fn on_scan(&mut self, scan: &LidarScanSample) {
             self.calls[4] += 1;
+            self.inner.on_scan(scan);
         }
         fn on_substep(&mut self, _t_s: f64, _plant: &Plant) {
             self.calls[5] += 1;
@@ -160,7 +239,7 @@ mod tests {
         scenario.run.duration = 4.0;
         let reference = ClosedLoop::new(&scenario).unwrap().finish();
         let counting = Counting {
-            inner: InProcess::new(&scenario.controller).unwrap(),
+            inner: InProcess::new(&scenario).unwrap(),
             calls: [0; 7],
         };
         let mut closed_loop = ClosedLoop::with_controller(&scenario, counting).unwrap();

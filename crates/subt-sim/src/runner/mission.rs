@@ -1,20 +1,27 @@
-//! The mission: a small state machine that turns time, the estimate and progress along the
-//! tunnel into the navigator's references (and, while turning back, a yaw-rate override).
+//! The simulator's mission: `subt_onboard::Mission` (`crates/subt-onboard/src/mission.rs`,
+//! the one state machine `subt fly` also runs) with the simulator as its event source, and
+//! what only the simulator needs: timed `[[command]]`s, `stop`, the `on_target`/`on_home`
+//! actions, the target of the outbound leg.
 //!
 //! ```text
 //! takeoff --(|z_est - z_r| < tol)--> cruise --(target reached | `return`)--> turn --(yaw turned
 //!   by turn_angle)--> return --(back at the start)--> on_home action
-//! any flying phase --`land`--> land --(on the ground)--> landed (done)
-//! any flying phase --`hover`--> hover;  `cruise` resumes the outbound cruise
+//! any flying phase --`land`--> land --(z_ref = 0 and on the ground)--> landed (the run ends)
+//! any flying phase but land --`hover`--> hover;  `cruise` resumes the leg it interrupted
+//! any flying phase --`stop`--> done (the run ends)
 //! ```
 //!
 //! Take-off tracks `z_r` with `vx_r = vy_r = 0`; cruise uses the `[reference] velocity`; the
 //! heading-correction law of the navigator makes the yaw rate in every phase but the turn.
 //! Progress along the path (`along_m`) is the simulator's truth (an operator's view of where
-//! the vehicle is); the controller never sees it.
+//! the vehicle is); the controller never sees it. A `return` is taken once per run; `land`
+//! while landing keeps the descent going.
 
 use serde::{Deserialize, Serialize};
-use subt_core::navigator::References;
+use subt_onboard::mission::MissionConfig;
+pub use subt_onboard::mission::MissionOutput;
+use subt_onboard::MissionEvent;
+pub use subt_onboard::MissionPhase;
 
 use crate::error::SimError;
 
@@ -143,63 +150,6 @@ impl MissionSettings {
     }
 }
 
-/// The mission's phase.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MissionPhase {
-    /// Climbing to `z_r` at zero velocity reference.
-    Takeoff,
-    /// Outbound cruise.
-    Cruise,
-    /// Turning back (yaw-rate override, zero velocity reference).
-    Turn,
-    /// Cruising back to the start.
-    Return,
-    /// Holding position.
-    Hover,
-    /// Descending.
-    Land,
-    /// On the floor after a landing (the run ends).
-    Landed,
-    /// Finished (`stop`): the run ends.
-    Done,
-}
-
-impl MissionPhase {
-    /// Name as written in the log.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            MissionPhase::Takeoff => "takeoff",
-            MissionPhase::Cruise => "cruise",
-            MissionPhase::Turn => "turn",
-            MissionPhase::Return => "return",
-            MissionPhase::Hover => "hover",
-            MissionPhase::Land => "land",
-            MissionPhase::Landed => "landed",
-            MissionPhase::Done => "done",
-        }
-    }
-
-    /// Whether the run is over.
-    pub fn is_final(&self) -> bool {
-        matches!(self, MissionPhase::Landed | MissionPhase::Done)
-    }
-
-    /// Whether the vehicle is meant to be flying clear of every surface (not taking off,
-    /// landing or landed).
-    pub fn is_in_flight(&self) -> bool {
-        !matches!(
-            self,
-            MissionPhase::Takeoff | MissionPhase::Land | MissionPhase::Landed
-        )
-    }
-
-    /// Whether this is part of the way back (after a `return`).
-    pub fn is_homebound(&self) -> bool {
-        matches!(self, MissionPhase::Turn | MissionPhase::Return)
-    }
-}
-
 /// What the mission sees each control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MissionInput {
@@ -217,31 +167,22 @@ pub struct MissionInput {
     pub on_ground: bool,
 }
 
-/// What the mission asks of the navigator this step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MissionOutput {
-    /// References for `Navigator::step`.
-    pub references: References,
-    /// Yaw-rate command replacing the heading correction's (during the turn), rad/s.
-    pub yaw_rate_override_rps: Option<f64>,
-}
-
-/// The mission state machine.
+/// The simulator's mission: the one state machine of `subt_onboard::Mission`
+/// (`crates/subt-onboard/src/mission.rs`) with the simulator as its event source. Engaged
+/// from the start (take-off); each step, in this order: the due `[[command]]`s, the ground
+/// contact, then either the truth-based trigger of the phase (cruise: the target reached ->
+/// `on_target`; return: back at the start -> `on_home`) or the machine's own transition
+/// (take-off altitude, the turn's angle, touchdown): one phase change per step.
 #[derive(Debug, Clone)]
 pub struct Mission {
-    settings: MissionSettings,
+    inner: subt_onboard::Mission,
     commands: Vec<MissionCommand>,
     next_command: usize,
-    altitude_m: f64,
-    velocity_mps: [f64; 2],
-    phase: MissionPhase,
-    /// Altitude reference while landing, m.
-    land_z_ref_m: f64,
-    /// Yaw turned so far in the turn, rad.
-    turned_rad: f64,
+    arrival_margin_m: f64,
+    on_target: MissionAction,
+    on_home: MissionAction,
     start_along_m: Option<f64>,
     target_along_m: Option<f64>,
-    returned: bool,
 }
 
 impl Mission {
@@ -257,29 +198,37 @@ impl Mission {
     ) -> Self {
         let mut commands = commands.to_vec();
         commands.sort_by(|a, b| a.at.total_cmp(&b.at));
-        Mission {
-            settings: settings.clone(),
-            commands,
-            next_command: 0,
+        let mut inner = subt_onboard::Mission::with_config(MissionConfig {
             altitude_m,
             velocity_mps,
-            phase: MissionPhase::Takeoff,
-            land_z_ref_m: altitude_m,
-            turned_rad: 0.0,
+            takeoff_tolerance_m: settings.takeoff_tolerance_m,
+            turn_rate_rps: settings.turn_rate_rps,
+            turn_angle_deg: settings.turn_angle_deg,
+            land_descent_rate_mps: settings.land_descent_rate_mps,
+            // landed is the plant's ground contact, not an altitude
+            landed_altitude_m: None,
+        });
+        inner.handle(MissionEvent::Engaged(true), None);
+        Mission {
+            inner,
+            commands,
+            next_command: 0,
+            arrival_margin_m: settings.arrival_margin_m,
+            on_target: settings.on_target,
+            on_home: settings.on_home,
             start_along_m,
             target_along_m: settings.target_along_m.or(path_length_m),
-            returned: false,
         }
     }
 
     /// The current phase.
     pub fn phase(&self) -> MissionPhase {
-        self.phase
+        self.inner.phase()
     }
 
     /// Whether a `return` has been started.
     pub fn returned(&self) -> bool {
-        self.returned
+        self.inner.homebound()
     }
 
     /// Where the outbound leg aims, m along the path.
@@ -296,93 +245,42 @@ impl Mission {
             self.next_command += 1;
             self.apply(c.action, input);
         }
-        self.transitions(input);
-        self.output()
+        self.inner
+            .handle(MissionEvent::OnGround(input.on_ground), Some(input.z_est_m));
+        if let Some(action) = self.arrival(input) {
+            self.apply(action, input);
+            return self.inner.output();
+        }
+        self.inner
+            .update(Some(input.z_est_m), input.gyro_z_rps, input.dt_s)
+    }
+
+    /// The action of a truth-based arrival this step (the target in cruise, the start on
+    /// the way back), if any.
+    fn arrival(&self, input: &MissionInput) -> Option<MissionAction> {
+        let along = input.along_m?;
+        match self.inner.phase() {
+            MissionPhase::Cruise => {
+                let target = self.target_along_m?;
+                (along >= target - self.arrival_margin_m).then_some(self.on_target)
+            }
+            MissionPhase::Return => {
+                let start = self.start_along_m?;
+                (along <= start + self.arrival_margin_m).then_some(self.on_home)
+            }
+            _ => None,
+        }
     }
 
     fn apply(&mut self, action: MissionAction, input: &MissionInput) {
-        if self.phase.is_final() {
-            return;
-        }
-        match action {
-            MissionAction::Return => {
-                if !self.phase.is_homebound() && self.phase != MissionPhase::Land {
-                    self.phase = MissionPhase::Turn;
-                    self.turned_rad = 0.0;
-                    self.returned = true;
-                }
-            }
-            MissionAction::Land => {
-                self.phase = MissionPhase::Land;
-                self.land_z_ref_m = input.z_est_m.min(self.altitude_m);
-            }
-            MissionAction::Hover => self.phase = MissionPhase::Hover,
-            MissionAction::Cruise => {
-                if self.phase != MissionPhase::Land {
-                    self.phase = MissionPhase::Cruise;
-                }
-            }
-            MissionAction::Stop => self.phase = MissionPhase::Done,
-        }
-    }
-
-    fn transitions(&mut self, input: &MissionInput) {
-        let s = &self.settings;
-        match self.phase {
-            MissionPhase::Takeoff => {
-                if (input.z_est_m - self.altitude_m).abs() < s.takeoff_tolerance_m {
-                    self.phase = MissionPhase::Cruise;
-                }
-            }
-            MissionPhase::Cruise => {
-                if let (Some(along), Some(target)) = (input.along_m, self.target_along_m) {
-                    if along >= target - s.arrival_margin_m {
-                        let action = s.on_target;
-                        self.apply(action, input);
-                    }
-                }
-            }
-            MissionPhase::Turn => {
-                self.turned_rad += input.gyro_z_rps * input.dt_s;
-                if self.turned_rad.abs() >= s.turn_angle_deg.to_radians() {
-                    self.phase = MissionPhase::Return;
-                }
-            }
-            MissionPhase::Return => {
-                if let (Some(along), Some(start)) = (input.along_m, self.start_along_m) {
-                    if along <= start + s.arrival_margin_m {
-                        let action = s.on_home;
-                        self.apply(action, input);
-                    }
-                }
-            }
-            MissionPhase::Land => {
-                self.land_z_ref_m = (self.land_z_ref_m - s.land_descent_rate_mps * input.dt_s).max(0.0);
-                if input.on_ground && self.land_z_ref_m <= 0.0 {
-                    self.phase = MissionPhase::Landed;
-                }
-            }
-            MissionPhase::Hover | MissionPhase::Landed | MissionPhase::Done => {}
-        }
-    }
-
-    fn output(&self) -> MissionOutput {
-        let (altitude_m, [vx_mps, vy_mps], yaw) = match self.phase {
-            MissionPhase::Cruise | MissionPhase::Return => (self.altitude_m, self.velocity_mps, None),
-            MissionPhase::Turn => (self.altitude_m, [0.0, 0.0], Some(self.settings.turn_rate_rps)),
-            MissionPhase::Takeoff | MissionPhase::Hover | MissionPhase::Done => {
-                (self.altitude_m, [0.0, 0.0], None)
-            }
-            MissionPhase::Land | MissionPhase::Landed => (self.land_z_ref_m, [0.0, 0.0], Some(0.0)),
+        let event = match action {
+            MissionAction::Return => MissionEvent::Return,
+            MissionAction::Land => MissionEvent::Land,
+            MissionAction::Hover => MissionEvent::Hold,
+            MissionAction::Cruise => MissionEvent::Cruise,
+            MissionAction::Stop => MissionEvent::Stop,
         };
-        MissionOutput {
-            references: References {
-                altitude_m,
-                vx_mps,
-                vy_mps,
-            },
-            yaw_rate_override_rps: yaw,
-        }
+        self.inner.handle(event, Some(input.z_est_m));
     }
 }
 

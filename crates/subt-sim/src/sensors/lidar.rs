@@ -43,6 +43,26 @@ pub struct LidarSettings {
     pub burst_width_deg: f64,
     /// Sensor origin in the body frame, m. Default at the body centre.
     pub mount_offset_body_m: [f64; 3],
+    /// Times without any scan (a failed or blinded lidar):
+    /// `outage = [{ at_s = 20.0, duration_s = 1.0 }]`. Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub outage: Vec<LidarOutage>,
+}
+
+/// A time without scans: none is measured in `[at_s, at_s + duration_s)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LidarOutage {
+    /// Simulated time the outage starts, s.
+    pub at_s: f64,
+    /// How long it lasts, s.
+    pub duration_s: f64,
+}
+
+impl LidarOutage {
+    fn covers(&self, time_s: f64) -> bool {
+        time_s >= self.at_s && time_s < self.at_s + self.duration_s
+    }
 }
 
 impl Default for LidarSettings {
@@ -61,6 +81,7 @@ impl Default for LidarSettings {
             burst_probability: 0.0,
             burst_width_deg: 20.0,
             mount_offset_body_m: [0.0; 3],
+            outage: Vec::new(),
         }
     }
 }
@@ -111,6 +132,10 @@ impl LidarSettings {
         check_non_negative("sensors.lidar.burst_width_deg", self.burst_width_deg)?;
         for (k, v) in self.mount_offset_body_m.iter().enumerate() {
             check_finite(&format!("sensors.lidar.mount_offset_body_m[{k}]"), *v)?;
+        }
+        for (k, o) in self.outage.iter().enumerate() {
+            check_non_negative(&format!("sensors.lidar.outage[{k}].at_s"), o.at_s)?;
+            check_positive(&format!("sensors.lidar.outage[{k}].duration_s"), o.duration_s)?;
         }
         Ok(())
     }
@@ -174,7 +199,7 @@ impl Lidar2d {
 
     /// Measures if a scan is due at `time_s` (the plant's state is the truth at that time).
     pub fn update(&mut self, time_s: f64, plant: &Plant, world: &World) {
-        if !self.schedule.take_due(time_s) {
+        if !self.schedule.take_due(time_s) || self.settings.outage.iter().any(|o| o.covers(time_s)) {
             return;
         }
         let slot = self.pending.push_slot(time_s);

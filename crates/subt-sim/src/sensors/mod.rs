@@ -14,7 +14,7 @@ mod suite;
 mod timing;
 
 pub use imu::{Imu, ImuSample, ImuSettings};
-pub use lidar::{Lidar2d, LidarScanSample, LidarSettings};
+pub use lidar::{Lidar2d, LidarOutage, LidarScanSample, LidarSettings};
 pub use optical_flow::{FlowSample, OpticalFlow, OpticalFlowSettings};
 pub use range_finder::{RangeFinder, RangeFinderDirection, RangeFinderSettings, RangeSample};
 pub use suite::{SensorSuite, SensorSuiteSettings};
