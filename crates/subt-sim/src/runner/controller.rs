@@ -19,7 +19,7 @@
 
 use subt_core::navigator::{Navigator, StepInput, StepOutput};
 use subt_core::{ConfigError, Settings};
-use subt_onboard::{Flow, Imu, MissionOutput, Onboard, OnboardSettings, ScanHeader, VelocitySource};
+use subt_onboard::{Flow, Imu, MissionOutput, Onboard, OnboardSettings, ScanHeader, Sensor, VelocitySource};
 
 use super::mission::MissionPhase;
 use super::scenario::Scenario;
@@ -70,6 +70,7 @@ pub trait Controller {
 /// `StepInput::range_up` are not read: the onboard core keeps the latest valid sample itself.
 pub struct InProcess {
     onboard: Onboard,
+    brake: Option<Sensor>,
 }
 
 /// The onboard settings of the simulated vehicle: `subt fly`'s defaults with the EKF as the
@@ -110,7 +111,7 @@ impl InProcess {
     pub fn with_settings(settings: &Settings, onboard: &OnboardSettings) -> Result<Self, ConfigError> {
         let mut onboard = Onboard::new(settings, onboard)?;
         onboard.set_attitude_required(false);
-        Ok(InProcess { onboard })
+        Ok(InProcess { onboard, brake: None })
     }
 
     /// The navigator.
@@ -121,6 +122,11 @@ impl InProcess {
     /// The onboard core (its counters, its sensor store).
     pub fn onboard(&self) -> &Onboard {
         &self.onboard
+    }
+
+    /// The sensor whose staleness held the last step in a brake, if any.
+    pub fn brake(&self) -> Option<Sensor> {
+        self.brake
     }
 }
 
@@ -177,15 +183,12 @@ impl Controller for InProcess {
             references: input.references,
             yaw_rate_override_rps: ctx.yaw_rate_override_rps,
         };
-        self.onboard
-            .guarded_step(
-                ctx.t_s,
-                ctx.ts_s,
-                input.yaw_rate_rps,
-                &mission,
-                ctx.phase.is_flying(),
-            )
-            .output
+        let flying = ctx.phase.is_flying();
+        let step = self
+            .onboard
+            .guarded_step(ctx.t_s, ctx.ts_s, input.yaw_rate_rps, &mission, flying);
+        self.brake = step.brake;
+        step.output
     }
 }
 
