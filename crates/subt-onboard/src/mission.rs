@@ -356,4 +356,62 @@ mod tests {
         m.handle(MissionEvent::Engaged(false), Some(0.1));
         assert_eq!(m.phase(), MissionPhase::Idle);
     }
+
+    #[test]
+    fn stop_ends_the_mission_and_touchdown_can_be_reported() {
+        let config = MissionConfig {
+            velocity_mps: [0.4, 0.1],
+            landed_altitude_m: None,
+            ..MissionConfig::from(&OnboardSettings::default())
+        };
+        let mut m = Mission::with_config(config.clone());
+        assert!(!m.handle(MissionEvent::Stop, Some(0.0)), "idle: nothing to stop");
+        m.handle(MissionEvent::Engaged(true), Some(0.0));
+        m.update(Some(1.0), 0.0, 0.05);
+        let out = m.output();
+        assert_eq!((out.references.vx_mps, out.references.vy_mps), (0.4, 0.1));
+        m.handle(MissionEvent::Land, Some(1.0));
+        for _ in 0..100 {
+            m.update(Some(0.05), 0.0, 0.05);
+        }
+        assert_eq!(
+            m.phase(),
+            MissionPhase::Land,
+            "no altitude rule: low is not landed"
+        );
+        m.handle(MissionEvent::OnGround(true), Some(0.05));
+        m.update(Some(0.05), 0.0, 0.05);
+        assert_eq!(m.phase(), MissionPhase::Landed);
+        assert!(m.phase().is_final() && !m.phase().is_flying());
+
+        let mut m = Mission::with_config(config);
+        m.handle(MissionEvent::Engaged(true), Some(0.0));
+        m.handle(MissionEvent::OnGround(true), Some(0.0));
+        m.update(Some(1.0), 0.0, 0.05);
+        assert!(m.handle(MissionEvent::Stop, Some(1.0)));
+        assert_eq!(m.phase(), MissionPhase::Done);
+        assert_eq!(m.phase().as_str(), "done");
+        assert_eq!(m.update(Some(1.0), 0.0, 0.05).references.vx_mps, 0.0);
+        assert!(
+            !m.handle(MissionEvent::Return, Some(1.0)),
+            "nothing after the end"
+        );
+        assert!(!m.handle(MissionEvent::Land, Some(1.0)));
+    }
+
+    #[test]
+    fn a_return_after_a_hold_resumes_homebound_and_is_taken_once() {
+        let mut m = Mission::new(&OnboardSettings::default());
+        m.handle(MissionEvent::Engaged(true), Some(0.0));
+        m.update(Some(1.0), 0.0, 0.05);
+        m.handle(MissionEvent::Return, Some(1.0));
+        while m.phase() == MissionPhase::Turn {
+            m.update(Some(1.0), 0.5, 0.05);
+        }
+        assert!(m.homebound());
+        m.handle(MissionEvent::Hold, Some(1.0));
+        assert!(!m.handle(MissionEvent::Return, Some(1.0)));
+        m.handle(MissionEvent::Cruise, Some(1.0));
+        assert_eq!(m.phase(), MissionPhase::Return);
+    }
 }
