@@ -11,15 +11,17 @@
 
 use std::f64::consts::PI;
 
-use subt_core::model::N_OBSTACLES;
 use subt_core::navigator::{Command, Fallback, Navigator, References, StepInput, StepOutput};
 use subt_core::perception::{wrap_angle_rad, RangeReading};
 use subt_core::{ConfigError, Settings};
 
 use crate::log::LogRow;
-use crate::mission::{Mission, MissionEvent, MissionOutput, MissionPhase};
+use crate::mission::{Mission, MissionEvent, MissionPhase};
 use crate::sensors::{Attitude, Flow, Imu, Rejection, ScanHeader, Sensor, SensorSet, Velocity};
 use crate::settings::{OnboardSettings, VelocitySource};
+
+mod guarded;
+pub use guarded::GuardedStep;
 
 /// The attitude target of one step, FLU, relative to the z-up world frame of [`Attitude`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,18 +73,6 @@ pub struct OnboardStep {
     pub notices: [Option<Notice>; 2],
     /// The step's log row (the adapter fills `solve_us`).
     pub row: LogRow,
-}
-
-/// What one [`Onboard::guarded_step`] produced.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GuardedStep {
-    /// The navigator's output (with the mission's yaw-rate override); under a brake on a
-    /// stale state sensor a level hover that the NMPC never saw (no report).
-    pub output: StepOutput,
-    /// The sensor whose staleness holds the vehicle in a brake, if any.
-    pub brake: Option<Sensor>,
-    /// A brake that started or ended in this step.
-    pub notice: Option<Notice>,
 }
 
 /// The onboard adapter core.
@@ -315,72 +305,6 @@ impl Onboard {
             .as_ref()
             .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
             .map(|a| a.value)
-    }
-
-    /// One control step at `now_s` for a host that runs its own mission: `mission` (its
-    /// references and yaw-rate override), `flying` (whether a brake applies: not before
-    /// take-off or after the end), the gyro z rate `yaw_rate_rps` for the heading filter and
-    /// the period `dt_s` handed to `Navigator::step`. The checks are [`Self::step`]'s: a stale
-    /// state sensor holds a level hover without the NMPC; a stale scan zeroes the velocity
-    /// references and keeps the old scan out. Mission, yaw setpoint and thrust are the host's.
-    pub fn guarded_step(
-        &mut self,
-        now_s: f64,
-        dt_s: f64,
-        yaw_rate_rps: f64,
-        mission: &MissionOutput,
-        flying: bool,
-    ) -> GuardedStep {
-        self.last_step_s = Some(now_s);
-        let notice = self.update_brake(self.stale_sensor(now_s), flying);
-        let mut output = match self.brake {
-            Some(sensor) if sensor != Sensor::Scan => self.hover_output(),
-            brake => {
-                let references = if brake == Some(Sensor::Scan) {
-                    References {
-                        vx_mps: 0.0,
-                        vy_mps: 0.0,
-                        ..mission.references
-                    }
-                } else {
-                    mission.references
-                };
-                let estimate = self.external_estimate(self.altitude_m(now_s), self.fresh_attitude(now_s));
-                let out = self.navigator_step(estimate, yaw_rate_rps, references, dt_s);
-                if brake.is_none() && out.fallback.is_some() {
-                    self.counters.fallbacks += 1;
-                }
-                out
-            }
-        };
-        if let Some(r) = mission.yaw_rate_override_rps {
-            output.command.yaw_rate_rps = r;
-        }
-        GuardedStep {
-            output,
-            brake: self.brake,
-            notice,
-        }
-    }
-
-    /// A level hover that did not go through the NMPC (the sectors count as free).
-    fn hover_output(&self) -> StepOutput {
-        let free_m = self.navigator.settings().navigator.unknown_distance_m;
-        StepOutput {
-            command: Command {
-                roll_rad: 0.0,
-                pitch_rad: 0.0,
-                thrust_mps2: self.gravity_mps2,
-                yaw_rate_rps: 0.0,
-            },
-            distances_m: [free_m; N_OBSTACLES],
-            measured_m: [None; N_OBSTACLES],
-            free_direction_rad: None,
-            heading_rad: 0.0,
-            report: None,
-            fallback: None,
-            scan_rejected: false,
-        }
     }
 
     /// One control step at `now_s`.
