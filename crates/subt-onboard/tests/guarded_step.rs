@@ -82,14 +82,14 @@ fn feed(o: &mut Onboard, nav: &mut Navigator, t_s: f64, with_scan: bool, scan: &
         let dt = o.sensors().imu.as_ref().map(|last| t - last.t_s);
         o.on_imu(IMU, t).unwrap();
         if let Some(dt) = dt {
-            nav.on_imu(IMU.gyro_rps, IMU.accel_mps2, dt);
+            let _ = nav.on_imu(IMU.gyro_rps, IMU.accel_mps2, dt);
         }
     }
     o.on_flow_with_std(Flow { v_body_mps: [0.0; 2] }, 0.02, t_s)
         .unwrap();
-    nav.on_flow([0.0; 2], 0.02);
+    let _ = nav.on_flow([0.0; 2], 0.02);
     o.on_range_down(DOWN, t_s).unwrap();
-    nav.on_range_down(DOWN.range_m);
+    let _ = nav.on_range_down(DOWN.range_m);
     o.on_range_up(DOWN, t_s).unwrap();
     if with_scan {
         o.on_scan(header(scan), scan.ranges.iter().copied(), t_s).unwrap();
