@@ -103,7 +103,7 @@ impl Recorder {
     /// The navigator of `scenario`, recording into a staging file next to the run directory
     /// `out` (moved in by [`install`]).
     pub fn create(scenario: &Scenario, out: &Path) -> anyhow::Result<Self> {
-        let inner = InProcess::new(&scenario.controller).context("setting up the navigator")?;
+        let inner = InProcess::new(scenario).context("setting up the navigator")?;
         let parent = match out.parent() {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),

@@ -3,6 +3,11 @@
 //! input). It keeps the latest sample of each sensor, brakes to a hover when one goes stale,
 //! runs the mission, integrates the heading correction's yaw rate into a yaw setpoint and
 //! normalizes the thrust; the adapters (MAVLink, ROS 2) only convert frames and move bytes.
+//!
+//! A host that runs its own mission (the simulator's in-process navigator,
+//! `crates/subt-sim/src/runner/controller.rs`) calls [`Onboard::guarded_step`] instead of
+//! [`Onboard::step`]: the same freshness checks, stale brake and navigator call, with the
+//! mission's references, the yaw rate and the period handed in.
 
 use std::f64::consts::PI;
 
@@ -14,6 +19,9 @@ use crate::log::LogRow;
 use crate::mission::{Mission, MissionEvent, MissionPhase};
 use crate::sensors::{Attitude, Flow, Imu, Rejection, ScanHeader, Sensor, SensorSet, Velocity};
 use crate::settings::{OnboardSettings, VelocitySource};
+
+mod guarded;
+pub use guarded::GuardedStep;
 
 /// The attitude target of one step, FLU, relative to the z-up world frame of [`Attitude`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +88,7 @@ pub struct Onboard {
     last_imu_s: Option<f64>,
     brake: Option<Sensor>,
     last_phase: MissionPhase,
+    attitude_required: bool,
 }
 
 impl Onboard {
@@ -99,7 +108,21 @@ impl Onboard {
             last_imu_s: None,
             brake: None,
             last_phase: MissionPhase::Idle,
+            attitude_required: true,
         })
+    }
+
+    /// Whether a fresh attitude is part of a trustworthy state (default: yes; the yaw
+    /// setpoint and the tilt correction need it). A host without an attitude source (the
+    /// simulator's in-process navigator: its EKF estimates roll and pitch, the plant flies
+    /// the yaw rate) turns it off; a stale IMU, flow or downward range still brakes.
+    pub fn set_attitude_required(&mut self, required: bool) {
+        self.attitude_required = required;
+    }
+
+    /// The navigator (read-only).
+    pub fn navigator(&self) -> &Navigator {
+        &self.navigator
     }
 
     /// The onboard settings.
@@ -166,9 +189,14 @@ impl Onboard {
 
     /// Optical-flow velocity at `t_s` (an EKF update with the `ekf` velocity source).
     pub fn on_flow(&mut self, f: Flow, t_s: f64) -> Result<(), Rejection> {
+        self.on_flow_with_std(f, self.settings.flow_std_mps, t_s)
+    }
+
+    /// [`Self::on_flow`] with the sample's own standard deviation [m/s] for the EKF.
+    pub fn on_flow_with_std(&mut self, f: Flow, std_mps: f64, t_s: f64) -> Result<(), Rejection> {
         self.sensors.set_flow(f, t_s, &self.settings)?;
         if self.settings.velocity_source == VelocitySource::Ekf {
-            let _ = self.navigator.on_flow(f.v_body_mps, self.settings.flow_std_mps);
+            let _ = self.navigator.on_flow(f.v_body_mps, std_mps);
         }
         Ok(())
     }
@@ -225,7 +253,58 @@ impl Onboard {
         needed
             .iter()
             .copied()
+            .filter(|x| self.attitude_required || *x != Sensor::Attitude)
             .find(|x| !self.sensors.is_fresh(*x, now_s, s))
+    }
+
+    /// The stale sensor a flight brakes for at `now_s`: a state sensor first, then the scan.
+    fn stale_sensor(&self, now_s: f64) -> Option<Sensor> {
+        self.stale_state_sensor(now_s)
+            .or_else(|| (!self.sensors.is_fresh(Sensor::Scan, now_s, &self.settings)).then_some(Sensor::Scan))
+    }
+
+    /// Updates the brake (only while `flying`) and counts a new one; the notice of a change.
+    fn update_brake(&mut self, stale: Option<Sensor>, flying: bool) -> Option<Notice> {
+        let notice = if flying && stale != self.brake {
+            match stale {
+                Some(sensor) => {
+                    if self.brake.is_none() {
+                        self.counters.stale_events += 1;
+                    }
+                    Some(Notice::Brake(sensor))
+                }
+                None => Some(Notice::Resume),
+            }
+        } else {
+            None
+        };
+        self.brake = if flying { stale } else { None };
+        notice
+    }
+
+    /// The external estimate `[z, vx, vy, vz, phi, theta]` (autopilot velocity source), from
+    /// the fresh altitude `z` and attitude `att`.
+    fn external_estimate(&self, z: Option<f64>, att: Option<Attitude>) -> Option<[f64; 6]> {
+        match (
+            self.settings.velocity_source,
+            z,
+            att,
+            self.sensors.velocity.as_ref(),
+        ) {
+            (VelocitySource::Autopilot, Some(z), Some(a), Some(v)) => {
+                let v = v.value.v_mps;
+                Some([z, v[0], v[1], v[2], a.roll_rad, a.pitch_rad])
+            }
+            _ => None,
+        }
+    }
+
+    fn fresh_attitude(&self, now_s: f64) -> Option<Attitude> {
+        self.sensors
+            .attitude
+            .as_ref()
+            .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
+            .map(|a| a.value)
     }
 
     /// One control step at `now_s`.
@@ -241,46 +320,15 @@ impl Onboard {
         self.last_step_s = Some(now_s);
 
         let z = self.altitude_m(now_s);
-        let att = self
-            .sensors
-            .attitude
-            .as_ref()
-            .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
-            .map(|a| a.value);
+        let att = self.fresh_attitude(now_s);
         let gyro_z = att.map_or(0.0, |a| a.rates_rps[2]);
         let mission = self.mission.update(z, gyro_z, dt_s);
         let phase = self.mission.phase();
         let mut notices = [(phase != self.last_phase).then_some(Notice::Phase(phase)), None];
         self.last_phase = phase;
 
-        let stale = self.stale_state_sensor(now_s).or_else(|| {
-            (!self.sensors.is_fresh(Sensor::Scan, now_s, &self.settings)).then_some(Sensor::Scan)
-        });
-        if phase.is_flying() && stale != self.brake {
-            match stale {
-                Some(sensor) => {
-                    if self.brake.is_none() {
-                        self.counters.stale_events += 1;
-                    }
-                    notices[1] = Some(Notice::Brake(sensor));
-                }
-                None => notices[1] = Some(Notice::Resume),
-            }
-        }
-        self.brake = if phase.is_flying() { stale } else { None };
-
-        let estimate = match (
-            self.settings.velocity_source,
-            z,
-            att,
-            self.sensors.velocity.as_ref(),
-        ) {
-            (VelocitySource::Autopilot, Some(z), Some(a), Some(v)) => {
-                let v = v.value.v_mps;
-                Some([z, v[0], v[1], v[2], a.roll_rad, a.pitch_rad])
-            }
-            _ => None,
-        };
+        notices[1] = self.update_brake(self.stale_sensor(now_s), phase.is_flying());
+        let estimate = self.external_estimate(z, att);
         let mut row = LogRow::empty(now_s);
         if let Some(a) = att {
             row.attitude_rad = [a.roll_rad, a.pitch_rad, a.yaw_rad];
