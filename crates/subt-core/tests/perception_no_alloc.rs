@@ -9,7 +9,10 @@ mod counting_alloc;
 use counting_alloc::counted;
 
 use subt_core::heading::{free_direction, HeadingFilter, HeadingSettings};
-use subt_core::perception::{beam_classes, obstacle_distances, LaserScan, PerceptionSettings, RangeReading};
+use subt_core::perception::{
+    beam_classes, obstacle_distances, planes_from_scan, LaserScan, Levelling, PerceptionSettings, PlaneSet,
+    RangeReading,
+};
 
 fn scans() -> Vec<LaserScan> {
     let special = [f64::NAN, f64::INFINITY, 0.0, 0.05, 30.0, f64::NEG_INFINITY];
@@ -65,4 +68,28 @@ fn per_scan_functions_do_not_allocate() {
     });
     assert!(checksum.is_finite());
     assert_eq!(allocs, 0, "per-scan perception and heading must not allocate");
+}
+
+#[test]
+fn planes_from_scan_does_not_allocate() {
+    let perception = PerceptionSettings::default();
+    let scans = scans();
+    let mut set = PlaneSet::new();
+    let tilt = Levelling {
+        roll_rad: 0.1,
+        pitch_rad: -0.05,
+    };
+    let (checksum, allocs) = counted(|| {
+        let mut checksum = 0.0;
+        for _ in 0..20 {
+            for sc in &scans {
+                let report = planes_from_scan(sc, &perception, tilt, &mut set).unwrap();
+                checksum += set.iter().map(|p| p.distance_m).sum::<f64>() + report.walls as f64;
+            }
+        }
+        checksum
+    });
+    assert!(checksum.is_finite() && checksum > 0.0);
+    assert!(counting_alloc::counter_is_live());
+    assert_eq!(allocs, 0, "planes_from_scan must not allocate");
 }

@@ -39,6 +39,8 @@
 mod beam_class;
 mod laser_scan;
 mod obstacle_distances;
+mod planes;
+mod planes_from_scan;
 mod settings;
 
 pub use beam_class::{beam_classes, classify_beam, classify_reading, BeamClass, BeamClasses};
@@ -47,4 +49,6 @@ pub use obstacle_distances::{
     axis_angle_rad, obstacle_distances, upward_distance, ObstacleDistances, SectorBeams, UpwardDistance,
     HORIZONTAL_AXES,
 };
-pub use settings::{PerceptionSettings, ReadingMeaning, SectorProjection};
+pub use planes::{ConstraintPlane, PlaneSet, K_MAX, RESERVED_VERTICAL_SLOTS};
+pub use planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes, MAX_SCAN_BEAMS};
+pub use settings::{PerceptionMode, PerceptionSettings, ReadingMeaning, SectorProjection, MAX_WALL_PLANES};

@@ -2,8 +2,25 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::settings_doc::{key, Allowed, KeyDoc, NON_NEGATIVE};
-use crate::validate::ConfigError;
+use super::planes::{K_MAX, RESERVED_VERTICAL_SLOTS};
+use crate::settings_doc::{key, Allowed, KeyDoc, NON_NEGATIVE, POSITIVE};
+use crate::validate::{check_non_negative, check_positive, ConfigError};
+
+/// What perception gives the OCP: the paper's five axis distances, or constraint planes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PerceptionMode {
+    /// The paper's five obstacle distances `[x+, x-, y+, y-, z+]` (Section 4;
+    /// `obstacle_distances`).
+    PaperAxes,
+    /// Up to `K_MAX` half-planes around the vehicle (`planes_from_scan`, `roof_from_range`,
+    /// `floor_from_range`, `cloud_to_scan`).
+    Planes,
+}
+
+/// Largest number of wall planes a scan may give: the slots of `K_MAX` not kept for the
+/// roof and the floor.
+pub const MAX_WALL_PLANES: usize = K_MAX - RESERVED_VERTICAL_SLOTS;
 
 /// What a special reading (NaN, inf, 0, out of the sensor's limits) stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -119,6 +136,39 @@ pub struct PerceptionSettings {
     /// exceed `2 swept_half_width_m` to catch a dropout that blanks the whole strip ahead;
     /// a 10 deg wet patch on a wall 1.2 m away is 0.21 m wide.
     pub dropout_max_gap_m: f64,
+    /// Paper axes or planes. Default `paper-axes` (the paper's form; the navigator uses it).
+    pub mode: PerceptionMode,
+    /// Most wall planes from one scan, in `1..=K_MAX - 2` (two slots stay for the roof and
+    /// the floor). Default 10. When the scan needs more, the last planes are moved in until
+    /// every return is behind one (conservative, see `planes_from_scan`).
+    pub planes_max_walls: usize,
+    /// Each wall plane sits this much nearer the vehicle than the return it goes through
+    /// \[m\], >= 0: returns of the same wall up to this much nearer (range noise, beam
+    /// spacing) are covered by one plane instead of making extra ones. Default 0.05 (two to
+    /// three sigma of a common lidar's range noise).
+    pub planes_margin_m: f64,
+    /// A scan must have at least this fraction of usable beams (returns and no-returns) to
+    /// give planes, in (0, 1]. Default 0.25.
+    pub planes_min_valid_fraction: f64,
+    /// The floor plane's own safety distance `d_s_floor` \[m\], > 0 (the walls and the roof
+    /// keep `d_s`). Default 0.5.
+    pub floor_safety_distance_m: f64,
+    /// Azimuth bins of the scan made from a point cloud (`cloud_to_scan`), in 8..=4096.
+    /// Default 360 (1 deg).
+    pub cloud_bins: usize,
+    /// Bottom of the vertical band the vehicle sweeps, relative to the vehicle, levelled
+    /// \[m\], in [-10, 0): cloud points in the band are walls, points below it inside the
+    /// footprint are floor. Default -0.3 (`pointcloud_to_laserscan`'s `min_height`).
+    pub cloud_band_min_z_m: f64,
+    /// Top of the vertical band \[m\], in (0, 10]: points above it inside the footprint are
+    /// roof. Default 0.3 (`max_height`).
+    pub cloud_band_max_z_m: f64,
+    /// Horizontal radius of the body footprint for the roof and floor points \[m\], > 0.
+    /// Default 0.5.
+    pub cloud_footprint_radius_m: f64,
+    /// Cloud points nearer the sensor than this are the vehicle itself (or the sensor's
+    /// "no return" zeros) and are ignored \[m\], >= 0. Default 0.2.
+    pub cloud_range_min_m: f64,
 }
 
 impl Default for PerceptionSettings {
@@ -136,6 +186,16 @@ impl Default for PerceptionSettings {
             dropout_guard_deg: 2.0,
             dropout_guard_range_fraction: 0.5,
             dropout_max_gap_m: 1.5,
+            mode: PerceptionMode::PaperAxes,
+            planes_max_walls: MAX_WALL_PLANES,
+            planes_margin_m: 0.05,
+            planes_min_valid_fraction: 0.25,
+            floor_safety_distance_m: 0.5,
+            cloud_bins: 360,
+            cloud_band_min_z_m: -0.3,
+            cloud_band_max_z_m: 0.3,
+            cloud_footprint_radius_m: 0.5,
+            cloud_range_min_m: 0.2,
         }
     }
 }
@@ -175,6 +235,16 @@ impl PerceptionSettings {
         key("dropout_guard_deg", "deg", Allowed::closed(0.0, 45.0), "Dropout guard rule (a): a no-return within this angle of a near return is a dropout; 0 = off"),
         key("dropout_guard_range_fraction", "-", Allowed::left_open(0.0, 1.0), "A return is near (guards its neighbours) below this fraction of `range_max`"),
         key("dropout_max_gap_m", "m", NON_NEGATIVE, "Dropout guard rule (b): widest gap between near returns whose no-returns are dropouts; 0 = off"),
+        key("mode", "-", Allowed::OneOf(&["paper-axes", "planes"]), "What the OCP gets: the paper's five axis distances, or up to `K_MAX` = 12 constraint planes"),
+        key("planes_max_walls", "-", Allowed::Integer { min: 1, max: MAX_WALL_PLANES as u64 }, "Most wall planes from one scan (two of the `K_MAX` slots stay for roof and floor)"),
+        key("planes_margin_m", "m", NON_NEGATIVE, "A wall plane sits this much nearer than its return (covers range noise along one wall)"),
+        key("planes_min_valid_fraction", "-", Allowed::left_open(0.0, 1.0), "Fewer usable beams than this fraction of the scan: no planes, an error"),
+        key("floor_safety_distance_m", "m", POSITIVE, "The floor plane's own safety distance `d_s_floor`"),
+        key("cloud_bins", "-", Allowed::Integer { min: 8, max: 4096 }, "Azimuth bins of the scan made from a point cloud"),
+        key("cloud_band_min_z_m", "m", Allowed::Interval { lo: -10.0, hi: 0.0, lo_open: false, hi_open: true }, "Bottom of the vertical band swept by the vehicle (levelled, relative to it): cloud points below are floor"),
+        key("cloud_band_max_z_m", "m", Allowed::left_open(0.0, 10.0), "Top of the vertical band: cloud points above are roof"),
+        key("cloud_footprint_radius_m", "m", POSITIVE, "Horizontal radius of the footprint for the roof and floor points"),
+        key("cloud_range_min_m", "m", NON_NEGATIVE, "Cloud points nearer than this are the vehicle itself or no-return zeros: ignored"),
     ];
 
     /// Checks every field; names the first bad one.
@@ -237,7 +307,53 @@ impl PerceptionSettings {
                 format!("must be finite and >= 0, got {gap}"),
             ));
         }
-        Ok(())
+        self.validate_planes()
+    }
+
+    /// Checks the keys of the planes mode and of the point-cloud reduction.
+    fn validate_planes(&self) -> Result<(), ConfigError> {
+        let k = self.planes_max_walls;
+        if !(1..=MAX_WALL_PLANES).contains(&k) {
+            return Err(ConfigError::bad(
+                "perception.planes_max_walls",
+                format!("must be in 1..={MAX_WALL_PLANES} (K_MAX = {K_MAX} less the roof and floor slots), got {k}"),
+            ));
+        }
+        check_non_negative("perception.planes_margin_m", self.planes_margin_m)?;
+        let f = self.planes_min_valid_fraction;
+        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(ConfigError::bad(
+                "perception.planes_min_valid_fraction",
+                format!("must be in (0, 1], got {f}"),
+            ));
+        }
+        check_positive("perception.floor_safety_distance_m", self.floor_safety_distance_m)?;
+        let bins = self.cloud_bins;
+        if !(8..=4096).contains(&bins) {
+            return Err(ConfigError::bad(
+                "perception.cloud_bins",
+                format!("must be in 8..=4096, got {bins}"),
+            ));
+        }
+        let lo = self.cloud_band_min_z_m;
+        if !(lo.is_finite() && (-10.0..0.0).contains(&lo)) {
+            return Err(ConfigError::bad(
+                "perception.cloud_band_min_z_m",
+                format!("must be in [-10, 0) (below the vehicle), got {lo}"),
+            ));
+        }
+        let hi = self.cloud_band_max_z_m;
+        if !(hi.is_finite() && hi > 0.0 && hi <= 10.0) {
+            return Err(ConfigError::bad(
+                "perception.cloud_band_max_z_m",
+                format!("must be in (0, 10] (above the vehicle), got {hi}"),
+            ));
+        }
+        check_positive(
+            "perception.cloud_footprint_radius_m",
+            self.cloud_footprint_radius_m,
+        )?;
+        check_non_negative("perception.cloud_range_min_m", self.cloud_range_min_m)
     }
 }
 
@@ -283,6 +399,23 @@ mod tests {
         );
         bad("[perception]\nprojection = \"sideways\"\n", "projection");
         bad("[perception]\nsector_width = 3.0\n", "sector_width");
+        bad(
+            "[perception]\nplanes_max_walls = 11\n",
+            "perception.planes_max_walls",
+        );
+        bad(
+            "[perception]\nplanes_max_walls = 0\n",
+            "perception.planes_max_walls",
+        );
+        bad(
+            "[perception]\ncloud_band_min_z_m = 0.0\n",
+            "perception.cloud_band_min_z_m",
+        );
+        bad(
+            "[perception]\nfloor_safety_distance_m = 0.0\n",
+            "perception.floor_safety_distance_m",
+        );
+        bad("[perception]\nmode = \"lidar\"\n", "mode");
     }
 
     #[test]
@@ -297,6 +430,9 @@ mod tests {
             ReadingMeaning::ReturnAtRangeMin
         );
         assert_eq!(s.perception.projection, SectorProjection::Raw);
+        assert_eq!(PerceptionSettings::default().mode, PerceptionMode::PaperAxes);
+        let p = Settings::from_toml_str("[perception]\nmode = \"planes\"\n").unwrap();
+        assert_eq!(p.perception.mode, PerceptionMode::Planes);
         let s = Settings::from_toml_str("[perception]\nswept_half_width_m = inf\n").unwrap();
         assert_eq!(s.perception.swept_half_width_m, f64::INFINITY);
         Settings::from_toml_str(&s.to_toml_string()).unwrap();

@@ -1,0 +1,363 @@
+//! Wall planes from a planar scan: the tangent-plane polygon (the safe-flight-corridor
+//! decompositions of Liu et al. 2017 and FIRI, reduced to their first step around one point).
+//!
+//! The paper's five axes (Section 4, `obstacle_distances`) see only the beams within
+//! `sector_half_width_deg` of x+, x-, y+, y-: a corner at 45 deg, or a diagonal wall, is seen
+//! by none of them. Here every usable return counts: take the nearest, add the plane through
+//! it facing the vehicle, drop every return behind that plane, repeat. The free side of all
+//! planes is a convex polygon around the vehicle that holds no return.
+
+use super::beam_class::{beam_classes, BeamClass};
+use super::laser_scan::{LaserScan, ScanError};
+use super::planes::{ConstraintPlane, PlaneSet};
+use super::settings::PerceptionSettings;
+
+/// Most beams [`planes_from_scan`] takes (its work buffer lives on the stack: 64 KiB).
+pub const MAX_SCAN_BEAMS: usize = 4096;
+
+/// A scan that cannot give planes.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum PlanesError {
+    /// The scan itself is malformed (see [`ScanError`]).
+    #[error(transparent)]
+    Scan(#[from] ScanError),
+    /// More beams than the work buffer holds.
+    #[error("scan has {beams} beams, more than the {max} that planes_from_scan holds")]
+    TooManyBeams {
+        /// Beams of the scan.
+        beams: usize,
+        /// [`MAX_SCAN_BEAMS`].
+        max: usize,
+    },
+    /// Too few beams say anything (returns or no-returns): the rest is invalid or dropouts.
+    #[error(
+        "scan has {usable} usable beams (returns and no-returns) of {beams}, fewer than \
+         perception.planes_min_valid_fraction = {min_fraction} of them"
+    )]
+    TooFewUsableBeams {
+        /// Returns and no-returns.
+        usable: usize,
+        /// Beams of the scan.
+        beams: usize,
+        /// `perception.planes_min_valid_fraction`.
+        min_fraction: f64,
+    },
+    /// The levelling angles are NaN or infinite.
+    #[error("levelling roll_rad and pitch_rad must be finite, got ({roll_rad}, {pitch_rad})")]
+    BadLevelling {
+        /// The estimated roll \[rad\].
+        roll_rad: f64,
+        /// The estimated pitch \[rad\].
+        pitch_rad: f64,
+    },
+}
+
+/// The estimated roll and pitch that level the body frame (`R_y(theta) R_x(phi)`, the
+/// thrust direction's rotation in `crate::model::dynamics`; FLU: pitch > 0 is nose down).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Levelling {
+    /// Roll `phi` \[rad\].
+    pub roll_rad: f64,
+    /// Pitch `theta` \[rad\].
+    pub pitch_rad: f64,
+}
+
+impl Levelling {
+    /// No tilt (a cloud or scan already levelled).
+    pub const LEVEL: Levelling = Levelling {
+        roll_rad: 0.0,
+        pitch_rad: 0.0,
+    };
+
+    /// A body-frame vector in the levelled, yaw-free frame: `R_y(theta) R_x(phi) v`.
+    #[inline]
+    pub fn level(&self, v: [f64; 3]) -> [f64; 3] {
+        let (sp, cp) = self.roll_rad.sin_cos();
+        let (st, ct) = self.pitch_rad.sin_cos();
+        let [x, y, z] = v;
+        let y1 = cp * y - sp * z;
+        let z1 = sp * y + cp * z;
+        [ct * x + st * z1, y1, -st * x + ct * z1]
+    }
+
+    /// `cos(phi) cos(theta)`: the levelled vertical component of the body z axis.
+    pub fn cos_tilt(&self) -> f64 {
+        self.roll_rad.cos() * self.pitch_rad.cos()
+    }
+
+    fn check(&self) -> Result<(), PlanesError> {
+        if self.roll_rad.is_finite() && self.pitch_rad.is_finite() {
+            Ok(())
+        } else {
+            Err(PlanesError::BadLevelling {
+                roll_rad: self.roll_rad,
+                pitch_rad: self.pitch_rad,
+            })
+        }
+    }
+}
+
+/// What one call of [`planes_from_scan`] rested on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ScanPlanes {
+    /// Wall planes pushed.
+    pub walls: usize,
+    /// Beams with a return.
+    pub returns: usize,
+    /// Beams without a return within range (free space: no point).
+    pub no_returns: usize,
+    /// Invalid beams (skipped).
+    pub invalid: usize,
+    /// Dropouts (no-returns next to a near wall), each taken as a return on the chord
+    /// between the nearest returns on either side: never free space.
+    pub dropouts: usize,
+    /// Points left when the planes ran out (`perception.planes_max_walls`), each covered by
+    /// moving the plane it is least in front of in to it.
+    pub tightened: usize,
+}
+
+/// Beam data during the classification: `[range of a return, NaN]`, or for a dropout
+/// `[NaN, range filled in from its neighbours]`, or `[NaN, NaN]`.
+const NONE: f64 = f64::NAN;
+
+/// The range at which the ray at `angle_rad` crosses the chord between the hit points of
+/// returns `a` and `b` (`(range, angle)` each); the nearer of the two ranges when the chord
+/// does not cross it ahead (the two span 180 deg or more).
+fn chord_range_m(angle_rad: f64, a: (f64, f64), b: (f64, f64)) -> f64 {
+    let pa = [a.0 * a.1.cos(), a.0 * a.1.sin()];
+    let pb = [b.0 * b.1.cos(), b.0 * b.1.sin()];
+    let u = [angle_rad.cos(), angle_rad.sin()];
+    let e = [pb[0] - pa[0], pb[1] - pa[1]];
+    let den = u[0] * e[1] - u[1] * e[0];
+    let t = (pa[0] * e[1] - pa[1] * e[0]) / den;
+    let fallback = a.0.min(b.0);
+    if t.is_finite() && t > 0.0 && t <= a.0.max(b.0) {
+        t
+    } else {
+        fallback
+    }
+}
+
+/// Fills in each dropout (`b[i] = [NaN, inf]`) with the range where its ray crosses the chord
+/// between the nearest returns before and after it (wrapping round a full-turn scan): a wall
+/// seen on both sides of a dark patch is taken as straight across it. With a return on one
+/// side only, that return's range.
+fn fill_dropouts(scan: &LaserScan, b: &mut [[f64; 2]]) {
+    let cyclic = scan.is_full_turn();
+    let n = b.len();
+    let is_return = |e: &[f64; 2]| !e[0].is_nan();
+    // Forward: each dropout's `[1]` becomes the index of the return before it (or -1).
+    let mut carry = if cyclic {
+        b.iter().rposition(|e| is_return(e)).map_or(-1.0, |j| j as f64)
+    } else {
+        -1.0
+    };
+    for (i, e) in b.iter_mut().enumerate() {
+        if is_return(e) {
+            carry = i as f64;
+        } else if !e[1].is_nan() {
+            e[1] = carry;
+        }
+    }
+    // Backward: with the return after it, the chord.
+    let mut after = if cyclic {
+        b.iter().position(|e| is_return(e))
+    } else {
+        None
+    };
+    for i in (0..n).rev() {
+        if is_return(&b[i]) {
+            after = Some(i);
+            continue;
+        }
+        if b[i][1].is_nan() {
+            continue;
+        }
+        let before = (b[i][1] >= 0.0).then_some(b[i][1] as usize);
+        let at = |j: usize| (b[j][0], scan.beam_angle_rad(j));
+        b[i][1] = match (before, after) {
+            (Some(ja), Some(jb)) if ja != jb => chord_range_m(scan.beam_angle_rad(i), at(ja), at(jb)),
+            (Some(j), _) | (None, Some(j)) => b[j][0],
+            (None, None) => f64::INFINITY,
+        };
+    }
+}
+
+/// The wall planes around the vehicle seen by `scan`: clears `out` and pushes at most
+/// `settings.planes_max_walls` planes (`<= K_MAX - 2`: the roof and the floor go after, see
+/// `roof_from_range` and `floor_from_range`).
+///
+/// Every beam is classified by [`PerceptionSettings`]' rules (REP-117, the dropout guard).
+/// A return at range `r` and angle `a` is the body point `(r cos a, r sin a, 0)`, levelled by
+/// `levelling` and projected on the horizontal plane: `p`. A dropout is a return where its ray
+/// crosses the chord between the returns on either side of its patch (never free space; a
+/// straight wall behind a dark patch comes out exact); no-returns and
+/// invalid beams give no point. Then the tangent-plane polygon:
+/// 1. take the nearest point `q` still alive;
+/// 2. push the plane `n = q / |q|` (horizontal), `d = |q| - planes_margin_m`;
+/// 3. drop every alive point with `n . p >= d` (behind the plane, `q` included); repeat.
+///
+/// When the planes run out before the points, each point left is covered by moving in the
+/// plane that needs the smallest move (`d = n . p - planes_margin_m`). So every return `p`
+/// (and every filled-in dropout) ends with `n . p >= d` for some plane, exactly: the free
+/// region `n . p < d` of all planes holds none. A scan without any return gives no plane.
+///
+/// No allocation (a 64 KiB stack buffer); `O(n k)` for `n` beams and a dropout guard of `k`
+/// beams, plus `O(n K)` for `K` planes.
+///
+/// # Errors
+/// [`PlanesError`]: a malformed scan, more than [`MAX_SCAN_BEAMS`] beams, non-finite
+/// levelling, or usable beams below `planes_min_valid_fraction` of the scan.
+pub fn planes_from_scan(
+    scan: &LaserScan,
+    settings: &PerceptionSettings,
+    levelling: Levelling,
+    out: &mut PlaneSet,
+) -> Result<ScanPlanes, PlanesError> {
+    out.clear();
+    scan.validate()?;
+    levelling.check()?;
+    let n = scan.len();
+    if n > MAX_SCAN_BEAMS {
+        return Err(PlanesError::TooManyBeams {
+            beams: n,
+            max: MAX_SCAN_BEAMS,
+        });
+    }
+    let mut report = ScanPlanes::default();
+    let mut buf = [[NONE; 2]; MAX_SCAN_BEAMS];
+    for (i, class) in beam_classes(scan, settings) {
+        match class {
+            BeamClass::Return(r) => {
+                report.returns += 1;
+                buf[i][0] = r;
+            }
+            BeamClass::NoReturn => report.no_returns += 1,
+            BeamClass::Invalid => report.invalid += 1,
+            BeamClass::Dropout => {
+                report.dropouts += 1;
+                buf[i][1] = f64::INFINITY;
+            }
+        }
+    }
+    let usable = report.returns + report.no_returns;
+    if (usable as f64) < settings.planes_min_valid_fraction * n as f64 {
+        return Err(PlanesError::TooFewUsableBeams {
+            usable,
+            beams: n,
+            min_fraction: settings.planes_min_valid_fraction,
+        });
+    }
+    if report.dropouts > 0 {
+        fill_dropouts(scan, &mut buf[..n]);
+    }
+    // The points, levelled and horizontal, compacted at the front of the buffer.
+    let mut alive = 0;
+    for i in 0..n {
+        let [ret, fill] = buf[i];
+        let r = if ret.is_nan() { fill } else { ret };
+        if !r.is_finite() {
+            continue;
+        }
+        let (s, c) = scan.beam_angle_rad(i).sin_cos();
+        let [x, y, _] = levelling.level([r * c, r * s, 0.0]);
+        if x * x + y * y > 1e-18 {
+            buf[alive] = [x, y];
+            alive += 1;
+        }
+    }
+    let margin_m = settings.planes_margin_m;
+    let first = out.len();
+    while alive > 0 && report.walls < settings.planes_max_walls {
+        let (mut best, mut best_r2) = (0, f64::INFINITY);
+        for (j, p) in buf[..alive].iter().enumerate() {
+            let r2 = p[0] * p[0] + p[1] * p[1];
+            if r2 < best_r2 {
+                (best, best_r2) = (j, r2);
+            }
+        }
+        let r = best_r2.sqrt();
+        let normal = [buf[best][0] / r, buf[best][1] / r];
+        let d = r - margin_m;
+        if !out.push(ConstraintPlane {
+            normal: [normal[0], normal[1], 0.0],
+            distance_m: d,
+        }) {
+            break;
+        }
+        report.walls += 1;
+        let mut j = 0;
+        while j < alive {
+            let p = buf[j];
+            if normal[0] * p[0] + normal[1] * p[1] >= d {
+                alive -= 1;
+                buf[j] = buf[alive];
+            } else {
+                j += 1;
+            }
+        }
+    }
+    let walls = &mut out.as_mut_slice()[first..];
+    for p in &buf[..alive] {
+        let p3 = [p[0], p[1], 0.0];
+        let Some(plane) = walls.iter_mut().min_by(|a, b| {
+            let ga = a.distance_m - a.along_normal_m(p3);
+            let gb = b.distance_m - b.along_normal_m(p3);
+            ga.total_cmp(&gb)
+        }) else {
+            break;
+        };
+        plane.distance_m = plane.distance_m.min(plane.along_normal_m(p3) - margin_m);
+        report.tightened += 1;
+    }
+    Ok(report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn levelling_signs() {
+        // Pitch > 0 is nose down: a forward beam points below the horizon.
+        let l = Levelling {
+            roll_rad: 0.0,
+            pitch_rad: 0.2,
+        };
+        assert!(l.level([1.0, 0.0, 0.0])[2] < 0.0);
+        // Roll > 0 is right side down (x forward, rotation about x): a left beam points up.
+        let l = Levelling {
+            roll_rad: 0.2,
+            pitch_rad: 0.0,
+        };
+        assert!(l.level([0.0, 1.0, 0.0])[2] > 0.0);
+        let v = Levelling {
+            roll_rad: 0.3,
+            pitch_rad: -0.4,
+        }
+        .level([0.3, -1.2, 0.7]);
+        let norm = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        assert!((norm - (0.09f64 + 1.44 + 0.49).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn dropouts_are_filled_on_the_chord() {
+        let inf = f64::INFINITY;
+        // Beams every 45 deg from 0: a wall y = 1 seen at 45 and 135 deg, dark at 90 deg.
+        let r = 2f64.sqrt();
+        let scan = LaserScan {
+            angle_min_rad: 0.0,
+            angle_increment_rad: std::f64::consts::FRAC_PI_4,
+            range_min_m: 0.1,
+            range_max_m: 30.0,
+            ranges: vec![inf; 4],
+        };
+        let mut b = [[NONE, NONE], [r, NONE], [NONE, inf], [r, NONE]];
+        fill_dropouts(&scan, &mut b);
+        assert!((b[2][1] - 1.0).abs() < 1e-12, "{}", b[2][1]);
+        assert!(b[0][1].is_nan());
+        let mut c = [[NONE, inf], [2.0, NONE], [NONE, NONE], [NONE, NONE]];
+        fill_dropouts(&scan, &mut c);
+        assert_eq!(c[0][1], 2.0, "one side only: its range");
+    }
+}
