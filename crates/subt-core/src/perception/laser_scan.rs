@@ -66,6 +66,16 @@ pub enum ScanError {
         /// The reading's `range_max_m`.
         max_m: f64,
     },
+    /// The downward reading's (floor) limits are not `0 <= range_min_m < range_max_m < inf`.
+    #[error(
+        "downward range limits must satisfy 0 <= range_min_m < range_max_m < inf, got [{min_m}, {max_m}]"
+    )]
+    BadDownwardRangeLimits {
+        /// The reading's `range_min_m`.
+        min_m: f64,
+        /// The reading's `range_max_m`.
+        max_m: f64,
+    },
 }
 
 fn range_limits_ok(min_m: f64, max_m: f64) -> bool {

@@ -7,6 +7,11 @@
 //! are settings ([`PerceptionSettings`]), written down there. Absence is not failure: a
 //! sector without a usable beam has distance `None`; a malformed scan is a [`ScanError`].
 //!
+//! The planes mode ([`PerceptionMode::Planes`]; the paper's axes stay the default) sees all
+//! round instead: [`planes_from_scan`] bounds the free space by up to `K_MAX - 2` wall
+//! half-planes ([`ConstraintPlane`] in a [`PlaneSet`]) through the nearest returns (the
+//! tangent-plane polygon), [`roof_from_range`] and [`floor_from_range`] add `z+` and `z-`.
+//!
 //! ```
 //! use std::f64::consts::{FRAC_PI_2, PI};
 //! use subt_core::perception::{obstacle_distances, LaserScan, PerceptionSettings, RangeReading};
@@ -41,6 +46,7 @@ mod laser_scan;
 mod obstacle_distances;
 mod planes;
 mod planes_from_scan;
+mod range_planes;
 mod settings;
 
 pub use beam_class::{beam_classes, classify_beam, classify_reading, BeamClass, BeamClasses};
@@ -51,4 +57,5 @@ pub use obstacle_distances::{
 };
 pub use planes::{ConstraintPlane, PlaneSet, K_MAX, RESERVED_VERTICAL_SLOTS};
 pub use planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes, MAX_SCAN_BEAMS};
+pub use range_planes::{floor_from_range, roof_from_range, MIN_COS_TILT};
 pub use settings::{PerceptionMode, PerceptionSettings, ReadingMeaning, SectorProjection, MAX_WALL_PLANES};
