@@ -46,6 +46,7 @@ mod laser_scan;
 mod obstacle_distances;
 mod planes;
 mod planes_from_scan;
+mod point_cloud;
 mod range_planes;
 mod settings;
 
@@ -57,5 +58,6 @@ pub use obstacle_distances::{
 };
 pub use planes::{ConstraintPlane, PlaneSet, K_MAX, RESERVED_VERTICAL_SLOTS};
 pub use planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes, MAX_SCAN_BEAMS};
+pub use point_cloud::{cloud_to_scan, planes_from_cloud, CloudError, CloudPlanes, CloudScan, PointCloud};
 pub use range_planes::{floor_from_range, roof_from_range, MIN_COS_TILT};
 pub use settings::{PerceptionMode, PerceptionSettings, ReadingMeaning, SectorProjection, MAX_WALL_PLANES};

@@ -148,7 +148,7 @@ fn fill_dropouts(scan: &LaserScan, b: &mut [[f64; 2]]) {
     let is_return = |e: &[f64; 2]| !e[0].is_nan();
     // Forward: each dropout's `[1]` becomes the index of the return before it (or -1).
     let mut carry = if cyclic {
-        b.iter().rposition(|e| is_return(e)).map_or(-1.0, |j| j as f64)
+        b.iter().rposition(&is_return).map_or(-1.0, |j| j as f64)
     } else {
         -1.0
     };
@@ -161,7 +161,7 @@ fn fill_dropouts(scan: &LaserScan, b: &mut [[f64; 2]]) {
     }
     // Backward: with the return after it, the chord.
     let mut after = if cyclic {
-        b.iter().position(|e| is_return(e))
+        b.iter().position(&is_return)
     } else {
         None
     };

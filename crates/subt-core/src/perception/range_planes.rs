@@ -29,7 +29,7 @@ fn vertical_distance_m(
         settings,
     );
     let cos_tilt = levelling.cos_tilt();
-    if !(cos_tilt >= MIN_COS_TILT) {
+    if cos_tilt.is_nan() || cos_tilt < MIN_COS_TILT {
         return Ok((class, None));
     }
     let range_m = match class {

@@ -1,0 +1,254 @@
+//! A 3D lidar's point cloud and its reduction to what the planes need: a levelled
+//! [`LaserScan`] of the vertical band the vehicle sweeps (as ROS `pointcloud_to_laserscan`
+//! does with its `min_height` / `max_height`), and the roof and floor planes from the points
+//! above and below the body footprint.
+
+use std::f64::consts::{PI, TAU};
+
+use super::laser_scan::LaserScan;
+use super::planes::{ConstraintPlane, PlaneSet};
+use super::planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes};
+use super::settings::PerceptionSettings;
+
+/// One sweep of a 3D lidar, borrowed (no copy, no allocation per step).
+///
+/// `points_m` are in the sensor frame, whose axes are the body's (FLU, REP-103) and whose
+/// origin is at `sensor_offset_m` in the body frame. An organized cloud (rings x beams, as an
+/// Ouster OS0 or a Velodyne VLP-16 sends it) is the same slice, row after row: the reduction
+/// does not need the order. Points may be NaN (no return, as `PointCloud2` writes them) or
+/// `(0, 0, 0)` (Ouster's no return): both are ignored, like any point nearer than
+/// `perception.cloud_range_min_m`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointCloud<'a> {
+    /// The points `[x, y, z]` \[m\] (`f32`, the precision of `PointCloud2` and Ouster).
+    pub points_m: &'a [[f32; 3]],
+    /// Where the sensor's origin is in the body frame \[m\].
+    pub sensor_offset_m: [f64; 3],
+    /// The sensor's longest range \[m\]: an azimuth bin without a point in the band is free up
+    /// to there (a no-return of the scan).
+    pub range_max_m: f64,
+}
+
+/// A cloud that cannot be reduced.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum CloudError {
+    /// The cloud has no points at all.
+    #[error("point cloud is empty")]
+    Empty,
+    /// Every point is NaN, infinite, nearer than `perception.cloud_range_min_m` or beyond
+    /// `range_max_m`.
+    #[error(
+        "point cloud has no valid point among {points} (NaN, or nearer than \
+         perception.cloud_range_min_m, or beyond range_max_m)"
+    )]
+    NoValidPoints {
+        /// Points of the cloud.
+        points: usize,
+    },
+    /// The cloud's `range_max_m` is not finite and above `cloud_range_min_m`.
+    #[error("point cloud range_max_m must be finite and above perception.cloud_range_min_m, got {0}")]
+    BadRangeMax(f64),
+    /// The sensor offset is not finite.
+    #[error("point cloud sensor_offset_m must be finite, got {0:?}")]
+    BadSensorOffset([f64; 3]),
+    /// The levelling angles are NaN or infinite.
+    #[error("levelling roll_rad and pitch_rad must be finite, got ({roll_rad}, {pitch_rad})")]
+    BadLevelling {
+        /// The estimated roll \[rad\].
+        roll_rad: f64,
+        /// The estimated pitch \[rad\].
+        pitch_rad: f64,
+    },
+    /// The band's scan could not give planes.
+    #[error(transparent)]
+    Planes(#[from] PlanesError),
+}
+
+/// The reduction of one cloud, in buffers made once ([`CloudScan::new`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CloudScan {
+    /// The band's scan, levelled and yaw-free: `cloud_bins` beams, beam `k` at the centre of
+    /// the bin `[-pi + k 2 pi / bins, -pi + (k + 1) 2 pi / bins)`, each the
+    /// horizontal distance of the nearest point in the band in its azimuth bin, `+inf` (no
+    /// return) for a bin without one; `range_min_m` 0, `range_max_m` the cloud's.
+    pub scan: LaserScan,
+    /// The roof `(0, 0, 1)`: the lowest point above the band inside the footprint; `None`
+    /// when no point is there (a vertical field of view that does not reach it: use
+    /// `roof_from_range`).
+    pub roof: Option<ConstraintPlane>,
+    /// The floor `(0, 0, -1)`: the highest point below the band inside the footprint; `None`
+    /// when no point is there (use `floor_from_range`).
+    pub floor: Option<ConstraintPlane>,
+    /// Points used (valid and levelled).
+    pub valid_points: usize,
+    /// Points inside the band (the scan's returns come from them).
+    pub band_points: usize,
+}
+
+impl CloudScan {
+    /// Buffers for `settings.cloud_bins` bins (the one allocation).
+    pub fn new(settings: &PerceptionSettings) -> Self {
+        CloudScan {
+            scan: LaserScan {
+                angle_min_rad: -PI + 0.5 * TAU / settings.cloud_bins as f64,
+                angle_increment_rad: TAU / settings.cloud_bins as f64,
+                range_min_m: 0.0,
+                range_max_m: 1.0,
+                ranges: vec![f64::INFINITY; settings.cloud_bins],
+            },
+            roof: None,
+            floor: None,
+            valid_points: 0,
+            band_points: 0,
+        }
+    }
+}
+
+/// The levelling rotation `R_y(theta) R_x(phi)` as a matrix (rows).
+fn levelling_matrix(l: Levelling) -> [[f64; 3]; 3] {
+    let e = |v| l.level(v);
+    let [c0, c1, c2] = [e([1.0, 0.0, 0.0]), e([0.0, 1.0, 0.0]), e([0.0, 0.0, 1.0])];
+    [
+        [c0[0], c1[0], c2[0]],
+        [c0[1], c1[1], c2[1]],
+        [c0[2], c1[2], c2[2]],
+    ]
+}
+
+/// Reduces `cloud` into `out` (see [`CloudScan`]): each point, offset to the body origin and
+/// levelled with `levelling` (`R_y(theta) R_x(phi)`, yaw-free), is
+/// * ignored when NaN, nearer than `cloud_range_min_m` to the sensor or beyond `range_max_m`;
+/// * a wall point when `cloud_band_min_z_m <= z <= cloud_band_max_z_m`: its azimuth bin of
+///   the scan keeps the nearest horizontal distance;
+/// * a roof point above the band, a floor point below it, when its horizontal distance is at
+///   most `cloud_footprint_radius_m`: the roof plane is at the lowest, the floor at the
+///   highest;
+/// * otherwise ignored (above or below the band beside the vehicle: not in its way at this
+///   height).
+///
+/// A bin's beam is drawn at the bin's centre, so a wall point is moved sideways by at most
+/// half a bin (`r (1 - cos(pi / bins))` along the plane normal: 0.04 mm per metre at 360
+/// bins). `O(points)`, no allocation when `out` was made with the same `cloud_bins`.
+///
+/// # Errors
+/// [`CloudError`]: an empty cloud, no valid point, a bad `range_max_m`, offset or levelling.
+pub fn cloud_to_scan(
+    cloud: &PointCloud<'_>,
+    settings: &PerceptionSettings,
+    levelling: Levelling,
+    out: &mut CloudScan,
+) -> Result<(), CloudError> {
+    if cloud.points_m.is_empty() {
+        return Err(CloudError::Empty);
+    }
+    let range_max_m = cloud.range_max_m;
+    if !(range_max_m.is_finite() && range_max_m > settings.cloud_range_min_m) {
+        return Err(CloudError::BadRangeMax(range_max_m));
+    }
+    if !cloud.sensor_offset_m.iter().all(|v| v.is_finite()) {
+        return Err(CloudError::BadSensorOffset(cloud.sensor_offset_m));
+    }
+    if !(levelling.roll_rad.is_finite() && levelling.pitch_rad.is_finite()) {
+        return Err(CloudError::BadLevelling {
+            roll_rad: levelling.roll_rad,
+            pitch_rad: levelling.pitch_rad,
+        });
+    }
+    let bins = settings.cloud_bins;
+    let inc = TAU / bins as f64;
+    out.scan.angle_min_rad = -PI + 0.5 * inc; // beam k at the centre of bin k
+    out.scan.angle_increment_rad = inc;
+    out.scan.range_min_m = 0.0;
+    out.scan.range_max_m = range_max_m;
+    out.scan.ranges.clear();
+    out.scan.ranges.resize(bins, f64::INFINITY);
+    let ranges = &mut out.scan.ranges[..];
+    let m = levelling_matrix(levelling);
+    let [ox, oy, oz] = cloud.sensor_offset_m;
+    let (zlo, zhi) = (settings.cloud_band_min_z_m, settings.cloud_band_max_z_m);
+    let r2_min = settings.cloud_range_min_m * settings.cloud_range_min_m;
+    let r2_max = range_max_m * range_max_m;
+    let foot2 = settings.cloud_footprint_radius_m * settings.cloud_footprint_radius_m;
+    let (mut roof_m, mut floor_m) = (f64::INFINITY, f64::INFINITY);
+    let (mut valid, mut band) = (0, 0);
+    let per_rad = 1.0 / inc;
+    for p in cloud.points_m {
+        let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
+        let r2 = sx * sx + sy * sy + sz * sz;
+        // NaN fails both comparisons.
+        if !(r2 >= r2_min && r2 <= r2_max) {
+            continue;
+        }
+        valid += 1;
+        let [bx, by, bz] = [sx + ox, sy + oy, sz + oz];
+        let x = m[0][0] * bx + m[0][1] * by + m[0][2] * bz;
+        let y = m[1][0] * bx + m[1][1] * by + m[1][2] * bz;
+        let z = m[2][0] * bx + m[2][1] * by + m[2][2] * bz;
+        let h2 = x * x + y * y;
+        if z >= zlo && z <= zhi {
+            band += 1;
+            let k = ((y.atan2(x) + PI) * per_rad) as usize;
+            let bin = &mut ranges[k.min(bins - 1)];
+            if h2 < *bin {
+                *bin = h2;
+            }
+        } else if h2 <= foot2 {
+            if z > zhi {
+                roof_m = roof_m.min(z);
+            } else {
+                floor_m = floor_m.min(-z);
+            }
+        }
+    }
+    if valid == 0 {
+        return Err(CloudError::NoValidPoints {
+            points: cloud.points_m.len(),
+        });
+    }
+    for r in ranges.iter_mut() {
+        *r = r.sqrt(); // inf stays inf: no return in the bin
+    }
+    let plane = |normal, d: f64| {
+        d.is_finite().then_some(ConstraintPlane {
+            normal,
+            distance_m: d,
+        })
+    };
+    out.roof = plane([0.0, 0.0, 1.0], roof_m);
+    out.floor = plane([0.0, 0.0, -1.0], floor_m);
+    out.valid_points = valid;
+    out.band_points = band;
+    Ok(())
+}
+
+/// What [`planes_from_cloud`] pushed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CloudPlanes {
+    /// The band scan's wall planes (see [`planes_from_scan`]).
+    pub walls: ScanPlanes,
+    /// A roof plane was pushed.
+    pub roof: bool,
+    /// A floor plane was pushed.
+    pub floor: bool,
+}
+
+/// The cloud's planes: [`cloud_to_scan`] into `reduction`, the band scan's wall planes
+/// (already levelled) into `out` (cleared first), then the roof and the floor when the cloud
+/// shows them (walls first, at most `K_MAX - 2` of them, so both always fit).
+///
+/// # Errors
+/// [`CloudError`], including the band scan's [`PlanesError`].
+pub fn planes_from_cloud(
+    cloud: &PointCloud<'_>,
+    settings: &PerceptionSettings,
+    levelling: Levelling,
+    reduction: &mut CloudScan,
+    out: &mut PlaneSet,
+) -> Result<CloudPlanes, CloudError> {
+    out.clear();
+    cloud_to_scan(cloud, settings, levelling, reduction)?;
+    let walls = planes_from_scan(&reduction.scan, settings, Levelling::LEVEL, out)?;
+    let roof = reduction.roof.is_some_and(|p| out.push(p));
+    let floor = reduction.floor.is_some_and(|p| out.push(p));
+    Ok(CloudPlanes { walls, roof, floor })
+}
