@@ -4,10 +4,12 @@
 //! Use: call `update(time_s, ...)` at every plant step (at least as often as the fastest
 //! sensor), then `poll(time_s)` until it returns `None` to receive what has arrived (samples
 //! come out `latency_s` after their `stamp_s`, oldest first). [`SensorSuite`] (`suite.rs`)
-//! bundles the paper's vehicle: a 2D lidar, up and down range finders, an IMU and optical flow.
+//! bundles the paper's vehicle: a 2D lidar, up and down range finders, an IMU and optical flow
+//! (and, when enabled, a 3D lidar, `lidar3d.rs`).
 
 mod imu;
 mod lidar;
+mod lidar3d;
 mod optical_flow;
 mod range_finder;
 mod suite;
@@ -15,6 +17,7 @@ mod timing;
 
 pub use imu::{Imu, ImuSample, ImuSettings};
 pub use lidar::{Lidar2d, LidarScanSample, LidarSettings};
+pub use lidar3d::{Lidar3d, Lidar3dSample, Lidar3dSettings};
 pub use optical_flow::{FlowSample, OpticalFlow, OpticalFlowSettings};
 pub use range_finder::{RangeFinder, RangeFinderDirection, RangeFinderSettings, RangeSample};
 pub use suite::{SensorSuite, SensorSuiteSettings};

@@ -1,11 +1,12 @@
 //! The paper's sensor set on one vehicle: [`SensorSuite`] and its settings
-//! [`SensorSuiteSettings`] (`[sensors]`), each sensor on its own random stream.
+//! [`SensorSuiteSettings`] (`[sensors]`), each sensor on its own random stream; plus an
+//! optional 3D lidar (`[sensors.lidar3d] enabled = true`).
 
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Imu, ImuSettings, Lidar2d, LidarSettings, OpticalFlow, OpticalFlowSettings, RangeFinder,
-    RangeFinderDirection, RangeFinderSettings,
+    Imu, ImuSettings, Lidar2d, Lidar3d, Lidar3dSettings, LidarSettings, OpticalFlow, OpticalFlowSettings,
+    RangeFinder, RangeFinderDirection, RangeFinderSettings,
 };
 use crate::error::SimError;
 use crate::plant::Plant;
@@ -25,6 +26,8 @@ pub struct SensorSuiteSettings {
     pub imu: ImuSettings,
     /// The optical-flow sensor.
     pub flow: OpticalFlowSettings,
+    /// The 3D lidar (off by default).
+    pub lidar3d: Lidar3dSettings,
 }
 
 impl SensorSuiteSettings {
@@ -36,6 +39,7 @@ impl SensorSuiteSettings {
             range_down: RangeFinderSettings::ideal(),
             imu: ImuSettings::ideal(),
             flow: OpticalFlowSettings::ideal(),
+            lidar3d: Lidar3dSettings::ideal(),
         }
     }
 
@@ -46,6 +50,7 @@ impl SensorSuiteSettings {
         self.range_down.validate("sensors.range_down")?;
         self.imu.validate()?;
         self.flow.validate()?;
+        self.lidar3d.validate()?;
         Ok(())
     }
 }
@@ -58,6 +63,7 @@ mod stream {
     pub const RANGE_DOWN: u64 = 3;
     pub const IMU: u64 = 4;
     pub const FLOW: u64 = 5;
+    pub const LIDAR3D: u64 = 6;
 }
 
 /// The paper's sensor set on one vehicle.
@@ -73,6 +79,8 @@ pub struct SensorSuite {
     pub imu: Imu,
     /// The optical-flow sensor.
     pub flow: OpticalFlow,
+    /// The 3D lidar, when `[sensors.lidar3d] enabled = true`.
+    pub lidar3d: Option<Lidar3d>,
 }
 
 impl SensorSuite {
@@ -97,6 +105,11 @@ impl SensorSuite {
             )?,
             imu: Imu::new(settings.imu.clone(), seed, stream::IMU)?,
             flow: OpticalFlow::new(settings.flow.clone(), seed, stream::FLOW)?,
+            lidar3d: if settings.lidar3d.enabled {
+                Some(Lidar3d::new(settings.lidar3d.clone(), seed, stream::LIDAR3D)?)
+            } else {
+                None
+            },
         })
     }
 
@@ -107,5 +120,8 @@ impl SensorSuite {
         self.range_down.update(time_s, plant, world);
         self.imu.update(time_s, plant);
         self.flow.update(time_s, plant, world);
+        if let Some(lidar3d) = &mut self.lidar3d {
+            lidar3d.update(time_s, plant, world);
+        }
     }
 }
