@@ -20,10 +20,10 @@ const AT: [f64; 3] = [0.0, 0.0, 1.0];
 
 fn box_world() -> World {
     let mut mesh = TriangleMesh::new();
-    for x in 0..2 {
-        for y in 0..2 {
-            for z in 0..2 {
-                mesh.vertices_m.push([BOX[0][x], BOX[1][y], BOX[2][z]]);
+    for x in BOX[0] {
+        for y in BOX[1] {
+            for z in BOX[2] {
+                mesh.vertices_m.push([x, y, z]);
             }
         }
     }

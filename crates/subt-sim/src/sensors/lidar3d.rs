@@ -279,14 +279,19 @@ fn sweep_into(
     let origin = [p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]];
     for (point, d) in points.iter_mut().zip(directions_body) {
         let hit = world.cast_ray(origin, mat_vec(&r, *d), s.range_max_m);
+        // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
         let range = match hit {
             Some(t) if t >= s.range_min_m => {
-                let noisy = t + rng.normal(s.range_noise_std_m);
+                let noisy = if s.range_noise_std_m > 0.0 {
+                    t + rng.normal(s.range_noise_std_m)
+                } else {
+                    t
+                };
                 (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
             }
             _ => None,
         };
-        let dropped = rng.chance(s.dropout_probability);
+        let dropped = s.dropout_probability > 0.0 && rng.chance(s.dropout_probability);
         *point = match range {
             Some(t) if !dropped => [(t * d[0]) as f32, (t * d[1]) as f32, (t * d[2]) as f32],
             _ => [f32::NAN; 3],
