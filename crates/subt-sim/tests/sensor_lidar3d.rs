@@ -320,3 +320,37 @@ fn sweeping_and_polling_do_not_allocate() {
     assert!(sum > 0.0 && counter_is_live());
     assert_eq!(allocs, 0);
 }
+
+#[test]
+fn scenarios_turn_it_on_with_one_key() {
+    use subt_sim::runner::shipped_scenario;
+    let text = subt_sim::runner::SHIPPED_SCENARIOS[0].1;
+    let on = format!("{text}\n[sensors.lidar3d]\nenabled = true\nrings = 32\n");
+    let base = shipped_scenario(subt_sim::runner::SHIPPED_SCENARIOS[0].0).unwrap();
+    assert!(!base.sensors.lidar3d.enabled);
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let parsed = subt_sim::runner::Scenario::from_toml_str(
+        &on,
+        "on",
+        "on.toml",
+        &dir,
+        &subt_core::Settings::default(),
+    )
+    .unwrap();
+    assert!(parsed.sensors.lidar3d.enabled);
+    assert_eq!(
+        (parsed.sensors.lidar3d.rings, parsed.sensors.lidar3d.columns),
+        (32, 1800)
+    );
+    let bad = format!("{text}\n[sensors.lidar3d]\nrngs = 32\n");
+    let err = subt_sim::runner::Scenario::from_toml_str(
+        &bad,
+        "bad",
+        "bad.toml",
+        &dir,
+        &subt_core::Settings::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("rngs"), "{err}");
+}
