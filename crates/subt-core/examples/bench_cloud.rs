@@ -1,6 +1,6 @@
 //! Benchmark of the point-cloud reduction (target <= 1 ms per 32 x 1024 cloud): `cloud_to_scan`
 //! alone and `planes_from_cloud` (reduction + wall planes + roof and floor), each call timed
-//! alone, median and p99, for OS0-32-like (32 x 1024, +-45 deg) and VLP-16-like (16 x 1800,
+//! alone, the median of 7 calls per cloud, then median and p99 over 100 clouds, for OS0-32-like (32 x 1024, +-45 deg) and VLP-16-like (16 x 1800,
 //! +-15 deg) clouds of a tunnel (a cylinder 1.3 m in radius with a flat floor).
 //! `cargo run --release -p subt-core --example bench_cloud`
 use std::f64::consts::TAU;
@@ -67,21 +67,26 @@ fn bench(name: &str, clouds: &[Vec<[f32; 3]>], s: &PerceptionSettings) {
     };
     let (mut reduce_us, mut planes_us) = (Vec::new(), Vec::new());
     let mut walls = 0;
-    for _ in 0..10 {
-        for pts in clouds {
-            let c = PointCloud {
-                points_m: black_box(pts),
-                sensor_offset_m: [0.0, 0.0, 0.05],
-                range_max_m: 50.0,
-            };
+    // Per cloud, the median of 7 timed calls (a call preempted on a shared machine does not
+    // count), then quantiles over the clouds.
+    for pts in clouds {
+        let c = PointCloud {
+            points_m: black_box(pts),
+            sensor_offset_m: [0.0, 0.0, 0.05],
+            range_max_m: 50.0,
+        };
+        let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+        for k in 0..7 {
             let t0 = Instant::now();
             cloud_to_scan(&c, s, tilt, &mut red).unwrap();
-            reduce_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            a[k] = t0.elapsed().as_secs_f64() * 1e6;
             let t0 = Instant::now();
             let r = planes_from_cloud(&c, s, tilt, &mut red, &mut set).unwrap();
-            planes_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            b[k] = t0.elapsed().as_secs_f64() * 1e6;
             walls += r.walls.walls;
         }
+        reduce_us.push(quantile(&a, 0.5));
+        planes_us.push(quantile(&b, 0.5));
     }
     let q = |v: &[f64], p| quantile(v, p);
     println!(
@@ -91,15 +96,15 @@ fn bench(name: &str, clouds: &[Vec<[f32; 3]>], s: &PerceptionSettings) {
         q(&reduce_us, 0.99),
         q(&planes_us, 0.5),
         q(&planes_us, 0.99),
-        walls as f64 / planes_us.len() as f64,
+        walls as f64 / (7 * planes_us.len()) as f64,
     );
 }
 
 fn main() {
     let s = PerceptionSettings::default();
     let mut rng = SimRng::new(2020, 32);
-    let os0: Vec<Vec<[f32; 3]>> = (0..50).map(|_| cloud(32, 1024, 90.0, &mut rng)).collect();
+    let os0: Vec<Vec<[f32; 3]>> = (0..100).map(|_| cloud(32, 1024, 90.0, &mut rng)).collect();
     bench("OS0-32 (32 x 1024)", &os0, &s);
-    let vlp: Vec<Vec<[f32; 3]>> = (0..50).map(|_| cloud(16, 1800, 30.0, &mut rng)).collect();
+    let vlp: Vec<Vec<[f32; 3]>> = (0..100).map(|_| cloud(16, 1800, 30.0, &mut rng)).collect();
     bench("VLP-16 (16 x 1800)", &vlp, &s);
 }

@@ -1,5 +1,6 @@
 //! Benchmark of `planes_from_scan` (the tangent-plane polygon, target <= 50 us per 360-beam
-//! scan): each call timed alone, median and p99 over the calls, per kind of scan.
+//! scan): each call timed alone, the median of 7 calls per scan, then median, p99 and max over
+//! 500 scans per kind of scan.
 //! `cargo run --release -p subt-core --example bench_planes`
 use std::f64::consts::PI;
 use std::hint::black_box;
@@ -51,25 +52,30 @@ fn bench(name: &str, scans: &[LaserScan], s: &PerceptionSettings) {
         roll_rad: 0.05,
         pitch_rad: -0.08,
     };
-    let mut times_us = Vec::with_capacity(scans.len() * 20);
+    // Per scan, the median of 7 timed calls (as `subt bench` does per instance: a call
+    // preempted on a shared machine does not count), then quantiles over the scans.
+    let mut times_us = Vec::with_capacity(scans.len());
     let mut walls = 0;
-    for _ in 0..20 {
-        for sc in scans {
+    for sc in scans {
+        let mut repeats = [0.0; 7];
+        for t in &mut repeats {
             let t0 = Instant::now();
             let r = planes_from_scan(black_box(sc), s, tilt, &mut set).unwrap();
-            times_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            *t = t0.elapsed().as_secs_f64() * 1e6;
             walls += r.walls;
             black_box(&set);
         }
+        times_us.push(quantile(&repeats, 0.5));
     }
+    let calls = 7 * times_us.len();
     println!(
-        "{name:<28} n={:<5} calls={:<6} median {:6.2} us  p99 {:6.2} us  max {:6.2} us  planes/scan {:.1}",
+        "{name:<28} n={:<5} scans={:<5} median {:6.2} us  p99 {:6.2} us  max {:6.2} us  planes/scan {:.1}",
         scans[0].len(),
         times_us.len(),
         quantile(&times_us, 0.5),
         quantile(&times_us, 0.99),
         quantile(&times_us, 1.0),
-        walls as f64 / times_us.len() as f64
+        walls as f64 / calls as f64
     );
 }
 
