@@ -251,3 +251,73 @@ fn reduction_and_planes_do_not_allocate() {
     assert!(sum.is_finite() && counting_alloc::counter_is_live());
     assert_eq!(allocs, 0);
 }
+
+#[test]
+fn random_clouds_keep_every_band_point_out_of_the_free_region() {
+    use subt_core::rng::SimRng;
+    let s = PerceptionSettings::default();
+    let mut rng = SimRng::new(9, 3);
+    let mut red = CloudScan::new(&s);
+    let mut set = PlaneSet::new();
+    let half_bin = std::f64::consts::PI / s.cloud_bins as f64;
+    for case in 0..200 {
+        let pts: Vec<[f32; 3]> = (0..2000)
+            .map(|_| {
+                if rng.chance(0.05) {
+                    return [f32::NAN; 3];
+                }
+                let r = 0.3 + 8.0 * rng.uniform() * rng.uniform();
+                let az = std::f64::consts::TAU * rng.uniform();
+                let el = 1.4 * (rng.uniform() - 0.5);
+                [
+                    (r * el.cos() * az.cos()) as f32,
+                    (r * el.cos() * az.sin()) as f32,
+                    (r * el.sin()) as f32,
+                ]
+            })
+            .collect();
+        let tilt = Levelling {
+            roll_rad: 0.3 * (rng.uniform() - 0.5),
+            pitch_rad: 0.3 * (rng.uniform() - 0.5),
+        };
+        let c = PointCloud {
+            sensor_offset_m: [0.02, 0.0, 0.05 * (case % 3) as f64],
+            ..cloud(&pts)
+        };
+        planes_from_cloud(&c, &s, tilt, &mut red, &mut set).unwrap();
+        assert!(set.len() <= subt_core::perception::K_MAX);
+        assert!(set
+            .iter()
+            .all(|p| p.distance_m.is_finite() && p.normal.iter().all(|v| v.is_finite())));
+        for p in &pts {
+            let b = [
+                p[0] as f64 + c.sensor_offset_m[0],
+                p[1] as f64,
+                p[2] as f64 + c.sensor_offset_m[2],
+            ];
+            let r_sensor = (p[0] as f64).hypot(p[1] as f64).hypot(p[2] as f64);
+            if !(r_sensor >= s.cloud_range_min_m) {
+                continue;
+            }
+            let [x, y, z] = tilt.level(b);
+            let h = x.hypot(y);
+            let in_band = z >= s.cloud_band_min_z_m && z <= s.cloud_band_max_z_m;
+            let in_footprint = h <= s.cloud_footprint_radius_m;
+            if in_band || in_footprint {
+                // A band point sits up to half a bin beside its bin's beam, so up to
+                // `2 h sin(half_bin / 2)` inside a plane that dropped the beam (`cloud_to_scan`).
+                let tol = if in_band {
+                    2.0 * h * (0.5 * half_bin).sin() + 1e-6
+                } else {
+                    1e-6
+                };
+                let margin = set.free_margin_m([x, y, z]);
+                assert!(
+                    margin <= tol,
+                    "case {case}: point {:?} inside by {margin}",
+                    [x, y, z]
+                );
+            }
+        }
+    }
+}

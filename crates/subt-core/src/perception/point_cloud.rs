@@ -126,9 +126,10 @@ fn levelling_matrix(l: Levelling) -> [[f64; 3]; 3] {
 /// * otherwise ignored (above or below the band beside the vehicle: not in its way at this
 ///   height).
 ///
-/// A bin's beam is drawn at the bin's centre, so a wall point is moved sideways by at most
-/// half a bin (`r (1 - cos(pi / bins))` along the plane normal: 0.04 mm per metre at 360
-/// bins). `O(points)`, no allocation when `out` was made with the same `cloud_bins`.
+/// A bin's beam is drawn at the bin's centre, so a wall point at horizontal distance `h` is
+/// moved sideways by at most `2 h sin(pi / (2 bins))` (half a bin: 8.7 mm per metre at 360
+/// bins); the planes made from the scan keep every band point out of their free region up to
+/// that much. `O(points)`, no allocation when `out` was made with the same `cloud_bins`.
 ///
 /// # Errors
 /// [`CloudError`]: an empty cloud, no valid point, a bad `range_max_m`, offset or levelling.
