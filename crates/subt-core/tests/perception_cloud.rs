@@ -296,7 +296,7 @@ fn random_clouds_keep_every_band_point_out_of_the_free_region() {
                 p[2] as f64 + c.sensor_offset_m[2],
             ];
             let r_sensor = (p[0] as f64).hypot(p[1] as f64).hypot(p[2] as f64);
-            if !(r_sensor >= s.cloud_range_min_m) {
+            if r_sensor.is_nan() || r_sensor < s.cloud_range_min_m {
                 continue;
             }
             let [x, y, z] = tilt.level(b);
