@@ -103,6 +103,16 @@ impl SolverSettings {
         }
     }
 
+    /// The same settings with every backend's wall-clock budget off (`max_time_us = 0`): the
+    /// answer then depends on the iteration limits only, never on the machine's load (the
+    /// simulator's default, `run.wall_clock_budget = false`).
+    pub fn without_time_budget(&self) -> SolverSettings {
+        let mut s = self.clone();
+        s.open.max_time_us = 0;
+        s.sqp.max_time_us = 0;
+        s
+    }
+
     /// The TOML table of the active backend's settings, e.g. `solver.sqp`.
     pub fn active_table(&self) -> &'static str {
         self.backend.settings_table()

@@ -4,8 +4,10 @@
 //! One control step at `t_k = k Ts`, top to bottom:
 //! 1. mission: references (and the turn's yaw-rate override) from the estimate and the
 //!    progress along the path;
-//! 2. `Navigator::step` with the newest scan and upward range since the last step and the
-//!    mean gyro z over the last period (timed with `Instant`: the core has no clock);
+//! 2. the controller's step (`runner/controller.rs`: by default `Navigator::step` behind the
+//!    onboard core's freshness checks and stale brake, `subt_onboard::Onboard::guarded_step`)
+//!    with the newest scan and upward range since the last step and the mean gyro z over the
+//!    last period (timed with `Instant`: the core has no clock);
 //! 3. log row (truth at `t_k`, the estimate the step used, measured and true distances);
 //! 4. `Ts` of plant sub-steps (`plant.integration_rate_hz`) with the command held; after
 //!    each, ground contact, collision check, and the sensors: every IMU sample goes to
@@ -13,8 +15,8 @@
 //!    every downward range to `on_range_down`.
 //!
 //! The navigator sees only the sensors: its own EKF estimate (`StepInput.estimate: None`),
-//! never the plant's state. Deterministic per seed (unless the active backend's budget,
-//! `SolverSettings::max_time_us`, makes the solver depend on wall time). No allocation per
+//! never the plant's state. Deterministic per seed: the solver runs without its wall-clock
+//! budget unless `run.wall_clock_budget` is set (then a loaded machine can change a flight). No allocation per
 //! step after [`ClosedLoop::new`]: the log is preallocated for `duration / Ts` rows. The
 //! budget check counts a step over that budget (the control period `Ts` when it is 0).
 

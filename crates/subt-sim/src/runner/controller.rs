@@ -99,10 +99,15 @@ pub fn onboard_settings(ts_s: f64, sensors: &SensorSuiteSettings) -> OnboardSett
 
 impl InProcess {
     /// Builds the navigator and its onboard core from the scenario's controller settings
-    /// and sensor suite.
+    /// and sensor suite. Without `run.wall_clock_budget` the solver runs without its wall-clock budget (see
+    /// [`subt_core::solver::SolverSettings::without_time_budget`]).
     pub fn new(scenario: &Scenario) -> Result<Self, ConfigError> {
+        let mut settings = scenario.controller.clone();
+        if !scenario.run.wall_clock_budget {
+            settings.solver = settings.solver.without_time_budget();
+        }
         Self::with_settings(
-            &scenario.controller,
+            &settings,
             &onboard_settings(scenario.controller.ocp.sample_time_s, &scenario.sensors),
         )
     }

@@ -93,6 +93,12 @@ pub struct RunSpec {
     /// Keep flying after the first collision (default false: the run stops there).
     #[serde(default)]
     pub continue_after_collision: bool,
+    /// Let the solver stop at its wall-clock budget (`solver.<backend>.max_time_us`), as on a
+    /// vehicle. Default false: the simulated navigator solves without it, so that a run does
+    /// not depend on the load of the machine it runs on (bitwise the same per seed); every
+    /// step's time is still measured against the budget and counted in the metrics.
+    #[serde(default)]
+    pub wall_clock_budget: bool,
 }
 
 fn default_duration_s() -> f64 {
@@ -109,6 +115,7 @@ impl Default for RunSpec {
             duration: default_duration_s(),
             seed: default_seed(),
             continue_after_collision: false,
+            wall_clock_budget: false,
         }
     }
 }
