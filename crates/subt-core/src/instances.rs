@@ -8,6 +8,7 @@
 use serde_json::Value;
 
 use crate::model::{NU, NX};
+use crate::ocp::planes::{PlaneRow, PlaneRows, PlanesParams, FLOOR_NORMAL, K_MAX, NORMAL_TOLERANCE};
 use crate::ocp::OcpParams;
 
 /// One instance: its id, its category (when the file has one) and its parameters.
@@ -121,6 +122,94 @@ pub fn parse(text: &str) -> Result<Vec<Instance>, InstanceError> {
     Ok(out)
 }
 
+/// One instance of the K-plane OCP (`data/anchors_planes/instances.json`, docs/ocp_planes.md).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanesInstance {
+    /// Instance id, e.g. `041_b_diag`.
+    pub id: String,
+    /// Category, e.g. `b_diag`, when present.
+    pub category: Option<String>,
+    /// Parameters of the OCP (planes in the file's order, then the floor).
+    pub params: PlanesParams,
+}
+
+/// Parses the JSON text of a K-plane instances file: per instance `x0` (6: z, vx, vy, vz,
+/// phi, theta), `z_r`, `vx_r`, `vy_r`, `u_prev`, `d_s`, `d_s_floor`, `planes` (list of
+/// `{"normal": [3], "distance_m"}`, unit normals, not the floor's), `floor_m` (number or null);
+/// at most `K_MAX` rows with the floor. Errors name the instance and the field.
+pub fn parse_planes(text: &str) -> Result<Vec<PlanesInstance>, InstanceError> {
+    let root: Value = serde_json::from_str(text).map_err(|e| InstanceError::Json(e.to_string()))?;
+    let list = root
+        .get("instances")
+        .and_then(Value::as_array)
+        .ok_or(InstanceError::NoInstances)?;
+    let mut out = Vec::with_capacity(list.len());
+    for (k, obj) in list.iter().enumerate() {
+        let id = match obj.get("id") {
+            Some(Value::String(s)) => s.clone(),
+            _ => {
+                return Err(InstanceError::Field {
+                    instance: format!("#{k}"),
+                    field: "id".to_string(),
+                    problem: "missing or non-string field `id`".to_string(),
+                })
+            }
+        };
+        let d_s = number(obj, &id, "d_s")?;
+        let d_s_floor = number(obj, &id, "d_s_floor")?;
+        let mut rows = PlaneRows::new();
+        let planes = get(obj, &id, "planes")?
+            .as_array()
+            .ok_or_else(|| field_error(&id, "planes", "field `planes` must be an array".to_string()))?;
+        let floor = match get(obj, &id, "floor_m")? {
+            Value::Null => None,
+            _ => Some(number(obj, &id, "floor_m")?),
+        };
+        let n_rows = planes.len() + usize::from(floor.is_some());
+        if n_rows > K_MAX {
+            let problem = format!("field `planes`: at most {K_MAX} rows with the floor, got {n_rows}");
+            return Err(field_error(&id, "planes", problem));
+        }
+        for (i, pl) in planes.iter().enumerate() {
+            let name = format!("planes[{i}]");
+            let normal = array::<3>(pl, &id, "normal")
+                .map_err(|_| field_error(&id, &name, format!("`{name}.normal` must be 3 finite numbers")))?;
+            let norm = (normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]).sqrt();
+            if (norm - 1.0).abs() > NORMAL_TOLERANCE || normal == FLOOR_NORMAL {
+                let problem =
+                    format!("`{name}.normal` must be a unit vector other than the floor's, |n| = {norm}");
+                return Err(field_error(&id, &name, problem));
+            }
+            let distance_m = number(pl, &id, "distance_m").map_err(|_| {
+                field_error(&id, &name, format!("`{name}.distance_m` must be a finite number"))
+            })?;
+            rows.push(PlaneRow {
+                normal,
+                distance_m,
+                safety_distance_m: d_s,
+            });
+        }
+        if let Some(d) = floor {
+            rows.push(PlaneRow {
+                normal: FLOOR_NORMAL,
+                distance_m: d,
+                safety_distance_m: d_s_floor,
+            });
+        }
+        let params = PlanesParams {
+            x0: array::<6>(obj, &id, "x0")?,
+            z_ref_m: number(obj, &id, "z_r")?,
+            vx_ref_mps: number(obj, &id, "vx_r")?,
+            vy_ref_mps: number(obj, &id, "vy_r")?,
+            u_prev: array::<NU>(obj, &id, "u_prev")?,
+            rows,
+        };
+        let category = obj.get("category").and_then(Value::as_str).map(str::to_string);
+        out.push(PlanesInstance { id, category, params });
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,6 +246,44 @@ mod tests {
         let e = parse(&GOOD.replace("\"id\": \"a\"", "\"id\": 3")).unwrap_err();
         assert_eq!(e.to_string(), "instance #0: field `id` must be a string, got 3");
         assert_eq!(parse("{}").unwrap_err(), InstanceError::NoInstances);
+        assert!(parse("{").unwrap_err().to_string().starts_with("not valid JSON"));
+    }
+
+    const PLANES: &str = r#"{"instances": [{"id": "p", "x0": [1,0.5,0,0,0,0], "z_r": 1, "vx_r": 0.5,
+        "vy_r": 0, "u_prev": [0,0,9.8], "d_s": 1, "d_s_floor": 0.5,
+        "planes": [{"normal": [0.6, 0.8, 0], "distance_m": 2}], "floor_m": 0.9}]}"#;
+
+    #[test]
+    fn planes_file_parses_with_the_floor_last_and_errors_name_the_field() {
+        let v = parse_planes(PLANES).unwrap();
+        let rows = v[0].params.rows.as_slice();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(
+            (rows[0].normal, rows[0].safety_distance_m),
+            ([0.6, 0.8, 0.0], 1.0)
+        );
+        assert_eq!(
+            (rows[1].normal, rows[1].distance_m, rows[1].safety_distance_m),
+            (FLOOR_NORMAL, 0.9, 0.5)
+        );
+        let no_floor = parse_planes(&PLANES.replace("\"floor_m\": 0.9", "\"floor_m\": null")).unwrap();
+        assert_eq!(no_floor[0].params.rows.len(), 1);
+        let e = parse_planes(&PLANES.replace("[0.6, 0.8, 0]", "[0.6, 0.7, 0]")).unwrap_err();
+        assert!(
+            e.to_string().contains("`p`") && e.to_string().contains("planes[0].normal"),
+            "{e}"
+        );
+        let e = parse_planes(&PLANES.replace("[0.6, 0.8, 0]", "[0, 0, -1]")).unwrap_err();
+        assert!(e.to_string().contains("floor"), "{e}");
+        let e = parse_planes(&PLANES.replace("\"d_s_floor\": 0.5,", "")).unwrap_err();
+        assert_eq!(e.to_string(), "instance `p`: missing field `d_s_floor`");
+        let many = format!(
+            "[{}]",
+            vec![r#"{"normal": [1,0,0], "distance_m": 3}"#; K_MAX].join(",")
+        );
+        let e = parse_planes(&PLANES.replace(r#"[{"normal": [0.6, 0.8, 0], "distance_m": 2}]"#, &many))
+            .unwrap_err();
+        assert!(e.to_string().contains("at most 12 rows"), "{e}");
         assert!(parse("{").unwrap_err().to_string().starts_with("not valid JSON"));
     }
 }

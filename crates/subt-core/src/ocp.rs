@@ -8,6 +8,8 @@
 //! * the augmented cost `psi(u) = J(u) + (c/2) sum max(0, w g + y/c)^2` (penalty form for
 //!   `y = 0`, OpEn's ALM form otherwise) and its exact gradient by a reverse (adjoint) sweep.
 
+pub mod planes;
+
 use serde::{Deserialize, Serialize};
 
 use crate::model::{euler_step, euler_step_adjoint, idx, ModelSettings, NU, NX, N_OBSTACLES, OBSTACLE_RATE};
@@ -311,24 +313,13 @@ impl Ocp {
 
     /// Cost `J(u)` of the current rollout.
     fn cost_of_rollout(&self, p: &OcpParams, u: &[f64]) -> f64 {
-        let s = &self.settings;
-        let ur = self.input_reference();
-        let vr = [p.vx_ref_mps, p.vy_ref_mps, 0.0];
-        let mut cost = 0.0;
-        for j in 0..s.horizon {
-            let x = &self.xs[j + 1];
-            let dz = x[idx::Z] - p.z_ref_m;
-            cost += s.weight_altitude * dz * dz;
-            for i in 0..3 {
-                let dv = x[idx::VX + i] - vr[i];
-                cost += s.weight_velocity[i] * dv * dv;
-                let uji = u[NU * j + i];
-                let prev = if j == 0 { p.u_prev[i] } else { u[NU * (j - 1) + i] };
-                cost +=
-                    s.weight_input[i] * (uji - ur[i]).powi(2) + s.weight_input_rate[i] * (uji - prev).powi(2);
-            }
-        }
-        cost
+        let refs = Tracking {
+            z_ref_m: p.z_ref_m,
+            vx_ref_mps: p.vx_ref_mps,
+            vy_ref_mps: p.vy_ref_mps,
+            u_prev: p.u_prev,
+        };
+        tracking_cost(&self.settings, &self.input_reference(), &refs, &self.xs, u)
     }
 
     /// Cost `J(u)`.
@@ -465,6 +456,46 @@ impl Ocp {
             }
         }
     }
+}
+
+/// The references of the cost (docs/ocp.md "Cost"): `z_r`, `vx_r`, `vy_r` and `u_prev`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Tracking {
+    pub(crate) z_ref_m: f64,
+    pub(crate) vx_ref_mps: f64,
+    pub(crate) vy_ref_mps: f64,
+    pub(crate) u_prev: [f64; NU],
+}
+
+/// The cost `J(u)` of a rollout `xs = x_0..x_N` (only the core entries `z, vx, vy, vz` are
+/// read): the one implementation of docs/ocp.md "Cost", shared by [`Ocp`] and
+/// [`planes::PlanesOcp`].
+pub(crate) fn tracking_cost(
+    s: &OcpSettings,
+    ur: &[f64; NU],
+    refs: &Tracking,
+    xs: &[[f64; NX]],
+    u: &[f64],
+) -> f64 {
+    let vr = [refs.vx_ref_mps, refs.vy_ref_mps, 0.0];
+    let mut cost = 0.0;
+    for j in 0..s.horizon {
+        let x = &xs[j + 1];
+        let dz = x[idx::Z] - refs.z_ref_m;
+        cost += s.weight_altitude * dz * dz;
+        for i in 0..3 {
+            let dv = x[idx::VX + i] - vr[i];
+            cost += s.weight_velocity[i] * dv * dv;
+            let uji = u[NU * j + i];
+            let prev = if j == 0 {
+                refs.u_prev[i]
+            } else {
+                u[NU * (j - 1) + i]
+            };
+            cost += s.weight_input[i] * (uji - ur[i]).powi(2) + s.weight_input_rate[i] * (uji - prev).powi(2);
+        }
+    }
+    cost
 }
 
 /// Shifts a solution one stage earlier for warm start; the last input is repeated.

@@ -1,0 +1,155 @@
+//! The K-plane OCP (`crates/subt-core/src/ocp/planes.rs`, docs/ocp_planes.md):
+//! * its cost and violation agree with the independent evaluator's values stored in
+//!   data/anchors_planes/reference.json for every IPOPT optimum (182 instances);
+//! * its adjoint gradient matches central differences where rows are active (walls at
+//!   diagonals, the floor, all 12 rows, infeasible starts);
+//! * the paper's five axes as K = 5 rows give the same bits as `Ocp` (cost, rows, augmented
+//!   cost and gradient) on the 200 anchors instances: the paper's problem is a special case.
+
+use serde_json::Value;
+use subt_core::instances::{parse_planes, PlanesInstance};
+use subt_core::ocp::planes::{PlanesOcp, PlanesParams, K_MAX};
+use subt_core::ocp::Ocp;
+use subt_core::rng::SplitMix64;
+use subt_core::testing::{anchor_instances, anchors_path, random_inputs};
+use subt_core::Settings;
+
+fn planes_path(name: &str) -> std::path::PathBuf {
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../data/anchors_planes")
+        .join(name)
+}
+
+fn planes_instances() -> Vec<PlanesInstance> {
+    let path = planes_path("instances.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    parse_planes(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn reference(path: &std::path::Path) -> Vec<Value> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let v: Value = serde_json::from_str(&text).expect("reference JSON");
+    v["results"].as_array().expect("results").clone()
+}
+
+fn u_of(rec: &Value) -> Vec<f64> {
+    rec["u"]
+        .as_array()
+        .expect("u")
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn cost_and_violation_agree_with_the_evaluator_on_every_reference_optimum() {
+    let s = Settings::default();
+    let mut ocp = PlanesOcp::new(&s.model, &s.ocp);
+    let insts = planes_instances();
+    let refs = reference(&planes_path("reference.json"));
+    assert_eq!(insts.len(), refs.len());
+    assert!(insts.len() >= 150);
+    let (mut w_j, mut w_v) = (0.0f64, 0.0f64);
+    let mut kmax_seen = false;
+    for (inst, rec) in insts.iter().zip(&refs) {
+        assert_eq!(rec["id"].as_str(), Some(inst.id.as_str()));
+        assert_eq!(inst.params.first_invalid(), None, "{}", inst.id);
+        kmax_seen |= inst.params.rows.len() == K_MAX;
+        let (j, v) = ocp.cost_and_violation(&inst.params, &u_of(rec));
+        let (j_ref, v_ref) = (rec["J"].as_f64().unwrap(), rec["max_viol"].as_f64().unwrap());
+        let dj = (j - j_ref).abs() / j_ref.abs().max(1.0);
+        w_j = w_j.max(dj);
+        w_v = w_v.max((v - v_ref).abs());
+        assert!(
+            dj < 1e-12 && (v - v_ref).abs() < 1e-12,
+            "{}: J {j} vs {j_ref}, viol {v} vs {v_ref}",
+            inst.id
+        );
+        let infeasible = rec["status"] == "infeasible";
+        assert_eq!(inst.params.starts_inside(), infeasible, "{}", inst.id);
+    }
+    assert!(kmax_seen, "some instance uses all K_MAX rows");
+    eprintln!("worst |dJ|/max(1,|J|) = {w_j:.1e}, worst |d viol| = {w_v:.1e} m");
+}
+
+#[test]
+fn adjoint_gradient_matches_central_differences_with_active_planes() {
+    let s = Settings::default();
+    let mut ocp = PlanesOcp::new(&s.model, &s.ocp);
+    let n = s.ocp.n_decision();
+    let insts = planes_instances();
+    let mut rng = SplitMix64(0x5EED_0F_91A4E5);
+    let mut grad = vec![0.0; n];
+    let mut g = vec![0.0; K_MAX * s.ocp.horizon];
+    let mut tried = 0;
+    for inst in insts.iter().step_by(7) {
+        let p = &inst.params;
+        let mut u = vec![0.0; n];
+        random_inputs(&mut rng, &mut u, [2.0, 18.0]);
+        let m = ocp.n_constraints(p);
+        ocp.constraints(p, &u, &mut g[..m]);
+        if !g[..m].iter().any(|v| *v > 0.0) {
+            continue;
+        }
+        tried += 1;
+        let y: Vec<f64> = (0..m).map(|_| rng.uniform_in(0.0, 50.0)).collect();
+        for (penalty, y) in [(0.0, None), (10.0, None), (1e3, None), (100.0, Some(&y[..]))] {
+            let value = ocp.augmented_cost_grad(p, &u, penalty, y, &mut grad);
+            for k in 0..n {
+                let h = 1e-5 * u[k].abs().max(1.0);
+                let uk = u[k];
+                u[k] = uk + h;
+                let fp = ocp.augmented_cost(p, &u, penalty, y);
+                u[k] = uk - h;
+                let fm = ocp.augmented_cost(p, &u, penalty, y);
+                u[k] = uk;
+                let fd = (fp - fm) / (2.0 * h);
+                let noise = 100.0 * f64::EPSILON * value.abs() / h;
+                let err = (fd - grad[k]).abs() / (1e-6 * grad[k].abs().max(1.0) + noise);
+                assert!(
+                    err < 1.0,
+                    "{} c = {penalty}: d/du[{k}] adjoint {} vs fd {fd}",
+                    inst.id,
+                    grad[k]
+                );
+            }
+        }
+    }
+    assert!(tried >= 10, "only {tried} instances with active rows");
+}
+
+/// The paper's problem through the K-plane code: equal bits, not just close values.
+#[test]
+fn paper_axes_are_the_special_case_bit_for_bit() {
+    let s = Settings::default();
+    let mut axes = Ocp::new(&s.model, &s.ocp);
+    let mut planes = PlanesOcp::new(&s.model, &s.ocp);
+    let (n, m) = (s.ocp.n_decision(), s.ocp.n_constraints());
+    let refs = reference(&anchors_path("reference.json"));
+    let mut rng = SplitMix64(77);
+    let (mut ga, mut gp) = (vec![0.0; m], vec![0.0; m]);
+    let (mut da, mut dp) = (vec![0.0; n], vec![0.0; n]);
+    for (inst, rec) in anchor_instances("instances.json").iter().zip(&refs) {
+        let p = &inst.params;
+        let q = PlanesParams::from_axes(p);
+        let mut random = vec![0.0; n];
+        random_inputs(&mut rng, &mut random, [2.0, 18.0]);
+        for u in [u_of(rec), random] {
+            assert_eq!(
+                axes.cost_and_violation(p, &u),
+                planes.cost_and_violation(&q, &u),
+                "{}",
+                inst.id
+            );
+            axes.constraints(p, &u, &mut ga);
+            planes.constraints(&q, &u, &mut gp);
+            assert_eq!(ga, gp, "{}", inst.id);
+            let y: Vec<f64> = (0..m).map(|_| rng.uniform_in(0.0, 50.0)).collect();
+            for (c, y) in [(0.0, None), (1e3, None), (100.0, Some(&y[..]))] {
+                let va = axes.augmented_cost_grad(p, &u, c, y, &mut da);
+                let vp = planes.augmented_cost_grad(&q, &u, c, y, &mut dp);
+                assert_eq!((va, &da), (vp, &dp), "{} c = {c}", inst.id);
+            }
+        }
+    }
+}
