@@ -51,9 +51,9 @@ impl PlaneRow {
         safety_distance_m: 0.0,
     };
 
-    /// `n . v` in the order every row of this module uses (exact for axis normals).
+    /// `n . v` in the order every user of the rows follows (exact for axis normals).
     #[inline]
-    fn along(&self, v: &[f64]) -> f64 {
+    pub fn along_normal(&self, v: &[f64]) -> f64 {
         self.normal[0] * v[0] + self.normal[1] * v[1] + self.normal[2] * v[2]
     }
 }
@@ -186,7 +186,7 @@ impl PlanesParams {
             }
         }
         for (k, r) in self.rows.as_slice().iter().enumerate() {
-            let norm = r.along(&r.normal).sqrt();
+            let norm = r.along_normal(&r.normal).sqrt();
             if !((norm - 1.0).abs() <= NORMAL_TOLERANCE) {
                 return Some(format!("rows[{k}].normal (|n| = {norm})"));
             }
@@ -258,7 +258,7 @@ impl PlanesOcp {
             self.xs[j + 1] = euler_step(&self.model, ts, &self.xs[j], &uj);
             let v = &self.xs[j][idx::VX..=idx::VZ];
             for k in 0..rows.len() {
-                self.ds[j + 1][k] = self.ds[j][k] + ts * -rows[k].along(v);
+                self.ds[j + 1][k] = self.ds[j][k] + ts * -rows[k].along_normal(v);
             }
         }
     }
@@ -267,7 +267,7 @@ impl PlanesOcp {
     #[inline]
     fn g_at(&self, rows: &[PlaneRow], j: usize, k: usize) -> f64 {
         let v = &self.xs[j + 1][idx::VX..=idx::VZ];
-        rows[k].safety_distance_m - self.ds[j][k] + self.settings.sample_time_s * rows[k].along(v)
+        rows[k].safety_distance_m - self.ds[j][k] + self.settings.sample_time_s * rows[k].along_normal(v)
     }
 
     /// Cost `J(u)`.

@@ -3,6 +3,7 @@
 
 use super::{OpenMethod, OpenSolver, SolveReport, SolverBackend, SolverError, SolverSettings, SqpSolver};
 use crate::model::ModelSettings;
+use crate::ocp::planes::PlanesParams;
 use crate::ocp::{OcpParams, OcpSettings};
 
 /// A solver of the OCP of [`crate::ocp`].
@@ -11,6 +12,20 @@ pub trait Solver {
     /// (warm start) and the answer on return. `u` is always finite and inside the input box
     /// on return, even on error.
     fn solve(&mut self, p: &OcpParams, u: &mut [f64]) -> Result<SolveReport, SolverError>;
+
+    /// Solves the K-plane OCP of `docs/ocp_planes.md` ([`crate::ocp::planes`]) for `p`, with
+    /// `u` as in [`Solver::solve`]. A backend that does not solve it yet returns
+    /// [`SolverError::Backend`] (and `u` projected into the input box).
+    fn solve_planes(&mut self, p: &PlanesParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+        let _ = p;
+        for v in u.iter_mut().filter(|v| !v.is_finite()) {
+            *v = 0.0;
+        }
+        Err(SolverError::Backend {
+            backend: self.name(),
+            reason: "the K-plane OCP is not implemented in this backend".to_string(),
+        })
+    }
 
     /// Short backend name, e.g. `open-penalty`.
     fn name(&self) -> &'static str;

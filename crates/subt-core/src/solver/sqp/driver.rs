@@ -8,8 +8,9 @@ use std::time::Instant;
 
 use super::linearize::{Residuals, Rollout};
 use super::newton::{HessianKind, StepLengths, Sweep};
-use super::workspace::{ColdStart, RowMode, SqpSolver, NROW};
+use super::workspace::{ColdStart, RowMode, SqpSolver};
 use crate::model::NU;
+use crate::ocp::planes::PlanesParams;
 use crate::ocp::{project_to_box, OcpParams};
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 
@@ -28,7 +29,7 @@ impl SqpSolver {
     /// One run of the interior-point loop from the current `u` and `cur`.
     fn run(
         &mut self,
-        p: &OcpParams,
+        p: &PlanesParams,
         u: &mut [f64],
         started: Instant,
         iters: &mut usize,
@@ -39,6 +40,7 @@ impl SqpSolver {
         let n = self.n;
         let tau = st.fraction_to_boundary;
         let soft = self.irho[0] > 0.0;
+        let nrow = self.nrow();
         self.best_merit = f64::INFINITY;
         loop {
             // the first evaluation of a run follows the caller's rollout
@@ -111,7 +113,7 @@ impl SqpSolver {
                     u[NU * j + i] += ap * self.du[j][i];
                 }
                 let (w, c) = (&self.work[j], &mut self.cur[j]);
-                for r in 0..NROW {
+                for r in 0..nrow {
                     c.t[r] += ap * w.dt[r];
                     c.z[r] += ad * w.dz[r];
                 }
@@ -120,9 +122,24 @@ impl SqpSolver {
     }
 }
 
-impl Solver for SqpSolver {
-    fn solve(&mut self, p: &OcpParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+impl SqpSolver {
+    /// Solves the K-plane OCP of `docs/ocp_planes.md` (`ocp::planes`) with the same method;
+    /// the paper's problem is the case of [`PlanesParams::from_axes`] ([`Solver::solve`]).
+    pub fn solve_planes(&mut self, p: &PlanesParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
         let started = Instant::now();
+        let invalid = p.first_invalid();
+        self.solve_rows(p, u, invalid, started)
+    }
+
+    /// The solve of [`Solver::solve`] and [`SqpSolver::solve_planes`]; `invalid` names a bad
+    /// parameter.
+    fn solve_rows(
+        &mut self,
+        p: &PlanesParams,
+        u: &mut [f64],
+        invalid: Option<String>,
+        started: Instant,
+    ) -> Result<SolveReport, SolverError> {
         let nd = NU * self.n;
         if u.len() != nd {
             return Err(SolverError::WrongDimension {
@@ -130,11 +147,12 @@ impl Solver for SqpSolver {
                 expected: nd,
             });
         }
-        if let Some(field) = p.first_non_finite() {
+        if let Some(field) = invalid {
             self.ocp.hover_guess(u);
             self.have_prev = false;
             return Err(SolverError::NonFiniteParameter(field));
         }
+        self.rows = p.rows;
         if u.iter().any(|v| !v.is_finite()) {
             self.ocp.hover_guess(u);
         }
@@ -184,7 +202,7 @@ impl Solver for SqpSolver {
         let (cost, max_violation_m) = if end == RunEnd::Converged && !clamped {
             (self.last_eval.cost, self.last_eval.max_violation_m)
         } else {
-            self.ocp.cost_and_violation(p, u)
+            self.planes_ocp.cost_and_violation(p, u)
         };
         if !(cost.is_finite() && max_violation_m.is_finite()) {
             u.copy_from_slice(&self.u_entry);
@@ -200,6 +218,7 @@ impl Solver for SqpSolver {
         self.prev.copy_from_slice(&self.cur);
         self.prev_u.copy_from_slice(u);
         self.have_prev = true;
+        self.prev_k = self.k();
         let status = match end {
             RunEnd::Converged
                 if rows == RowMode::Soft
@@ -222,6 +241,18 @@ impl Solver for SqpSolver {
                 RowMode::Hard => 0.0,
             },
         })
+    }
+}
+
+impl Solver for SqpSolver {
+    fn solve(&mut self, p: &OcpParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+        let started = Instant::now();
+        let invalid = p.first_non_finite();
+        self.solve_rows(&PlanesParams::from_axes(p), u, invalid, started)
+    }
+
+    fn solve_planes(&mut self, p: &PlanesParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+        SqpSolver::solve_planes(self, p, u)
     }
 
     fn name(&self) -> &'static str {

@@ -1,13 +1,13 @@
 //! Linearization of the `sqp` backend's KKT system at a rollout: the Euler rollout of `u`
-//! and its rows `g` (collision rows `d_s - d_j - s_a v_{j+1} Ts`, spec "Constraints"; box
-//! rows), the stage Jacobians ([`StageLin`]), the Lagrangian's partial gradients, the primal
+//! and its rows `g` (collision rows `s_k - d_{k,j} + Ts n_k . v_{j+1}`, docs/ocp_planes.md
+//! "Constraints", the paper's `d_s - d^a_j - ddot^a_{j+1} Ts` for the axis normals; box rows), the stage Jacobians ([`StageLin`]), the Lagrangian's partial gradients, the primal
 //! residuals `g + t - z / rho` and the costates (a backward sweep), and the residuals of the
 //! convergence test.
 
 use super::linear::{StageLin, NR, RUP, RV, RZ};
-use super::workspace::{CostAndViolation, SqpSolver, AXIS_IDX, NROW};
-use crate::model::{euler_step, idx, NU, N_OBSTACLES, OBSTACLE_RATE};
-use crate::ocp::OcpParams;
+use super::workspace::{CostAndViolation, SqpSolver, AXIS_IDX};
+use crate::model::{euler_step, idx, NU, NX};
+use crate::ocp::planes::PlanesParams;
 
 /// Whether [`SqpSolver::evaluate`] finds `u` rolled out already.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -32,53 +32,66 @@ pub(super) struct Residuals {
 }
 
 impl SqpSolver {
-    /// Rolls out `u` from `p.x0` and evaluates all rows `g` (collision and box).
-    pub(super) fn rollout(&mut self, p: &OcpParams, u: &[f64]) {
+    /// Starts a rollout at `p.x0` (the core states; the model's five distance entries stay 0,
+    /// the rows' distances are `ds`).
+    fn start_rollout(&mut self, p: &PlanesParams) {
+        self.xs[0] = [0.0; NX];
+        self.xs[0][..6].copy_from_slice(&p.x0);
+        for (d, r) in self.ds[0].iter_mut().zip(self.rows.as_slice()) {
+            *d = r.distance_m;
+        }
+    }
+
+    /// Stage `j` of the rollout: `x_{j+1}`, the row distances `d_{k,j+1}` and the rows `g` of
+    /// stage `j` (in the order of `ocp::planes::PlanesOcp`, which for the axis normals is
+    /// `Ocp`'s to the bit).
+    #[inline]
+    fn rollout_stage(&mut self, j: usize, uj: &[f64; NU]) {
         let ts = self.consts.ts_s;
-        self.xs[0] = p.x0;
+        let next = euler_step(&self.model, ts, &self.xs[j], uj);
+        let rows = self.rows.as_slice();
+        let k = rows.len();
+        let (x, g) = (&self.xs[j], &mut self.work[j].g);
+        let (v, vn) = (&x[idx::VX..=idx::VZ], &next[idx::VX..=idx::VZ]);
+        for (r, row) in rows.iter().enumerate() {
+            let d = self.ds[j][r];
+            g[r] = row.safety_distance_m - d + ts * row.along_normal(vn);
+            self.ds[j + 1][r] = d + ts * -row.along_normal(v);
+        }
+        for i in 0..NU {
+            g[k + i] = self.lo[i] - uj[i];
+            g[k + NU + i] = uj[i] - self.hi[i];
+        }
+        self.xs[j + 1] = next;
+    }
+
+    /// Rolls out `u` from `p.x0` and evaluates all rows `g` (collision and box).
+    pub(super) fn rollout(&mut self, p: &PlanesParams, u: &[f64]) {
+        self.start_rollout(p);
         for j in 0..self.n {
             let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
-            let next = euler_step(&self.model, ts, &self.xs[j], &uj);
-            let x = &self.xs[j];
-            let g = &mut self.work[j].g;
-            for a in 0..N_OBSTACLES {
-                let (comp, sign) = OBSTACLE_RATE[a];
-                g[a] = p.safety_distance_m - x[idx::D0 + a] - sign * next[comp] * ts;
-            }
-            for i in 0..NU {
-                g[N_OBSTACLES + i] = self.lo[i] - uj[i];
-                g[N_OBSTACLES + NU + i] = uj[i] - self.hi[i];
-            }
-            self.xs[j + 1] = next;
+            self.rollout_stage(j, &uj);
         }
     }
 
     /// Linearizes at the rollout of `u`: stage Jacobians, the Lagrangian's partial gradients,
     /// primal residuals, costates; and the residuals the convergence test reads.
-    pub(super) fn evaluate(&mut self, p: &OcpParams, u: &[f64], rollout: Rollout) -> Residuals {
-        let s = &self.ocp_settings;
+    pub(super) fn evaluate(&mut self, p: &PlanesParams, u: &[f64], rollout: Rollout) -> Residuals {
+        // a copy (plain numbers, no allocation): the fused rollout borrows `self` mutably
+        let s = &self.ocp_settings.clone();
         let n = self.n;
         let ts = self.consts.ts_s;
         let vr = [p.vx_ref_mps, p.vy_ref_mps, 0.0];
         let (mut cost, mut comp, mut rpmax) = (0.0, 0.0, 0.0f64);
+        let (k, nrow) = (self.k(), self.nrow());
         if rollout == Rollout::Fused {
-            self.xs[0] = p.x0;
+            self.start_rollout(p);
         }
         for j in 0..n {
             let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
             if rollout == Rollout::Fused {
                 // the rollout, fused: x_{j+1} and the rows of stage j
-                let next = euler_step(&self.model, ts, &self.xs[j], &uj);
-                let (x, g) = (&self.xs[j], &mut self.work[j].g);
-                for a in 0..N_OBSTACLES {
-                    let (comp, sign) = OBSTACLE_RATE[a];
-                    g[a] = p.safety_distance_m - x[idx::D0 + a] - sign * next[comp] * ts;
-                }
-                for i in 0..NU {
-                    g[N_OBSTACLES + i] = self.lo[i] - uj[i];
-                    g[N_OBSTACLES + NU + i] = uj[i] - self.hi[i];
-                }
-                self.xs[j + 1] = next;
+                self.rollout_stage(j, &uj);
             }
             let x = &self.xs[j];
             let lin = StageLin::new(&self.consts, x[idx::PHI], x[idx::THETA], uj[2]);
@@ -115,9 +128,15 @@ impl SqpSolver {
                 lq[RUP + i] = -2.0 * s.weight_input_rate[i] * dd;
                 lr[i] = 2.0 * s.weight_input[i] * dr + 2.0 * s.weight_input_rate[i] * dd;
                 cost += s.weight_input[i] * dr * dr + s.weight_input_rate[i] * dd * dd;
-                lr[i] += c.z[N_OBSTACLES + NU + i] - c.z[N_OBSTACLES + i];
+                lr[i] += c.z[k + NU + i] - c.z[k + i];
             }
-            let wz = [c.z[0] - c.z[1], c.z[2] - c.z[3], c.z[4]];
+            // sum_k z_k n_k (for the axes: [z_x+ - z_x-, z_y+ - z_y-, z_z+] to the bit)
+            let mut wz = [0.0; 3];
+            for (r, row) in self.rows.as_slice().iter().enumerate() {
+                for ax in 0..3 {
+                    wz[ax] += row.normal[ax] * c.z[r];
+                }
+            }
             for ax in 0..3 {
                 for k in 0..4 {
                     lq[AXIS_IDX[ax][k]] += wz[ax] * w.hv[ax][k];
@@ -126,7 +145,7 @@ impl SqpSolver {
             }
             w.lq = lq;
             w.lr = lr;
-            for r in 0..NROW {
+            for r in 0..nrow {
                 let rp = w.g[r] + c.t[r] - self.irho[r] * c.z[r];
                 w.rp[r] = rp;
                 rpmax = rpmax.max(rp.abs());
@@ -161,7 +180,7 @@ impl SqpSolver {
         }
         let (mut viol, mut zmax, mut sq) = (0.0f64, 0.0f64, 0.0);
         for (w, c) in self.work.iter().zip(self.cur.iter()) {
-            for a in 0..N_OBSTACLES {
+            for a in 0..k {
                 viol = viol.max(w.g[a]);
                 zmax = zmax.max(c.z[a]);
                 sq += w.g[a].max(0.0) * w.g[a].max(0.0);
@@ -176,7 +195,7 @@ impl SqpSolver {
         Residuals {
             stationarity: gmax,
             cost,
-            complementarity: comp / (NROW * n) as f64,
+            complementarity: comp / (nrow * n) as f64,
             primal: rpmax,
         }
     }

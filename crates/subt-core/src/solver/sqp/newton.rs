@@ -1,15 +1,18 @@
 //! One Newton step of the `sqp` backend: the rows are eliminated stage by stage
 //! (`dz = D (C d + r~)`, `D = 1 / (t / z + 1 / rho)`), which adds `C^T D C` to the stage
-//! Hessians; every collision row of axis `c` is `+-h_c` ([`super::linear::StageLin`]), so this
-//! is three rank-one updates per stage. The Hessian is the cost's (exact: the cost is quadratic
+//! Hessians; every collision row `k` is `n_k . h` with the three axis forms `h_c`
+//! ([`super::linear::StageLin`]), so this is `h^T M h` with the 3 x 3 matrix
+//! `M = sum_k D_k n_k n_k^T` per stage (diagonal for the paper's axes: three rank-one updates;
+//! zero off-diagonal entries are skipped, so the axes' arithmetic is unchanged). The Hessian is the cost's (exact: the cost is quadratic
 //! in `(xi, u)`) plus, with [`HessianKind::Exact`], the thrust-direction curvature weighted by
 //! the costates. Then the Riccati sweeps ([`super::riccati`]) of a Mehrotra predictor and
 //! corrector ([`Sweep`]), and the row steps recovered stage by stage.
 
 use super::linear::{StageLin, NR, RPHI, RTH, RV};
 use super::riccati::{StageHessian, StageQp};
-use super::workspace::{Duals, SqpSolver, Work, AXIS, AXIS_IDX, NROW, ROW_SIGN};
-use crate::model::{NU, N_OBSTACLES};
+use super::workspace::{Duals, SqpSolver, Work, AXIS_IDX, NROW_MAX};
+use crate::model::NU;
+use crate::ocp::planes::PlaneRow;
 
 /// Which Hessian of the Lagrangian a factorization uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,13 +46,23 @@ impl SqpSolver {
     pub(super) fn factor(&mut self, hessian: HessianKind) -> bool {
         let ts = self.consts.ts_s;
         let (work, cur, lin, irho) = (&mut self.work, &self.cur, &self.lin, &self.irho);
-        let (base, base0) = (&self.base, &self.base0);
+        let (base, base0, rows) = (&self.base, &self.base0, self.rows.as_slice());
         self.ric
             .factor_with(lin, &self.q_n, |j, h| {
                 let src = if j == 0 { base0 } else { base };
                 // stage 0's state is fixed: no curvature term
                 let stage_hessian = if j > 0 { hessian } else { HessianKind::GaussNewton };
-                build_stage(&mut work[j], &cur[j], &lin[j], src, irho, ts, stage_hessian, h);
+                build_stage(
+                    &mut work[j],
+                    &cur[j],
+                    &lin[j],
+                    src,
+                    irho,
+                    rows,
+                    ts,
+                    stage_hessian,
+                    h,
+                );
             })
             .is_ok()
     }
@@ -57,11 +70,11 @@ impl SqpSolver {
     /// Forward sweep with row recovery into the affine (predictor) or the final (corrector)
     /// step; returns the primal and dual step lengths with fraction-to-the-boundary `tau`.
     pub(super) fn forward(&mut self, sigma_mu: f64, sweep: Sweep, tau: f64) -> StepLengths {
-        let (work, cur, irho) = (&mut self.work, &self.cur, &self.irho);
+        let (work, cur, irho, rows) = (&mut self.work, &self.cur, &self.irho, self.rows.as_slice());
         let (mut qp, mut qd) = (0.0f64, 0.0f64);
         self.ric
             .forward_with(&self.lin, &mut self.du, &mut self.dx, |j, dx, du| {
-                let ratios = recover_stage(&mut work[j], &cur[j], irho, dx, du, sigma_mu, sweep);
+                let ratios = recover_stage(&mut work[j], &cur[j], irho, rows, dx, du, sigma_mu, sweep);
                 qp = qp.max(ratios.primal);
                 qd = qd.max(ratios.dual);
             });
@@ -75,22 +88,23 @@ impl SqpSolver {
     /// Backward sweep for complementarity targets `sigma_mu` (minus `dt_aff dz_aff` in the
     /// corrector).
     pub(super) fn backward(&mut self, sigma_mu: f64, sweep: Sweep) {
-        let (work, cur) = (&self.work, &self.cur);
+        let (work, cur, rows) = (&self.work, &self.cur, self.rows.as_slice());
         self.ric.backward_with(&self.lin, &self.lq_n, |j| {
-            rhs_stage(&work[j], &cur[j], sigma_mu, sweep)
+            rhs_stage(&work[j], &cur[j], rows, sigma_mu, sweep)
         });
     }
 
     /// Mean complementarity after the affine step `step`.
     pub(super) fn affine_complementarity(&self, step: StepLengths) -> f64 {
         let (ap, ad) = (step.primal, step.dual);
+        let nrow = self.nrow();
         let mut sum = 0.0;
         for (w, c) in self.work.iter().zip(self.cur.iter()) {
-            for r in 0..NROW {
+            for r in 0..nrow {
                 sum += (c.t[r] + ap * w.dta[r]) * (c.z[r] + ad * w.dza[r]);
             }
         }
-        sum / (NROW * self.n) as f64
+        sum / (nrow * self.n) as f64
     }
 }
 
@@ -103,7 +117,8 @@ fn build_stage(
     c: &Duals,
     lin: &StageLin,
     src: &StageQp,
-    irho: &[f64; NROW],
+    irho: &[f64; NROW_MAX],
+    rows: &[PlaneRow],
     ts: f64,
     hessian: HessianKind,
     qp: &mut StageHessian,
@@ -111,40 +126,60 @@ fn build_stage(
     *qp.q = src.q;
     qp.s = src.s;
     qp.r = src.r;
-    for r in 0..NROW {
+    let nk = rows.len();
+    for r in 0..nk + 2 * NU {
         w.iz[r] = 1.0 / c.z[r];
         w.it[r] = 1.0 / c.t[r];
     }
-    let mut dsum = [0.0; 3];
-    for a in 0..N_OBSTACLES {
+    // M = sum_k D_k n_k n_k^T (for the axes: diag(D_x+ + D_x-, D_y+ + D_y-, D_z+) to the bit)
+    let mut dm = [[0.0; 3]; 3];
+    for (a, row) in rows.iter().enumerate() {
         let d = c.z[a] / (c.t[a] + irho[a] * c.z[a]);
         w.d[a] = d;
-        dsum[AXIS[a]] += d;
+        let n = &row.normal;
+        for ax in 0..3 {
+            for bx in 0..3 {
+                dm[ax][bx] += d * n[ax] * n[bx];
+            }
+        }
     }
     for ax in 0..3 {
-        let (hv, hu, dc) = (&w.hv[ax], w.hu[ax], dsum[ax]);
-        let id = &AXIS_IDX[ax];
-        for k in 0..4 {
-            let wk = dc * hv[k];
-            for l in 0..4 {
-                qp.q[id[k]][id[l]] += wk * hv[l];
+        for bx in 0..3 {
+            let dc = dm[ax][bx];
+            if ax != bx && dc == 0.0 {
+                continue;
             }
-            qp.s[2][id[k]] += wk * hu;
+            let (ha, hb) = (&w.hv[ax], &w.hv[bx]);
+            let (ida, idb) = (&AXIS_IDX[ax], &AXIS_IDX[bx]);
+            for k in 0..4 {
+                let wk = dc * ha[k];
+                for l in 0..4 {
+                    qp.q[ida[k]][idb[l]] += wk * hb[l];
+                }
+                qp.s[2][ida[k]] += wk * w.hu[bx];
+            }
+            qp.r[2][2] += dc * w.hu[ax] * w.hu[bx];
         }
-        qp.r[2][2] += dc * hu * hu;
     }
     for k in 0..2 * NU {
-        let r = N_OBSTACLES + k;
+        let r = nk + k;
         let d = c.z[r] * w.it[r];
         w.d[r] = d;
         qp.r[k % NU][k % NU] += d;
     }
     if hessian == HessianKind::Exact {
         let lam = &w.lam;
+        // sum_k z_k n_k, as in `evaluate` (the axes: z_x+ - z_x-, ...)
+        let mut wz = [0.0; 3];
+        for (a, row) in rows.iter().enumerate() {
+            for ax in 0..3 {
+                wz[ax] += row.normal[ax] * c.z[a];
+            }
+        }
         let mu = [
-            lam[RV] + ts * (c.z[0] - c.z[1]),
-            lam[RV + 1] + ts * (c.z[2] - c.z[3]),
-            lam[RV + 2] + ts * c.z[4],
+            lam[RV] + ts * wz[0],
+            lam[RV + 1] + ts * wz[1],
+            lam[RV + 2] + ts * wz[2],
         ];
         let hc = lin.curvature(ts, &mu);
         qp.q[RPHI][RPHI] += hc[0];
@@ -159,9 +194,10 @@ fn build_stage(
 /// The Newton system's gradients of one stage for complementarity targets `sigma_mu` (minus
 /// the affine products in the corrector).
 #[inline(always)]
-fn rhs_stage(w: &Work, c: &Duals, sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f64; NU]) {
-    let mut rt = [0.0; NROW];
-    for r in 0..NROW {
+fn rhs_stage(w: &Work, c: &Duals, rows: &[PlaneRow], sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f64; NU]) {
+    let nk = rows.len();
+    let mut rt = [0.0; NROW_MAX];
+    for r in 0..nk + 2 * NU {
         let mut target = sigma_mu;
         if sweep == Sweep::Corrector {
             target -= w.dta[r] * w.dza[r];
@@ -169,8 +205,10 @@ fn rhs_stage(w: &Work, c: &Duals, sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f
         rt[r] = w.rp[r] - c.t[r] + target * w.iz[r];
     }
     let mut wsum = [0.0; 3];
-    for a in 0..N_OBSTACLES {
-        wsum[AXIS[a]] += ROW_SIGN[a] * w.d[a] * rt[a];
+    for (a, row) in rows.iter().enumerate() {
+        for ax in 0..3 {
+            wsum[ax] += row.normal[ax] * w.d[a] * rt[a];
+        }
     }
     let mut qv = w.lq;
     let mut rv = w.lr;
@@ -182,7 +220,7 @@ fn rhs_stage(w: &Work, c: &Duals, sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f
         rv[2] += wsum[ax] * w.hu[ax];
     }
     for k in 0..NU {
-        let (rl, rh) = (N_OBSTACLES + k, N_OBSTACLES + NU + k);
+        let (rl, rh) = (nk + k, nk + NU + k);
         rv[k] += w.d[rh] * rt[rh] - w.d[rl] * rt[rl];
     }
     (qv, rv)
@@ -194,7 +232,8 @@ fn rhs_stage(w: &Work, c: &Duals, sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f
 fn recover_stage(
     w: &mut Work,
     c: &Duals,
-    irho: &[f64; NROW],
+    irho: &[f64; NROW_MAX],
+    rows: &[PlaneRow],
     dx: &[f64; NR],
     du: &[f64; NU],
     sigma_mu: f64,
@@ -209,19 +248,20 @@ fn recover_stage(
         }
         hd[ax] = v;
     }
-    let mut cd = [0.0; NROW];
-    for a in 0..N_OBSTACLES {
-        cd[a] = ROW_SIGN[a] * hd[AXIS[a]];
+    let nk = rows.len();
+    let mut cd = [0.0; NROW_MAX];
+    for (a, row) in rows.iter().enumerate() {
+        cd[a] = row.along_normal(&hd);
     }
     for i in 0..NU {
-        cd[N_OBSTACLES + i] = -du[i];
-        cd[N_OBSTACLES + NU + i] = du[i];
+        cd[nk + i] = -du[i];
+        cd[nk + NU + i] = du[i];
     }
-    let mut dt = [0.0; NROW];
-    let mut dz = [0.0; NROW];
-    let mut rel_t = [0.0; NROW];
-    let mut rel_z = [0.0; NROW];
-    for r in 0..NROW {
+    let mut dt = [0.0; NROW_MAX];
+    let mut dz = [0.0; NROW_MAX];
+    let mut rel_t = [0.0; NROW_MAX];
+    let mut rel_z = [0.0; NROW_MAX];
+    for r in 0..nk + 2 * NU {
         let mut target = sigma_mu;
         if sweep == Sweep::Corrector {
             target -= w.dta[r] * w.dza[r];
@@ -249,12 +289,15 @@ fn recover_stage(
     ratios
 }
 
-/// `max(0, v_0, ..., v_10)` as a balanced tree (independent comparisons, not one chain).
+/// `max(0, v_0, ..., v_17)` as a balanced tree (independent comparisons, not one chain);
+/// unused rows hold 0.
 #[inline(always)]
-fn tree_max(v: &[f64; NROW]) -> f64 {
+fn tree_max(v: &[f64; NROW_MAX]) -> f64 {
     let m = |a: f64, b: f64| if a > b { a } else { b };
     let a = m(m(v[0], v[1]), m(v[2], v[3]));
     let b = m(m(v[4], v[5]), m(v[6], v[7]));
-    let c = m(m(v[8], v[9]), m(v[10], 0.0));
-    m(m(a, b), c)
+    let c = m(m(v[8], v[9]), m(v[10], v[11]));
+    let d = m(m(v[12], v[13]), m(v[14], v[15]));
+    let e = m(m(v[16], v[17]), 0.0);
+    m(m(m(a, b), m(c, d)), e)
 }

@@ -2,8 +2,9 @@
 //! multipliers and work data, all allocated once in [`SqpSolver::new`]; and how a solve
 //! starts its slacks and multipliers (cold, or warm from the previous solve).
 //!
-//! Rows, per stage `j`: the five collision constraints `g_{j,a}(u) + t_{j,a} = 0`, `t >= 0`,
-//! with multipliers `z_{j,a}`, and the six input bounds `lo - u_j + t = 0`, `u_j - hi + t = 0`.
+//! Rows, per stage `j`: the `K` collision rows of the solve's planes (`K = 5`, the axes, for
+//! the paper's problem; at most `K_MAX`) `g_{j,k}(u) + t_{j,k} = 0`, `t >= 0`, with multipliers
+//! `z_{j,k}`, then the six input bounds `lo - u_j + t = 0`, `u_j - hi + t = 0` (rows `K..K+6`).
 //! In the soft mode (start already inside `d_s`) a collision row is `g + t - z / rho = 0`,
 //! which is the KKT system of the anchors' soft problem `J + (rho/2) sum s^2, g <= s` with the
 //! soft slack `s = z / rho` eliminated ([`RowMode`]).
@@ -11,15 +12,12 @@
 use super::linear::{StageLin, StepConstants, NR, RP, RPHI, RTH, RUP, RV, RZ};
 use super::riccati::{Riccati, StageQp};
 use super::settings::SqpSettings;
-use crate::model::{idx, ModelSettings, NU, NX, N_OBSTACLES};
-use crate::ocp::{Ocp, OcpParams, OcpSettings};
+use crate::model::{ModelSettings, NU, NX};
+use crate::ocp::planes::{PlaneRows, PlanesOcp, PlanesParams, K_MAX};
+use crate::ocp::{Ocp, OcpSettings};
 
-/// Rows per stage: five collision rows, then the box rows `lo_0..lo_2, hi_0..hi_2`.
-pub(super) const NROW: usize = N_OBSTACLES + 2 * NU;
-/// Axis (0 = x, 1 = y, 2 = z) of each collision row.
-pub(super) const AXIS: [usize; N_OBSTACLES] = [0, 0, 1, 1, 2];
-/// `-s_a`: collision row `a` is `const + (-s_a) h_c`.
-pub(super) const ROW_SIGN: [f64; N_OBSTACLES] = [1.0, -1.0, 1.0, -1.0, 1.0];
+/// Most rows per stage: `K_MAX` collision rows, then the box rows `lo_0..lo_2, hi_0..hi_2`.
+pub(super) const NROW_MAX: usize = K_MAX + 2 * NU;
 /// The (at most) four reduced-state entries of each axis row `h_c`.
 pub(super) const AXIS_IDX: [[usize; 4]; 3] = [
     [RP, RV, RPHI, RTH],
@@ -30,8 +28,8 @@ pub(super) const AXIS_IDX: [[usize; 4]; 3] = [
 /// Slacks `t` and multipliers `z` of the rows of one stage.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Duals {
-    pub(super) t: [f64; NROW],
-    pub(super) z: [f64; NROW],
+    pub(super) t: [f64; NROW_MAX],
+    pub(super) z: [f64; NROW_MAX],
 }
 
 /// Per-stage work data of one iteration.
@@ -46,19 +44,19 @@ pub(super) struct Work {
     /// Costate `lambda_{j+1}`.
     pub(super) lam: [f64; NR],
     /// Row values (`g`, `lo - u`, `u - hi`) and primal residuals `g + t - z / rho`.
-    pub(super) g: [f64; NROW],
-    pub(super) rp: [f64; NROW],
+    pub(super) g: [f64; NROW_MAX],
+    pub(super) rp: [f64; NROW_MAX],
     /// Elimination weights `D = 1 / (t / z + 1 / rho)`.
-    pub(super) d: [f64; NROW],
+    pub(super) d: [f64; NROW_MAX],
     /// `1 / z` and `1 / t`.
-    pub(super) iz: [f64; NROW],
-    pub(super) it: [f64; NROW],
+    pub(super) iz: [f64; NROW_MAX],
+    pub(super) it: [f64; NROW_MAX],
     /// Affine (predictor) step of the rows.
-    pub(super) dta: [f64; NROW],
-    pub(super) dza: [f64; NROW],
+    pub(super) dta: [f64; NROW_MAX],
+    pub(super) dza: [f64; NROW_MAX],
     /// Final step of the rows.
-    pub(super) dt: [f64; NROW],
-    pub(super) dz: [f64; NROW],
+    pub(super) dt: [f64; NROW_MAX],
+    pub(super) dz: [f64; NROW_MAX],
 }
 
 /// The collision rows of a solve: the hard problem or the anchors' soft one.
@@ -106,6 +104,13 @@ pub struct SqpSolver {
     pub(super) consts: StepConstants,
     pub(super) n: usize,
     pub(super) ocp: Ocp,
+    /// Cost and violation of a K-plane answer that did not converge.
+    pub(super) planes_ocp: PlanesOcp,
+    /// The collision rows of the current solve, and how many the previous solve had.
+    pub(super) rows: PlaneRows,
+    pub(super) prev_k: usize,
+    /// Row distances `d_{k,j}` of the last rollout.
+    pub(super) ds: Vec<[f64; K_MAX]>,
     pub(super) lo: [f64; NU],
     pub(super) hi: [f64; NU],
     pub(super) u_ref: [f64; NU],
@@ -127,7 +132,7 @@ pub struct SqpSolver {
     pub(super) prev_u: Vec<f64>,
     pub(super) u_entry: Vec<f64>,
     /// `1 / rho` per row (soft mode: the collision rows; 0 otherwise).
-    pub(super) irho: [f64; NROW],
+    pub(super) irho: [f64; NROW_MAX],
     /// Cost and violation of the last evaluated iterate.
     pub(super) last_eval: CostAndViolation,
     /// Largest collision multiplier of the last evaluated iterate.
@@ -177,6 +182,10 @@ impl SqpSolver {
             consts,
             n,
             ocp: Ocp::new(m, o),
+            planes_ocp: PlanesOcp::new(m, o),
+            rows: PlaneRows::new(),
+            prev_k: usize::MAX,
+            ds: vec![[0.0; K_MAX]; n + 1],
             lo: o.input_min(),
             hi: o.input_max(),
             u_ref: [0.0, 0.0, m.gravity_mps2],
@@ -195,7 +204,7 @@ impl SqpSolver {
             have_prev: false,
             prev_u: vec![0.0; NU * n],
             u_entry: vec![0.0; NU * n],
-            irho: [0.0; NROW],
+            irho: [0.0; NROW_MAX],
             last_eval: CostAndViolation {
                 cost: f64::NAN,
                 max_violation_m: f64::NAN,
@@ -220,9 +229,10 @@ impl SqpSolver {
             ColdStart::FromHover => (self.settings.initial_barrier, 1.0),
             ColdStart::FromGuess => (self.settings.guess_barrier, 0.01),
         };
+        let (k, nrow) = (self.k(), self.nrow());
         for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
-            for r in 0..NROW {
-                let tmin = if r < N_OBSTACLES { tmo } else { 1e-3 * tmo };
+            for r in 0..nrow {
+                let tmin = if r < k { tmo } else { 1e-3 * tmo };
                 let t = (-w.g[r]).max(tmin);
                 c.t[r] = t;
                 c.z[r] = mu0 / t;
@@ -242,9 +252,10 @@ impl SqpSolver {
         }
         let mu = self.settings.warm_barrier;
         let tmin = mu.sqrt();
+        let (k, nrow) = (self.k(), self.nrow());
         for (w, c) in self.work.iter().zip(self.cur.iter_mut()) {
-            for r in 0..NROW {
-                let t = (-w.g[r]).max(if r < N_OBSTACLES { tmin } else { 1e-3 * tmin });
+            for r in 0..nrow {
+                let t = (-w.g[r]).max(if r < k { tmin } else { 1e-3 * tmin });
                 c.t[r] = t;
                 c.z[r] = c.z[r].max(mu / t);
             }
@@ -271,7 +282,8 @@ impl SqpSolver {
                 WarmStart::Cold(ColdStart::FromGuess)
             }
         };
-        if !(self.have_prev && self.settings.warm_start_duals) {
+        // the previous duals fit only the same row layout
+        if !(self.have_prev && self.settings.warm_start_duals && self.prev_k == self.k()) {
             return cold();
         }
         let (u, prev) = (&self.u_entry, &self.prev_u);
@@ -304,12 +316,25 @@ impl SqpSolver {
             RowMode::Soft => 1.0 / self.settings.soft_penalty,
             RowMode::Hard => 0.0,
         };
-        self.irho = [0.0; NROW];
-        self.irho[..N_OBSTACLES].fill(inv_rho);
+        self.irho = [0.0; NROW_MAX];
+        let k = self.k();
+        self.irho[..k].fill(inv_rho);
     }
 
-    /// Whether `x0` is already inside the safety distance on some axis (no feasible point).
-    pub(super) fn starts_inside(p: &OcpParams) -> bool {
-        (0..N_OBSTACLES).any(|a| p.x0[idx::D0 + a] < p.safety_distance_m)
+    /// Number of collision rows `K` of the current solve.
+    #[inline]
+    pub(super) fn k(&self) -> usize {
+        self.rows.len()
+    }
+
+    /// Rows per stage of the current solve, `K + 6`.
+    #[inline]
+    pub(super) fn nrow(&self) -> usize {
+        self.rows.len() + 2 * NU
+    }
+
+    /// Whether the start is already inside some row's safety distance (no feasible point).
+    pub(super) fn starts_inside(p: &PlanesParams) -> bool {
+        p.starts_inside()
     }
 }
