@@ -22,7 +22,8 @@ fn read(name: &str) -> String {
 
 #[test]
 fn sqp_solves_every_plane_instance_to_the_ipopt_optimum() {
-    let s = Settings::default();
+    let mut s = Settings::default();
+    s.solver.sqp.max_time_us = 0; // accuracy, not the wall-clock budget of a shared machine
     let insts = parse_planes(&read("instances.json")).unwrap();
     let refs: Value = serde_json::from_str(&read("reference.json")).unwrap();
     let refs = refs["results"].as_array().unwrap();
@@ -110,4 +111,39 @@ fn sqp_solves_every_plane_instance_to_the_ipopt_optimum() {
         insts.len()
     );
     assert!(bad.is_empty(), "{} misses:\n{}", bad.len(), bad.join("\n"));
+}
+
+/// The paper's problem through `solve` (axis rows: the axis form of the row kernels) and
+/// through `solve_planes` with the general form forced: the same bits, cold and warm.
+#[test]
+fn axis_and_general_row_kernels_give_the_same_bits_on_the_anchors() {
+    use subt_core::ocp::planes::PlanesParams;
+    use subt_core::solver::Solver;
+    use subt_core::testing::anchor_instances;
+    let mut s = Settings::default();
+    s.solver.sqp.max_time_us = 0;
+    let mut axis = SqpSolver::new(&s.model, &s.ocp, &s.solver.sqp);
+    let mut general = SqpSolver::new(&s.model, &s.ocp, &s.solver.sqp);
+    general.set_general_rows_only(true);
+    let n = s.ocp.n_decision();
+    let (mut ua, mut ug) = (vec![0.0; n], vec![0.0; n]);
+    for inst in anchor_instances("instances.json") {
+        for uj in ua.chunks_exact_mut(3) {
+            uj.copy_from_slice(&[0.0, 0.0, s.model.gravity_mps2]);
+        }
+        ug.copy_from_slice(&ua);
+        for _ in 0..2 {
+            let ra = axis.solve(&inst.params, &mut ua).unwrap();
+            let rg = general
+                .solve_planes(&PlanesParams::from_axes(&inst.params), &mut ug)
+                .unwrap();
+            assert_eq!(ua, ug, "{}", inst.id);
+            assert_eq!(
+                (ra.cost, ra.max_violation_m, ra.iterations),
+                (rg.cost, rg.max_violation_m, rg.iterations)
+            );
+            shift_warm_start(&mut ua);
+            shift_warm_start(&mut ug);
+        }
+    }
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::linearize::{Residuals, Rollout};
 use super::newton::{HessianKind, StepLengths, Sweep};
-use super::workspace::{ColdStart, RowMode, SqpSolver};
+use super::workspace::{ColdStart, RowAxes, RowMode, SqpSolver};
 use crate::model::NU;
 use crate::ocp::planes::PlanesParams;
 use crate::ocp::{project_to_box, OcpParams};
@@ -153,6 +153,11 @@ impl SqpSolver {
             return Err(SolverError::NonFiniteParameter(field));
         }
         self.rows = p.rows;
+        self.axes = if self.general_rows_only {
+            None
+        } else {
+            RowAxes::of(&p.rows)
+        };
         if u.iter().any(|v| !v.is_finite()) {
             self.ocp.hover_guess(u);
         }

@@ -5,6 +5,7 @@
 //! convergence test.
 
 use super::linear::{StageLin, NR, RUP, RV, RZ};
+use super::newton::row_sum;
 use super::workspace::{CostAndViolation, SqpSolver, AXIS_IDX};
 use crate::model::{euler_step, idx, NU, NX};
 use crate::ocp::planes::PlanesParams;
@@ -131,12 +132,7 @@ impl SqpSolver {
                 lr[i] += c.z[k + NU + i] - c.z[k + i];
             }
             // sum_k z_k n_k (for the axes: [z_x+ - z_x-, z_y+ - z_y-, z_z+] to the bit)
-            let mut wz = [0.0; 3];
-            for (r, row) in self.rows.as_slice().iter().enumerate() {
-                for ax in 0..3 {
-                    wz[ax] += row.normal[ax] * c.z[r];
-                }
-            }
+            let wz = row_sum(self.rows.as_slice(), self.axes.as_ref(), &c.z);
             for ax in 0..3 {
                 for k in 0..4 {
                     lq[AXIS_IDX[ax][k]] += wz[ax] * w.hv[ax][k];

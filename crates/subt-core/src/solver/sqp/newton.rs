@@ -10,7 +10,7 @@
 
 use super::linear::{StageLin, NR, RPHI, RTH, RV};
 use super::riccati::{StageHessian, StageQp};
-use super::workspace::{Duals, SqpSolver, Work, AXIS_IDX, NROW_MAX};
+use super::workspace::{Duals, RowAxes, SqpSolver, Work, AXIS_IDX, NROW_MAX};
 use crate::model::NU;
 use crate::ocp::planes::PlaneRow;
 
@@ -46,7 +46,8 @@ impl SqpSolver {
     pub(super) fn factor(&mut self, hessian: HessianKind) -> bool {
         let ts = self.consts.ts_s;
         let (work, cur, lin, irho) = (&mut self.work, &self.cur, &self.lin, &self.irho);
-        let (base, base0, rows) = (&self.base, &self.base0, self.rows.as_slice());
+        let (base, base0) = (&self.base, &self.base0);
+        let rows = (self.rows.as_slice(), self.axes.as_ref());
         self.ric
             .factor_with(lin, &self.q_n, |j, h| {
                 let src = if j == 0 { base0 } else { base };
@@ -70,7 +71,8 @@ impl SqpSolver {
     /// Forward sweep with row recovery into the affine (predictor) or the final (corrector)
     /// step; returns the primal and dual step lengths with fraction-to-the-boundary `tau`.
     pub(super) fn forward(&mut self, sigma_mu: f64, sweep: Sweep, tau: f64) -> StepLengths {
-        let (work, cur, irho, rows) = (&mut self.work, &self.cur, &self.irho, self.rows.as_slice());
+        let (work, cur, irho) = (&mut self.work, &self.cur, &self.irho);
+        let rows = (self.rows.as_slice(), self.axes.as_ref());
         let (mut qp, mut qd) = (0.0f64, 0.0f64);
         self.ric
             .forward_with(&self.lin, &mut self.du, &mut self.dx, |j, dx, du| {
@@ -88,7 +90,8 @@ impl SqpSolver {
     /// Backward sweep for complementarity targets `sigma_mu` (minus `dt_aff dz_aff` in the
     /// corrector).
     pub(super) fn backward(&mut self, sigma_mu: f64, sweep: Sweep) {
-        let (work, cur, rows) = (&self.work, &self.cur, self.rows.as_slice());
+        let (work, cur) = (&self.work, &self.cur);
+        let rows = (self.rows.as_slice(), self.axes.as_ref());
         self.ric.backward_with(&self.lin, &self.lq_n, |j| {
             rhs_stage(&work[j], &cur[j], rows, sigma_mu, sweep)
         });
@@ -108,6 +111,31 @@ impl SqpSolver {
     }
 }
 
+/// The rows of a solve and, when all are axis rows, their axes ([`RowAxes`]).
+type Rows<'a> = (&'a [PlaneRow], Option<&'a RowAxes>);
+
+/// `sum_k v_k n_k` over the collision rows (the axes: `[v_x+ - v_x-, v_y+ - v_y-, v_z+]`, the
+/// same bits by either form).
+#[inline(always)]
+pub(super) fn row_sum(rows: &[PlaneRow], axes: Option<&RowAxes>, v: &[f64; NROW_MAX]) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    match axes {
+        Some(ra) => {
+            for a in 0..rows.len() {
+                out[ra.axis[a]] += ra.sign[a] * v[a];
+            }
+        }
+        None => {
+            for (a, row) in rows.iter().enumerate() {
+                for ax in 0..3 {
+                    out[ax] += row.normal[ax] * v[a];
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Stage `j`'s Hessian blocks into `qp`: cost Hessian `src`, rows' `C^T D C`, curvature
 /// (with [`HessianKind::Exact`]); stores `D`, `1/z`, `1/t` in `w`.
 #[allow(clippy::too_many_arguments)]
@@ -118,7 +146,7 @@ fn build_stage(
     lin: &StageLin,
     src: &StageQp,
     irho: &[f64; NROW_MAX],
-    rows: &[PlaneRow],
+    (rows, axes): Rows,
     ts: f64,
     hessian: HessianKind,
     qp: &mut StageHessian,
@@ -136,10 +164,16 @@ fn build_stage(
     for (a, row) in rows.iter().enumerate() {
         let d = c.z[a] / (c.t[a] + irho[a] * c.z[a]);
         w.d[a] = d;
-        let n = &row.normal;
-        for ax in 0..3 {
-            for bx in 0..3 {
-                dm[ax][bx] += d * n[ax] * n[bx];
+        match axes {
+            // d * (+-1) * (+-1) = d, and the zero products are skipped
+            Some(ra) => dm[ra.axis[a]][ra.axis[a]] += d,
+            None => {
+                let n = &row.normal;
+                for ax in 0..3 {
+                    for bx in 0..3 {
+                        dm[ax][bx] += d * n[ax] * n[bx];
+                    }
+                }
             }
         }
     }
@@ -170,12 +204,7 @@ fn build_stage(
     if hessian == HessianKind::Exact {
         let lam = &w.lam;
         // sum_k z_k n_k, as in `evaluate` (the axes: z_x+ - z_x-, ...)
-        let mut wz = [0.0; 3];
-        for (a, row) in rows.iter().enumerate() {
-            for ax in 0..3 {
-                wz[ax] += row.normal[ax] * c.z[a];
-            }
-        }
+        let wz = row_sum(rows, axes, &c.z);
         let mu = [
             lam[RV] + ts * wz[0],
             lam[RV + 1] + ts * wz[1],
@@ -194,7 +223,7 @@ fn build_stage(
 /// The Newton system's gradients of one stage for complementarity targets `sigma_mu` (minus
 /// the affine products in the corrector).
 #[inline(always)]
-fn rhs_stage(w: &Work, c: &Duals, rows: &[PlaneRow], sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f64; NU]) {
+fn rhs_stage(w: &Work, c: &Duals, (rows, axes): Rows, sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f64; NU]) {
     let nk = rows.len();
     let mut rt = [0.0; NROW_MAX];
     for r in 0..nk + 2 * NU {
@@ -205,9 +234,18 @@ fn rhs_stage(w: &Work, c: &Duals, rows: &[PlaneRow], sigma_mu: f64, sweep: Sweep
         rt[r] = w.rp[r] - c.t[r] + target * w.iz[r];
     }
     let mut wsum = [0.0; 3];
-    for (a, row) in rows.iter().enumerate() {
-        for ax in 0..3 {
-            wsum[ax] += row.normal[ax] * w.d[a] * rt[a];
+    match axes {
+        Some(ra) => {
+            for a in 0..rows.len() {
+                wsum[ra.axis[a]] += ra.sign[a] * w.d[a] * rt[a];
+            }
+        }
+        None => {
+            for (a, row) in rows.iter().enumerate() {
+                for ax in 0..3 {
+                    wsum[ax] += row.normal[ax] * w.d[a] * rt[a];
+                }
+            }
         }
     }
     let mut qv = w.lq;
@@ -233,7 +271,7 @@ fn recover_stage(
     w: &mut Work,
     c: &Duals,
     irho: &[f64; NROW_MAX],
-    rows: &[PlaneRow],
+    (rows, axes): Rows,
     dx: &[f64; NR],
     du: &[f64; NU],
     sigma_mu: f64,
@@ -250,8 +288,17 @@ fn recover_stage(
     }
     let nk = rows.len();
     let mut cd = [0.0; NROW_MAX];
-    for (a, row) in rows.iter().enumerate() {
-        cd[a] = row.along_normal(&hd);
+    match axes {
+        Some(ra) => {
+            for a in 0..nk {
+                cd[a] = ra.sign[a] * hd[ra.axis[a]];
+            }
+        }
+        None => {
+            for (a, row) in rows.iter().enumerate() {
+                cd[a] = row.along_normal(&hd);
+            }
+        }
     }
     for i in 0..NU {
         cd[nk + i] = -du[i];

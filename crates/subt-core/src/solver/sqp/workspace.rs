@@ -25,6 +25,33 @@ pub(super) const AXIS_IDX: [[usize; 4]; 3] = [
     [RZ, RV + 2, RPHI, RTH],
 ];
 
+/// Axis (0 = x, 1 = y, 2 = z) and sign of each row whose normal is `+-e_axis`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct RowAxes {
+    pub(super) axis: [usize; K_MAX],
+    pub(super) sign: [f64; K_MAX],
+}
+
+impl RowAxes {
+    /// `Some` when every row's normal is exactly a signed unit axis.
+    pub(super) fn of(rows: &PlaneRows) -> Option<RowAxes> {
+        let mut out = RowAxes {
+            axis: [0; K_MAX],
+            sign: [0.0; K_MAX],
+        };
+        for (k, row) in rows.as_slice().iter().enumerate() {
+            let n = row.normal;
+            let c = (0..3).find(|&c| n[c] == 1.0 || n[c] == -1.0)?;
+            if (0..3).any(|o| o != c && n[o] != 0.0) {
+                return None;
+            }
+            out.axis[k] = c;
+            out.sign[k] = n[c];
+        }
+        Some(out)
+    }
+}
+
 /// Slacks `t` and multipliers `z` of the rows of one stage.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Duals {
@@ -111,6 +138,12 @@ pub struct SqpSolver {
     pub(super) prev_k: usize,
     /// Row distances `d_{k,j}` of the last rollout.
     pub(super) ds: Vec<[f64; K_MAX]>,
+    /// When every row's normal is a signed axis (the paper's five, or any subset), each row's
+    /// axis and sign: the row kernels then take the axis form (`+-h_c`, a diagonal `M`), which
+    /// gives the same bits as the general form and skips its zero products.
+    pub(super) axes: Option<RowAxes>,
+    /// Never take the axis form (tests compare both forms).
+    pub(super) general_rows_only: bool,
     pub(super) lo: [f64; NU],
     pub(super) hi: [f64; NU],
     pub(super) u_ref: [f64; NU],
@@ -186,6 +219,8 @@ impl SqpSolver {
             rows: PlaneRows::new(),
             prev_k: usize::MAX,
             ds: vec![[0.0; K_MAX]; n + 1],
+            axes: None,
+            general_rows_only: false,
             lo: o.input_min(),
             hi: o.input_max(),
             u_ref: [0.0, 0.0, m.gravity_mps2],
@@ -214,6 +249,13 @@ impl SqpSolver {
             best_u: vec![0.0; NU * n],
             best_merit: f64::INFINITY,
         }
+    }
+
+    /// Always use the general row kernels, even for axis normals (for tests: both forms give
+    /// the same bits).
+    #[doc(hidden)]
+    pub fn set_general_rows_only(&mut self, on: bool) {
+        self.general_rows_only = on;
     }
 
     /// Forgets the previous solve's multipliers: the next solve starts cold.
