@@ -279,7 +279,7 @@ mod tests {
         assert_eq!(e.to_string(), "instance `p`: missing field `d_s_floor`");
         let many = format!(
             "[{}]",
-            vec![r#"{"normal": [1,0,0], "distance_m": 3}"#; K_MAX].join(",")
+            [r#"{"normal": [1,0,0], "distance_m": 3}"#; K_MAX].join(",")
         );
         let e = parse_planes(&PLANES.replace(r#"[{"normal": [0.6, 0.8, 0], "distance_m": 2}]"#, &many))
             .unwrap_err();

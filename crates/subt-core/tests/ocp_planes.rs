@@ -78,7 +78,7 @@ fn adjoint_gradient_matches_central_differences_with_active_planes() {
     let mut ocp = PlanesOcp::new(&s.model, &s.ocp);
     let n = s.ocp.n_decision();
     let insts = planes_instances();
-    let mut rng = SplitMix64(0x5EED_0F_91A4E5);
+    let mut rng = SplitMix64(0x5EED_0F91_A4E5);
     let mut grad = vec![0.0; n];
     let mut g = vec![0.0; K_MAX * s.ocp.horizon];
     let mut tried = 0;

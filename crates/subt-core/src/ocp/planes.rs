@@ -187,7 +187,8 @@ impl PlanesParams {
         }
         for (k, r) in self.rows.as_slice().iter().enumerate() {
             let norm = r.along_normal(&r.normal).sqrt();
-            if !((norm - 1.0).abs() <= NORMAL_TOLERANCE) {
+            // NaN-safe: a NaN normal is not a unit vector
+            if (norm - 1.0).abs().is_nan() || (norm - 1.0).abs() > NORMAL_TOLERANCE {
                 return Some(format!("rows[{k}].normal (|n| = {norm})"));
             }
             if !r.distance_m.is_finite() {
@@ -257,8 +258,8 @@ impl PlanesOcp {
             let uj = [u[NU * j], u[NU * j + 1], u[NU * j + 2]];
             self.xs[j + 1] = euler_step(&self.model, ts, &self.xs[j], &uj);
             let v = &self.xs[j][idx::VX..=idx::VZ];
-            for k in 0..rows.len() {
-                self.ds[j + 1][k] = self.ds[j][k] + ts * -rows[k].along_normal(v);
+            for (k, row) in rows.iter().enumerate() {
+                self.ds[j + 1][k] = self.ds[j][k] + ts * -row.along_normal(v);
             }
         }
     }

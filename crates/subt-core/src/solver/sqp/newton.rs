@@ -266,6 +266,7 @@ fn rhs_stage(w: &Work, c: &Duals, (rows, axes): Rows, sigma_mu: f64, sweep: Swee
 
 /// Row steps of one stage from `(dxi_j, du_j)`; returns the largest `-dt / t` (as `primal`)
 /// and `-dz / z` (as `dual`).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn recover_stage(
     w: &mut Work,
