@@ -3,6 +3,7 @@
 
 mod backend;
 mod open;
+mod open_problem;
 mod open_settings;
 mod precondition;
 mod report;

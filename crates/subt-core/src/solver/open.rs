@@ -27,15 +27,17 @@ use optimization_engine::core::ExitStatus;
 use optimization_engine::panoc::{PANOCCache, PANOCOptimizer};
 use optimization_engine::{Problem, SolverError as OpenError};
 
+use super::open_problem::{Params, Problems};
 use super::open_settings::{OpenMethod, OpenSettings};
 use super::precondition::{hover_params, Preconditioner};
 use super::{SolveReport, SolveStatus, Solver, SolverError};
-use crate::model::{idx, ModelSettings, N_OBSTACLES};
+use crate::model::ModelSettings;
+use crate::ocp::planes::{PlanesOcp, PlanesParams, K_MAX};
 use crate::ocp::{project_to_box, Ocp, OcpParams, OcpSettings};
 
 /// What the cost closures need, behind one `RefCell` (OpEn takes `Fn` closures).
 struct Workspace {
-    ocp: Ocp,
+    prob: Problems,
     /// `u` of the current `w` (preconditioned mode).
     u: Vec<f64>,
     /// Gradient in `u` before the change of variables.
@@ -82,9 +84,10 @@ pub struct OpenSolver {
     precond: Option<Preconditioner>,
     panoc: PANOCCache,
     bounds: BoxRows,
-    /// ALM multipliers `y` of the collision rows (5N), zero for the penalty method.
+    /// ALM multipliers `y` of the collision rows (5N, or K N of a K-plane solve; sized for
+    /// `K_MAX`), zero for the penalty method.
     multipliers: Vec<f64>,
-    /// Constraint values `g` (5N) of the current iterate.
+    /// Constraint values `g` of the current iterate (the first 5N or K N).
     g: Vec<f64>,
     /// PANOC's decision vector (`w`, or `u` without preconditioning).
     z: Vec<f64>,
@@ -145,11 +148,13 @@ impl OpenSolver {
             ocp.set_constraint_scale(&scale);
         }
         let scale_rows = ocp.constraint_scale().to_vec();
+        let m = m.max(K_MAX * ocp_settings.horizon);
+        let planes = PlanesOcp::new(model, ocp_settings);
         OpenSolver {
             method,
             settings: s.clone(),
             ws: RefCell::new(Workspace {
-                ocp,
+                prob: Problems { ocp, planes },
                 u: vec![0.0; n],
                 grad_u: vec![0.0; n],
             }),
@@ -180,7 +185,7 @@ impl OpenSolver {
     /// One PANOC solve of the inner problem at penalty `c`, over `self.z`.
     fn inner_solve(
         &mut self,
-        p: &OcpParams,
+        p: Params,
         penalty: f64,
         tolerance: f64,
         time_left: Option<Duration>,
@@ -195,16 +200,16 @@ impl OpenSolver {
                 let bounds = &self.bounds;
                 let cost = |w: &[f64], c: &mut f64| -> Result<(), OpenError> {
                     let mut guard = ws.borrow_mut();
-                    let Workspace { ocp, u, .. } = &mut *guard;
+                    let Workspace { prob, u, .. } = &mut *guard;
                     pc.to_u(w, u);
-                    *c = ocp.augmented_cost(p, u, penalty, y) + bounds.penalty(u, penalty, alm, None);
+                    *c = prob.augmented_cost(p, u, penalty, y) + bounds.penalty(u, penalty, alm, None);
                     Ok(())
                 };
                 let grad = |w: &[f64], g: &mut [f64]| -> Result<(), OpenError> {
                     let mut guard = ws.borrow_mut();
-                    let Workspace { ocp, u, grad_u } = &mut *guard;
+                    let Workspace { prob, u, grad_u } = &mut *guard;
                     pc.to_u(w, u);
-                    ocp.augmented_cost_grad(p, u, penalty, y, grad_u);
+                    prob.augmented_cost_grad(p, u, penalty, y, grad_u);
                     bounds.penalty(u, penalty, alm, Some(grad_u));
                     g.copy_from_slice(grad_u);
                     pc.gradient_to_w(g);
@@ -223,11 +228,11 @@ impl OpenSolver {
             }
             None => {
                 let cost = |u: &[f64], c: &mut f64| -> Result<(), OpenError> {
-                    *c = ws.borrow_mut().ocp.augmented_cost(p, u, penalty, y);
+                    *c = ws.borrow_mut().prob.augmented_cost(p, u, penalty, y);
                     Ok(())
                 };
                 let grad = |u: &[f64], g: &mut [f64]| -> Result<(), OpenError> {
-                    ws.borrow_mut().ocp.augmented_cost_grad(p, u, penalty, y, g);
+                    ws.borrow_mut().prob.augmented_cost_grad(p, u, penalty, y, g);
                     Ok(())
                 };
                 let rect = Rectangle::new(Some(&self.bounds.lower), Some(&self.bounds.upper));
@@ -257,17 +262,20 @@ impl OpenSolver {
     /// infeasibility: the largest violation `max(0, g)` [m] (and of the box, where it is a
     /// penalty row), and for ALM also the largest multiplier change `|y+ - y| / (c w)`.
     #[allow(clippy::needless_range_loop)] // u, bounds and multipliers share the index
-    fn update_multipliers(&mut self, p: &OcpParams, u: &[f64], penalty: f64) -> f64 {
+    fn update_multipliers(&mut self, p: Params, u: &[f64], penalty: f64) -> f64 {
         let alm = self.is_alm();
         let mut ws = self.ws.borrow_mut();
-        ws.ocp.constraints(p, u, &mut self.g);
-        let mut infeasibility = self.g.iter().fold(0.0f64, |m, g| m.max(*g));
+        let m = ws.prob.constraints(p, u, &mut self.g);
+        let mut infeasibility = self.g[..m].iter().fold(0.0f64, |m, g| m.max(*g));
         if alm {
-            for ((y, g), w) in self
-                .multipliers
+            let scale = match p {
+                Params::Axes(_) => ws.prob.ocp.constraint_scale(),
+                Params::Planes(_) => &self.ones[..m],
+            };
+            for ((y, g), w) in self.multipliers[..m]
                 .iter_mut()
-                .zip(self.g.iter())
-                .zip(ws.ocp.constraint_scale())
+                .zip(self.g[..m].iter())
+                .zip(scale)
             {
                 let y_next = (*y + penalty * w * g).max(0.0);
                 infeasibility = infeasibility.max((y_next - *y).abs() / (penalty * w));
@@ -292,11 +300,6 @@ impl OpenSolver {
             }
         }
         infeasibility
-    }
-
-    /// Whether `x0` is already inside the safety distance on some axis.
-    fn starts_inside_safety_distance(p: &OcpParams) -> bool {
-        (0..N_OBSTACLES).any(|a| p.x0[idx::D0 + a] < p.safety_distance_m)
     }
 }
 
@@ -326,6 +329,27 @@ where
 
 impl Solver for OpenSolver {
     fn solve(&mut self, p: &OcpParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+        self.solve_params(Params::Axes(p), p.first_non_finite(), u)
+    }
+
+    fn solve_planes(&mut self, p: &PlanesParams, u: &mut [f64]) -> Result<SolveReport, SolverError> {
+        self.solve_params(Params::Planes(p), p.first_invalid(), u)
+    }
+
+    fn name(&self) -> &'static str {
+        self.method.backend().as_str()
+    }
+}
+
+impl OpenSolver {
+    /// The solve of [`Solver::solve`] and [`Solver::solve_planes`]; `invalid` names a bad
+    /// parameter.
+    fn solve_params(
+        &mut self,
+        p: Params,
+        invalid: Option<String>,
+        u: &mut [f64],
+    ) -> Result<SolveReport, SolverError> {
         let started = Instant::now();
         let backend = self.name();
         let n = self.z.len();
@@ -335,14 +359,14 @@ impl Solver for OpenSolver {
                 expected: n,
             });
         }
-        if let Some(field) = p.first_non_finite() {
-            self.ws.borrow().ocp.hover_guess(u);
+        if let Some(field) = invalid {
+            self.ws.borrow().prob.ocp.hover_guess(u);
             return Err(SolverError::NonFiniteParameter(field));
         }
         if u.iter().any(|v| !v.is_finite()) {
-            self.ws.borrow().ocp.hover_guess(u);
+            self.ws.borrow().prob.ocp.hover_guess(u);
         }
-        project_to_box(&self.ws.borrow().ocp.settings, u);
+        project_to_box(&self.ws.borrow().prob.ocp.settings, u);
         self.u_entry.copy_from_slice(u);
         match &self.precond {
             Some(pc) => pc.to_w(u, &mut self.z),
@@ -351,13 +375,13 @@ impl Solver for OpenSolver {
         self.multipliers.fill(0.0);
         // A start already inside d_s has no feasible point: solve the anchors' soft problem
         // J + (rho/2) sum max(0, g)^2 (unscaled rows, fixed rho) for the least-violating answer.
-        self.soft_mode = Self::starts_inside_safety_distance(p);
+        self.soft_mode = p.starts_inside();
         let rows = if self.soft_mode {
             &self.ones
         } else {
             &self.scale_rows
         };
-        self.ws.borrow_mut().ocp.set_constraint_scale(rows);
+        self.ws.borrow_mut().prob.ocp.set_constraint_scale(rows);
         self.bounds.y_lower.fill(0.0);
         self.bounds.y_upper.fill(0.0);
 
@@ -440,8 +464,8 @@ impl Solver for OpenSolver {
             u.copy_from_slice(&self.u_entry);
         }
         let mut ws = self.ws.borrow_mut();
-        project_to_box(&ws.ocp.settings, u);
-        let (cost, max_violation_m) = ws.ocp.cost_and_violation(p, u);
+        project_to_box(&ws.prob.ocp.settings, u);
+        let (cost, max_violation_m) = ws.prob.cost_and_violation(p, u);
         if let Some(reason) = failure {
             return Err(SolverError::Backend { backend, reason });
         }
@@ -457,10 +481,6 @@ impl Solver for OpenSolver {
             outer_iterations: outer,
             penalty,
         })
-    }
-
-    fn name(&self) -> &'static str {
-        self.method.backend().as_str()
     }
 }
 
