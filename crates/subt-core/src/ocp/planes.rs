@@ -14,9 +14,9 @@
 use super::{tracking_cost, OcpParams, OcpSettings, Tracking};
 use crate::model::{euler_step, hover_input, idx, ModelSettings, NU, NX, N_OBSTACLES};
 
-/// Most constraint rows of one stage, floor included (the perception's `PlaneSet` capacity,
-/// `crates/subt-core/src/perception/planes.rs`).
-pub const K_MAX: usize = 12;
+/// Most constraint rows of one stage, floor included: the perception's `PlaneSet` capacity
+/// (`crates/subt-core/src/perception/planes.rs`), defined there once.
+pub use crate::perception::K_MAX;
 
 /// The floor's normal (docs/ocp_planes.md "Planes").
 pub const FLOOR_NORMAL: [f64; 3] = [0.0, 0.0, -1.0];
