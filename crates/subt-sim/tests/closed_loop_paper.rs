@@ -1,29 +1,117 @@
 //! The paper's three field trials and the SubT tile scenario, flown in closed loop (plant,
 //! sensors with noise, the navigator's own EKF, the `sqp` backend): no collision, the true
-//! clearance at or above `d_s - 0.15 m` in flight, at least 90 % of the path covered (there
-//! and back for the blockage). Full scenarios in every build (about 0.3 s each in release,
-//! 1-5 s in debug).
+//! clearance to the walls and the roof (`min_wall_clearance_m`, never the floor below) at or
+//! above `d_s - 0.15 m` in flight, the height above the floor (`min_clearance_m`, which in
+//! these tunnels is the floor) at least 0.8 m, at least 90 % of the path covered (there and
+//! back for the blockage), and what each scenario is for:
+//!
+//! * `paper_s_tunnel_3p5x3` is the constraint scenario: its closest wall approach is within
+//!   `d_s` +- 0.1 m, and the constraint was active (flown again with `d_s = 0.5 m`, the wall
+//!   clearance drops by more than 0.3 m). A `d_s` halved in the navigator fails it.
+//! * `paper_tunnel_6x4`, `paper_blockage_return`, `subt_tile_network`: the constraint never
+//!   binds (flown with `d_s = 0.5 m` they fly bitwise the same log), so no test of them can
+//!   see `d_s`; they assert that (a change that makes the constraint bind there, or the
+//!   vehicle drift toward a wall, fails) and their own purpose: the centreline of the wide
+//!   tunnel, the gap there and back, the junction. The walls that a weakened `d_s` must not
+//!   reach are tested in crates/subt-sim/tests/closed_loop_walls.rs (a dead end, a low roof).
+//!
+//! Full scenarios in every build (about 0.3 s each in release, 1-5 s in debug; the
+//! constraint checks fly each twice).
 
-use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, SHIPPED_SCENARIOS};
+use subt_sim::runner::{
+    shipped_scenario, write_log_csv, ClosedLoop, EndReason, LogRow, RunOutcome, SHIPPED_SCENARIOS,
+};
 
 /// Tolerance below `d_s` of the issue's acceptance test, m.
 const CLEARANCE_MARGIN_M: f64 = 0.15;
+/// The paper's safety distance (Section 6), m: what the shipped scenarios fly.
+const PAPER_DS_M: f64 = 1.0;
+/// The weakened safety distance of the "was the constraint active" flights, m.
+const WEAK_DS_M: f64 = 0.5;
 
-fn fly(name: &str) -> RunOutcome {
-    let scenario = shipped_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+fn fly_with(name: &str, safety_distance_m: Option<f64>) -> RunOutcome {
+    let mut scenario = shipped_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    if let Some(ds) = safety_distance_m {
+        scenario.controller.navigator.safety_distance_m = ds;
+    }
+    fly_scenario(name, scenario)
+}
+
+/// Without the solver's wall-clock budget (`solver.sqp.max_time_us = 0`): on a loaded
+/// machine a solve can run out of time, and the flight then depends on the load.
+fn fly_unbudgeted(name: &str, safety_distance_m: f64) -> RunOutcome {
+    let mut scenario = shipped_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    scenario.controller.navigator.safety_distance_m = safety_distance_m;
+    scenario.controller.solver.sqp.max_time_us = 0;
+    fly_scenario(name, scenario)
+}
+
+fn fly_scenario(name: &str, scenario: subt_sim::runner::Scenario) -> RunOutcome {
     ClosedLoop::new(&scenario)
         .unwrap_or_else(|e| panic!("{name}: {e}"))
         .finish()
+}
+
+fn fly(name: &str) -> RunOutcome {
+    fly_with(name, None)
+}
+
+fn wall_clearance(name: &str, outcome: &RunOutcome) -> f64 {
+    outcome
+        .metrics
+        .min_wall_clearance_m
+        .unwrap_or_else(|| panic!("{name}: no wall within range"))
+}
+
+/// The log as CSV without the timing columns (they measure this machine, not the flight).
+fn flight_log(outcome: &RunOutcome) -> String {
+    let rows: Vec<LogRow> = outcome
+        .rows
+        .iter()
+        .map(|r| LogRow {
+            solve_us: 0.0,
+            solve_cpu_us: 0.0,
+            ..*r
+        })
+        .collect();
+    let mut csv = Vec::new();
+    write_log_csv(&mut csv, &rows).expect("write to memory");
+    String::from_utf8(csv).expect("utf-8")
+}
+
+/// The constraint never binds: the same scenario with a weakened `d_s` flies the same log
+/// (both without the time budget, so that the machine's load cannot change them).
+fn check_constraint_inactive(name: &str) {
+    let weak = flight_log(&fly_unbudgeted(name, WEAK_DS_M));
+    let paper = flight_log(&fly_unbudgeted(name, PAPER_DS_M));
+    let first_difference = weak
+        .lines()
+        .zip(paper.lines())
+        .find(|(a, b)| a != b)
+        .map(|(a, b)| format!("d_s {WEAK_DS_M}: {a}\nd_s {PAPER_DS_M}: {b}"));
+    assert!(
+        first_difference.is_none() && weak.len() == paper.len(),
+        "{name}: the collision constraint binds now (d_s = {WEAK_DS_M} m flies another log); \
+         the scenario's test must then assert the wall clearance against d_s\n{}",
+        first_difference.unwrap_or_default()
+    );
 }
 
 fn check_safe(name: &str, outcome: &RunOutcome) {
     let m = &outcome.metrics;
     assert!(!m.collided, "{name}: collided at {:?} s", m.first_collision_s);
     assert_ne!(outcome.end_reason, EndReason::Collision, "{name}");
-    let floor = m.safety_distance_m - CLEARANCE_MARGIN_M;
+    assert_eq!(m.safety_distance_m, PAPER_DS_M, "{name}");
+    let floor = PAPER_DS_M - CLEARANCE_MARGIN_M;
+    let wall = wall_clearance(name, outcome);
     assert!(
-        m.min_clearance_m >= floor,
-        "{name}: min clearance {:.3} m at {:.2} s < {floor:.2} m",
+        wall >= floor,
+        "{name}: min wall clearance {wall:.3} m at {:.2} s < {floor:.2} m",
+        m.min_wall_clearance_at_s
+    );
+    assert!(
+        m.min_clearance_m >= 0.8,
+        "{name}: {:.3} m from the mesh (the floor) at {:.2} s",
         m.min_clearance_m,
         m.min_clearance_at_s
     );
@@ -57,6 +145,13 @@ fn paper_tunnel_6x4_flies_the_tunnel_without_collision() {
     let outcome = fly("paper_tunnel_6x4");
     check_safe("paper_tunnel_6x4", &outcome);
     check_complete("paper_tunnel_6x4", &outcome, false);
+    check_constraint_inactive("paper_tunnel_6x4");
+    // the wide tunnel is flown near its centreline: the side walls (3 m) stay beyond 2.5 m
+    let a = &outcome.metrics.axes;
+    for (side, d) in [("y+", a.dyp.min_true_m), ("y-", a.dym.min_true_m)] {
+        let d = d.expect("side walls in range");
+        assert!(d >= 2.5, "paper_tunnel_6x4: {side} wall came to {d:.3} m");
+    }
 }
 
 #[test]
@@ -64,6 +159,19 @@ fn paper_s_tunnel_3p5x3_flies_the_s_bends_without_collision() {
     let outcome = fly("paper_s_tunnel_3p5x3");
     check_safe("paper_s_tunnel_3p5x3", &outcome);
     check_complete("paper_s_tunnel_3p5x3", &outcome, false);
+    // the constraint scenario: the bends bring a wall to d_s, and it is the constraint that
+    // keeps it there (with d_s = 0.5 m the wall comes much closer)
+    let wall = wall_clearance("paper_s_tunnel_3p5x3", &outcome);
+    assert!(
+        (wall - PAPER_DS_M).abs() <= 0.1,
+        "paper_s_tunnel_3p5x3: closest wall {wall:.3} m, want d_s +- 0.1"
+    );
+    let weak = wall_clearance("weak d_s", &fly_with("paper_s_tunnel_3p5x3", Some(WEAK_DS_M)));
+    assert!(
+        weak < wall - 0.3,
+        "paper_s_tunnel_3p5x3: with d_s = {WEAK_DS_M} m the closest wall is {weak:.3} m, with 1 m {wall:.3} m: \
+         the constraint was not active"
+    );
     // the S-bends make the heading correction turn both ways
     let yaw: Vec<f64> = outcome.rows.iter().map(|r| r.yaw_rad).collect();
     let (lo, hi) = yaw
@@ -77,6 +185,7 @@ fn paper_blockage_return_passes_the_gap_there_and_back() {
     let outcome = fly("paper_blockage_return");
     check_safe("paper_blockage_return", &outcome);
     check_complete("paper_blockage_return", &outcome, true);
+    check_constraint_inactive("paper_blockage_return");
     // through the gap (the slab spans x = 19..21) both ways, and landed near the start
     let xs: Vec<f64> = outcome.rows.iter().map(|r| r.position_world_m[0]).collect();
     let turn = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
@@ -96,6 +205,7 @@ fn subt_tile_network_passes_the_junction_without_collision() {
     let outcome = fly("subt_tile_network");
     check_safe("subt_tile_network", &outcome);
     check_complete("subt_tile_network", &outcome, false);
+    check_constraint_inactive("subt_tile_network");
 }
 
 #[test]

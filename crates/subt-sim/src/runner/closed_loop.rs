@@ -26,7 +26,7 @@ use subt_core::navigator::{Command, Fallback, Navigator, StepInput};
 use subt_core::perception::{LaserScan, RangeReading};
 
 use super::log::LogRow;
-use super::metrics::{MetricsAccumulator, MetricsHeader, RunMetrics};
+use super::metrics::{wall_clearance_m, MetricsAccumulator, MetricsHeader, RunMetrics};
 use super::mission::{Mission, MissionInput};
 use super::progress::PathTracker;
 use super::scenario::Scenario;
@@ -335,6 +335,7 @@ impl ClosedLoop {
             fallback: fallback_name(out.fallback),
             mission_phase: self.mission.phase().as_str(),
             solve_cpu_us,
+            wall_clearance_m: wall_clearance_m(&self.world, state.position_world_m, TRUE_DISTANCE_RANGE_M),
         };
         self.metrics.add(
             &row,

@@ -43,6 +43,7 @@ pub const LOG_COLUMNS: &[&str] = &[
     "fallback",
     "mission_phase",
     "solve_cpu_us",
+    "wall_clearance_m",
 ];
 
 /// One control step.
@@ -85,6 +86,9 @@ pub struct LogRow {
     pub mission_phase: &'static str,
     /// CPU time of the calling thread during `Navigator::step`, us (no preemption in it).
     pub solve_cpu_us: f64,
+    /// True clearance to the walls and the roof, never the floor below, m
+    /// ([`super::metrics::wall_clearance_m`]); `inf` when none is within range.
+    pub wall_clearance_m: f64,
 }
 
 fn float(out: &mut impl Write, v: f64, decimals: usize) -> std::io::Result<()> {
@@ -148,6 +152,8 @@ pub fn write_log_csv(out: &mut impl Write, rows: &[LogRow]) -> std::io::Result<(
         float(out, r.solve_us, 1)?;
         write!(out, ",{},{},{},", r.solver_status, r.fallback, r.mission_phase)?;
         float(out, r.solve_cpu_us, 1)?;
+        out.write_all(b",")?;
+        float(out, r.wall_clearance_m, 4)?;
         writeln!(out)?;
     }
     Ok(())

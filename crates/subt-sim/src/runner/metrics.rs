@@ -8,11 +8,47 @@
 //! the path. Outbound and homebound bins are counted apart; a one-way mission's coverage is
 //! `outbound / bins`, a mission with a `return` is `(outbound + homebound) / (2 bins)` (there
 //! and back). Worlds without a path have no coverage (`null`).
+//!
+//! **Walls told from the floor.** `min_clearance_m` is the distance to the whole mesh, and in
+//! a tunnel flown at 1 m that is the floor below (the OCP has no floor constraint: the paper's
+//! five planes are x+, x-, y+, y-, z+). `min_wall_clearance_m` is the clearance to the walls
+//! and the roof only ([`wall_clearance_m`]): what the collision constraints `d^a >= d_s` are
+//! about, so it is the number that shows whether `d_s` was kept.
 
 use serde::Serialize;
 use subt_core::stats::quantile_sorted;
 
 use super::log::LogRow;
+use crate::world::World;
+
+/// Rays of [`wall_clearance_m`]: a world-horizontal ring every 5 degrees, a ring 45 degrees up
+/// every 15 degrees, and straight up.
+const WALL_RING_RAYS: usize = 72;
+const WALL_UPPER_RAYS: usize = 24;
+
+/// True clearance to the walls and the roof, never the floor below, m: the shortest hit of
+/// rays from the body centre in a world-horizontal ring (every 5 degrees), a ring 45 degrees
+/// up (every 15 degrees) and straight up, within `max_range_m` (`inf` when nothing is hit).
+/// Every ray is level or points up, so the floor under the vehicle is never seen; on a flat
+/// wall the ring's 5-degree spacing overestimates the perpendicular distance by at most
+/// `1/cos(2.5 deg) - 1` = 0.1 %. No allocation.
+pub(crate) fn wall_clearance_m(world: &World, position_world_m: [f64; 3], max_range_m: f64) -> f64 {
+    let mut best = world
+        .cast_ray(position_world_m, [0.0, 0.0, 1.0], max_range_m)
+        .unwrap_or(f64::INFINITY);
+    let up = std::f64::consts::FRAC_1_SQRT_2;
+    let rings = [(WALL_RING_RAYS, 1.0, 0.0), (WALL_UPPER_RAYS, up, up)];
+    for (n, horizontal, vertical) in rings {
+        for k in 0..n {
+            let (s, c) = (std::f64::consts::TAU * k as f64 / n as f64).sin_cos();
+            let dir = [horizontal * c, horizontal * s, vertical];
+            if let Some(d) = world.cast_ray(position_world_m, dir, max_range_m) {
+                best = best.min(d);
+            }
+        }
+    }
+    best
+}
 
 /// Axis names in the order of the OCP's distances.
 pub const AXIS_NAMES: [&str; 5] = ["dxp", "dxm", "dyp", "dym", "dzp"];
@@ -155,6 +191,12 @@ pub struct RunMetrics {
     pub min_clearance_at_s: f64,
     /// Smallest true clearance over every step, take-off and landing included, m.
     pub min_clearance_all_m: f64,
+    /// Smallest true clearance to the walls and the roof (never the floor below,
+    /// [`wall_clearance_m`]) in flight (same phases as `min_clearance_m`), m; `null` when no
+    /// wall or roof was ever within range.
+    pub min_wall_clearance_m: Option<f64>,
+    /// When it occurred, s.
+    pub min_wall_clearance_at_s: f64,
     /// Per obstacle axis.
     pub axes: AxesMetrics,
     /// Length of the true trajectory, m.
@@ -191,6 +233,7 @@ pub(crate) struct MetricsAccumulator {
     dt_s: f64,
     min_clearance: (f64, f64),
     min_clearance_all_m: f64,
+    min_wall_clearance: (f64, f64),
     min_measured: [Option<f64>; 5],
     min_true: [f64; 5],
     time_closer: [f64; 5],
@@ -232,6 +275,7 @@ impl MetricsAccumulator {
             dt_s,
             min_clearance: (f64::INFINITY, 0.0),
             min_clearance_all_m: f64::INFINITY,
+            min_wall_clearance: (f64::INFINITY, 0.0),
             min_measured: [None; 5],
             min_true: [f64::INFINITY; 5],
             time_closer: [0.0; 5],
@@ -270,6 +314,9 @@ impl MetricsAccumulator {
         self.min_clearance_all_m = self.min_clearance_all_m.min(row.clearance_m);
         if in_flight && row.clearance_m < self.min_clearance.0 {
             self.min_clearance = (row.clearance_m, row.t_s);
+        }
+        if in_flight && row.wall_clearance_m < self.min_wall_clearance.0 {
+            self.min_wall_clearance = (row.wall_clearance_m, row.t_s);
         }
         let ds = self.safety_distance_m;
         for a in 0..5 {
@@ -390,6 +437,12 @@ impl MetricsAccumulator {
             },
             min_clearance_at_s: self.min_clearance.1,
             min_clearance_all_m: self.min_clearance_all_m,
+            min_wall_clearance_m: self
+                .min_wall_clearance
+                .0
+                .is_finite()
+                .then_some(self.min_wall_clearance.0),
+            min_wall_clearance_at_s: self.min_wall_clearance.1,
             axes: AxesMetrics {
                 dxp: axis(0),
                 dxm: axis(1),
