@@ -316,3 +316,23 @@ fn altitude_shaping_integrates_only_near_steady_state_and_is_limited() {
     step(&mut nav, Some(&scan), [0.5, 0.0, 0.0, 0.0, 0.0, 0.0], DT_S);
     assert_eq!(nav.altitude_bias_m(), 0.0);
 }
+
+/// The read-only accessors return the navigator's own state: the validated settings as given,
+/// the plan of `N` inputs, the estimator it runs.
+#[test]
+fn accessors_return_the_navigators_own_state() {
+    let mut s = settings();
+    s.navigator.safety_distance_m = 0.75;
+    s.navigator.unknown_hold_s = 0.3;
+    let nav = Navigator::new(&s).unwrap();
+    assert_eq!(nav.settings(), &s);
+    assert_eq!(nav.plan().len(), s.ocp.n_decision());
+    assert_eq!(nav.altitude_bias_m(), 0.0);
+    let mut bad = settings();
+    bad.navigator.safety_distance_m = -1.0;
+    let err = Navigator::new(&bad)
+        .err()
+        .expect("a negative d_s is rejected")
+        .to_string();
+    assert!(err.contains("navigator.safety_distance_m"), "{err}");
+}
