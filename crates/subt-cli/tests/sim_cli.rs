@@ -5,7 +5,7 @@
 mod support;
 use support::{run_in, scratch};
 
-const COLUMNS: &str = "t_s,x_m,y_m,z_m,yaw_rad,roll_rad,pitch_rad,vx_body_mps,vy_body_mps,vz_mps,est_z_m,est_vx_mps,est_vy_mps,est_vz_mps,est_roll_rad,est_pitch_rad,meas_dxp_m,meas_dxm_m,meas_dyp_m,meas_dym_m,meas_dzp_m,true_dxp_m,true_dxm_m,true_dyp_m,true_dym_m,true_dzp_m,clearance_m,cmd_roll_rad,cmd_pitch_rad,cmd_thrust_mps2,cmd_yaw_rate_rps,psi_rad,heading_rad,solve_us,solver_status,fallback,mission_phase,solve_cpu_us";
+const COLUMNS: &str = "t_s,x_m,y_m,z_m,yaw_rad,roll_rad,pitch_rad,vx_body_mps,vy_body_mps,vz_mps,est_z_m,est_vx_mps,est_vy_mps,est_vz_mps,est_roll_rad,est_pitch_rad,meas_dxp_m,meas_dxm_m,meas_dyp_m,meas_dym_m,meas_dzp_m,true_dxp_m,true_dxm_m,true_dyp_m,true_dym_m,true_dzp_m,clearance_m,cmd_roll_rad,cmd_pitch_rad,cmd_thrust_mps2,cmd_yaw_rate_rps,psi_rad,heading_rad,solve_us,solver_status,fallback,mission_phase,solve_cpu_us,wall_clearance_m";
 
 #[test]
 fn sim_writes_a_complete_run_directory() {
@@ -39,6 +39,7 @@ fn sim_writes_a_complete_run_directory() {
         "collided",
         "first_collision_s",
         "min_clearance_m",
+        "min_wall_clearance_m",
         "distance_travelled_m",
         "mean_speed_mps",
         "path_coverage",
@@ -81,12 +82,12 @@ fn sim_writes_a_complete_run_directory() {
         String::from_utf8_lossy(&again.stderr)
     );
     let strip = |text: String| -> Vec<String> {
-        // everything but the timings (solve_us, and solve_cpu_us at the end)
+        // everything but the timings (solve_us, and solve_cpu_us before wall_clearance_m)
         text.lines()
             .map(|l| {
                 let mut f: Vec<&str> = l.split(',').collect();
+                f.remove(37);
                 f.remove(33);
-                f.pop();
                 f.join(",")
             })
             .collect()

@@ -92,12 +92,10 @@ fn unknown_sectors_are_dead_reckoned_with_the_velocity() {
             d0[2] - vy * t, // vy < 0: moving away from y+
             d0[3] + vy * t,
         ];
-        for a in 0..4 {
+        for (a, (got, want)) in out.distances_m.iter().zip(want).enumerate() {
             assert!(
-                close(out.distances_m[a], want[a]),
-                "after {t} s without a scan, sector {a} is {:.6} m, want {:.6} m",
-                out.distances_m[a],
-                want[a]
+                close(*got, want),
+                "after {t} s without a scan, sector {a} is {got:.6} m, want {want:.6} m"
             );
         }
         assert!(
@@ -335,4 +333,39 @@ fn accessors_return_the_navigators_own_state() {
         .expect("a negative d_s is rejected")
         .to_string();
     assert!(err.contains("navigator.safety_distance_m"), "{err}");
+}
+
+/// The shaped reference `z_r + b` is what the OCP gets: one step with `b` saturated at the
+/// limit (`k_i (z_r - z) dt` = 0.2 * 0.5 * 10 s = 1 m) commands exactly what a navigator
+/// without shaping commands for the reference `z_r + 1 m`, and not what it commands for `z_r`.
+#[test]
+fn the_ocp_flies_the_shaped_altitude_reference() {
+    let scan = walls([3.0, 5.0, 1.5, 1.5]);
+    let state = [0.5, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let command = |gain: f64, altitude_m: f64| {
+        let mut s = settings();
+        s.navigator.altitude_integral_gain_per_s = gain;
+        let mut nav = Navigator::new(&s).unwrap();
+        let input = StepInput {
+            scan: Some(&scan),
+            range_up: Some(up(2.0)),
+            yaw_rate_rps: 0.0,
+            estimate: Some(state),
+            references: References { altitude_m, ..REFS },
+        };
+        let out = nav.step(&input, 10.0);
+        assert_eq!(out.fallback, None);
+        (nav.altitude_bias_m(), out.command)
+    };
+    let (b, shaped) = command(0.2, 1.0);
+    assert_eq!(b, 1.0, "b saturates at altitude_integral_limit_m");
+    let (_, plain_2m) = command(0.0, 2.0);
+    let (_, plain_1m) = command(0.0, 1.0);
+    assert_eq!(shaped, plain_2m, "the OCP must get z_r + b = 2 m");
+    assert!(
+        shaped.thrust_mps2 > plain_1m.thrust_mps2 + 0.1,
+        "z_r + b climbs harder than z_r: {} vs {}",
+        shaped.thrust_mps2,
+        plain_1m.thrust_mps2
+    );
 }

@@ -1,8 +1,8 @@
 //! The flight log: one [`LogRow`] per control step, written as CSV with the simulator's
 //! `log.csv` columns (`crates/subt-sim/src/runner/log.rs`) so that `subt report` draws a real
 //! flight's figures. There is no truth on a real flight: the true-pose, true-distance and
-//! clearance columns are empty (`x_m`, `y_m`, `z_m`, `true_*`, `clearance_m`); the
-//! attitude and velocity columns hold the autopilot's estimate.
+//! clearance columns are empty (`x_m`, `y_m`, `z_m`, `true_*`, `clearance_m`,
+//! `wall_clearance_m`); the attitude and velocity columns hold the autopilot's estimate.
 
 use std::io::Write;
 
@@ -48,6 +48,7 @@ pub const LOG_COLUMNS: &[&str] = &[
     "fallback",
     "mission_phase",
     "solve_cpu_us",
+    "wall_clearance_m",
 ];
 
 /// One control step of a real flight (NaN: not known, written as an empty field).
@@ -162,7 +163,8 @@ pub fn write_row(out: &mut impl Write, r: &LogRow) -> std::io::Result<()> {
     field(out, r.psi_rad, 5)?;
     field(out, r.heading_rad, 5)?;
     field(out, r.solve_us, 1)?;
-    writeln!(out, ",{},{},{},", r.solver_status, r.fallback, r.mission_phase)
+    // solve_cpu_us, wall_clearance_m: not measured, no truth
+    writeln!(out, ",{},{},{},,", r.solver_status, r.fallback, r.mission_phase)
 }
 
 #[cfg(test)]
