@@ -12,7 +12,7 @@
 # exercise that module, so that a mutant costs one incremental build of subt-core and seconds
 # of tests):
 #   navigator   crates/subt-core/src/navigator.rs         lib, navigator_safety, navigator_loop
-#   heading     crates/subt-core/src/heading.rs           lib, navigator_safety, navigator_loop
+#   heading     crates/subt-core/src/heading.rs           lib, perception_scans, navigator_safety, navigator_loop
 #   perception  crates/subt-core/src/perception/*.rs      lib, perception_scans, perception_no_alloc
 #   model       crates/subt-core/src/model.rs             lib, ocp_gradient, sqp_anchors, navigator_loop
 #   ocp         crates/subt-core/src/ocp.rs               lib, ocp_gradient, sqp_anchors
@@ -51,7 +51,8 @@ files_of() {
 
 tests_of() {
     case "$1" in
-        navigator | heading) echo "--lib --test navigator_safety --test navigator_loop" ;;
+        navigator) echo "--lib --test navigator_safety --test navigator_loop" ;;
+        heading) echo "--lib --test perception_scans --test navigator_safety --test navigator_loop" ;;
         perception) echo "--lib --test perception_scans --test perception_no_alloc" ;;
         model) echo "--lib --test ocp_gradient --test sqp_anchors --test navigator_loop" ;;
         ocp) echo "--lib --test ocp_gradient --test sqp_anchors" ;;
