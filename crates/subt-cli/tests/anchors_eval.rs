@@ -18,8 +18,15 @@ use serde_json::Value;
 mod support;
 use support::{repo_root, scratch, subt, text};
 
+/// `subt solve` without the solver's wall-clock budget (`[solver.sqp] max_time_us = 0`): the
+/// answers must not depend on how loaded the machine is (with the default 20 ms a preempted
+/// solve on a busy machine returns `out_of_time`).
 fn run_solve(instances: &Path, output: &Path) -> Output {
+    let config = output.with_extension("toml");
+    std::fs::write(&config, "[solver.sqp]\nmax_time_us = 0\n").expect("write config");
     subt()
+        .arg("--config")
+        .arg(&config)
         .arg("solve")
         .arg("--instances")
         .arg(instances)
