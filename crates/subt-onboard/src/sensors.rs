@@ -216,9 +216,18 @@ impl SensorSet {
         Ok(())
     }
 
-    /// Stores an upward range: as [`Self::set_range_down`].
+    /// Stores an upward range: as [`Self::set_range_down`], except that `+inf` is a valid
+    /// reading (REP-117: no return within `range_max_m`, i.e. nothing above; perception then
+    /// takes `range_max_m`), not a non-finite sample.
     pub fn set_range_up(&mut self, r: RangeReading, t_s: f64) -> Result<(), Rejection> {
-        let c = check_range(&r);
+        let c = if r.range_m == f64::INFINITY {
+            check_range(&RangeReading {
+                range_m: r.range_max_m,
+                ..r
+            })
+        } else {
+            check_range(&r)
+        };
         self.count(Sensor::RangeUp, c)?;
         self.range_up = Some(Stamped { value: r, t_s });
         Ok(())
@@ -308,5 +317,37 @@ impl SensorSet {
             Sensor::Flow => (self.flow.as_ref().map(|x| x.t_s), s.flow_timeout_s),
         };
         matches!(t, Some(t) if now_s - t <= timeout && now_s - t >= -timeout)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn reading(range_m: f64) -> RangeReading {
+        RangeReading {
+            range_m,
+            range_min_m: 0.1,
+            range_max_m: 12.0,
+        }
+    }
+
+    #[test]
+    fn upward_no_return_is_a_reading_but_nan_zero_and_minus_inf_are_rejected() {
+        let mut s = SensorSet::default();
+        assert_eq!(s.set_range_up(reading(f64::INFINITY), 1.0), Ok(()));
+        assert_eq!(s.range_up.as_ref().map(|r| r.value.range_m), Some(f64::INFINITY));
+        assert_eq!(s.set_range_up(reading(f64::NAN), 1.1), Err(Rejection::NonFinite));
+        assert_eq!(
+            s.set_range_up(reading(f64::NEG_INFINITY), 1.2),
+            Err(Rejection::NonFinite)
+        );
+        assert_eq!(s.set_range_up(reading(0.0), 1.3), Err(Rejection::OutOfRange));
+        assert_eq!(s.rejected(Sensor::RangeUp), 3);
+        // the downward range has no such meaning: +inf is no altitude
+        assert_eq!(
+            s.set_range_down(reading(f64::INFINITY), 1.4),
+            Err(Rejection::NonFinite)
+        );
     }
 }

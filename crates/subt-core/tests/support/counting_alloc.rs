@@ -7,19 +7,19 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
 thread_local! {
+    // Both per thread: two tests of one binary counting at the same time on two threads
+    // must not see each other's allocations (a global counter did, and made tests flaky).
     static ACTIVE: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
 }
 
 fn note() {
     if ACTIVE.try_with(|a| a.get()).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
     }
 }
 
@@ -47,11 +47,11 @@ static GLOBAL: Counting = Counting;
 /// Runs `f` and returns its value with the number of allocations (and reallocations) this
 /// thread made inside it.
 pub fn counted<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = ALLOCATIONS.with(|n| n.get());
     ACTIVE.with(|a| a.set(true));
     let out = f();
     ACTIVE.with(|a| a.set(false));
-    (out, ALLOCATIONS.load(Ordering::SeqCst) - before)
+    (out, ALLOCATIONS.with(|n| n.get()) - before)
 }
 
 #[allow(dead_code)] // each test binary uses what it needs
