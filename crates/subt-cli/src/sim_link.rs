@@ -403,6 +403,7 @@ impl Controller for MavlinkController {
                 yaw_rate_rps: c.yaw_rate_rps,
             },
             distances_m: [f64::NAN; 5],
+            planes: subt_core::ocp::planes::PlaneRows::new(),
             measured_m: [None; 5],
             free_direction_rad: None,
             heading_rad: f64::NAN,

@@ -6,14 +6,17 @@
 //! `Ts`. The estimator runs inside it at the IMU rate ([`Navigator::on_imu`], ...), the step
 //! reads the latest estimate. Nothing here allocates after [`Navigator::new`].
 
+mod planes;
+
 use serde::{Deserialize, Serialize};
 
 use crate::config::Settings;
 use crate::estimator::{Ekf, PredictOutcome, UpdateOutcome};
 use crate::heading::{free_direction, HeadingFilter};
 use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACLES};
+use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
-use crate::perception::{obstacle_distances, upward_distance, LaserScan, RangeReading};
+use crate::perception::{obstacle_distances, upward_distance, LaserScan, PerceptionMode, RangeReading};
 use crate::solver::{SolveReport, Solver};
 use crate::validate::ConfigError;
 
@@ -85,8 +88,12 @@ pub enum Fallback {
 pub struct StepOutput {
     /// The command (always finite).
     pub command: Command,
-    /// The five distances the OCP used [m] (x+, x-, y+, y-, z+).
+    /// The five distances [m] (x+, x-, y+, y-, z+): what the OCP used in `paper-axes` mode;
+    /// in `planes` mode computed the same way for the log only.
     pub distances_m: [f64; N_OBSTACLES],
+    /// The constraint rows the K-plane OCP used (`perception.mode = "planes"`; walls, roof,
+    /// floor); empty in `paper-axes` mode.
+    pub planes: PlaneRows,
     /// The five distances perception measured in this step (`None`: no usable beam).
     pub measured_m: [Option<f64>; N_OBSTACLES],
     /// Free-space direction `psi_k` [rad], when the scan gave one.
@@ -143,6 +150,8 @@ pub struct Navigator {
     held_age_s: [f64; N_OBSTACLES],
     /// Altitude reference offset `b` [m] of the reference shaping.
     altitude_bias_m: f64,
+    /// The held wall and roof planes (`planes` mode).
+    planes: planes::PlaneTracker,
 }
 
 impl Navigator {
@@ -172,6 +181,7 @@ impl Navigator {
             held_m: [settings.navigator.unknown_distance_m; N_OBSTACLES],
             held_age_s: [f64::INFINITY; N_OBSTACLES],
             altitude_bias_m: 0.0,
+            planes: planes::PlaneTracker::new(),
         })
     }
 
@@ -220,7 +230,23 @@ impl Navigator {
         let heading = self.correct_heading(input, dt_s);
         let references = self.shape_references(&state, &input.references, dt_s);
         let params = self.ocp_params(&state, &distances_m, &references);
-        let outcome = self.solve(&params);
+        let (outcome, rows, scan_rejected) = match self.settings.perception.mode {
+            PerceptionMode::PaperAxes => (self.solve(&params), PlaneRows::new(), perceived.scan_rejected),
+            PerceptionMode::Planes => {
+                let step =
+                    self.planes
+                        .update(&self.settings, input.scan, input.range_up.as_ref(), &state, dt_s);
+                let p = PlanesParams {
+                    x0: state,
+                    z_ref_m: params.z_ref_m,
+                    vx_ref_mps: params.vx_ref_mps,
+                    vy_ref_mps: params.vy_ref_mps,
+                    u_prev: params.u_prev,
+                    rows: step.rows,
+                };
+                (self.solve_planes(&p), step.rows, step.scan_rejected)
+            }
+        };
         let command = match outcome.fallback {
             None => Command {
                 roll_rad: self.u[0],
@@ -234,12 +260,13 @@ impl Navigator {
         StepOutput {
             command,
             distances_m,
+            planes: rows,
             measured_m: perceived.measured_m,
             free_direction_rad: heading.free_direction_rad,
             heading_rad: heading.heading_rad,
             report: outcome.report,
             fallback: outcome.fallback,
-            scan_rejected: perceived.scan_rejected,
+            scan_rejected,
         }
     }
 
@@ -357,6 +384,30 @@ impl Navigator {
         } else {
             shift_warm_start(&mut self.u);
             match self.solver.solve(params, &mut self.u) {
+                Ok(report) if self.u.iter().all(|v| v.is_finite()) => (Some(report), None),
+                Ok(report) => (Some(report), Some(Fallback::NonFiniteSolution)),
+                Err(_) => (None, Some(Fallback::SolverError)),
+            }
+        };
+        if fallback.is_some() {
+            self.reset_plan();
+        }
+        SolveOutcome { report, fallback }
+    }
+
+    /// [`Navigator::solve`] for the K-plane OCP (`planes` mode); a non-finite parameter is
+    /// found without allocating.
+    fn solve_planes(&mut self, p: &PlanesParams) -> SolveOutcome {
+        let finite = p.x0.iter().chain(&p.u_prev).all(|v| v.is_finite())
+            && [p.z_ref_m, p.vx_ref_mps, p.vy_ref_mps]
+                .iter()
+                .all(|v| v.is_finite())
+            && p.rows.as_slice().iter().all(|r| r.distance_m.is_finite());
+        let (report, fallback) = if !finite {
+            (None, Some(Fallback::NonFiniteEstimate))
+        } else {
+            shift_warm_start(&mut self.u);
+            match self.solver.solve_planes(p, &mut self.u) {
                 Ok(report) if self.u.iter().all(|v| v.is_finite()) => (Some(report), None),
                 Ok(report) => (Some(report), Some(Fallback::NonFiniteSolution)),
                 Err(_) => (None, Some(Fallback::SolverError)),

@@ -80,6 +80,7 @@ impl Onboard {
                 yaw_rate_rps: 0.0,
             },
             distances_m: [free_m; N_OBSTACLES],
+            planes: subt_core::ocp::planes::PlaneRows::new(),
             measured_m: [None; N_OBSTACLES],
             free_direction_rad: None,
             heading_rad: 0.0,
