@@ -233,9 +233,14 @@ impl Navigator {
         let (outcome, rows, scan_rejected) = match self.settings.perception.mode {
             PerceptionMode::PaperAxes => (self.solve(&params), PlaneRows::new(), perceived.scan_rejected),
             PerceptionMode::Planes => {
-                let step =
-                    self.planes
-                        .update(&self.settings, input.scan, input.range_up.as_ref(), &state, dt_s);
+                let step = self.planes.update(
+                    &self.settings,
+                    input.scan,
+                    input.range_up.as_ref(),
+                    &state,
+                    input.references.altitude_m,
+                    dt_s,
+                );
                 let p = PlanesParams {
                     x0: state,
                     z_ref_m: params.z_ref_m,

@@ -1,7 +1,8 @@
 //! `perception.mode = "planes"` in the navigator: the constraint rows of the K-plane OCP
 //! (`docs/ocp_planes.md`, `crate::ocp::planes`) from the scan's wall planes
 //! (`planes_from_scan`, levelled with the estimate's roll and pitch), the roof from the upward
-//! range (`roof_from_range`) and the floor from the estimate's altitude (`d_s_floor`).
+//! range (`roof_from_range`) and the floor from the estimate's altitude (`d_s_floor`, or the
+//! altitude itself below it, at take-off, or `z_r` below it, when landing).
 //!
 //! A scan that cannot be used keeps the last wall planes, each dead-reckoned along its normal
 //! with the estimated velocity (`d_r' = -n_r . v`, the planes' form of the paper's
@@ -58,14 +59,15 @@ impl PlaneTracker {
         }
     }
 
-    /// The rows of this step from the scan, the upward reading and the estimate
-    /// `[z, vx, vy, vz, phi, theta]`.
+    /// The rows of this step from the scan, the upward reading, the estimate
+    /// `[z, vx, vy, vz, phi, theta]` and the mission's altitude reference `z_r` [m].
     pub(super) fn update(
         &mut self,
         settings: &Settings,
         scan: Option<&LaserScan>,
         range_up: Option<&RangeReading>,
         state: &[f64; 6],
+        z_ref_m: f64,
         dt_s: f64,
     ) -> PlanesStep {
         let perception = &settings.perception;
@@ -117,14 +119,14 @@ impl PlaneTracker {
             }
         }
         PlanesStep {
-            rows: self.rows(settings, state),
+            rows: self.rows(settings, state, z_ref_m),
             scan_rejected,
         }
     }
 
     /// Walls, then the roof (both at `d_s`), then the floor at the estimate's altitude
-    /// (`d_s_floor`).
-    fn rows(&self, settings: &Settings, state: &[f64; 6]) -> PlaneRows {
+    /// (`d_s_floor`, or the altitude or `z_r` when lower).
+    fn rows(&self, settings: &Settings, state: &[f64; 6], z_ref_m: f64) -> PlaneRows {
         let d_s_m = settings.navigator.safety_distance_m;
         let mut rows = PlaneRows::new();
         let as_row = |p: &ConstraintPlane, safety_distance_m: f64| PlaneRow {
@@ -138,10 +140,20 @@ impl PlaneTracker {
         if let Some(roof) = &self.roof {
             rows.push(as_row(roof, d_s_m));
         }
+        // Below `d_s_floor` (take-off from the ground) the floor row keeps the vehicle from
+        // going lower instead of making the OCP infeasible (whose least-violating answer
+        // jumps up): its safety distance is the altitude itself until it climbs past it.
+        // Nor does it hold the vehicle above the altitude the mission asks for (landing).
+        let z_m = state[idx::Z].max(0.0);
+        let z_ref_m = if z_ref_m.is_finite() {
+            z_ref_m.max(0.0)
+        } else {
+            z_m
+        };
         rows.push(PlaneRow {
             normal: FLOOR_NORMAL,
-            distance_m: state[idx::Z].max(0.0),
-            safety_distance_m: settings.perception.floor_safety_distance_m,
+            distance_m: z_m,
+            safety_distance_m: settings.perception.floor_safety_distance_m.min(z_m).min(z_ref_m),
         });
         rows
     }
