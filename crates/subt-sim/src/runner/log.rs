@@ -3,48 +3,9 @@
 
 use std::io::Write;
 
-/// The CSV header, in order.
-pub const LOG_COLUMNS: &[&str] = &[
-    "t_s",
-    "x_m",
-    "y_m",
-    "z_m",
-    "yaw_rad",
-    "roll_rad",
-    "pitch_rad",
-    "vx_body_mps",
-    "vy_body_mps",
-    "vz_mps",
-    "est_z_m",
-    "est_vx_mps",
-    "est_vy_mps",
-    "est_vz_mps",
-    "est_roll_rad",
-    "est_pitch_rad",
-    "meas_dxp_m",
-    "meas_dxm_m",
-    "meas_dyp_m",
-    "meas_dym_m",
-    "meas_dzp_m",
-    "true_dxp_m",
-    "true_dxm_m",
-    "true_dyp_m",
-    "true_dym_m",
-    "true_dzp_m",
-    "clearance_m",
-    "cmd_roll_rad",
-    "cmd_pitch_rad",
-    "cmd_thrust_mps2",
-    "cmd_yaw_rate_rps",
-    "psi_rad",
-    "heading_rad",
-    "solve_us",
-    "solver_status",
-    "fallback",
-    "mission_phase",
-    "solve_cpu_us",
-    "wall_clearance_m",
-];
+/// The CSV header, in order: the one column list of the workspace's run logs, shared with a
+/// real flight's log (`crates/subt-onboard/src/log.rs`) so that `subt report` reads both.
+pub use subt_onboard::log::LOG_COLUMNS;
 
 /// One control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
