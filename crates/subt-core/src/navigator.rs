@@ -17,7 +17,7 @@ use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACL
 use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{obstacle_distances, upward_distance, LaserScan, PerceptionMode, RangeReading};
-use crate::solver::{SolveReport, Solver};
+use crate::solver::{SolveReport, Solver, SolverError};
 use crate::validate::ConfigError;
 
 pub use crate::navigator_settings::NavigatorSettings;
@@ -384,20 +384,8 @@ impl Navigator {
 
     /// Warm-started solve; decides whether the answer can be flown.
     fn solve(&mut self, params: &OcpParams) -> SolveOutcome {
-        let (report, fallback) = if params.first_non_finite().is_some() {
-            (None, Some(Fallback::NonFiniteEstimate))
-        } else {
-            shift_warm_start(&mut self.u);
-            match self.solver.solve(params, &mut self.u) {
-                Ok(report) if self.u.iter().all(|v| v.is_finite()) => (Some(report), None),
-                Ok(report) => (Some(report), Some(Fallback::NonFiniteSolution)),
-                Err(_) => (None, Some(Fallback::SolverError)),
-            }
-        };
-        if fallback.is_some() {
-            self.reset_plan();
-        }
-        SolveOutcome { report, fallback }
+        let finite = params.first_non_finite().is_none();
+        self.solve_checked(finite, |solver, u| solver.solve(params, u))
     }
 
     /// [`Navigator::solve`] for the K-plane OCP (`planes` mode); a non-finite parameter is
@@ -408,11 +396,22 @@ impl Navigator {
                 .iter()
                 .all(|v| v.is_finite())
             && p.rows.as_slice().iter().all(|r| r.distance_m.is_finite());
-        let (report, fallback) = if !finite {
+        self.solve_checked(finite, |solver, u| solver.solve_planes(p, u))
+    }
+
+    /// The shared part of both solves: a non-finite parameter is the fallback
+    /// `NonFiniteEstimate`; otherwise the shifted plan is the warm start, and an error or a
+    /// non-finite answer is a fallback too (the plan then goes back to hover).
+    fn solve_checked(
+        &mut self,
+        params_finite: bool,
+        solve: impl FnOnce(&mut (dyn Solver + Send), &mut [f64]) -> Result<SolveReport, SolverError>,
+    ) -> SolveOutcome {
+        let (report, fallback) = if !params_finite {
             (None, Some(Fallback::NonFiniteEstimate))
         } else {
             shift_warm_start(&mut self.u);
-            match self.solver.solve_planes(p, &mut self.u) {
+            match solve(self.solver.as_mut(), &mut self.u) {
                 Ok(report) if self.u.iter().all(|v| v.is_finite()) => (Some(report), None),
                 Ok(report) => (Some(report), Some(Fallback::NonFiniteSolution)),
                 Err(_) => (None, Some(Fallback::SolverError)),

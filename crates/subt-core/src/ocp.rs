@@ -186,23 +186,16 @@ impl OcpParams {
 
     /// Names the first non-finite entry, if any (`x0[3]`, `z_ref_m`, ...).
     pub fn first_non_finite(&self) -> Option<String> {
-        if let Some(i) = self.x0.iter().position(|v| !v.is_finite()) {
-            return Some(format!("x0[{i}]"));
-        }
-        if let Some(i) = self.u_prev.iter().position(|v| !v.is_finite()) {
-            return Some(format!("u_prev[{i}]"));
-        }
-        for (name, v) in [
-            ("z_ref_m", self.z_ref_m),
-            ("vx_ref_mps", self.vx_ref_mps),
-            ("vy_ref_mps", self.vy_ref_mps),
-            ("safety_distance_m", self.safety_distance_m),
-        ] {
-            if !v.is_finite() {
-                return Some(name.to_string());
-            }
-        }
-        None
+        first_non_finite_entry(
+            &self.x0,
+            &self.u_prev,
+            &[
+                ("z_ref_m", self.z_ref_m),
+                ("vx_ref_mps", self.vx_ref_mps),
+                ("vy_ref_mps", self.vy_ref_mps),
+                ("safety_distance_m", self.safety_distance_m),
+            ],
+        )
     }
 }
 
@@ -517,4 +510,22 @@ pub fn project_to_box(settings: &OcpSettings, u: &mut [f64]) {
             uj[i] = uj[i].clamp(lo[i], hi[i]);
         }
     }
+}
+/// The first non-finite entry of a parameter vector's common parts (`x0[i]`, `u_prev[i]`,
+/// then the named scalars in order): the check both OCPs' parameters share.
+pub(crate) fn first_non_finite_entry(
+    x0: &[f64],
+    u_prev: &[f64],
+    named: &[(&'static str, f64)],
+) -> Option<String> {
+    if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+        return Some(format!("x0[{i}]"));
+    }
+    if let Some(i) = u_prev.iter().position(|v| !v.is_finite()) {
+        return Some(format!("u_prev[{i}]"));
+    }
+    named
+        .iter()
+        .find(|(_, v)| !v.is_finite())
+        .map(|(name, _)| name.to_string())
 }

@@ -3,6 +3,7 @@
 //! `pkg::msg::dds_::Type_`, via ros2-client), and the distro-dependent layout of
 //! `sensor_msgs/Range` behind one type.
 
+use ros2_client::dds::rustdds::Topic;
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Node, Publisher, QosProfile, ReadResult, Subscription};
 use serde::de::DeserializeOwned;
@@ -29,13 +30,15 @@ pub fn qos_profile(q: Qos, depth: usize) -> QosProfile {
     }
 }
 
-fn subscribe<M: RosType + DeserializeOwned + 'static>(
+/// The topic `name` (settings key `field`) of type `M` with its QoS profile: what a
+/// subscription and a publication both start from.
+fn ros_topic<M: RosType>(
     node: &mut Node,
     field: &str,
     name: &str,
     qos: Qos,
     depth: usize,
-) -> anyhow::Result<Subscription<M>> {
+) -> anyhow::Result<(Topic, QosProfile)> {
     let profile = qos_profile(qos, depth);
     let topic = node
         .create_topic(
@@ -44,6 +47,17 @@ fn subscribe<M: RosType + DeserializeOwned + 'static>(
             &profile,
         )
         .map_err(|e| anyhow::anyhow!("creating topic {name}: {e:?}"))?;
+    Ok((topic, profile))
+}
+
+fn subscribe<M: RosType + DeserializeOwned + 'static>(
+    node: &mut Node,
+    field: &str,
+    name: &str,
+    qos: Qos,
+    depth: usize,
+) -> anyhow::Result<Subscription<M>> {
+    let (topic, profile) = ros_topic::<M>(node, field, name, qos, depth)?;
     node.create_subscription::<M>(&topic, Some(profile))
         .map_err(|e| anyhow::anyhow!("subscribing to {name}: {e:?}"))
 }
@@ -55,14 +69,7 @@ fn advertise<M: RosType + Serialize>(
     qos: Qos,
     depth: usize,
 ) -> anyhow::Result<Publisher<M>> {
-    let profile = qos_profile(qos, depth);
-    let topic = node
-        .create_topic(
-            &topic_name(field, name)?,
-            MessageTypeName::new(M::PACKAGE, M::NAME),
-            &profile,
-        )
-        .map_err(|e| anyhow::anyhow!("creating topic {name}: {e:?}"))?;
+    let (topic, profile) = ros_topic::<M>(node, field, name, qos, depth)?;
     node.create_publisher::<M>(&topic, Some(profile))
         .map_err(|e| anyhow::anyhow!("advertising {name}: {e:?}"))
 }

@@ -11,7 +11,7 @@
 //! [`PlanesOcp`] owns its workspace (sized once for `K_MAX` rows); no method allocates but
 //! [`PlanesOcp::new`].
 
-use super::{tracking_cost, OcpParams, OcpSettings, Tracking};
+use super::{first_non_finite_entry, tracking_cost, OcpParams, OcpSettings, Tracking};
 use crate::model::{euler_step, hover_input, idx, ModelSettings, NU, NX, N_OBSTACLES};
 
 /// Most constraint rows of one stage, floor included: the perception's `PlaneSet` capacity
@@ -170,20 +170,17 @@ impl PlanesParams {
     /// Names the first bad entry: not finite (`x0[3]`, `rows[2].distance_m`, ...), a normal
     /// that is not a unit vector, a negative safety distance.
     pub fn first_invalid(&self) -> Option<String> {
-        if let Some(i) = self.x0.iter().position(|v| !v.is_finite()) {
-            return Some(format!("x0[{i}]"));
-        }
-        if let Some(i) = self.u_prev.iter().position(|v| !v.is_finite()) {
-            return Some(format!("u_prev[{i}]"));
-        }
-        for (name, v) in [
-            ("z_ref_m", self.z_ref_m),
-            ("vx_ref_mps", self.vx_ref_mps),
-            ("vy_ref_mps", self.vy_ref_mps),
-        ] {
-            if !v.is_finite() {
-                return Some(name.to_string());
-            }
+        let common = first_non_finite_entry(
+            &self.x0,
+            &self.u_prev,
+            &[
+                ("z_ref_m", self.z_ref_m),
+                ("vx_ref_mps", self.vx_ref_mps),
+                ("vy_ref_mps", self.vy_ref_mps),
+            ],
+        );
+        if common.is_some() {
+            return common;
         }
         for (k, r) in self.rows.as_slice().iter().enumerate() {
             let norm = r.along_normal(&r.normal).sqrt();
