@@ -16,7 +16,7 @@ use std::process::{Command, Output};
 use serde_json::Value;
 
 mod support;
-use support::{repo_root, scratch, subt, text};
+use support::{failed_lines, repo_root, scratch, subt, text};
 
 /// `subt solve` without the solver's wall-clock budget (`[solver.sqp] max_time_us = 0`): the
 /// answers must not depend on how loaded the machine is (with the default 20 ms a preempted
@@ -128,11 +128,8 @@ fn checker_accepts_reference_and_rejects_perturbed_answers() {
         Some(1),
         "the checker accepts perturbed answers:\n{stdout}"
     );
-    let failing: Vec<&str> = stdout
-        .lines()
-        .skip_while(|l| !l.starts_with("FAILED"))
-        .skip(1)
-        .filter_map(|l| l.trim().split(':').next())
+    let failing: Vec<&str> = failed_lines(&stdout)
+        .filter_map(|l| l.split(':').next())
         .collect();
     let expected = [
         bad[feasible]["id"].as_str().unwrap(),

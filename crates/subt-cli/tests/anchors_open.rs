@@ -24,7 +24,7 @@ use std::process::Command;
 use serde_json::Value;
 
 mod support;
-use support::{repo_root, scratch, subt, text};
+use support::{failed_lines, repo_root, scratch, subt, text};
 
 /// The README's cold misses of `open-penalty` (all among the active-constraint instances).
 const PENALTY_KNOWN_MISSES: [&str; 3] = ["111_c_side", "114_c_side", "115_c_side"];
@@ -95,11 +95,8 @@ fn solve_and_check(solver: &str) -> (Vec<(String, String)>, String) {
         .output()
         .expect("run python3 tools/check_solutions.py (is python3 on the PATH?)");
     let report = format!("{}{}", text(&check.stdout), text(&check.stderr));
-    let failing: Vec<(String, String)> = report
-        .lines()
-        .skip_while(|l| !l.starts_with("FAILED"))
-        .skip(1)
-        .filter_map(|l| l.trim().split_once(": "))
+    let failing: Vec<(String, String)> = failed_lines(&report)
+        .filter_map(|l| l.split_once(": "))
         .map(|(id, why)| (id.to_string(), why.to_string()))
         .collect();
     match check.status.code() {

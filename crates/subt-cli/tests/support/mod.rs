@@ -76,3 +76,14 @@ pub fn wait_bounded(
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }
+
+/// The per-instance lines of a checker's report (`tools/check_solutions.py`,
+/// `tools/ocp_planes_check.py`): everything after its `FAILED` line, trimmed
+/// (`id: reason, ...`).
+pub fn failed_lines(report: &str) -> impl Iterator<Item = &str> {
+    report
+        .lines()
+        .skip_while(|l| !l.starts_with("FAILED"))
+        .skip(1)
+        .map(str::trim)
+}
