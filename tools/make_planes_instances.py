@@ -23,6 +23,10 @@ Categories (n)
   h_infeas    (15) one plane (diagonal, corner or floor) already 0.6-0.95 of its safety distance
   i_axes      (12) instances of data/anchors/ as K = 5 axis planes (the paper's problem; their
                    optimum is data/anchors/reference.json's)
+  j_recovery  (20) the gentle recovery (docs/ocp_planes.md "Recovery"): a wall or the roof inside
+                   d_s (0.5-0.95 of it, at rest, toward or away from it), or a wall still outside
+                   but approached too fast to brake, or a corner of two such walls, each with the
+                   navigator's safety ramp (crates/subt-core/src/navigator/recovery.rs)
 The speed toward each close plane (v . n) is capped by the anchors' braking rule so that the
 hard problem stays feasible outside h_infeas; tools/ocp_planes_ipopt.py reports what it found.
 """
@@ -227,7 +231,61 @@ def make(rng):
         inst.update({"id": "%03d_i_axes_%s" % (len(out), aid), "category": "i_axes", "sub": "i_axes",
                      "anchor_id": aid})
         out.append(inst)
+    recovery(random.Random(SEED + 1), add)
     return out
+
+
+def ramp(plane, v, rule):
+    """The navigator's ramp for one plane (crates/subt-core/src/navigator/recovery.rs), or None
+    when braking keeps the plane at d_s."""
+    n = plane["normal"]
+    v_in = max(0.0, n[0] * v[0] + n[1] * v[1] + n[2] * v[2])
+    lag = 0.0 if abs(n[2]) > 0.5 else rule["lag_s"]
+    a_b, a_w, w = rule["a_brake"], rule["a_back"], rule["w"]
+    d_min = plane["distance_m"] - v_in * lag - v_in * v_in / (2.0 * a_b)
+    if d_min >= D_S:
+        return None
+    return {"start_m": r6(d_min - w * (lag + v_in / a_b) - w * w / (2.0 * a_w) - rule["margin_m"]), "rate_mps": w}
+
+
+def recovery(rng, add):
+    """(j) rows braking cannot keep at d_s, each with its ramp (default navigator settings:
+    recovery_speed_mps 0.5, recovery_tilt_rad 0.15, recovery_margin_m 0.05; the model's attitude
+    time constant 0.5 s; the OCP's largest tilt 0.4 rad)."""
+    rule = {"w": 0.5, "a_back": G * math.tan(0.15), "a_brake": G * math.tan(0.4), "lag_s": 0.5, "margin_m": 0.05}
+    for k in range(20):
+        att = attitude(rng)
+        planes = tunnel_sides(rng, rng.uniform(3.0, 6.0), 0.3)
+        planes.append({"normal": [0.0, 0.0, 1.0], "distance_m": r6(rng.uniform(1.6, 3.0))})
+        which = k % 4
+        v = [rng.uniform(0.0, 1.0), rng.uniform(-0.3, 0.3), rng.uniform(-0.2, 0.2)]
+        if which == 0:  # a diagonal wall inside, moving toward, away or at rest
+            az = rng.choice([1.0, -1.0]) * rng.uniform(30.0, 60.0)
+            planes.insert(0, plane(az, rng.uniform(0.5, 0.95) * D_S))
+            s = rng.uniform(-0.5, 0.8)
+            v = [s * math.cos(math.radians(az)), s * math.sin(math.radians(az)), v[2]]
+            sub = "j_inside"
+        elif which == 1:  # a wall ahead still outside, approached too fast
+            planes.insert(0, plane(rng.uniform(-20.0, 20.0), rng.uniform(1.2, 1.8)))
+            v[0] = rng.uniform(1.2, 2.0)
+            sub = "j_late"
+        elif which == 2:  # a corner: two walls inside
+            az = rng.uniform(-20.0, 20.0)
+            planes.insert(0, plane(az, rng.uniform(0.6, 0.95) * D_S))
+            planes.insert(1, plane(az + rng.choice([1.0, -1.0]) * rng.uniform(70.0, 110.0),
+                                   rng.uniform(0.6, 0.95) * D_S))
+            sub = "j_corner"
+        else:  # the roof inside, climbing
+            planes[-1] = {"normal": [0.0, 0.0, 1.0], "distance_m": r6(rng.uniform(0.5, 0.95) * D_S)}
+            v[2] = rng.uniform(0.0, 0.6)
+            sub = "j_roof"
+        v = [r6(x) for x in v]
+        for pl in planes:
+            rp = ramp(pl, v, rule)
+            if rp is not None:
+                pl["recovery"] = rp
+        add("j_recovery", sub, rng.uniform(1.0, 2.0), v, att, planes, rng.uniform(1.0, 2.0),
+            rng.uniform(1.0, 2.0), rng.uniform(0.3, 1.0), 0.0, u_prev(rng, *att), cap=False)
 
 
 def write_json(path, doc, list_key):

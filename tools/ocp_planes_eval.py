@@ -47,7 +47,9 @@ K_MAX = 12  # rows, planes and floor together (crates/subt-core/src/perception/p
 FLOOR_NORMAL = (0.0, 0.0, -1.0)
 NORMAL_TOL = 1e-9
 # fixed-size parameter vector (docs/ocp_planes.md "Parameter vector")
-NP = N_CORE + 3 + NU + 4 + 5 * K_MAX  # 76
+NP = N_CORE + 3 + NU + 4 + 7 * K_MAX  # 100
+# the ramp start of a plane without one in the parameter vector: min(d_s, 1e9 + 0 t) = d_s
+RAMP_NONE_M = 1e9
 
 # the paper's five axes as planes (docs/ocp_planes.md "The paper's five axes")
 AXES_NORMALS = ((1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, -1.0, 0.0), (0.0, 0.0, 1.0))
@@ -84,10 +86,27 @@ def rows_of(inst):
             raise ValueError("%s: planes[%d].normal: must be a unit 3-vector, |n| = %r" % (inst.get("id"), k, norm))
         if n == list(FLOOR_NORMAL):
             raise ValueError("%s: planes[%d].normal: (0, 0, -1) is the floor's: give it as floor_m" % (inst.get("id"), k))
-        rows.append((n, float(pl["distance_m"]), float(inst["d_s"])))
+        rows.append((n, float(pl["distance_m"]), float(inst["d_s"]), ramp_of(inst, k, pl)))
     if inst.get("floor_m") is not None:
-        rows.append((list(FLOOR_NORMAL), float(inst["floor_m"]), float(inst["d_s_floor"])))
+        rows.append((list(FLOOR_NORMAL), float(inst["floor_m"]), float(inst["d_s_floor"]), None))
     return rows
+
+
+def ramp_of(inst, k, pl):
+    """A plane's gentle-recovery ramp (start_m a, rate_mps w), or None (docs/ocp_planes.md
+    "Recovery": stage j's safety distance is min(s, a + w t_{j+1}))."""
+    rec = pl.get("recovery")
+    if rec is None:
+        return None
+    a, w = float(rec["start_m"]), float(rec["rate_mps"])
+    if not (math.isfinite(a) and math.isfinite(w) and w >= 0.0):
+        raise ValueError("%s: planes[%d].recovery: start_m finite, rate_mps finite and >= 0" % (inst.get("id"), k))
+    return (a, w)
+
+
+def safety_at(ds, ramp, t):
+    """The row's safety distance at time t into the horizon."""
+    return ds if ramp is None else min(ds, ramp[0] + ramp[1] * t)
 
 
 def rollout(x0, u):
@@ -113,10 +132,10 @@ def evaluate(inst, u):
     rows = rows_of(inst)
     xs = rollout(x0, u)
     # plane distances: d_{k,j+1} = d_{k,j} + Ts * (-n_k . v_j)   (d_k' = -n_k . v)
-    d = [[d0] for (_, d0, _) in rows]
+    d = [[d0] for (_, d0, _, _) in rows]
     for j in range(N):
         v = xs[j][1:4]
-        for k, (n, _, _) in enumerate(rows):
+        for k, (n, _, _, _) in enumerate(rows):
             d[k].append(d[k][-1] + TS * (-(n[0] * v[0] + n[1] * v[1] + n[2] * v[2])))
     jz = jv = ju = jdu = 0.0
     g = []
@@ -129,9 +148,9 @@ def evaluate(inst, u):
         ju += sum(QU[i] * (uj[i] - U_REF[i]) ** 2 for i in range(NU))
         jdu += sum(QDU[i] * (uj[i] - ujm1[i]) ** 2 for i in range(NU))
         vn = xn[1:4]
-        for k, (n, _, ds) in enumerate(rows):
+        for k, (n, _, ds, ramp) in enumerate(rows):
             rate = -(n[0] * vn[0] + n[1] * vn[1] + n[2] * vn[2])  # ddot_{k,j+1}
-            g.append(ds - d[k][j] - rate * TS)
+            g.append(safety_at(ds, ramp, (j + 1) * TS) - d[k][j] - rate * TS)
     bound_viol = 0.0
     for j in range(N):
         for i in range(NU):
@@ -154,12 +173,13 @@ def evaluate(inst, u):
 def starts_inside(inst):
     """Whether some active row's start distance is already below its safety distance (the hard
     problem then has no feasible point: its stage-0 row does not depend on u_0's attitude)."""
-    return any(d0 < ds for (_, d0, ds) in rows_of(inst))
+    return any(d0 < safety_at(ds, ramp, 0.0) for (_, d0, ds, ramp) in rows_of(inst))
 
 
 def param_vector(inst):
     """The fixed-size parameter vector (docs/ocp_planes.md): [x0 (6), z_r, vx_r, vy_r,
-    u_prev (3), d_s, d_s_floor, floor_on, floor_m, K_MAX x (on, nx, ny, nz, d)] (76)."""
+    u_prev (3), d_s, d_s_floor, floor_on, floor_m, K_MAX x (on, nx, ny, nz, d, a, w)] (100);
+    a plane without a recovery ramp has a = RAMP_NONE_M, w = 0."""
     p = [float(v) for v in inst["x0"]] + [float(inst["z_r"]), float(inst["vx_r"]), float(inst["vy_r"])]
     p += [float(v) for v in inst["u_prev"]]
     floor = inst.get("floor_m")
@@ -169,9 +189,10 @@ def param_vector(inst):
     for k in range(K_MAX):
         if k < len(planes):
             n = planes[k]["normal"]
-            p += [1.0, float(n[0]), float(n[1]), float(n[2]), float(planes[k]["distance_m"])]
+            ramp = ramp_of(inst, k, planes[k]) or (RAMP_NONE_M, 0.0)
+            p += [1.0, float(n[0]), float(n[1]), float(n[2]), float(planes[k]["distance_m"]), ramp[0], ramp[1]]
         else:
-            p += [0.0, 0.0, 0.0, 0.0, 0.0]
+            p += [0.0, 0.0, 0.0, 0.0, 0.0, RAMP_NONE_M, 0.0]
     assert len(p) == NP
     return p
 

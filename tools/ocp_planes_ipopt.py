@@ -4,7 +4,7 @@
     target/casadi-venv/bin/python tools/ocp_planes_ipopt.py [--only ID_SUBSTRING]
 
 Writes data/anchors_planes/reference.json. The CasADi SX statement below uses the fixed-size
-parameter vector of tools/ocp_planes_eval.py (`param_vector`, 76 numbers) and all K_MAX + 1
+parameter vector of tools/ocp_planes_eval.py (`param_vector`, 100 numbers) and all K_MAX + 1
 rows per stage; a row whose slot is off gets the upper bound +inf (no constraint). The
 numbers (weights, model, bounds) come from ocp_planes_eval.py, the single place they live;
 J and the violation of every answer are recomputed there.
@@ -66,10 +66,12 @@ def build(u, p):
     z_r, vx_r, vy_r = p[6], p[7], p[8]
     u_prev = p[9:12]
     d_s, d_s_floor, d_floor = p[12], p[13], p[15]
-    normals = [p[16 + 5 * k + 1:16 + 5 * k + 4] for k in range(E.K_MAX)]
+    normals = [p[16 + 7 * k + 1:16 + 7 * k + 4] for k in range(E.K_MAX)]
     normals.append(cs.DM(E.FLOOR_NORMAL))
-    safety = [d_s] * E.K_MAX + [d_s_floor]
-    d = [p[16 + 5 * k + 4] for k in range(E.K_MAX)] + [d_floor]
+    d = [p[16 + 7 * k + 4] for k in range(E.K_MAX)] + [d_floor]
+    # stage j's safety distance min(s, a + w t_{j+1}) (a = 1e9, w = 0 without a ramp)
+    ramps = [(p[16 + 7 * k + 5], p[16 + 7 * k + 6]) for k in range(E.K_MAX)] + [(1e9, 0.0)]
+    safety_of = [d_s] * E.K_MAX + [d_s_floor]
     J = 0
     g = []
     u_last = u_prev
@@ -83,7 +85,8 @@ def build(u, p):
             J += E.QDU[i] * (uj[i] - u_last[i]) ** 2
         v, vn = x[1:4], xn[1:4]
         for k in range(ROWS):
-            g.append(safety[k] - d[k] + cs.dot(normals[k], vn) * Ts)
+            safety = cs.fmin(safety_of[k], ramps[k][0] + ramps[k][1] * (j + 1) * Ts)
+            g.append(safety - d[k] + cs.dot(normals[k], vn) * Ts)
             d[k] = d[k] - Ts * cs.dot(normals[k], v)
         x = xn
         u_last = uj

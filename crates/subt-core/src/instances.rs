@@ -8,7 +8,9 @@
 use serde_json::Value;
 
 use crate::model::{NU, NX};
-use crate::ocp::planes::{PlaneRow, PlaneRows, PlanesParams, FLOOR_NORMAL, K_MAX, NORMAL_TOLERANCE};
+use crate::ocp::planes::{
+    PlaneRow, PlaneRows, PlanesParams, SafetyRamp, FLOOR_NORMAL, K_MAX, NORMAL_TOLERANCE,
+};
 use crate::ocp::OcpParams;
 
 /// One instance: its id, its category (when the file has one) and its parameters.
@@ -183,18 +185,27 @@ pub fn parse_planes(text: &str) -> Result<Vec<PlanesInstance>, InstanceError> {
             let distance_m = number(pl, &id, "distance_m").map_err(|_| {
                 field_error(&id, &name, format!("`{name}.distance_m` must be a finite number"))
             })?;
-            rows.push(PlaneRow {
-                normal,
-                distance_m,
-                safety_distance_m: d_s,
-            });
+            let mut row = PlaneRow::new(normal, distance_m, d_s);
+            if let Some(ramp) = pl.get("recovery").filter(|v| !v.is_null()) {
+                let bad = |f: &str| {
+                    field_error(
+                        &id,
+                        &name,
+                        format!("`{name}.recovery.{f}` must be a finite number"),
+                    )
+                };
+                let start_m = number(ramp, &id, "start_m").map_err(|_| bad("start_m"))?;
+                let rate_mps = number(ramp, &id, "rate_mps").map_err(|_| bad("rate_mps"))?;
+                if rate_mps < 0.0 {
+                    let problem = format!("`{name}.recovery.rate_mps` must be >= 0, got {rate_mps}");
+                    return Err(field_error(&id, &name, problem));
+                }
+                row.ramp = SafetyRamp { start_m, rate_mps };
+            }
+            rows.push(row);
         }
         if let Some(d) = floor {
-            rows.push(PlaneRow {
-                normal: FLOOR_NORMAL,
-                distance_m: d,
-                safety_distance_m: d_s_floor,
-            });
+            rows.push(PlaneRow::new(FLOOR_NORMAL, d, d_s_floor));
         }
         let params = PlanesParams {
             x0: array::<6>(obj, &id, "x0")?,

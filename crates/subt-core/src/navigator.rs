@@ -7,6 +7,7 @@
 //! reads the latest estimate. Nothing here allocates after [`Navigator::new`].
 
 mod planes;
+mod recovery;
 
 use serde::{Deserialize, Serialize};
 
@@ -241,15 +242,18 @@ impl Navigator {
                     input.references.altitude_m,
                     dt_s,
                 );
+                let mut rows = step.rows;
+                let v_mps = [state[idx::VX], state[idx::VY], state[idx::VZ]];
+                recovery::ramp_rows(&mut rows, v_mps, &self.settings);
                 let p = PlanesParams {
                     x0: state,
                     z_ref_m: params.z_ref_m,
                     vx_ref_mps: params.vx_ref_mps,
                     vy_ref_mps: params.vy_ref_mps,
                     u_prev: params.u_prev,
-                    rows: step.rows,
+                    rows,
                 };
-                (self.solve_planes(&p), step.rows, step.scan_rejected)
+                (self.solve_planes(&p), rows, step.scan_rejected)
             }
         };
         let command = match outcome.fallback {

@@ -5,7 +5,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::settings_doc::{key, KeyDoc, NON_NEGATIVE, POSITIVE};
+use crate::settings_doc::{key, Allowed, KeyDoc, NON_NEGATIVE, POSITIVE};
+
+/// `(0, pi/2)`: a tilt whose tangent is finite and positive.
+const TILT: Allowed = Allowed::open(0.0, std::f64::consts::FRAC_PI_2);
 use crate::validate::{check_non_negative, check_positive, ConfigError};
 
 /// Navigator settings: the per-solve parameters the paper fixes, and the fallbacks.
@@ -34,6 +37,14 @@ pub struct NavigatorSettings {
     /// The integrator runs only while `|vz|` is below this [m/s] (near a steady state), so
     /// that climbs and descents do not wind it up.
     pub altitude_integral_max_vz_mps: f64,
+    /// Gentle recovery (`planes` mode, docs/ocp_planes.md "Recovery"): the rate `w` [m/s] at
+    /// which a row that braking cannot keep at its safety distance is pushed back out; 0 turns
+    /// it off (such a row makes the OCP infeasible, its least-violating answer is flown).
+    pub recovery_speed_mps: f64,
+    /// Gentle recovery: the tilt [rad] of the backing-out reference manoeuvre (`a_w = g tan`).
+    pub recovery_tilt_rad: f64,
+    /// Gentle recovery: how far [m] the ramp stays below the reference manoeuvre's distance.
+    pub recovery_margin_m: f64,
 }
 
 impl Default for NavigatorSettings {
@@ -48,6 +59,9 @@ impl Default for NavigatorSettings {
             altitude_integral_gain_per_s: 0.2,
             altitude_integral_limit_m: 1.0,
             altitude_integral_max_vz_mps: 0.2,
+            recovery_speed_mps: 0.5,
+            recovery_tilt_rad: 0.15,
+            recovery_margin_m: 0.05,
         }
     }
 }
@@ -65,6 +79,9 @@ impl NavigatorSettings {
         key("altitude_integral_gain_per_s", "1/s", NON_NEGATIVE, "Integral gain `k_i` of the altitude reference shaping `z_r + b`, `b' = k_i (z_r - z)`; 0 = the paper's loop"),
         key("altitude_integral_limit_m", "m", NON_NEGATIVE, "Largest `|b|` of the altitude reference shaping"),
         key("altitude_integral_max_vz_mps", "m/s", NON_NEGATIVE, "The altitude integrator runs only while `|vz|` is below this"),
+        key("recovery_speed_mps", "m/s", NON_NEGATIVE, "Gentle recovery (planes mode): rate `w` at which a row braking cannot keep at `d_s` is pushed back out; 0 = off"),
+        key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
+        key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
     ];
 
     /// Checks every field; names the first bad one.
@@ -96,6 +113,15 @@ impl NavigatorSettings {
             "navigator.altitude_integral_max_vz_mps",
             self.altitude_integral_max_vz_mps,
         )?;
+        check_non_negative("navigator.recovery_speed_mps", self.recovery_speed_mps)?;
+        check_positive("navigator.recovery_tilt_rad", self.recovery_tilt_rad)?;
+        if self.recovery_tilt_rad >= std::f64::consts::FRAC_PI_2 {
+            return Err(ConfigError::bad(
+                "navigator.recovery_tilt_rad",
+                format!("must be below pi/2, got {}", self.recovery_tilt_rad),
+            ));
+        }
+        check_non_negative("navigator.recovery_margin_m", self.recovery_margin_m)?;
         Ok(())
     }
 }

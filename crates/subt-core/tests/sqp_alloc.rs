@@ -55,17 +55,9 @@ fn solve_does_not_allocate_after_the_first_call() {
         for k in 0..K_MAX - 1 {
             let a = k as f64 * std::f64::consts::TAU / (K_MAX - 1) as f64;
             let normal = [a.cos() * 0.96, a.sin() * 0.96, 0.28];
-            planes.rows.push(PlaneRow {
-                normal,
-                distance_m: 1.5 + 0.1 * k as f64,
-                safety_distance_m: 1.0,
-            });
+            planes.rows.push(PlaneRow::new(normal, 1.5 + 0.1 * k as f64, 1.0));
         }
-        planes.rows.push(PlaneRow {
-            normal: FLOOR_NORMAL,
-            distance_m: 0.9,
-            safety_distance_m: 0.5,
-        });
+        planes.rows.push(PlaneRow::new(FLOOR_NORMAL, 0.9, 0.5));
         let mut inside_floor = planes;
         inside_floor.rows.clear();
         for r in planes.rows.as_slice() {

@@ -129,10 +129,8 @@ impl PlaneTracker {
     fn rows(&self, settings: &Settings, state: &[f64; 6], z_ref_m: f64) -> PlaneRows {
         let d_s_m = settings.navigator.safety_distance_m;
         let mut rows = PlaneRows::new();
-        let as_row = |p: &ConstraintPlane, safety_distance_m: f64| PlaneRow {
-            normal: p.normal,
-            distance_m: p.distance_m,
-            safety_distance_m,
+        let as_row = |p: &ConstraintPlane, safety_distance_m: f64| {
+            PlaneRow::new(p.normal, p.distance_m, safety_distance_m)
         };
         for wall in self.walls.iter() {
             rows.push(as_row(wall, d_s_m));
@@ -150,11 +148,11 @@ impl PlaneTracker {
         } else {
             z_m
         };
-        rows.push(PlaneRow {
-            normal: FLOOR_NORMAL,
-            distance_m: z_m,
-            safety_distance_m: settings.perception.floor_safety_distance_m.min(z_m).min(z_ref_m),
-        });
+        rows.push(PlaneRow::new(
+            FLOOR_NORMAL,
+            z_m,
+            settings.perception.floor_safety_distance_m.min(z_m).min(z_ref_m),
+        ));
         rows
     }
 }

@@ -42,6 +42,39 @@ pub struct PlaneRow {
     pub distance_m: f64,
     /// Safety distance `s_r` [m]: `d_s` for a wall or roof, `d_s_floor` for the floor.
     pub safety_distance_m: f64,
+    /// The gentle recovery's ramp (docs/ocp_planes.md "Recovery"): stage `j`'s safety distance
+    /// is `min(s_r, a_r + w_r t_{j+1})`; [`SafetyRamp::NONE`] keeps `s_r` (bit for bit).
+    pub ramp: SafetyRamp,
+}
+
+/// A row's safety distance ramp `s_{r,j} = min(s_r, a_r + w_r t_{j+1})`, `t_{j+1} = (j + 1) Ts`:
+/// a row that starts inside `s_r` (or cannot be kept out of it by braking) is pushed back out
+/// at the bounded rate `w_r` instead of at once (docs/ocp_planes.md "Recovery").
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyRamp {
+    /// Offset `a_r` [m] (`+inf`: no ramp).
+    pub start_m: f64,
+    /// Rate `w_r` [m/s], `>= 0`.
+    pub rate_mps: f64,
+}
+
+impl SafetyRamp {
+    /// No ramp: the safety distance is `s_r` at every stage.
+    pub const NONE: SafetyRamp = SafetyRamp {
+        start_m: f64::INFINITY,
+        rate_mps: 0.0,
+    };
+
+    /// True for [`SafetyRamp::NONE`] (or any ramp that starts at `+inf`).
+    pub fn is_none(&self) -> bool {
+        self.start_m == f64::INFINITY
+    }
+}
+
+impl Default for SafetyRamp {
+    fn default() -> Self {
+        Self::NONE
+    }
 }
 
 impl PlaneRow {
@@ -49,7 +82,30 @@ impl PlaneRow {
         normal: [0.0; 3],
         distance_m: f64::INFINITY,
         safety_distance_m: 0.0,
+        ramp: SafetyRamp::NONE,
     };
+
+    /// A row without a ramp.
+    pub const fn new(normal: [f64; 3], distance_m: f64, safety_distance_m: f64) -> Self {
+        PlaneRow {
+            normal,
+            distance_m,
+            safety_distance_m,
+            ramp: SafetyRamp::NONE,
+        }
+    }
+
+    /// The safety distance at time `t_s` into the horizon: `min(s_r, a_r + w_r t)` (exactly
+    /// `s_r` without a ramp: `min(s_r, inf) = s_r`).
+    #[inline]
+    pub fn safety_at(&self, t_s: f64) -> f64 {
+        if self.ramp.is_none() {
+            self.safety_distance_m
+        } else {
+            self.safety_distance_m
+                .min(self.ramp.start_m + self.ramp.rate_mps * t_s)
+        }
+    }
 
     /// `n . v` in the order every user of the rows follows (exact for axis normals).
     #[inline]
@@ -95,6 +151,11 @@ impl PlaneRows {
         &self.rows[..self.len]
     }
 
+    /// The rows in use, to change in place.
+    pub fn as_mut_slice(&mut self) -> &mut [PlaneRow] {
+        &mut self.rows[..self.len]
+    }
+
     /// Number of rows in use.
     pub fn len(&self) -> usize {
         self.len
@@ -115,11 +176,7 @@ impl PlaneRows {
     pub fn paper_axes(distances_m: &[f64; N_OBSTACLES], d_s_m: f64) -> Self {
         let mut rows = Self::new();
         for (normal, d) in AXES_NORMALS.iter().zip(distances_m) {
-            rows.push(PlaneRow {
-                normal: *normal,
-                distance_m: *d,
-                safety_distance_m: d_s_m,
-            });
+            rows.push(PlaneRow::new(*normal, *d, d_s_m));
         }
         rows
     }
@@ -159,12 +216,13 @@ impl PlanesParams {
         }
     }
 
-    /// True when some row starts inside its safety distance (no feasible point).
+    /// True when some row starts inside its safety distance (no feasible point); a ramp's
+    /// start counts (`min(s_r, a_r)`).
     pub fn starts_inside(&self) -> bool {
         self.rows
             .as_slice()
             .iter()
-            .any(|r| r.distance_m < r.safety_distance_m)
+            .any(|r| r.distance_m < r.safety_at(0.0))
     }
 
     /// Names the first bad entry: not finite (`x0[3]`, `rows[2].distance_m`, ...), a normal
@@ -193,6 +251,12 @@ impl PlanesParams {
             }
             if !(r.safety_distance_m.is_finite() && r.safety_distance_m >= 0.0) {
                 return Some(format!("rows[{k}].safety_distance_m"));
+            }
+            if r.ramp.start_m.is_nan() || r.ramp.start_m == f64::NEG_INFINITY {
+                return Some(format!("rows[{k}].ramp.start_m"));
+            }
+            if !(r.ramp.rate_mps.is_finite() && r.ramp.rate_mps >= 0.0) {
+                return Some(format!("rows[{k}].ramp.rate_mps"));
             }
         }
         None
@@ -265,7 +329,8 @@ impl PlanesOcp {
     #[inline]
     fn g_at(&self, rows: &[PlaneRow], j: usize, k: usize) -> f64 {
         let v = &self.xs[j + 1][idx::VX..=idx::VZ];
-        rows[k].safety_distance_m - self.ds[j][k] + self.settings.sample_time_s * rows[k].along_normal(v)
+        let ts = self.settings.sample_time_s;
+        rows[k].safety_at(ts * (j + 1) as f64) - self.ds[j][k] + ts * rows[k].along_normal(v)
     }
 
     /// Cost `J(u)`.

@@ -56,7 +56,7 @@ impl SqpSolver {
         let (v, vn) = (&x[idx::VX..=idx::VZ], &next[idx::VX..=idx::VZ]);
         for (r, row) in rows.iter().enumerate() {
             let d = self.ds[j][r];
-            g[r] = row.safety_distance_m - d + ts * row.along_normal(vn);
+            g[r] = row.safety_at(ts * (j + 1) as f64) - d + ts * row.along_normal(vn);
             self.ds[j + 1][r] = d + ts * -row.along_normal(v);
         }
         for i in 0..NU {
