@@ -371,10 +371,10 @@ fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
             ),
         ),
         (
-            "budget misses, fallbacks".into(),
+            "budget misses, fallbacks (held plan)".into(),
             format!(
-                "{} (budget {:.0} us), {}",
-                m.budget_misses, m.solve_budget_us, m.fallbacks
+                "{} (budget {:.0} us), {} ({})",
+                m.budget_misses, m.solve_budget_us, m.fallbacks, m.held_plans
             ),
         ),
         (

@@ -409,6 +409,7 @@ impl Controller for MavlinkController {
             heading_rad: f64::NAN,
             report: None,
             fallback: None,
+            held_plan: false,
             scan_rejected: false,
         }
     }

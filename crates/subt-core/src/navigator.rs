@@ -18,7 +18,7 @@ use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACL
 use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{obstacle_distances, upward_distance, LaserScan, PerceptionMode, RangeReading};
-use crate::solver::{SolveReport, Solver, SolverError};
+use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 use crate::validate::ConfigError;
 
 pub use crate::navigator_settings::NavigatorSettings;
@@ -82,6 +82,30 @@ pub enum Fallback {
     NonFiniteSolution,
     /// The state estimate was not finite.
     NonFiniteEstimate,
+    /// The solver spent its time budget (`SolveStatus::OutOfTime`) before its answer was ready.
+    OutOfTime,
+}
+
+impl Fallback {
+    /// Name as written in logs (`fallback` column).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Fallback::SolverError => "solver_error",
+            Fallback::NonFiniteSolution => "non_finite_solution",
+            Fallback::NonFiniteEstimate => "non_finite_estimate",
+            Fallback::OutOfTime => "out_of_time",
+        }
+    }
+
+    /// The log name when the shifted previous plan was flown for this reason.
+    pub fn held_plan_str(&self) -> &'static str {
+        match self {
+            Fallback::SolverError => "held_plan:solver_error",
+            Fallback::NonFiniteSolution => "held_plan:non_finite_solution",
+            Fallback::NonFiniteEstimate => "held_plan:non_finite_estimate",
+            Fallback::OutOfTime => "held_plan:out_of_time",
+        }
+    }
 }
 
 /// What one step did.
@@ -103,10 +127,25 @@ pub struct StepOutput {
     pub heading_rad: f64,
     /// The solver's report, when it returned one.
     pub report: Option<SolveReport>,
-    /// Set when the command is the fallback, with the reason.
+    /// Set when the command is not this step's NMPC answer, with the reason: the shifted
+    /// previous plan (`held_plan`) or the braking fallback command.
     pub fallback: Option<Fallback>,
+    /// The command is the next input of the last good plan, shifted (a failed or late solve
+    /// within `navigator.plan_hold_steps` of it); `false` with a `fallback`: the brake.
+    pub held_plan: bool,
     /// Whether the scan was rejected as uninterpretable.
     pub scan_rejected: bool,
+}
+
+impl StepOutput {
+    /// The `fallback` column of the log: empty, the reason, or `held_plan:<reason>`.
+    pub fn fallback_name(&self) -> &'static str {
+        match (self.fallback, self.held_plan) {
+            (None, _) => "",
+            (Some(f), false) => f.as_str(),
+            (Some(f), true) => f.held_plan_str(),
+        }
+    }
 }
 
 /// What perception measured in one step.
@@ -153,15 +192,24 @@ pub struct Navigator {
     altitude_bias_m: f64,
     /// The held wall and roof planes (`planes` mode).
     planes: planes::PlaneTracker,
+    /// The last good plan, shifted by one stage each step it is flown in place of a solve.
+    good_plan: Vec<f64>,
+    /// Steps the good plan may still be flown (`navigator.plan_hold_steps` after a good solve).
+    good_plan_steps_left: usize,
 }
 
 impl Navigator {
     /// Validates the settings and builds every workspace.
     pub fn new(settings: &Settings) -> Result<Self, ConfigError> {
+        Self::with_solver(settings, settings.build_solver())
+    }
+
+    /// [`Navigator::new`] around a backend of the caller's (another solver, or a wrapper that
+    /// measures or injects failures); `settings.solver` is then not used to build one.
+    pub fn with_solver(settings: &Settings, solver: Box<dyn Solver + Send>) -> Result<Self, ConfigError> {
         settings.validate()?;
         let ekf = Ekf::new(&settings.estimator, settings.model.gravity_mps2)?;
         let heading = HeadingFilter::new(&settings.heading)?;
-        let solver = settings.build_solver();
         let mut u = vec![0.0; settings.ocp.n_decision()];
         let hover = hover_input(&settings.model);
         for uj in u.chunks_exact_mut(NU) {
@@ -172,7 +220,6 @@ impl Navigator {
             ekf,
             heading,
             solver,
-            u,
             last_command: Command {
                 roll_rad: 0.0,
                 pitch_rad: 0.0,
@@ -183,6 +230,9 @@ impl Navigator {
             held_age_s: [f64::INFINITY; N_OBSTACLES],
             altitude_bias_m: 0.0,
             planes: planes::PlaneTracker::new(),
+            good_plan: u.clone(),
+            good_plan_steps_left: 0,
+            u,
         })
     }
 
@@ -256,15 +306,8 @@ impl Navigator {
                 (self.solve_planes(&p), rows, step.scan_rejected)
             }
         };
-        let command = match outcome.fallback {
-            None => Command {
-                roll_rad: self.u[0],
-                pitch_rad: self.u[1],
-                thrust_mps2: self.u[2],
-                yaw_rate_rps: heading.yaw_rate_rps,
-            },
-            Some(_) => self.fallback_command(&state, &input.references, heading.yaw_rate_rps),
-        };
+        let (command, held_plan) =
+            self.command_of(outcome.fallback, &state, &input.references, heading.yaw_rate_rps);
         self.last_command = command;
         StepOutput {
             command,
@@ -275,7 +318,42 @@ impl Navigator {
             heading_rad: heading.heading_rad,
             report: outcome.report,
             fallback: outcome.fallback,
+            held_plan,
             scan_rejected,
+        }
+    }
+
+    /// The step's command: the plan's first input after a good solve (which becomes the good
+    /// plan); after a failed or late one, the good plan's next input, shifted, for up to
+    /// `navigator.plan_hold_steps` steps; then (or with no usable estimate) the brake.
+    fn command_of(
+        &mut self,
+        fallback: Option<Fallback>,
+        state: &[f64; 6],
+        r: &References,
+        yaw_rate_rps: f64,
+    ) -> (Command, bool) {
+        let from_plan = |u: &[f64]| Command {
+            roll_rad: u[0],
+            pitch_rad: u[1],
+            thrust_mps2: u[2],
+            yaw_rate_rps,
+        };
+        match fallback {
+            None => {
+                self.good_plan.copy_from_slice(&self.u);
+                self.good_plan_steps_left = self.settings.navigator.plan_hold_steps;
+                (from_plan(&self.u), false)
+            }
+            Some(f) if f != Fallback::NonFiniteEstimate && self.good_plan_steps_left > 0 => {
+                shift_warm_start(&mut self.good_plan);
+                self.good_plan_steps_left -= 1;
+                (from_plan(&self.good_plan), true)
+            }
+            Some(_) => {
+                self.good_plan_steps_left = 0;
+                (self.fallback_command(state, r, yaw_rate_rps), false)
+            }
         }
     }
 
@@ -416,12 +494,19 @@ impl Navigator {
         } else {
             shift_warm_start(&mut self.u);
             match solve(self.solver.as_mut(), &mut self.u) {
-                Ok(report) if self.u.iter().all(|v| v.is_finite()) => (Some(report), None),
-                Ok(report) => (Some(report), Some(Fallback::NonFiniteSolution)),
+                Ok(report) if !self.u.iter().all(|v| v.is_finite()) => {
+                    (Some(report), Some(Fallback::NonFiniteSolution))
+                }
+                Ok(report) if report.status == SolveStatus::OutOfTime => {
+                    (Some(report), Some(Fallback::OutOfTime))
+                }
+                Ok(report) => (Some(report), None),
                 Err(_) => (None, Some(Fallback::SolverError)),
             }
         };
-        if fallback.is_some() {
+        // a failed solve starts the next one cold; a late one keeps its finite iterate as
+        // the warm start (a cold start would be later still)
+        if fallback.is_some() && fallback != Some(Fallback::OutOfTime) {
             self.reset_plan();
         }
         SolveOutcome { report, fallback }

@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::settings_doc::{key, Allowed, KeyDoc, NON_NEGATIVE, POSITIVE};
+use crate::settings_doc::{key, Allowed, KeyDoc, ANY_COUNT, NON_NEGATIVE, POSITIVE};
 
 /// `(0, pi/2)`: a tilt whose tangent is finite and positive.
 const TILT: Allowed = Allowed::open(0.0, std::f64::consts::FRAC_PI_2);
@@ -45,6 +45,10 @@ pub struct NavigatorSettings {
     pub recovery_tilt_rad: f64,
     /// Gentle recovery: how far [m] the ramp stays below the reference manoeuvre's distance.
     pub recovery_margin_m: f64,
+    /// After a solve that fails or runs out of time, the last good plan's next input (shifted
+    /// by one stage per step) is flown for at most this many steps; then the braking fallback
+    /// command. 0: brake at once.
+    pub plan_hold_steps: usize,
 }
 
 impl Default for NavigatorSettings {
@@ -62,6 +66,7 @@ impl Default for NavigatorSettings {
             recovery_speed_mps: 0.5,
             recovery_tilt_rad: 0.15,
             recovery_margin_m: 0.05,
+            plan_hold_steps: 10,
         }
     }
 }
@@ -81,6 +86,7 @@ impl NavigatorSettings {
         key("altitude_integral_max_vz_mps", "m/s", NON_NEGATIVE, "The altitude integrator runs only while `|vz|` is below this"),
         key("recovery_speed_mps", "m/s", NON_NEGATIVE, "Gentle recovery (planes mode): rate `w` at which a row braking cannot keep at `d_s` is pushed back out; 0 = off"),
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
+        key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
         key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
     ];
 

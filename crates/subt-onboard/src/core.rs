@@ -11,7 +11,7 @@
 
 use std::f64::consts::PI;
 
-use subt_core::navigator::{Command, Fallback, Navigator, References, StepInput, StepOutput};
+use subt_core::navigator::{Command, Navigator, References, StepInput, StepOutput};
 use subt_core::perception::{wrap_angle_rad, RangeReading};
 use subt_core::{ConfigError, Settings};
 
@@ -379,9 +379,9 @@ impl Onboard {
             );
             row.fallback = match (self.brake, out.fallback) {
                 (Some(s), _) => stale_name(s),
-                (None, Some(f)) => {
+                (None, Some(_)) => {
                     self.counters.fallbacks += 1;
-                    fallback_name(f)
+                    out.fallback_name()
                 }
                 (None, None) => "",
             };
@@ -472,13 +472,5 @@ pub fn stale_name(s: Sensor) -> &'static str {
         Sensor::RangeUp => "stale_range_up",
         Sensor::Imu => "stale_imu",
         Sensor::Flow => "stale_flow",
-    }
-}
-
-fn fallback_name(f: Fallback) -> &'static str {
-    match f {
-        Fallback::SolverError => "solver_error",
-        Fallback::NonFiniteSolution => "non_finite_solution",
-        Fallback::NonFiniteEstimate => "non_finite_estimate",
     }
 }

@@ -86,6 +86,7 @@ impl Onboard {
             heading_rad: 0.0,
             report: None,
             fallback: None,
+            held_plan: false,
             scan_rejected: false,
         }
     }

@@ -111,15 +111,6 @@ pub struct ClosedLoop<C: Controller = InProcess> {
     end: Option<EndReason>,
 }
 
-fn fallback_name(f: Option<Fallback>) -> &'static str {
-    match f {
-        None => "",
-        Some(Fallback::SolverError) => "solver_error",
-        Some(Fallback::NonFiniteSolution) => "non_finite_solution",
-        Some(Fallback::NonFiniteEstimate) => "non_finite_estimate",
-    }
-}
-
 fn attitude_command(c: &Command) -> AttitudeCommand {
     AttitudeCommand {
         roll_rad: c.roll_rad,
@@ -356,7 +347,7 @@ impl<C: Controller> ClosedLoop<C> {
             heading_rad: out.heading_rad,
             solve_us,
             solver_status: out.report.map_or("none", |r| r.status.as_str()),
-            fallback: fallback_name(out.fallback),
+            fallback: out.fallback_name(),
             mission_phase: self.mission.phase().as_str(),
             solve_cpu_us,
             wall_clearance_m: wall_clearance_m(&self.world, state.position_world_m, TRUE_DISTANCE_RANGE_M),

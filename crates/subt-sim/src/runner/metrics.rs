@@ -216,8 +216,11 @@ pub struct RunMetrics {
     pub solve_budget_us: f64,
     /// Steps over the budget.
     pub budget_misses: u64,
-    /// Steps that flew the fallback command.
+    /// Steps that did not fly this step's NMPC answer (the shifted previous plan or the brake).
     pub fallbacks: u64,
+    /// Of `fallbacks`, the steps that flew the last good plan, shifted (`held_plan:*` in the log).
+    #[serde(default)]
+    pub held_plans: u64,
     /// Steps by solver status.
     pub solver_status: StatusCounts,
     /// Estimator error.
@@ -248,6 +251,7 @@ pub(crate) struct MetricsAccumulator {
     coverage_max_off_m: f64,
     status: StatusCounts,
     fallbacks: u64,
+    held_plans: u64,
     budget_misses: u64,
     budget_us: f64,
     z_err_sq: f64,
@@ -290,6 +294,7 @@ impl MetricsAccumulator {
             coverage_max_off_m: off,
             status: StatusCounts::default(),
             fallbacks: 0,
+            held_plans: 0,
             budget_misses: 0,
             budget_us,
             z_err_sq: 0.0,
@@ -359,6 +364,9 @@ impl MetricsAccumulator {
         }
         if !row.fallback.is_empty() {
             self.fallbacks += 1;
+            if row.fallback.starts_with("held_plan") {
+                self.held_plans += 1;
+            }
         }
         if row.solve_us > self.budget_us {
             self.budget_misses += 1;
@@ -463,6 +471,7 @@ impl MetricsAccumulator {
             solve_budget_us: self.budget_us,
             budget_misses: self.budget_misses,
             fallbacks: self.fallbacks,
+            held_plans: self.held_plans,
             solver_status: self.status,
             estimator: EstimatorMetrics {
                 rms_z_error_m: (self.z_err_sq / n).sqrt(),
