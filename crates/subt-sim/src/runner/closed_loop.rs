@@ -24,7 +24,7 @@ use std::time::Instant;
 
 use super::cpu_time::thread_cpu_time_s;
 
-use subt_core::navigator::{Command, Fallback, StepInput};
+use subt_core::navigator::{Command, StepInput};
 use subt_core::perception::{LaserScan, RangeReading};
 
 use super::controller::{ControlContext, Controller, InProcess};
