@@ -223,10 +223,13 @@ impl Plant {
         let a = &self.settings.attitude;
         let limit = a.max_tilt_rate_dps.to_radians();
         match a.response {
-            AttitudeResponse::FirstOrder => [
-                ((a.roll_gain * targets[0] - x[6]) / a.roll_time_constant_s).clamp(-limit, limit),
-                ((a.pitch_gain * targets[1] - x[7]) / a.pitch_time_constant_s).clamp(-limit, limit),
-            ],
+            AttitudeResponse::FirstOrder => {
+                let f = self.settings.attitude_time_constant_mismatch;
+                [
+                    ((a.roll_gain * targets[0] - x[6]) / (f * a.roll_time_constant_s)).clamp(-limit, limit),
+                    ((a.pitch_gain * targets[1] - x[7]) / (f * a.pitch_time_constant_s)).clamp(-limit, limit),
+                ]
+            }
             AttitudeResponse::SecondOrder => [x[9].clamp(-limit, limit), x[10].clamp(-limit, limit)],
         }
     }
@@ -241,14 +244,21 @@ impl Plant {
         let mut f_body = [0.0, 0.0, thrust];
         for k in 0..3 {
             let v = v_air_body[k];
-            f_body[k] -= s.drag_linear_per_s[k] * v + s.drag_quadratic_per_m[k] * v.abs() * v;
+            let (lin, quad) = (
+                s.drag_mismatch * s.drag_linear_per_s[k],
+                s.drag_mismatch * s.drag_quadratic_per_m[k],
+            );
+            f_body[k] -= lin * v + quad * v.abs() * v;
         }
         let f_world = mat_vec(&r, f_body);
         let tilt_rates = self.tilt_rates(x, targets);
         let (roll_acc, pitch_acc) = match a.response {
             AttitudeResponse::FirstOrder => (0.0, 0.0),
             AttitudeResponse::SecondOrder => {
-                let (wn, zeta) = (a.natural_frequency_rps, a.damping_ratio);
+                let (wn, zeta) = (
+                    a.natural_frequency_rps / s.attitude_time_constant_mismatch,
+                    a.damping_ratio,
+                );
                 (
                     wn * wn * (a.roll_gain * targets[0] - x[6]) - 2.0 * zeta * wn * x[9],
                     wn * wn * (a.pitch_gain * targets[1] - x[7]) - 2.0 * zeta * wn * x[10],
@@ -267,7 +277,7 @@ impl Plant {
             x[11],
             roll_acc,
             pitch_acc,
-            (targets[2] - x[11]) / a.yaw_rate_time_constant_s,
+            (targets[2] - x[11]) / (s.attitude_time_constant_mismatch * a.yaw_rate_time_constant_s),
             (targets[3] - x[12]) / s.thrust_time_constant_s,
         ]
     }

@@ -29,6 +29,9 @@ mod settings;
 mod state;
 
 pub use dynamics::Plant;
-pub use settings::{AttitudeLoopSettings, AttitudeResponse, Integrator, PlantSettings, WindSettings};
+pub use settings::{
+    AttitudeLoopSettings, AttitudeResponse, Integrator, PlantSettings, WindSettings, MISMATCH_FACTOR_MAX,
+    MISMATCH_FACTOR_MIN,
+};
 pub(crate) use state::mat_vec;
 pub use state::{rotation_zyx, AttitudeCommand, PlantState};

@@ -96,6 +96,12 @@ pub enum Integrator {
     SemiImplicitEuler,
 }
 
+/// Smallest model-mismatch factor (`drag_mismatch`, `attitude_time_constant_mismatch`).
+pub const MISMATCH_FACTOR_MIN: f64 = 0.5;
+
+/// Largest model-mismatch factor.
+pub const MISMATCH_FACTOR_MAX: f64 = 2.0;
+
 /// The vehicle plant's settings (`[plant]`); model mismatch against the NMPC is set here
 /// (`thrust_mismatch`, the drag coefficients, the attitude time constants and gains).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -117,6 +123,14 @@ pub struct PlantSettings {
     pub hover_throttle: f64,
     /// Actual thrust / nominal thrust at the same throttle (1: no mismatch). Default 1.
     pub thrust_mismatch: f64,
+    /// Factor on both drag coefficients (`drag_linear_per_s`, `drag_quadratic_per_m`): the
+    /// plant's drag against the NMPC model's `A_x, A_y, A_z` (1: as set). In
+    /// [`MISMATCH_FACTOR_MIN`, `MISMATCH_FACTOR_MAX`]. Default 1.
+    pub drag_mismatch: f64,
+    /// Factor on the attitude loop's time constants (roll, pitch, yaw rate; the second-order
+    /// response's `1 / wn`) against the NMPC model's `tau_phi, tau_theta` (1: as set). In
+    /// [`MISMATCH_FACTOR_MIN`, `MISMATCH_FACTOR_MAX`]. Default 1.
+    pub attitude_time_constant_mismatch: f64,
     /// Motor (throttle) time constant, s. Default 0.05.
     pub thrust_time_constant_s: f64,
     /// Linear drag per body axis `[x, y, z]`, 1/s. Default `[0.1, 0.1, 0.2]` (the paper's
@@ -140,6 +154,8 @@ impl Default for PlantSettings {
             landing_gear_m: 0.05,
             hover_throttle: 0.5,
             thrust_mismatch: 1.0,
+            drag_mismatch: 1.0,
+            attitude_time_constant_mismatch: 1.0,
             thrust_time_constant_s: 0.05,
             drag_linear_per_s: [0.1, 0.1, 0.2],
             drag_quadratic_per_m: [0.03, 0.03, 0.03],
@@ -168,6 +184,20 @@ impl PlantSettings {
             ));
         }
         check_positive("plant.thrust_mismatch", self.thrust_mismatch)?;
+        for (field, value) in [
+            ("plant.drag_mismatch", self.drag_mismatch),
+            (
+                "plant.attitude_time_constant_mismatch",
+                self.attitude_time_constant_mismatch,
+            ),
+        ] {
+            if !(MISMATCH_FACTOR_MIN..=MISMATCH_FACTOR_MAX).contains(&value) {
+                return Err(SimError::bad(
+                    field,
+                    format!("must be in [{MISMATCH_FACTOR_MIN}, {MISMATCH_FACTOR_MAX}], got {value}"),
+                ));
+            }
+        }
         check_positive("plant.thrust_time_constant_s", self.thrust_time_constant_s)?;
         for k in 0..3 {
             check_non_negative(

@@ -28,6 +28,7 @@ use subt_core::navigator::{Command, Fallback, StepInput};
 use subt_core::perception::{LaserScan, RangeReading};
 
 use super::controller::{ControlContext, Controller, InProcess};
+use super::faults::{ControlClock, FaultMetrics};
 use super::log::LogRow;
 use super::metrics::{wall_clearance_m, MetricsAccumulator, MetricsHeader, RunMetrics};
 use super::mission::{Mission, MissionInput};
@@ -100,8 +101,8 @@ pub struct ClosedLoop<C: Controller = InProcess> {
     gyro_z_last: f64,
     last_imu_stamp_s: Option<f64>,
     ts_s: f64,
-    substeps: usize,
-    substep_s: f64,
+    /// Step times and held periods (`runner/faults.rs`: `k Ts` unless the period jitters).
+    clock: ControlClock,
     step_index: u64,
     step_count: u64,
     budget_us: f64,
@@ -160,8 +161,7 @@ impl<C: Controller> ClosedLoop<C> {
         plant.set_ground_height(floor);
         let mut sensors = SensorSuite::new(&scenario.sensors, seed)?;
         let ts_s = scenario.controller.ocp.sample_time_s;
-        let substeps = (ts_s * p.integration_rate_hz).ceil().max(1.0) as usize;
-        let substep_s = ts_s / substeps as f64;
+        let clock = ControlClock::new(ts_s, p.integration_rate_hz, &scenario.faults, seed);
         let step_count = (scenario.run.duration / ts_s).round().max(1.0) as u64;
         let progress = PathTracker::new(&world, start.position_world_m);
         let start_along = progress.as_ref().map(|p| p.along_m());
@@ -214,8 +214,7 @@ impl<C: Controller> ClosedLoop<C> {
             gyro_z_last: 0.0,
             last_imu_stamp_s: None,
             ts_s,
-            substeps,
-            substep_s,
+            clock,
             step_index: 0,
             step_count,
             budget_us,
@@ -254,7 +253,7 @@ impl<C: Controller> ClosedLoop<C> {
 
     /// Simulated time of the next control step, s.
     pub fn time_s(&self) -> f64 {
-        self.step_index as f64 * self.ts_s
+        self.clock.time_s(self.step_index)
     }
 
     /// Control steps the run lasts at most.
@@ -383,13 +382,14 @@ impl<C: Controller> ClosedLoop<C> {
 
     /// `Ts` of plant sub-steps with `command` held, sensors after each.
     fn fly(&mut self, command: &AttitudeCommand, t0_s: f64) {
-        for j in 0..self.substeps {
-            let t_s = t0_s + (j + 1) as f64 * self.substep_s;
+        let (substeps, substep_s) = self.clock.next_period();
+        for j in 0..substeps {
+            let t_s = t0_s + (j + 1) as f64 * substep_s;
             let floor = self
                 .world
                 .floor_height_below_m(self.plant.state().position_world_m, FLOOR_SEARCH_M);
             self.plant.set_ground_height(floor);
-            self.plant.step(command, self.substep_s);
+            self.plant.step(command, substep_s);
             if self.first_collision_s.is_none() && self.plant.collides(&self.world) {
                 self.first_collision_s = Some(t_s);
                 if !self.scenario.run.continue_after_collision {
@@ -451,7 +451,7 @@ impl<C: Controller> ClosedLoop<C> {
             final_phase: self.mission.phase().as_str().to_string(),
         };
         let path_length = self.progress.as_ref().map(|p| p.length_m());
-        let metrics = self.metrics.finish(
+        let mut metrics = self.metrics.finish(
             &self.rows,
             header,
             self.first_collision_s.is_some(),
@@ -460,6 +460,7 @@ impl<C: Controller> ClosedLoop<C> {
             path_length,
             self.plant.rejected_commands(),
         );
+        metrics.faults = FaultMetrics::new(self.sensors.fault_counts(), self.clock.counts());
         RunOutcome {
             rows: self.rows,
             metrics,

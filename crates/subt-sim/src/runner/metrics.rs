@@ -18,6 +18,7 @@
 use serde::Serialize;
 use subt_core::stats::quantile_sorted;
 
+use super::faults::{ControlPeriodCounts, FaultMetrics};
 use super::log::LogRow;
 use crate::world::World;
 
@@ -224,6 +225,8 @@ pub struct RunMetrics {
     pub estimator: EstimatorMetrics,
     /// Plant commands refused as non-finite (should be 0).
     pub rejected_commands: u64,
+    /// What the faults did (`runner/faults.rs`; all 0 without faults).
+    pub faults: FaultMetrics,
 }
 
 /// Running minima and sums, updated per log row; no allocation after set-up.
@@ -470,6 +473,7 @@ impl MetricsAccumulator {
                 max_z_error_m: self.max_z_err,
             },
             rejected_commands,
+            faults: FaultMetrics::new(Default::default(), ControlPeriodCounts::nominal(self.dt_s)),
         }
     }
 }

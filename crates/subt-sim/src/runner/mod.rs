@@ -13,6 +13,7 @@
 mod closed_loop;
 mod controller;
 mod cpu_time;
+mod faults;
 mod log;
 mod metrics;
 mod mission;
@@ -24,6 +25,10 @@ mod shipped;
 pub use closed_loop::{ClosedLoop, EndReason, RunOutcome, FLOW_STD_FLOOR_MPS};
 pub use controller::{ControlContext, Controller, InProcess};
 pub use cpu_time::thread_cpu_time_s;
+pub use faults::{
+    ControlPeriodCounts, FaultMetrics, JitterDistribution, LoopFaults, JITTER_STREAM, MAX_JITTER_FRACTION,
+    MAX_SOLVER_ITERATIONS, MIN_PERIOD_FRACTION,
+};
 pub use log::{write_log_csv, LogRow, LOG_COLUMNS};
 pub use metrics::{
     AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, RunMetrics, SolverTimes, StatusCounts,

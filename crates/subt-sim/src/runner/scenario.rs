@@ -13,6 +13,7 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use subt_core::Settings;
 
+use super::faults::LoopFaults;
 use super::mission::{MissionCommand, MissionSettings};
 use crate::error::SimError;
 use crate::plant::PlantSettings;
@@ -144,6 +145,8 @@ struct ScenarioFile {
     #[serde(default)]
     plant: toml::Table,
     #[serde(default)]
+    faults: LoopFaults,
+    #[serde(default)]
     controller: toml::Table,
 }
 
@@ -172,6 +175,8 @@ pub struct Scenario {
     pub sensors: SensorSuiteSettings,
     /// The vehicle plant (model mismatch lives here).
     pub plant: PlantSettings,
+    /// The loop's faults (control-period jitter, solver caps; `runner/faults.rs`).
+    pub faults: LoopFaults,
     /// The navigator's settings (the paper's defaults with the file's overrides).
     pub controller: Settings,
 }
@@ -259,7 +264,9 @@ impl Scenario {
         };
         let sensors = merge_onto(&sensors_base, &sensors_table, "sensors", file)?;
         let plant = merge_onto(&PlantSettings::default(), &raw.plant, "plant", file)?;
-        let controller: Settings = merge_onto(controller_base, &raw.controller, "controller", file)?;
+        let mut controller: Settings = merge_onto(controller_base, &raw.controller, "controller", file)?;
+        let mut run = raw.run;
+        raw.faults.apply_to_solver(&mut controller, &mut run);
         controller
             .validate()
             .map_err(|e| SimError::bad("controller", format!("{file}: {e}")))?;
@@ -277,11 +284,12 @@ impl Scenario {
             world,
             start: raw.start,
             reference: raw.reference,
-            run: raw.run,
+            run,
             mission: raw.mission,
             commands,
             sensors,
             plant,
+            faults: raw.faults,
             controller,
         };
         scenario.validate(file)?;
@@ -353,6 +361,9 @@ impl Scenario {
             .validate()
             .map_err(|e| bad("sensors", e.to_string()))?;
         self.plant.validate().map_err(|e| bad("plant", e.to_string()))?;
+        self.faults
+            .validate(self.controller.ocp.sample_time_s)
+            .map_err(|e| bad("faults", e.to_string()))?;
         Ok(())
     }
 

@@ -1,10 +1,17 @@
 //! The 2D lidar: a fan of beams in the body's x-y plane (so it tilts with roll and pitch),
 //! ray-cast against the world; produces `subt_core::perception::LaserScan`.
+//!
+//! Faults (all off by default, counted in [`LidarFaultCounts`]): random dropouts, bursts, outages,
+//! wet wall patches fixed to the world and range spikes (`patches.rs`); the wet patches and
+//! the spikes draw from streams of their own, so the noise of the other beams stays the same.
 
 use serde::{Deserialize, Serialize};
 use subt_core::perception::LaserScan;
 use subt_core::validate::{check_finite, check_non_negative, check_positive, check_probability};
 
+use super::patches::{
+    check_patch_count, check_patches, check_spikes, fault_stream, spike_range, Patches, WallPatch,
+};
 use super::timing::{check_latency, check_rate, DelayLine, Schedule};
 use crate::error::SimError;
 use crate::plant::{mat_vec, Plant};
@@ -41,6 +48,20 @@ pub struct LidarSettings {
     pub burst_probability: f64,
     /// Angular width of a burst, degrees (placed uniformly at random). Default 20.
     pub burst_width_deg: f64,
+    /// Probability that a beam returns a wrong range (a spike), short or long. Default 0.
+    pub spike_probability: f64,
+    /// Share of the spikes that are short (a phantom obstacle, uniform between `range_min_m`
+    /// and the true range); the others are long (uniform up to `range_max_m`). Default 0.5.
+    pub spike_short_fraction: f64,
+    /// Wet wall patches fixed to the world: a beam whose hit point lies in one returns
+    /// nothing (`+inf`): `wet_patches = [{ center_m = [x, y, z], radius_m = 1.0 }]`.
+    /// Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wet_patches: Vec<WallPatch>,
+    /// Random wet wall patches, drawn once per run on the walls along the path. Default 0.
+    pub wet_patch_count: usize,
+    /// Radius of each random wet patch, m. Default 1.
+    pub wet_patch_radius_m: f64,
     /// Sensor origin in the body frame, m. Default at the body centre.
     pub mount_offset_body_m: [f64; 3],
     /// Times without any scan (a failed or blinded lidar):
@@ -80,6 +101,11 @@ impl Default for LidarSettings {
             dropout_probability: 0.0,
             burst_probability: 0.0,
             burst_width_deg: 20.0,
+            spike_probability: 0.0,
+            spike_short_fraction: 0.5,
+            wet_patches: Vec::new(),
+            wet_patch_count: 0,
+            wet_patch_radius_m: 1.0,
             mount_offset_body_m: [0.0; 3],
             outage: Vec::new(),
         }
@@ -94,6 +120,7 @@ impl LidarSettings {
             range_noise_fraction: 0.0,
             dropout_probability: 0.0,
             burst_probability: 0.0,
+            spike_probability: 0.0,
             latency_s: 0.0,
             ..LidarSettings::default()
         }
@@ -130,6 +157,13 @@ impl LidarSettings {
         check_probability("sensors.lidar.dropout_probability", self.dropout_probability)?;
         check_probability("sensors.lidar.burst_probability", self.burst_probability)?;
         check_non_negative("sensors.lidar.burst_width_deg", self.burst_width_deg)?;
+        check_spikes("sensors.lidar", self.spike_probability, self.spike_short_fraction)?;
+        check_patches(
+            "sensors.lidar.wet_patches",
+            self.wet_patches.iter().map(|p| (p.center_m, p.radius_m)),
+        )?;
+        check_patch_count("sensors.lidar.wet_patch_count", self.wet_patch_count)?;
+        check_positive("sensors.lidar.wet_patch_radius_m", self.wet_patch_radius_m)?;
         for (k, v) in self.mount_offset_body_m.iter().enumerate() {
             check_finite(&format!("sensors.lidar.mount_offset_body_m[{k}]"), *v)?;
         }
@@ -150,6 +184,37 @@ pub struct LidarScanSample {
     pub scan: LaserScan,
 }
 
+/// What the lidar's faults did in a run (each beam counted once, under the first fault
+/// that blanked it or spiked it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct LidarFaultCounts {
+    /// Beams lost to `dropout_probability`.
+    pub dropout_beams: u64,
+    /// Bursts (`burst_probability`).
+    pub bursts: u64,
+    /// Scans not measured during an `outage`.
+    pub outage_scans: u64,
+    /// Beams whose hit point lay in a wet patch.
+    pub wet_beams: u64,
+    /// Beams that returned a spike.
+    pub spike_beams: u64,
+}
+
+impl LidarFaultCounts {
+    /// Every event counted (beams, bursts and scans).
+    pub fn total(&self) -> u64 {
+        self.dropout_beams + self.bursts + self.outage_scans + self.wet_beams + self.spike_beams
+    }
+}
+
+/// The fault state of a lidar: its own generator, the wet patches, the counts.
+#[derive(Debug, Clone)]
+struct LidarFaults {
+    rng: SimRng,
+    wet: Patches<3>,
+    counts: LidarFaultCounts,
+}
+
 /// The 2D lidar. The scan buffers are allocated in [`Lidar2d::new`] and reused.
 #[derive(Debug, Clone)]
 pub struct Lidar2d {
@@ -157,6 +222,7 @@ pub struct Lidar2d {
     schedule: Schedule,
     pending: DelayLine<LidarScanSample>,
     rng: SimRng,
+    faults: LidarFaults,
     /// Beam directions in the body frame (cos, sin), precomputed.
     directions_body: Vec<[f64; 2]>,
     delivered: LidarScanSample,
@@ -186,6 +252,17 @@ impl Lidar2d {
             schedule: Schedule::new(settings.rate_hz),
             pending: DelayLine::new(settings.latency_s, settings.rate_hz, template.clone()),
             rng: SimRng::new(seed, stream),
+            faults: LidarFaults {
+                rng: SimRng::new(seed, fault_stream(stream)),
+                wet: Patches::new(
+                    settings.wet_patches.iter().map(|p| (p.center_m, p.radius_m)),
+                    settings.wet_patch_count,
+                    settings.wet_patch_radius_m,
+                    seed,
+                    stream,
+                ),
+                counts: LidarFaultCounts::default(),
+            },
             directions_body,
             delivered: template,
             settings,
@@ -197,9 +274,24 @@ impl Lidar2d {
         &self.settings
     }
 
+    /// What the faults did so far.
+    pub fn fault_counts(&self) -> LidarFaultCounts {
+        self.faults.counts
+    }
+
+    /// The wet wall patches as `(centre, radius)`, m (the random ones once the lidar has
+    /// measured).
+    pub fn wet_patches(&self) -> impl Iterator<Item = ([f64; 3], f64)> + '_ {
+        self.faults.wet.list()
+    }
+
     /// Measures if a scan is due at `time_s` (the plant's state is the truth at that time).
     pub fn update(&mut self, time_s: f64, plant: &Plant, world: &World) {
-        if !self.schedule.take_due(time_s) || self.settings.outage.iter().any(|o| o.covers(time_s)) {
+        if !self.schedule.take_due(time_s) {
+            return;
+        }
+        if self.settings.outage.iter().any(|o| o.covers(time_s)) {
+            self.faults.counts.outage_scans += 1;
             return;
         }
         let slot = self.pending.push_slot(time_s);
@@ -208,6 +300,7 @@ impl Lidar2d {
             &self.settings,
             &self.directions_body,
             &mut self.rng,
+            &mut self.faults,
             plant,
             world,
             &mut slot.scan.ranges,
@@ -240,6 +333,7 @@ impl Lidar2d {
             &self.settings,
             &self.directions_body,
             &mut self.rng,
+            &mut self.faults,
             plant,
             world,
             out,
@@ -251,10 +345,12 @@ fn scan_into(
     s: &LidarSettings,
     directions_body: &[[f64; 2]],
     rng: &mut SimRng,
+    faults: &mut LidarFaults,
     plant: &Plant,
     world: &World,
     ranges: &mut [f64],
 ) {
+    faults.wet.draw_walls(world);
     let state = plant.state();
     let r = state.r_world_body();
     let offset = mat_vec(&r, s.mount_offset_body_m);
@@ -262,7 +358,8 @@ fn scan_into(
     let origin = [p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]];
     for (range, d) in ranges.iter_mut().zip(directions_body) {
         let dir_world = mat_vec(&r, [d[0], d[1], 0.0]);
-        *range = match world.cast_ray(origin, dir_world, s.range_max_m) {
+        let hit = world.cast_ray(origin, dir_world, s.range_max_m);
+        *range = match hit {
             None => f64::INFINITY,
             Some(t) if t < s.range_min_m => f64::NEG_INFINITY,
             Some(t) => {
@@ -277,9 +374,30 @@ fn scan_into(
         };
         if rng.chance(s.dropout_probability) {
             *range = f64::INFINITY;
+            faults.counts.dropout_beams += 1;
+            continue;
+        }
+        if let Some(t) = hit.filter(|_| !faults.wet.is_empty()) {
+            let p = [0, 1, 2].map(|k| origin[k] + t * dir_world[k]);
+            if faults.wet.contains(&p) {
+                *range = f64::INFINITY;
+                faults.counts.wet_beams += 1;
+                continue;
+            }
+        }
+        if faults.rng.chance(s.spike_probability) {
+            *range = spike_range(
+                &mut faults.rng,
+                *range,
+                s.range_min_m,
+                s.range_max_m,
+                s.spike_short_fraction,
+            );
+            faults.counts.spike_beams += 1;
         }
     }
     if rng.chance(s.burst_probability) {
+        faults.counts.bursts += 1;
         let n = ranges.len();
         let width = ((s.burst_width_deg / s.angle_increment_deg.abs()).round() as usize).min(n);
         let first = ((rng.uniform() * n as f64) as usize).min(n - 1);

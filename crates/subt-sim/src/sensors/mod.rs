@@ -11,13 +11,17 @@ mod imu;
 mod lidar;
 mod lidar3d;
 mod optical_flow;
+mod patches;
 mod range_finder;
 mod suite;
 mod timing;
 
-pub use imu::{Imu, ImuSample, ImuSettings};
-pub use lidar::{Lidar2d, LidarOutage, LidarScanSample, LidarSettings};
+pub use imu::{GyroSpike, Imu, ImuBiasStep, ImuFaultCounts, ImuSample, ImuSettings};
+pub use lidar::{Lidar2d, LidarFaultCounts, LidarOutage, LidarScanSample, LidarSettings};
 pub use lidar3d::{Lidar3d, Lidar3dSample, Lidar3dSettings};
-pub use optical_flow::{FlowSample, OpticalFlow, OpticalFlowSettings};
-pub use range_finder::{RangeFinder, RangeFinderDirection, RangeFinderSettings, RangeSample};
-pub use suite::{SensorSuite, SensorSuiteSettings};
+pub use optical_flow::{FlowFaultCounts, FlowSample, OpticalFlow, OpticalFlowSettings};
+pub use patches::{FloorPatch, WallPatch, MAX_RANDOM_PATCHES};
+pub use range_finder::{
+    RangeFaultCounts, RangeFinder, RangeFinderDirection, RangeFinderSettings, RangeSample,
+};
+pub use suite::{SensorFaultCounts, SensorSuite, SensorSuiteSettings};

@@ -1,9 +1,14 @@
 //! The optical-flow sensor: horizontal velocity in the body frame, with noise growing with the
 //! height above the floor (measured along body -z).
+//!
+//! Faults (off by default, counted in [`FlowFaultCounts`]): random dropouts, and **dark floor**:
+//! discs of the world's x-y plane, declared or drawn along the path (`patches.rs`), where the
+//! floor has no texture and no sample comes out (the noise stream is drawn as without them).
 
 use serde::{Deserialize, Serialize};
 use subt_core::validate::{check_non_negative, check_positive, check_probability};
 
+use super::patches::{check_patch_count, check_patches, FloorPatch, Patches};
 use super::timing::{check_latency, check_rate, DelayLine, Schedule};
 use crate::error::SimError;
 use crate::plant::{mat_vec, Plant};
@@ -28,6 +33,31 @@ pub struct OpticalFlowSettings {
     pub max_height_m: f64,
     /// Probability that a sample is lost. Default 0.
     pub dropout_probability: f64,
+    /// Dark floor fixed to the world: no sample while the floor point under the sensor lies
+    /// in one of these discs: `dark_floor = [{ center_m = [x, y], radius_m = 2.0 }]`.
+    /// Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub dark_floor: Vec<FloorPatch>,
+    /// Random dark floor discs, drawn once per run centred on the path. Default 0.
+    pub dark_floor_patch_count: usize,
+    /// Radius of each random dark floor disc, m. Default 1.5.
+    pub dark_floor_patch_radius_m: f64,
+}
+
+/// What the flow sensor's faults did in a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct FlowFaultCounts {
+    /// Samples lost to `dropout_probability`.
+    pub dropouts: u64,
+    /// Samples lost over dark floor.
+    pub dark_floor_samples: u64,
+}
+
+impl FlowFaultCounts {
+    /// Every event counted.
+    pub fn total(&self) -> u64 {
+        self.dropouts + self.dark_floor_samples
+    }
 }
 
 impl Default for OpticalFlowSettings {
@@ -40,6 +70,9 @@ impl Default for OpticalFlowSettings {
             min_height_m: 0.05,
             max_height_m: 8.0,
             dropout_probability: 0.0,
+            dark_floor: Vec::new(),
+            dark_floor_patch_count: 0,
+            dark_floor_patch_radius_m: 1.5,
         }
     }
 }
@@ -74,6 +107,15 @@ impl OpticalFlowSettings {
             ));
         }
         check_probability("sensors.flow.dropout_probability", self.dropout_probability)?;
+        check_patches(
+            "sensors.flow.dark_floor",
+            self.dark_floor.iter().map(|p| (p.center_m, p.radius_m)),
+        )?;
+        check_patch_count("sensors.flow.dark_floor_patch_count", self.dark_floor_patch_count)?;
+        check_positive(
+            "sensors.flow.dark_floor_patch_radius_m",
+            self.dark_floor_patch_radius_m,
+        )?;
         Ok(())
     }
 
@@ -101,6 +143,8 @@ pub struct OpticalFlow {
     schedule: Schedule,
     pending: DelayLine<FlowSample>,
     rng: SimRng,
+    dark: Patches<2>,
+    counts: FlowFaultCounts,
 }
 
 impl OpticalFlow {
@@ -111,6 +155,14 @@ impl OpticalFlow {
             schedule: Schedule::new(settings.rate_hz),
             pending: DelayLine::new(settings.latency_s, settings.rate_hz, FlowSample::default()),
             rng: SimRng::new(seed, stream),
+            dark: Patches::new(
+                settings.dark_floor.iter().map(|p| (p.center_m, p.radius_m)),
+                settings.dark_floor_patch_count,
+                settings.dark_floor_patch_radius_m,
+                seed,
+                stream,
+            ),
+            counts: FlowFaultCounts::default(),
             settings,
         })
     }
@@ -118,6 +170,17 @@ impl OpticalFlow {
     /// The settings.
     pub fn settings(&self) -> &OpticalFlowSettings {
         &self.settings
+    }
+
+    /// What the faults did so far.
+    pub fn fault_counts(&self) -> FlowFaultCounts {
+        self.counts
+    }
+
+    /// The dark floor discs as `(centre, radius)`, m (the random ones once the sensor has
+    /// measured).
+    pub fn dark_floor(&self) -> impl Iterator<Item = ([f64; 2], f64)> + '_ {
+        self.dark.list()
     }
 
     /// Measures if a sample is due at `time_s` (none if the floor is out of the sensor's
@@ -143,7 +206,17 @@ impl OpticalFlow {
             std_mps: std,
         };
         if self.rng.chance(s.dropout_probability) {
+            self.counts.dropouts += 1;
             return;
+        }
+        if !self.dark.is_empty() {
+            self.dark.draw_floor(world);
+            let p = state.position_world_m;
+            let floor = [0, 1, 2].map(|k| p[k] + height * down_world[k]);
+            if self.dark.contains(&floor) {
+                self.counts.dark_floor_samples += 1;
+                return;
+            }
         }
         *self.pending.push_slot(time_s) = sample;
     }

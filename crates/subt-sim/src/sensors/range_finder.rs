@@ -1,10 +1,13 @@
 //! Single-beam range finders along the body's +z (up) and -z (down) axes; produce
-//! `subt_core::perception::RangeReading`.
+//! `subt_core::perception::RangeReading`. Faults (off by default, counted in
+//! [`RangeFaultCounts`]): dropouts and range spikes (`patches.rs`; the spikes draw from a
+//! stream of their own).
 
 use serde::{Deserialize, Serialize};
 use subt_core::perception::RangeReading;
 use subt_core::validate::{check_finite, check_non_negative, check_positive, check_probability};
 
+use super::patches::{check_spikes, fault_stream, spike_range};
 use super::timing::{check_latency, check_rate, DelayLine, Schedule};
 use crate::error::SimError;
 use crate::plant::{mat_vec, Plant};
@@ -46,6 +49,11 @@ pub struct RangeFinderSettings {
     pub range_noise_std_m: f64,
     /// Probability that a reading returns nothing (`+inf`). Default 0.
     pub dropout_probability: f64,
+    /// Probability that a reading is a wrong range (a spike), short or long. Default 0.
+    pub spike_probability: f64,
+    /// Share of the spikes that are short (uniform between `range_min_m` and the true range);
+    /// the others are long (uniform up to `range_max_m`). Default 0.5.
+    pub spike_short_fraction: f64,
     /// Sensor origin in the body frame, m. Default at the body centre.
     pub mount_offset_body_m: [f64; 3],
 }
@@ -59,6 +67,8 @@ impl Default for RangeFinderSettings {
             range_max_m: 12.0,
             range_noise_std_m: 0.02,
             dropout_probability: 0.0,
+            spike_probability: 0.0,
+            spike_short_fraction: 0.5,
             mount_offset_body_m: [0.0; 3],
         }
     }
@@ -70,6 +80,7 @@ impl RangeFinderSettings {
         RangeFinderSettings {
             range_noise_std_m: 0.0,
             dropout_probability: 0.0,
+            spike_probability: 0.0,
             latency_s: 0.0,
             ..RangeFinderSettings::default()
         }
@@ -90,6 +101,7 @@ impl RangeFinderSettings {
         }
         check_non_negative(&f("range_noise_std_m"), self.range_noise_std_m)?;
         check_probability(&f("dropout_probability"), self.dropout_probability)?;
+        check_spikes(section, self.spike_probability, self.spike_short_fraction)?;
         for (k, v) in self.mount_offset_body_m.iter().enumerate() {
             check_finite(&f(&format!("mount_offset_body_m[{k}]")), *v)?;
         }
@@ -106,6 +118,22 @@ pub struct RangeSample {
     pub reading: RangeReading,
 }
 
+/// What a range finder's faults did in a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct RangeFaultCounts {
+    /// Readings lost to `dropout_probability`.
+    pub dropouts: u64,
+    /// Readings that were spikes.
+    pub spikes: u64,
+}
+
+impl RangeFaultCounts {
+    /// Every event counted.
+    pub fn total(&self) -> u64 {
+        self.dropouts + self.spikes
+    }
+}
+
 /// A single-beam range finder.
 #[derive(Debug, Clone)]
 pub struct RangeFinder {
@@ -114,6 +142,8 @@ pub struct RangeFinder {
     schedule: Schedule,
     pending: DelayLine<f64>,
     rng: SimRng,
+    fault_rng: SimRng,
+    counts: RangeFaultCounts,
 }
 
 impl RangeFinder {
@@ -131,6 +161,8 @@ impl RangeFinder {
             schedule: Schedule::new(settings.rate_hz),
             pending: DelayLine::new(settings.latency_s, settings.rate_hz, f64::INFINITY),
             rng: SimRng::new(seed, stream),
+            fault_rng: SimRng::new(seed, fault_stream(stream)),
+            counts: RangeFaultCounts::default(),
             direction,
             settings,
         })
@@ -139,6 +171,11 @@ impl RangeFinder {
     /// The settings.
     pub fn settings(&self) -> &RangeFinderSettings {
         &self.settings
+    }
+
+    /// What the faults did so far.
+    pub fn fault_counts(&self) -> RangeFaultCounts {
+        self.counts
     }
 
     /// Measures if a reading is due at `time_s`.
@@ -185,7 +222,18 @@ impl RangeFinder {
             }
         };
         if self.rng.chance(s.dropout_probability) {
-            range = f64::INFINITY;
+            self.counts.dropouts += 1;
+            return f64::INFINITY;
+        }
+        if self.fault_rng.chance(s.spike_probability) {
+            self.counts.spikes += 1;
+            range = spike_range(
+                &mut self.fault_rng,
+                range,
+                s.range_min_m,
+                s.range_max_m,
+                s.spike_short_fraction,
+            );
         }
         range
     }

@@ -5,8 +5,9 @@
 use serde::{Deserialize, Serialize};
 
 use super::{
-    Imu, ImuSettings, Lidar2d, Lidar3d, Lidar3dSettings, LidarSettings, OpticalFlow, OpticalFlowSettings,
-    RangeFinder, RangeFinderDirection, RangeFinderSettings,
+    FlowFaultCounts, Imu, ImuFaultCounts, ImuSettings, Lidar2d, Lidar3d, Lidar3dSettings, LidarFaultCounts,
+    LidarSettings, OpticalFlow, OpticalFlowSettings, RangeFaultCounts, RangeFinder, RangeFinderDirection,
+    RangeFinderSettings,
 };
 use crate::error::SimError;
 use crate::plant::Plant;
@@ -66,6 +67,28 @@ mod stream {
     pub const LIDAR3D: u64 = 6;
 }
 
+/// What every sensor's faults did in a run (`metrics.json` `faults`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct SensorFaultCounts {
+    /// The 2D lidar.
+    pub lidar: LidarFaultCounts,
+    /// The upward range finder.
+    pub range_up: RangeFaultCounts,
+    /// The downward range finder.
+    pub range_down: RangeFaultCounts,
+    /// The IMU.
+    pub imu: ImuFaultCounts,
+    /// The optical flow.
+    pub flow: FlowFaultCounts,
+}
+
+impl SensorFaultCounts {
+    /// Every event counted.
+    pub fn total(&self) -> u64 {
+        self.lidar.total() + self.range_up.total() + self.range_down.total() + self.imu.total() + self.flow.total()
+    }
+}
+
 /// The paper's sensor set on one vehicle.
 #[derive(Debug, Clone)]
 pub struct SensorSuite {
@@ -111,6 +134,17 @@ impl SensorSuite {
                 None
             },
         })
+    }
+
+    /// What every sensor's faults did so far.
+    pub fn fault_counts(&self) -> SensorFaultCounts {
+        SensorFaultCounts {
+            lidar: self.lidar.fault_counts(),
+            range_up: self.range_up.fault_counts(),
+            range_down: self.range_down.fault_counts(),
+            imu: self.imu.fault_counts(),
+            flow: self.flow.fault_counts(),
+        }
     }
 
     /// Lets every sensor measure whatever is due at `time_s`.
