@@ -61,7 +61,10 @@ fn a_wet_patch_blanks_the_beams_that_hit_it_and_stays_on_the_wall() {
             continue;
         }
         // only beams to the left wall near x = 20 (within 1 m: |angle - 90| < 27 deg)
-        assert!(f.is_infinite() && (63..=117).contains(&(i as i32 - 180)), "beam {i}: {c} -> {f}");
+        assert!(
+            f.is_infinite() && (63..=117).contains(&(i as i32 - 180)),
+            "beam {i}: {c} -> {f}"
+        );
         blanked += 1;
     }
     assert!(faulted[beam(90)].is_infinite() && clean[beam(90)].is_finite());
@@ -82,7 +85,9 @@ fn random_wet_patches_lie_on_the_walls_and_follow_the_seed() {
         ..LidarSettings::ideal()
     };
     let plant = plant_at([20.0, 0.0, 1.5]);
-    let patches = |seed: u64| -> Vec<([f64; 3], f64)> { scan(&settings, seed, &plant, &world).1.wet_patches().collect() };
+    let patches = |seed: u64| -> Vec<([f64; 3], f64)> {
+        scan(&settings, seed, &plant, &world).1.wet_patches().collect()
+    };
     let a = patches(1);
     assert_eq!(a.len(), 6);
     for (c, r) in &a {
@@ -138,7 +143,10 @@ fn range_finder_spikes_up_and_down() {
         let mut r = RangeFinder::new(settings, direction, "sensors.range_up", 1, 2).unwrap();
         let readings: Vec<f64> = (0..1000).map(|_| r.measure(&plant, &world)).collect();
         let short = readings.iter().filter(|v| **v < truth - 1e-9).count();
-        assert!(readings.iter().all(|v| *v <= truth + 1e-9), "{direction:?}: no long spikes");
+        assert!(
+            readings.iter().all(|v| *v <= truth + 1e-9),
+            "{direction:?}: no long spikes"
+        );
         assert_eq!(short as u64, r.fault_counts().spikes, "{direction:?}");
         assert!((230..370).contains(&short), "{direction:?}: {short} of 1000");
     }
@@ -208,7 +216,11 @@ fn imu_bias_steps_jump_and_stay() {
         if c.0 < 1.0 - 1e-9 {
             assert_eq!((dg, da), (0.0, 0.0), "at {}", c.0);
         } else {
-            assert!((dg - 0.02).abs() < 1e-12 && (da - 0.1).abs() < 1e-12, "at {}: {dg} {da}", c.0);
+            assert!(
+                (dg - 0.02).abs() < 1e-12 && (da - 0.1).abs() < 1e-12,
+                "at {}: {dg} {da}",
+                c.0
+            );
         }
     }
     assert_eq!(imu.fault_counts().bias_steps, 1);
@@ -326,13 +338,24 @@ fn drag_and_attitude_mismatch_change_the_plant() {
         plant.state().velocity_world_mps[0]
     };
     let (nominal, more, less) = (coast(1.0), coast(1.3), coast(0.7));
-    assert!(more < nominal - 0.05 && less > nominal + 0.05, "{less} {nominal} {more}");
+    assert!(
+        more < nominal - 0.05 && less > nominal + 0.05,
+        "{less} {nominal} {more}"
+    );
     let roll_after = |f: f64| {
         let settings = PlantSettings {
             attitude_time_constant_mismatch: f,
             ..PlantSettings::default()
         };
-        let mut plant = Plant::new(settings, &StartPose { position_world_m: [0.0; 3], yaw_rad: 0.0 }, 1).unwrap();
+        let mut plant = Plant::new(
+            settings,
+            &StartPose {
+                position_world_m: [0.0; 3],
+                yaw_rad: 0.0,
+            },
+            1,
+        )
+        .unwrap();
         let command = AttitudeCommand {
             roll_rad: 0.2,
             ..AttitudeCommand::hover(9.8)
@@ -346,7 +369,10 @@ fn drag_and_attitude_mismatch_change_the_plant() {
     assert!((roll_after(1.3) - 0.2 * (1.0 - (-1.0f64 / 1.3).exp())).abs() < 0.005);
     for (key, text) in [
         ("plant.drag_mismatch", "drag_mismatch = 0.4"),
-        ("plant.attitude_time_constant_mismatch", "attitude_time_constant_mismatch = 2.5"),
+        (
+            "plant.attitude_time_constant_mismatch",
+            "attitude_time_constant_mismatch = 2.5",
+        ),
     ] {
         let s: PlantSettings = toml::from_str(text).unwrap();
         let e = s.validate().unwrap_err().to_string();
@@ -415,11 +441,17 @@ fn a_jittered_control_period_moves_the_step_times() {
     let periods: Vec<f64> = a.rows.windows(2).map(|w| w[1].t_s - w[0].t_s).collect();
     assert!(periods.iter().all(|p| (0.02 - 1e-9..=0.08 + 1e-9).contains(p)));
     let off = periods.iter().filter(|p| (*p - 0.05).abs() > 0.005).count();
-    assert!(off > periods.len() / 3, "{off} of {} periods more than 5 ms off", periods.len());
+    assert!(
+        off > periods.len() / 3,
+        "{off} of {} periods more than 5 ms off",
+        periods.len()
+    );
     let c = a.metrics.faults.control_period;
     assert_eq!(c.jittered_steps as usize, a.rows.len());
     assert!(c.min_period_s < 0.045 && c.max_period_s > 0.055, "{c:?}");
-    let e = parse("[faults]\ncontrol_period_jitter_s = 0.03\n").unwrap_err().to_string();
+    let e = parse("[faults]\ncontrol_period_jitter_s = 0.03\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("faults.control_period_jitter_s"), "{e}");
 }
 
@@ -448,20 +480,43 @@ fn a_solver_given_too_little_time() {
         &Settings::default(),
     )
     .unwrap();
-    assert_eq!(again.controller, timed.controller, "the effective file reads back the same");
-    let e = parse("[faults]\nsolver_max_iterations = 2000000\n").unwrap_err().to_string();
+    assert_eq!(
+        again.controller, timed.controller,
+        "the effective file reads back the same"
+    );
+    let e = parse("[faults]\nsolver_max_iterations = 2000000\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("faults.solver_max_iterations"), "{e}");
 }
 
 #[test]
 fn bad_fault_keys_are_errors_that_name_them() {
     for (extra, key) in [
-        ("[sensors.lidar]\nspike_probability = 1.5\n", "sensors.lidar.spike_probability"),
-        ("[sensors.lidar]\nwet_patches = [{ center_m = [0.0, 0.0, 0.0], radius_m = 0.0 }]\n", "sensors.lidar.wet_patches[0].radius_m"),
-        ("[sensors.range_up]\nspike_short_fraction = -0.1\n", "sensors.range_up.spike_short_fraction"),
-        ("[sensors.imu]\ngyro_spikes = [{ at_s = 1.0, duration_s = 0.0, rate_rps = [0.0, 0.0, 1.0] }]\n", "sensors.imu.gyro_spikes[0].duration_s"),
-        ("[sensors.imu]\nbias_steps = [{ at_s = -1.0 }]\n", "sensors.imu.bias_steps[0].at_s"),
-        ("[sensors.flow]\ndark_floor_patch_radius_m = 0.0\n", "sensors.flow.dark_floor_patch_radius_m"),
+        (
+            "[sensors.lidar]\nspike_probability = 1.5\n",
+            "sensors.lidar.spike_probability",
+        ),
+        (
+            "[sensors.lidar]\nwet_patches = [{ center_m = [0.0, 0.0, 0.0], radius_m = 0.0 }]\n",
+            "sensors.lidar.wet_patches[0].radius_m",
+        ),
+        (
+            "[sensors.range_up]\nspike_short_fraction = -0.1\n",
+            "sensors.range_up.spike_short_fraction",
+        ),
+        (
+            "[sensors.imu]\ngyro_spikes = [{ at_s = 1.0, duration_s = 0.0, rate_rps = [0.0, 0.0, 1.0] }]\n",
+            "sensors.imu.gyro_spikes[0].duration_s",
+        ),
+        (
+            "[sensors.imu]\nbias_steps = [{ at_s = -1.0 }]\n",
+            "sensors.imu.bias_steps[0].at_s",
+        ),
+        (
+            "[sensors.flow]\ndark_floor_patch_radius_m = 0.0\n",
+            "sensors.flow.dark_floor_patch_radius_m",
+        ),
         ("[plant]\ndrag_mismatch = 3.0\n", "plant.drag_mismatch"),
         ("[faults]\nsolver_budget = 3\n", "solver_budget"),
     ] {
@@ -477,7 +532,10 @@ fn the_fault_mix_scenario_injects_every_fault_it_lists() {
     scenario.run.duration = 43.0; // past the yaw spike at 42 s
     let m = ClosedLoop::new(&scenario).unwrap().finish().metrics;
     let f = m.faults;
-    assert!(f.sensors.lidar.dropout_beams > 0 && f.sensors.lidar.bursts > 0, "{f:?}");
+    assert!(
+        f.sensors.lidar.dropout_beams > 0 && f.sensors.lidar.bursts > 0,
+        "{f:?}"
+    );
     assert!(f.sensors.flow.dropouts > 0, "{f:?}");
     assert!(f.sensors.imu.gyro_spike_samples > 0, "{f:?}");
     assert!(f.faults_injected >= f.sensors.lidar.dropout_beams + f.sensors.imu.gyro_spike_samples);

@@ -78,7 +78,10 @@ impl LoopFaults {
         if j > MAX_JITTER_FRACTION * ts_s {
             return Err(SimError::bad(
                 "faults.control_period_jitter_s",
-                format!("must be at most {MAX_JITTER_FRACTION} Ts = {} s, got {j}", MAX_JITTER_FRACTION * ts_s),
+                format!(
+                    "must be at most {MAX_JITTER_FRACTION} Ts = {} s, got {j}",
+                    MAX_JITTER_FRACTION * ts_s
+                ),
             ));
         }
         if self.solver_max_iterations > MAX_SOLVER_ITERATIONS {

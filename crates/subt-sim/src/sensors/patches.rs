@@ -148,12 +148,19 @@ impl<const D: usize> Patches<D> {
 
     /// The patches as `(centre, radius)` (the random ones after the first measurement).
     pub(crate) fn list(&self) -> impl Iterator<Item = ([f64; D], f64)> + '_ {
-        self.centers.iter().zip(&self.radii_sq).map(|(c, r2)| (*c, r2.sqrt()))
+        self.centers
+            .iter()
+            .zip(&self.radii_sq)
+            .map(|(c, r2)| (*c, r2.sqrt()))
     }
 
     /// Draws the random patches the first time it is called: `place` turns a random point of
     /// the world (and the generator) into a centre, or `None` to try again.
-    fn draw_with(&mut self, world: &World, place: impl Fn(&World, [f64; 3], &mut SimRng) -> Option<[f64; D]>) {
+    fn draw_with(
+        &mut self,
+        world: &World,
+        place: impl Fn(&World, [f64; 3], &mut SimRng) -> Option<[f64; D]>,
+    ) {
         if self.drawn {
             return;
         }

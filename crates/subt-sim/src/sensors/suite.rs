@@ -85,7 +85,11 @@ pub struct SensorFaultCounts {
 impl SensorFaultCounts {
     /// Every event counted.
     pub fn total(&self) -> u64 {
-        self.lidar.total() + self.range_up.total() + self.range_down.total() + self.imu.total() + self.flow.total()
+        self.lidar.total()
+            + self.range_up.total()
+            + self.range_down.total()
+            + self.imu.total()
+            + self.flow.total()
     }
 }
 
