@@ -152,8 +152,11 @@ fn range_finder_spikes_up_and_down() {
     }
 }
 
-/// `(stamp, gyro, accel)` of every sample of an IMU on a hovering plant over `[t0, t1)`.
-fn imu_samples(settings: ImuSettings, t0_s: f64, t1_s: f64) -> (Vec<(f64, [f64; 3], [f64; 3])>, Imu) {
+/// One IMU sample as `(stamp, gyro, accel)`.
+type ImuRow = (f64, [f64; 3], [f64; 3]);
+
+/// Every sample of an IMU on a hovering plant over `[t0, t1)`.
+fn imu_samples(settings: ImuSettings, t0_s: f64, t1_s: f64) -> (Vec<ImuRow>, Imu) {
     let plant = plant_at([20.0, 0.0, 1.5]);
     let mut imu = Imu::new(settings, 4, 4).unwrap();
     let mut out = Vec::new();
@@ -539,4 +542,57 @@ fn the_fault_mix_scenario_injects_every_fault_it_lists() {
     assert!(f.sensors.flow.dropouts > 0, "{f:?}");
     assert!(f.sensors.imu.gyro_spike_samples > 0, "{f:?}");
     assert!(f.faults_injected >= f.sensors.lidar.dropout_beams + f.sensors.imu.gyro_spike_samples);
+}
+
+/// The dotted keys of a TOML table (`sensors.lidar.spike_probability`, ...).
+fn dotted_keys(prefix: &str, table: &toml::Table, out: &mut Vec<String>) {
+    for (k, v) in table {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        if let toml::Value::Table(t) = v {
+            dotted_keys(&key, t, out);
+        }
+        out.push(key);
+    }
+}
+
+#[test]
+fn the_readme_faults_table_names_real_keys() {
+    let readme = include_str!("../README.md");
+    let section = readme.split("## Faults").nth(1).expect("README section");
+    let section = section.split("\n## ").next().unwrap();
+    let every_list = "[sensors.lidar]\nwet_patches = [{ center_m = [0.0, 0.0, 0.0], radius_m = 1.0 }]\n\
+                      outage = [{ at_s = 1.0, duration_s = 1.0 }]\n\
+                      [sensors.imu]\nbias_steps = [{ at_s = 1.0 }]\n\
+                      gyro_spikes = [{ at_s = 1.0, duration_s = 1.0, rate_rps = [0.0, 0.0, 1.0] }]\n\
+                      [sensors.flow]\ndark_floor = [{ center_m = [0.0, 0.0], radius_m = 1.0 }]\n";
+    let effective: toml::Table =
+        toml::from_str(&parse(every_list).unwrap().to_toml_string().unwrap()).unwrap();
+    let mut keys = Vec::new();
+    dotted_keys("", &effective, &mut keys);
+    let mut checked = 0;
+    for row in section
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| fault") && !l.starts_with("| ---"))
+    {
+        let key_cell = row.split(" | ").nth(1).unwrap_or("");
+        for token in key_cell.split('`').skip(1).step_by(2) {
+            let token = token.split(" =").next().unwrap();
+            let is_path = ["sensors.", "plant.", "faults."]
+                .iter()
+                .any(|p| token.starts_with(p));
+            if !is_path || token.contains(['{', '*']) {
+                continue;
+            }
+            assert!(
+                keys.iter().any(|k| k == token),
+                "README Faults names `{token}`, not a scenario key"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "{checked} keys checked");
 }

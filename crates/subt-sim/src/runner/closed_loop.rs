@@ -9,7 +9,8 @@
 //!    with the newest scan and upward range since the last step and the mean gyro z over the
 //!    last period (timed with `Instant`: the core has no clock);
 //! 3. log row (truth at `t_k`, the estimate the step used, measured and true distances);
-//! 4. `Ts` of plant sub-steps (`plant.integration_rate_hz`) with the command held; after
+//! 4. `Ts` of plant sub-steps (`plant.integration_rate_hz`) with the command held (a jittered
+//!    period with `[faults] control_period_jitter_s`, `runner/faults.rs`); after
 //!    each, ground contact, collision check, and the sensors: every IMU sample goes to
 //!    `on_imu`, every flow sample to `on_flow` (std floored at [`FLOW_STD_FLOOR_MPS`]),
 //!    every downward range to `on_range_down`.
@@ -380,7 +381,8 @@ impl<C: Controller> ClosedLoop<C> {
         self.end.is_none()
     }
 
-    /// `Ts` of plant sub-steps with `command` held, sensors after each.
+    /// `Ts` (or, with `[faults] control_period_jitter_s`, the jittered period) of plant
+    /// sub-steps with `command` held, sensors after each.
     fn fly(&mut self, command: &AttitudeCommand, t0_s: f64) {
         let (substeps, substep_s) = self.clock.next_period();
         for j in 0..substeps {
