@@ -64,12 +64,20 @@ const CRUISE: MissionOutput = MissionOutput {
     yaw_rate_override_rps: None,
 };
 
+/// The defaults without the solver's wall-clock budget: the comparisons are bit for bit, and
+/// on a loaded machine a budgeted solve may end `out_of_time` in one navigator and not the other.
+fn settings() -> Settings {
+    let mut s = Settings::default();
+    s.solver = s.solver.without_time_budget();
+    s
+}
+
 fn onboard() -> Onboard {
     let s = OnboardSettings {
         velocity_source: VelocitySource::Ekf,
         ..OnboardSettings::default()
     };
-    let mut o = Onboard::new(&Settings::default(), &s).unwrap();
+    let mut o = Onboard::new(&settings(), &s).unwrap();
     o.set_attitude_required(false);
     o
 }
@@ -100,7 +108,7 @@ fn feed(o: &mut Onboard, nav: &mut Navigator, t_s: f64, with_scan: bool, scan: &
 fn fresh_data_is_a_plain_navigator_step_and_a_stale_scan_brakes() {
     let scan = scan();
     let mut o = onboard();
-    let mut nav = Navigator::new(&Settings::default()).unwrap();
+    let mut nav = Navigator::new(&settings()).unwrap();
     let mut t = 0.0;
     for k in 0..40 {
         t = k as f64 * TS_S;
@@ -144,7 +152,7 @@ fn fresh_data_is_a_plain_navigator_step_and_a_stale_scan_brakes() {
 fn a_stale_imu_holds_a_level_hover_and_nothing_brakes_on_the_ground() {
     let scan = scan();
     let mut o = onboard();
-    let mut nav = Navigator::new(&Settings::default()).unwrap();
+    let mut nav = Navigator::new(&settings()).unwrap();
     feed(&mut o, &mut nav, 0.0, true, &scan);
     let g = o.guarded_step(0.0, TS_S, 0.0, &CRUISE, true);
     assert_eq!(g.brake, None, "attitude is not required");
