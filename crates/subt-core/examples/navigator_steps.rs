@@ -34,6 +34,7 @@ fn main() {
         altitude_m: 1.0,
         vx_mps: 1.0,
         vy_mps: 0.0,
+        direction_hint_rad: None,
     };
 
     println!(

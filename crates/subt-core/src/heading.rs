@@ -14,6 +14,29 @@
 //! no-return with the sensor's `range_max_m` (it sees at least that far), invalid beams and
 //! dropouts are skipped. With no usable beam `psi_k` is unknown and the filter only predicts.
 //!
+//! **Route hint** **\[extension, not in the paper\]** ([`free_direction_hinted`]): at a
+//! junction the paper's law has no route choice (the side it takes is the one with more
+//! range, i.e. the noise at a symmetric T). The mission may give a preferred direction `eta`
+//! (body frame, counter-clockwise positive; what an operator gives: "take the left branch";
+//! the navigator never sees a position). With `eta` clamped to `[-90 deg, +90 deg]` and the
+//! window half-width `w = heading.hint_window_deg`, the same range-weighted mean is taken over
+//! the beams of the window only:
+//!
+//! ```text
+//! W      = { i : |wrap(xi_i - eta)| <= w }          (any beam of the scan, also behind)
+//! xi'_i  = eta + wrap(xi_i - eta)                     (continuous across +-180 deg)
+//! psi_k  = sum_{i in W} r_i xi'_i / sum_{i in W} r_i   if some i in W is free
+//!        = the unhinted psi_k                          otherwise
+//! ```
+//!
+//! A beam is free when it is a no-return or a return of at least `heading.hint_free_range_m`
+//! (a window that only sees walls closer than that points into a wall: the paper's law is
+//! used instead, so the hint never turns the vehicle into a wall). Inside the window the mean
+//! is still weighted by range: the vehicle turns into the chosen branch and, within it, toward
+//! the longer ranges (away from the opening's corners). `psi_k` lies in `[eta - w, eta + w]`,
+//! at most `pi` in magnitude (`w <= 90 deg`), so the filter's angles never wrap. Without a
+//! hint (`None`) the law is the paper's, bitwise.
+//!
 //! `h_pred` is wrapped to `[-pi, pi)` **\[choice\]** (`h` is an angle; this only differs from
 //! the spec's sum after more than half a turn).
 //!
@@ -34,10 +57,14 @@
 
 use std::f64::consts::FRAC_PI_2;
 
+mod hint;
+
+pub use hint::free_direction_hinted;
+
 use serde::{Deserialize, Serialize};
 
 use crate::perception::{beam_classes, wrap_angle_rad, BeamClass, LaserScan, PerceptionSettings, ScanError};
-use crate::settings_doc::{key, KeyDoc, OPEN_FRACTION, POSITIVE};
+use crate::settings_doc::{key, Allowed, KeyDoc, OPEN_FRACTION, POSITIVE};
 use crate::validate::{check_positive, ConfigError};
 
 /// Half-width of the beams that make `psi_k` \[rad\]: from body `y-` to `y+` (spec, exact).
@@ -59,6 +86,14 @@ pub struct HeadingSettings {
     /// Saturation of the command, `|yaw_rate_ref| <= yaw_rate_max_rps` \[rad/s\]. Default 1.0
     /// (above the paper's plotted 0.71 rad/s peak, so the paper's runs are unsaturated).
     pub yaw_rate_max_rps: f64,
+    /// Half-width of the window of beams around a route hint that make `psi_k`
+    /// ([`free_direction_hinted`]) \[deg\], in (0, 90]. Default 45 (a branch of a 4-way or a T
+    /// seen from the junction's centre spans about 70-90 deg).
+    pub hint_window_deg: f64,
+    /// A beam in the hint's window is free when it is a no-return or a return of at least this
+    /// \[m\]; a window with no free beam falls back to the unhinted law. Default 4 (beyond the
+    /// 2.8 m half-width of the SubT tiles: a beam that long looks down a drift, not at a wall).
+    pub hint_free_range_m: f64,
 }
 
 impl Default for HeadingSettings {
@@ -67,6 +102,8 @@ impl Default for HeadingSettings {
             beta: 0.95,
             yaw_rate_gain_per_s: 0.03 * 180.0 / std::f64::consts::PI,
             yaw_rate_max_rps: 1.0,
+            hint_window_deg: 45.0,
+            hint_free_range_m: 4.0,
         }
     }
 }
@@ -78,6 +115,8 @@ impl HeadingSettings {
         key("beta", "-", OPEN_FRACTION, "Complementary-filter weight `beta` of the gyro prediction per update (Section 5: 0.95)"),
         key("yaw_rate_gain_per_s", "(rad/s)/rad", POSITIVE, "Yaw-rate gain `k_p` (Section 5: 0.03 per degree)"),
         key("yaw_rate_max_rps", "rad/s", POSITIVE, "Saturation of the yaw-rate command"),
+        key("hint_window_deg", "deg", Allowed::left_open(0.0, 90.0), "Half-width of the window of beams around a route hint that make `psi_k` (extension: route choice at junctions)"),
+        key("hint_free_range_m", "m", POSITIVE, "A beam of the hint's window is free from this range (or a no-return); no free beam: the unhinted law"),
     ];
 
     /// Checks every field; names the first bad one.
@@ -90,6 +129,14 @@ impl HeadingSettings {
         }
         check_positive("heading.yaw_rate_gain_per_s", self.yaw_rate_gain_per_s)?;
         check_positive("heading.yaw_rate_max_rps", self.yaw_rate_max_rps)?;
+        let w = self.hint_window_deg;
+        if !(w.is_finite() && w > 0.0 && w <= 90.0) {
+            return Err(ConfigError::bad(
+                "heading.hint_window_deg",
+                format!("must be in (0, 90], got {w}"),
+            ));
+        }
+        check_positive("heading.hint_free_range_m", self.hint_free_range_m)?;
         Ok(())
     }
 }
@@ -104,6 +151,9 @@ pub struct FreeDirection {
     pub beams_used: usize,
     /// Beams in the front half that were skipped (invalid and dropouts).
     pub beams_skipped: usize,
+    /// True when a route hint chose the beams ([`free_direction_hinted`]); then `beams_used`
+    /// and `beams_skipped` count the hint's window instead of the front half.
+    pub hinted: bool,
 }
 
 /// `psi_k = sum r_i xi_i / sum r_i` over the beams of `scan` with `xi_i in [-90, +90] deg`

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::Settings;
 use crate::estimator::{Ekf, PredictOutcome, UpdateOutcome};
-use crate::heading::{free_direction, HeadingFilter};
+use crate::heading::{free_direction_hinted, HeadingFilter};
 use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACLES};
 use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
@@ -31,6 +31,12 @@ pub struct References {
     pub vx_mps: f64,
     /// Body-frame lateral velocity reference `vy_r` [m/s].
     pub vy_mps: f64,
+    /// Route hint: the preferred direction of travel [rad], body frame, counter-clockwise
+    /// positive (an operator's "take the left branch"); the heading correction then takes
+    /// the free direction over the beams around it (`heading::free_direction_hinted`).
+    /// `None`: the paper's law, unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction_hint_rad: Option<f64>,
 }
 
 /// Inputs of one control step (the slow-rate sensors; the IMU and flow go to `on_*`).
@@ -331,11 +337,15 @@ impl Navigator {
         self.held_m
     }
 
-    /// Heading correction (paper Section 5): free direction, complementary filter, command.
+    /// Heading correction (paper Section 5): free direction (over the beams around the route
+    /// hint, if the references carry one), complementary filter, command.
     fn correct_heading(&mut self, input: &StepInput<'_>, dt_s: f64) -> HeadingCommand {
+        let hint = input.references.direction_hint_rad;
         let psi = input
             .scan
-            .and_then(|scan| free_direction(scan, &self.settings.perception).ok())
+            .and_then(|scan| {
+                free_direction_hinted(scan, &self.settings.perception, &self.settings.heading, hint).ok()
+            })
             .and_then(|f| f.psi_rad);
         let step = self.heading.update_with_rate(input.yaw_rate_rps, dt_s, psi);
         HeadingCommand {

@@ -35,6 +35,7 @@ fn fly_at_wall(safety_distance_m: f64, steps: usize) -> (f64, f64, f64) {
                 altitude_m: 1.0,
                 vx_mps: 1.0,
                 vy_mps: 0.0,
+                direction_hint_rad: None,
             },
         };
         let out = nav.step(&input, ts);
@@ -81,6 +82,7 @@ fn bad_input_gives_a_finite_fallback_with_a_reason() {
             altitude_m: 1.0,
             vx_mps: 0.5,
             vy_mps: 0.0,
+            direction_hint_rad: None,
         },
     };
     let out = nav.step(&input, 0.05);

@@ -34,6 +34,7 @@ fn input<'a>(scan: Option<&'a subt_core::perception::LaserScan>, x: &[f64; NX]) 
             altitude_m: 1.0,
             vx_mps: 1.0,
             vy_mps: 0.0,
+            direction_hint_rad: None,
         },
     }
 }

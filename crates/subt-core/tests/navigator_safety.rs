@@ -25,6 +25,7 @@ const REFS: References = References {
     altitude_m: 1.0,
     vx_mps: 0.5,
     vy_mps: 0.0,
+    direction_hint_rad: None,
 };
 
 fn settings() -> Settings {

@@ -16,6 +16,10 @@
 //! its timed `[[command]]`s and its truth-based triggers (target reached, back home) become
 //! `Return`/`Land`/`Hold`/`Stop`, its ground contact `OnGround`.
 //!
+//! An operator's route hint ([`Mission::set_direction_hint`], "take the left branch": a
+//! body-frame direction) rides on the references of the cruise and return legs only
+//! (`References::direction_hint_rad`); none is set by default (the paper's law).
+//!
 //! "On the ground" after a landing is `z < landed_altitude_m` (when set) or a reported
 //! [`MissionEvent::OnGround`]. [`Mission::update`] makes at most one phase change per step,
 //! after the events of that step.
@@ -164,6 +168,7 @@ pub struct Mission {
     land_z_ref_m: f64,
     turned_rad: f64,
     homebound: bool,
+    direction_hint_rad: Option<f64>,
 }
 
 impl Mission {
@@ -182,7 +187,15 @@ impl Mission {
             on_ground: false,
             turned_rad: 0.0,
             homebound: false,
+            direction_hint_rad: None,
         }
+    }
+
+    /// Sets (or clears, `None`) the operator's route hint \[rad\], body frame, counter-clockwise
+    /// positive; the cruise and return legs pass it on (`References::direction_hint_rad`), a
+    /// non-finite value counts as `None`.
+    pub fn set_direction_hint(&mut self, hint_rad: Option<f64>) {
+        self.direction_hint_rad = hint_rad.filter(|h| h.is_finite());
     }
 
     /// The current phase.
@@ -282,6 +295,7 @@ impl Mission {
     /// The references of the current phase.
     pub fn output(&self) -> MissionOutput {
         let c = &self.config;
+        let cruising = matches!(self.phase, MissionPhase::Cruise | MissionPhase::Return);
         let (altitude_m, [vx_mps, vy_mps], yaw) = match self.phase {
             MissionPhase::Cruise | MissionPhase::Return => (c.altitude_m, c.velocity_mps, None),
             MissionPhase::Turn => (c.altitude_m, [0.0, 0.0], Some(c.turn_rate_rps)),
@@ -295,6 +309,7 @@ impl Mission {
                 altitude_m,
                 vx_mps,
                 vy_mps,
+                direction_hint_rad: self.direction_hint_rad.filter(|_| cruising),
             },
             yaw_rate_override_rps: yaw,
         }
@@ -413,5 +428,24 @@ mod tests {
         assert!(!m.handle(MissionEvent::Return, Some(1.0)));
         m.handle(MissionEvent::Cruise, Some(1.0));
         assert_eq!(m.phase(), MissionPhase::Return);
+    }
+
+    #[test]
+    fn an_operator_hint_rides_on_the_cruise_legs_only() {
+        let mut m = Mission::new(&OnboardSettings::default());
+        m.handle(MissionEvent::Engaged(true), Some(0.0));
+        m.set_direction_hint(Some(0.7));
+        assert_eq!(m.output().references.direction_hint_rad, None, "take-off");
+        m.update(Some(1.0), 0.0, 0.05);
+        assert_eq!(m.phase(), MissionPhase::Cruise);
+        assert_eq!(m.output().references.direction_hint_rad, Some(0.7));
+        m.handle(MissionEvent::Hold, Some(1.0));
+        assert_eq!(m.output().references.direction_hint_rad, None, "hover");
+        m.handle(MissionEvent::Cruise, Some(1.0));
+        m.set_direction_hint(Some(f64::NAN));
+        assert_eq!(m.output().references.direction_hint_rad, None);
+        m.set_direction_hint(Some(-0.2));
+        m.set_direction_hint(None);
+        assert_eq!(m.output().references.direction_hint_rad, None);
     }
 }

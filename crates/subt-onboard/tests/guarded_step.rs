@@ -60,6 +60,7 @@ const CRUISE: MissionOutput = MissionOutput {
         altitude_m: 1.0,
         vx_mps: 0.5,
         vy_mps: 0.0,
+        direction_hint_rad: None,
     },
     yaw_rate_override_rps: None,
 };

@@ -173,6 +173,7 @@ impl<C: Controller> ClosedLoop<C> {
             scenario.reference.velocity,
             start_along,
             path_length,
+            world.path_world_m(),
         );
         let coverage = match (start_along, mission.target_along_m()) {
             (Some(from), Some(to)) => Some((
@@ -309,6 +310,7 @@ impl<C: Controller> ClosedLoop<C> {
             dt_s: self.ts_s,
             along_m: projection.map(|q| q.0),
             on_ground: self.plant.on_ground(),
+            yaw_rad: state.yaw_rad,
         });
         let input = StepInput {
             scan: self.scan_fresh.then_some(&self.scan),

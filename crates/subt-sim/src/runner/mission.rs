@@ -16,8 +16,18 @@
 //! Progress along the path (`along_m`) is the simulator's truth (an operator's view of where
 //! the vehicle is); the controller never sees it. A `return` is taken once per run; `land`
 //! while landing keeps the descent going.
+//!
+//! **Route hints** (`[[mission.route]]`): inside a declared stretch of the world's path
+//! (`from_along_m..=to_along_m`, e.g. around a junction), the operator points at the path
+//! ahead: the hint is the direction of the chord from the vehicle's progress on the path to
+//! the point `lookahead_m` further on (back along the path on the return leg), minus the
+//! true yaw, i.e. a body-frame direction (`References::direction_hint_rad`; the heading
+//! correction takes the free direction around it, `subt_core::heading`). Outside every
+//! stretch, and without a path, there is no hint (the paper's law). Like the progress, this is
+//! the operator's view of the truth; the navigator only ever sees a direction.
 
 use serde::{Deserialize, Serialize};
+use subt_core::perception::wrap_angle_rad;
 use subt_onboard::mission::MissionConfig;
 pub use subt_onboard::mission::MissionOutput;
 use subt_onboard::MissionEvent;
@@ -64,6 +74,24 @@ pub struct MissionCommand {
     pub action: MissionAction,
 }
 
+/// A stretch of the world's path with a route hint (`[[mission.route]]`): between
+/// `from_along_m` and `to_along_m` (m along the path) the operator points at the path ahead.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RouteStretch {
+    /// Start of the stretch, m along the path.
+    pub from_along_m: f64,
+    /// End of the stretch, m along the path (> `from_along_m`).
+    pub to_along_m: f64,
+    /// How far ahead along the path the operator points, m. Default 5.
+    #[serde(default = "default_lookahead_m")]
+    pub lookahead_m: f64,
+}
+
+fn default_lookahead_m() -> f64 {
+    5.0
+}
+
 /// Mission tolerances and end conditions (`[mission]`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -91,6 +119,9 @@ pub struct MissionSettings {
     /// A position counts for coverage only this close to the path (horizontal), m.
     /// Default 3.
     pub coverage_max_off_path_m: f64,
+    /// Stretches of the path with a route hint (`[[mission.route]]`; default none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub route: Vec<RouteStretch>,
 }
 
 impl Default for MissionSettings {
@@ -106,6 +137,7 @@ impl Default for MissionSettings {
             land_descent_rate_mps: 0.3,
             coverage_bin_m: 1.0,
             coverage_max_off_path_m: 3.0,
+            route: Vec::new(),
         }
     }
 }
@@ -140,6 +172,24 @@ impl MissionSettings {
                 ));
             }
         }
+        for (k, r) in self.route.iter().enumerate() {
+            let ok = r.from_along_m.is_finite() && r.to_along_m.is_finite() && r.from_along_m >= 0.0;
+            if !(ok && r.to_along_m > r.from_along_m) {
+                return Err(SimError::bad(
+                    &format!("mission.route[{k}]"),
+                    format!(
+                        "needs finite 0 <= from_along_m < to_along_m, got {} .. {}",
+                        r.from_along_m, r.to_along_m
+                    ),
+                ));
+            }
+            if !(r.lookahead_m.is_finite() && r.lookahead_m > 0.0) {
+                return Err(SimError::bad(
+                    &format!("mission.route[{k}].lookahead_m"),
+                    format!("must be finite and > 0, got {}", r.lookahead_m),
+                ));
+            }
+        }
         if self.on_target == MissionAction::Cruise {
             return Err(SimError::bad("mission.on_target", "cannot be `cruise`"));
         }
@@ -165,6 +215,9 @@ pub struct MissionInput {
     pub along_m: Option<f64>,
     /// Whether the vehicle rests on the floor.
     pub on_ground: bool,
+    /// True yaw, rad, counter-clockwise from world +x (for the route hint: the operator
+    /// turns the path's direction into a body-frame one).
+    pub yaw_rad: f64,
 }
 
 /// The simulator's mission: the one state machine of `subt_onboard::Mission`
@@ -183,11 +236,61 @@ pub struct Mission {
     on_home: MissionAction,
     start_along_m: Option<f64>,
     target_along_m: Option<f64>,
+    route: Vec<RouteStretch>,
+    path: PathGeometry,
+}
+
+/// The world's path as the operator sees it: horizontal points and their arc lengths.
+#[derive(Debug, Clone, Default)]
+struct PathGeometry {
+    points_m: Vec<[f64; 2]>,
+    cumulative_m: Vec<f64>,
+}
+
+impl PathGeometry {
+    fn new(path_world_m: &[[f64; 3]]) -> Self {
+        let points_m: Vec<[f64; 2]> = path_world_m.iter().map(|p| [p[0], p[1]]).collect();
+        let mut cumulative_m = Vec::with_capacity(points_m.len());
+        let mut total = 0.0;
+        for (i, p) in points_m.iter().enumerate() {
+            if i > 0 {
+                let q = points_m[i - 1];
+                total += (p[0] - q[0]).hypot(p[1] - q[1]);
+            }
+            cumulative_m.push(total);
+        }
+        PathGeometry {
+            points_m,
+            cumulative_m,
+        }
+    }
+
+    /// The point `along_m` along the path (clamped to its ends); `None` without a path.
+    fn point_at(&self, along_m: f64) -> Option<[f64; 2]> {
+        let last = *self.cumulative_m.last()?;
+        let s = along_m.clamp(0.0, last);
+        let i = self.cumulative_m.partition_point(|c| *c < s).max(1);
+        let Some(b) = self.points_m.get(i) else {
+            return self.points_m.last().copied();
+        };
+        let (a, (ca, cb)) = (self.points_m[i - 1], (self.cumulative_m[i - 1], self.cumulative_m[i]));
+        let t = if cb > ca { (s - ca) / (cb - ca) } else { 0.0 };
+        Some([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
+    }
+
+    /// World-frame bearing of the chord from `from_m` to `to_m` along the path, rad; `None`
+    /// when the chord is shorter than 1 cm (at an end) or there is no path.
+    fn chord_bearing_rad(&self, from_m: f64, to_m: f64) -> Option<f64> {
+        let (a, b) = (self.point_at(from_m)?, self.point_at(to_m)?);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        (dx.hypot(dy) > 0.01).then(|| dy.atan2(dx))
+    }
 }
 
 impl Mission {
     /// A mission starting in take-off (`commands` in any order); `start_along_m`
-    /// and `path_length_m` come from the world's path (`None` without one).
+    /// and `path_length_m` come from the world's path (`None` without one), `path_world_m`
+    /// is that path (empty without one; the route hints need it).
     pub fn new(
         settings: &MissionSettings,
         commands: &[MissionCommand],
@@ -195,6 +298,7 @@ impl Mission {
         velocity_mps: [f64; 2],
         start_along_m: Option<f64>,
         path_length_m: Option<f64>,
+        path_world_m: &[[f64; 3]],
     ) -> Self {
         let mut commands = commands.to_vec();
         commands.sort_by(|a, b| a.at.total_cmp(&b.at));
@@ -218,7 +322,28 @@ impl Mission {
             on_home: settings.on_home,
             start_along_m,
             target_along_m: settings.target_along_m.or(path_length_m),
+            route: settings.route.clone(),
+            path: PathGeometry::new(path_world_m),
         }
+    }
+
+    /// The route hint for this step \[rad\], body frame: inside a `[[mission.route]]`
+    /// stretch, the bearing of the path ahead minus the true yaw; otherwise `None`. No
+    /// allocation.
+    pub fn route_hint_rad(&self, input: &MissionInput) -> Option<f64> {
+        let along = input.along_m.filter(|a| a.is_finite())?;
+        let stretch = self
+            .route
+            .iter()
+            .find(|r| (r.from_along_m..=r.to_along_m).contains(&along))?;
+        let ahead = if self.inner.homebound() {
+            along - stretch.lookahead_m
+        } else {
+            along + stretch.lookahead_m
+        };
+        let bearing = self.path.chord_bearing_rad(along, ahead)?;
+        let hint = wrap_angle_rad(bearing - input.yaw_rad);
+        hint.is_finite().then_some(hint)
     }
 
     /// The current phase.
@@ -238,6 +363,8 @@ impl Mission {
 
     /// Advances the state machine and gives this step's references.
     pub fn update(&mut self, input: &MissionInput) -> MissionOutput {
+        let hint = self.route_hint_rad(input);
+        self.inner.set_direction_hint(hint);
         while let Some(c) = self.commands.get(self.next_command) {
             if c.at > input.t_s + 1e-9 {
                 break;
@@ -287,6 +414,7 @@ impl Mission {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
 
     fn input(t_s: f64, z: f64, along: f64) -> MissionInput {
         MissionInput {
@@ -296,6 +424,7 @@ mod tests {
             dt_s: 0.05,
             along_m: Some(along),
             on_ground: false,
+            yaw_rad: 0.0,
         }
     }
 
@@ -308,6 +437,7 @@ mod tests {
             [0.5, 0.0],
             Some(2.0),
             Some(60.0),
+            &[],
         );
         let out = m.update(&input(0.0, 0.3, 2.0));
         assert_eq!(m.phase(), MissionPhase::Takeoff);
@@ -332,6 +462,7 @@ mod tests {
             [0.5, 0.0],
             Some(2.0),
             None,
+            &[],
         );
         m.update(&input(5.0, 1.0, 5.0));
         let out = m.update(&input(10.0, 1.0, 7.0));
@@ -359,7 +490,7 @@ mod tests {
             at: 1.0,
             action: MissionAction::Land,
         }];
-        let mut m = Mission::new(&MissionSettings::default(), &cmd, 1.0, [0.5, 0.0], None, None);
+        let mut m = Mission::new(&MissionSettings::default(), &cmd, 1.0, [0.5, 0.0], None, None, &[]);
         let out = m.update(&input(1.0, 1.0, 0.0));
         assert_eq!(m.phase(), MissionPhase::Land);
         assert!(out.references.altitude_m < 1.0);
@@ -372,5 +503,73 @@ mod tests {
             ..input(7.0, 0.35, 0.0)
         });
         assert_eq!(m.phase(), MissionPhase::Landed);
+    }
+
+    #[test]
+    fn route_hint_points_at_the_path_ahead_inside_its_stretch_only() {
+        // east 20 m, then north 20 m: a left turn at along 20
+        let path = [[0.0, 0.0, 1.0], [20.0, 0.0, 1.0], [20.0, 20.0, 1.0]];
+        let settings = MissionSettings {
+            route: vec![RouteStretch {
+                from_along_m: 15.0,
+                to_along_m: 25.0,
+                lookahead_m: 5.0,
+            }],
+            ..MissionSettings::default()
+        };
+        settings.validate().unwrap();
+        let mut m = Mission::new(&settings, &[], 1.0, [0.5, 0.0], Some(0.0), Some(40.0), &path);
+        let out = m.update(&input(0.0, 0.5, 16.0));
+        assert_eq!(m.phase(), MissionPhase::Takeoff);
+        assert_eq!(out.references.direction_hint_rad, None, "no hint in take-off");
+        m.update(&input(0.0, 1.0, 16.0));
+        assert_eq!(m.phase(), MissionPhase::Cruise);
+        let hint = |m: &mut Mission, along: f64, yaw: f64| {
+            m.update(&MissionInput {
+                yaw_rad: yaw,
+                ..input(1.0, 1.0, along)
+            })
+            .references
+            .direction_hint_rad
+        };
+        assert_eq!(hint(&mut m, 10.0, 0.0), None, "before the stretch");
+        // at 20 (the corner): the chord to (20, 5) points north
+        assert!((hint(&mut m, 20.0, 0.0).unwrap() - FRAC_PI_2).abs() < 1e-12);
+        // at 17.5: chord from (17.5, 0) to (20, 2.5), 45 deg; yawed 30 deg left already: 15 deg
+        let h = hint(&mut m, 17.5, 30f64.to_radians()).unwrap();
+        assert!((h - 15f64.to_radians()).abs() < 1e-12, "{}", h.to_degrees());
+        // body frame wraps: yaw 170 deg, path north: -80 deg
+        let h = hint(&mut m, 22.0, 170f64.to_radians()).unwrap();
+        assert!((h + 80f64.to_radians()).abs() < 1e-12, "{}", h.to_degrees());
+        assert_eq!(hint(&mut m, 30.0, 0.0), None, "after the stretch");
+        // no path: no hint
+        let mut m = Mission::new(&settings, &[], 1.0, [0.5, 0.0], None, None, &[]);
+        m.update(&input(0.0, 1.0, 16.0));
+        assert_eq!(hint(&mut m, 20.0, 0.0), None);
+    }
+
+    #[test]
+    fn bad_route_stretches_are_named() {
+        let bad = |r: RouteStretch| {
+            MissionSettings {
+                route: vec![RouteStretch {
+                    from_along_m: 1.0,
+                    to_along_m: 2.0,
+                    lookahead_m: 5.0,
+                }, r],
+                ..MissionSettings::default()
+            }
+            .validate()
+            .unwrap_err()
+            .to_string()
+        };
+        let ok = RouteStretch {
+            from_along_m: 10.0,
+            to_along_m: 20.0,
+            lookahead_m: 5.0,
+        };
+        assert!(bad(RouteStretch { to_along_m: 10.0, ..ok }).contains("mission.route[1]"));
+        assert!(bad(RouteStretch { from_along_m: f64::NAN, ..ok }).contains("mission.route[1]"));
+        assert!(bad(RouteStretch { lookahead_m: 0.0, ..ok }).contains("mission.route[1].lookahead_m"));
     }
 }
