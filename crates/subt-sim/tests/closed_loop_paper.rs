@@ -226,6 +226,7 @@ fn every_shipped_scenario_parses_and_round_trips() {
         // the paper's controller otherwise
         let mut paper = subt_core::Settings::default();
         paper.solver.backend = s.controller.solver.backend;
+        paper.perception.mode = s.controller.perception.mode; // the loop flies `planes`
         assert_eq!(
             s.controller, paper,
             "{name}: controller differs from the paper's defaults"

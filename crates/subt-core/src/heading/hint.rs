@@ -116,10 +116,11 @@ mod tests {
 
     #[test]
     fn within_the_window_it_still_leans_to_the_longer_ranges() {
-        // left branch seen at 70-110 deg (free), a wall at 2 m everywhere else
-        let sc = scan(|a| if (70.0..=110.0).contains(&a) { f64::INFINITY } else { 2.0 });
+        // left branch seen at 70-110 deg (its far wall at 12 m), a wall at 2 m everywhere else
+        // (no-returns there would be dropouts: the 1.4 m gap is below `dropout_max_gap_m`)
+        let sc = scan(|a| if (70.0..=110.0).contains(&a) { 12.0 } else { 2.0 });
         let psi = hinted(&sc, Some(45f64.to_radians())).psi_rad.unwrap();
-        // window 0-90 deg: the free beams 70-90 weigh 7.5 times a wall beam
+        // window 0-90 deg: the free beams 70-90 weigh 6 times a wall beam (64 deg)
         assert!(psi > 60f64.to_radians(), "psi = {}", psi.to_degrees());
     }
 

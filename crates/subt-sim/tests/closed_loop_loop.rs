@@ -1,0 +1,56 @@
+//! `subt_simple_tunnel_loop`, the shipped scenario of issue 9: the whole built-in loop of the
+//! SubT tile network `subt_simple_tunnel_02` (252.7 m: the entrance drift, left at the 4-way
+//! at (40, 0), round the loop and straight on through the T at (80, 0), back to the 4-way),
+//! in `planes` mode with the scenario's route hints at the two junctions. Seed 1 in full
+//! (about 260 s simulated, 3-5 s of wall time in release): no collision, the true clearance
+//! in flight at least `d_s - 0.1 m`, the mission done at the end of the path with at least
+//! 95 % of the loop covered; and where the route goes (the hint is what makes it the path:
+//! at the 4-way the vehicle turns north, at the T it goes on south, never into the middle
+//! drift between them).
+
+use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome};
+
+const NAME: &str = "subt_simple_tunnel_loop";
+/// The issue's tolerance below `d_s`, m.
+const CLEARANCE_MARGIN_M: f64 = 0.1;
+
+fn fly(seed: u64) -> RunOutcome {
+    let mut scenario = shipped_scenario(NAME).unwrap();
+    scenario.run.seed = seed;
+    ClosedLoop::new(&scenario).unwrap().finish()
+}
+
+#[test]
+fn the_loop_is_flown_round_in_planes_mode_without_collision() {
+    let scenario = shipped_scenario(NAME).unwrap();
+    assert_eq!(scenario.controller.perception.mode, subt_core::perception::PerceptionMode::Planes);
+    assert_eq!(scenario.mission.route.len(), 2, "the 4-way and the T");
+    let ds = scenario.controller.navigator.safety_distance_m;
+    let outcome = fly(1);
+    let m = &outcome.metrics;
+    assert!(!m.collided, "collided at {:?} s", m.first_collision_s);
+    assert_eq!(outcome.end_reason, EndReason::MissionDone, "ended {:?}", outcome.end_reason);
+    let clearance = m.min_clearance_m;
+    assert!(clearance >= ds - CLEARANCE_MARGIN_M, "min in-flight clearance {clearance} m");
+    let wall = m.min_wall_clearance_m.expect("a wall");
+    assert!(wall >= ds - CLEARANCE_MARGIN_M, "min wall clearance {wall} m");
+    let coverage = m.path_coverage.expect("a coverage");
+    assert!(coverage >= 0.95, "coverage {coverage}");
+    assert_eq!(m.fallbacks, 0);
+
+    // the route: north at the 4-way (x stays near 40 while y grows past 10), never east of
+    // x = 45 in the middle drift (|y| < 2.7) between the junctions, and back down at the end
+    let in_middle_drift = |r: &&subt_sim::runner::LogRow| {
+        let [x, y, _] = r.position_world_m;
+        x > 45.0 && x < 75.0 && y.abs() < 2.7
+    };
+    assert!(!outcome.rows.iter().any(|r| in_middle_drift(&r)), "took the middle drift");
+    let first_north = outcome
+        .rows
+        .iter()
+        .position(|r| r.position_world_m[1] > 10.0)
+        .expect("went north");
+    assert!((outcome.rows[first_north].position_world_m[0] - 40.0).abs() < 2.5);
+    let last = outcome.rows.last().unwrap().position_world_m;
+    assert!((last[0] - 40.0).abs() < 2.5 && last[1] < 0.0 && last[1] > -5.0, "ended at {last:?}");
+}
