@@ -155,7 +155,10 @@ impl JunctionFigure {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
-    let out = PathBuf::from(args.next().ok_or("usage: junction_pass OUT_DIR LABEL=RUN_DIR...")?);
+    let out = PathBuf::from(
+        args.next()
+            .ok_or("usage: junction_pass OUT_DIR LABEL=RUN_DIR...")?,
+    );
     let mut runs = Vec::new();
     for arg in args {
         let (label, dir) = arg.split_once('=').ok_or("runs are given as LABEL=RUN_DIR")?;

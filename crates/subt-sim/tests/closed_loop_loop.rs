@@ -23,15 +23,26 @@ fn fly(seed: u64) -> RunOutcome {
 #[test]
 fn the_loop_is_flown_round_in_planes_mode_without_collision() {
     let scenario = shipped_scenario(NAME).unwrap();
-    assert_eq!(scenario.controller.perception.mode, subt_core::perception::PerceptionMode::Planes);
+    assert_eq!(
+        scenario.controller.perception.mode,
+        subt_core::perception::PerceptionMode::Planes
+    );
     assert_eq!(scenario.mission.route.len(), 2, "the 4-way and the T");
     let ds = scenario.controller.navigator.safety_distance_m;
     let outcome = fly(1);
     let m = &outcome.metrics;
     assert!(!m.collided, "collided at {:?} s", m.first_collision_s);
-    assert_eq!(outcome.end_reason, EndReason::MissionDone, "ended {:?}", outcome.end_reason);
+    assert_eq!(
+        outcome.end_reason,
+        EndReason::MissionDone,
+        "ended {:?}",
+        outcome.end_reason
+    );
     let clearance = m.min_clearance_m;
-    assert!(clearance >= ds - CLEARANCE_MARGIN_M, "min in-flight clearance {clearance} m");
+    assert!(
+        clearance >= ds - CLEARANCE_MARGIN_M,
+        "min in-flight clearance {clearance} m"
+    );
     let wall = m.min_wall_clearance_m.expect("a wall");
     assert!(wall >= ds - CLEARANCE_MARGIN_M, "min wall clearance {wall} m");
     let coverage = m.path_coverage.expect("a coverage");
@@ -44,7 +55,10 @@ fn the_loop_is_flown_round_in_planes_mode_without_collision() {
         let [x, y, _] = r.position_world_m;
         x > 45.0 && x < 75.0 && y.abs() < 2.7
     };
-    assert!(!outcome.rows.iter().any(|r| in_middle_drift(&r)), "took the middle drift");
+    assert!(
+        !outcome.rows.iter().any(|r| in_middle_drift(&r)),
+        "took the middle drift"
+    );
     let first_north = outcome
         .rows
         .iter()
@@ -52,5 +66,8 @@ fn the_loop_is_flown_round_in_planes_mode_without_collision() {
         .expect("went north");
     assert!((outcome.rows[first_north].position_world_m[0] - 40.0).abs() < 2.5);
     let last = outcome.rows.last().unwrap().position_world_m;
-    assert!((last[0] - 40.0).abs() < 2.5 && last[1] < 0.0 && last[1] > -5.0, "ended at {last:?}");
+    assert!(
+        (last[0] - 40.0).abs() < 2.5 && last[1] < 0.0 && last[1] > -5.0,
+        "ended at {last:?}"
+    );
 }

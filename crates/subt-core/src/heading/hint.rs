@@ -82,8 +82,16 @@ mod tests {
         let hw = 2.5;
         let cross_x = 4.0;
         // the ray leaves the stem at x = cross_x - hw unless it hits a stem wall first
-        let t_stem_wall = if s.abs() > 1e-12 { hw / s.abs() } else { f64::INFINITY };
-        let t_stem_end = if c > 1e-12 { (cross_x - hw) / c } else { f64::INFINITY };
+        let t_stem_wall = if s.abs() > 1e-12 {
+            hw / s.abs()
+        } else {
+            f64::INFINITY
+        };
+        let t_stem_end = if c > 1e-12 {
+            (cross_x - hw) / c
+        } else {
+            f64::INFINITY
+        };
         let t = if t_stem_wall <= t_stem_end {
             t_stem_wall
         } else {
@@ -98,7 +106,13 @@ mod tests {
     }
 
     fn hinted(sc: &LaserScan, hint: Option<f64>) -> FreeDirection {
-        free_direction_hinted(sc, &PerceptionSettings::default(), &HeadingSettings::default(), hint).unwrap()
+        free_direction_hinted(
+            sc,
+            &PerceptionSettings::default(),
+            &HeadingSettings::default(),
+            hint,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -135,7 +149,10 @@ mod tests {
         assert!(fd.psi_rad.unwrap() < 0.0, "turns away from the wall: {fd:?}");
         // every beam of the window invalid: the same
         let sc = scan(|a| if a > 0.0 { f64::NAN } else { 10.0 });
-        assert_eq!(hinted(&sc, Some(80f64.to_radians())), free_direction(&sc, &PerceptionSettings::default()).unwrap());
+        assert_eq!(
+            hinted(&sc, Some(80f64.to_radians())),
+            free_direction(&sc, &PerceptionSettings::default()).unwrap()
+        );
     }
 
     #[test]
@@ -153,7 +170,13 @@ mod tests {
     #[test]
     fn a_hint_behind_is_clamped_and_the_window_wraps() {
         // open only behind-left (130-180 deg and -180..-170 deg)
-        let sc = scan(|a| if a >= 130.0 || a <= -170.0 { f64::INFINITY } else { 2.0 });
+        let sc = scan(|a| {
+            if a >= 130.0 || a <= -170.0 {
+                f64::INFINITY
+            } else {
+                2.0
+            }
+        });
         let settings = HeadingSettings {
             hint_window_deg: 90.0,
             ..HeadingSettings::default()
@@ -161,6 +184,10 @@ mod tests {
         let fd = free_direction_hinted(&sc, &PerceptionSettings::default(), &settings, Some(3.0)).unwrap();
         let psi = fd.psi_rad.unwrap();
         // hint clamped to +90 deg, window 0-180 deg: turns hard left, never past pi
-        assert!(fd.hinted && psi > 100f64.to_radians() && psi <= PI, "{}", psi.to_degrees());
+        assert!(
+            fd.hinted && psi > 100f64.to_radians() && psi <= PI,
+            "{}",
+            psi.to_degrees()
+        );
     }
 }

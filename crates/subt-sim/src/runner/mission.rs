@@ -176,7 +176,7 @@ impl MissionSettings {
             let ok = r.from_along_m.is_finite() && r.to_along_m.is_finite() && r.from_along_m >= 0.0;
             if !(ok && r.to_along_m > r.from_along_m) {
                 return Err(SimError::bad(
-                    &format!("mission.route[{k}]"),
+                    format!("mission.route[{k}]"),
                     format!(
                         "needs finite 0 <= from_along_m < to_along_m, got {} .. {}",
                         r.from_along_m, r.to_along_m
@@ -185,7 +185,7 @@ impl MissionSettings {
             }
             if !(r.lookahead_m.is_finite() && r.lookahead_m > 0.0) {
                 return Err(SimError::bad(
-                    &format!("mission.route[{k}].lookahead_m"),
+                    format!("mission.route[{k}].lookahead_m"),
                     format!("must be finite and > 0, got {}", r.lookahead_m),
                 ));
             }
@@ -273,7 +273,10 @@ impl PathGeometry {
         let Some(b) = self.points_m.get(i) else {
             return self.points_m.last().copied();
         };
-        let (a, (ca, cb)) = (self.points_m[i - 1], (self.cumulative_m[i - 1], self.cumulative_m[i]));
+        let (a, (ca, cb)) = (
+            self.points_m[i - 1],
+            (self.cumulative_m[i - 1], self.cumulative_m[i]),
+        );
         let t = if cb > ca { (s - ca) / (cb - ca) } else { 0.0 };
         Some([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])])
     }
@@ -490,7 +493,15 @@ mod tests {
             at: 1.0,
             action: MissionAction::Land,
         }];
-        let mut m = Mission::new(&MissionSettings::default(), &cmd, 1.0, [0.5, 0.0], None, None, &[]);
+        let mut m = Mission::new(
+            &MissionSettings::default(),
+            &cmd,
+            1.0,
+            [0.5, 0.0],
+            None,
+            None,
+            &[],
+        );
         let out = m.update(&input(1.0, 1.0, 0.0));
         assert_eq!(m.phase(), MissionPhase::Land);
         assert!(out.references.altitude_m < 1.0);
@@ -552,11 +563,14 @@ mod tests {
     fn bad_route_stretches_are_named() {
         let bad = |r: RouteStretch| {
             MissionSettings {
-                route: vec![RouteStretch {
-                    from_along_m: 1.0,
-                    to_along_m: 2.0,
-                    lookahead_m: 5.0,
-                }, r],
+                route: vec![
+                    RouteStretch {
+                        from_along_m: 1.0,
+                        to_along_m: 2.0,
+                        lookahead_m: 5.0,
+                    },
+                    r,
+                ],
                 ..MissionSettings::default()
             }
             .validate()
@@ -568,8 +582,20 @@ mod tests {
             to_along_m: 20.0,
             lookahead_m: 5.0,
         };
-        assert!(bad(RouteStretch { to_along_m: 10.0, ..ok }).contains("mission.route[1]"));
-        assert!(bad(RouteStretch { from_along_m: f64::NAN, ..ok }).contains("mission.route[1]"));
-        assert!(bad(RouteStretch { lookahead_m: 0.0, ..ok }).contains("mission.route[1].lookahead_m"));
+        assert!(bad(RouteStretch {
+            to_along_m: 10.0,
+            ..ok
+        })
+        .contains("mission.route[1]"));
+        assert!(bad(RouteStretch {
+            from_along_m: f64::NAN,
+            ..ok
+        })
+        .contains("mission.route[1]"));
+        assert!(bad(RouteStretch {
+            lookahead_m: 0.0,
+            ..ok
+        })
+        .contains("mission.route[1].lookahead_m"));
     }
 }

@@ -26,7 +26,10 @@ pub const SHIPPED_SCENARIOS: &[(&str, &str)] = &[
         scenario_text!("paper_blockage_return.toml"),
     ),
     ("subt_tile_network", scenario_text!("subt_tile_network.toml")),
-    ("subt_simple_tunnel_loop", scenario_text!("subt_simple_tunnel_loop.toml")),
+    (
+        "subt_simple_tunnel_loop",
+        scenario_text!("subt_simple_tunnel_loop.toml"),
+    ),
 ];
 
 /// A shipped scenario by name (with the paper's controller defaults under its overrides).
