@@ -6,9 +6,15 @@
 //! in flight at least `d_s - 0.1 m`, the mission done at the end of the path with at least
 //! 95 % of the loop covered; and where the route goes (the hint is what makes it the path:
 //! at the 4-way the vehicle turns north, at the T it goes on south, never into the middle
-//! drift between them).
+//! drift between them). And a control step with a route hint allocates nothing.
 
-use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome};
+use std::path::Path;
+
+use subt_core::Settings;
+use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, Scenario};
+
+mod support;
+use support::counting_alloc::{counted, counter_is_live};
 
 const NAME: &str = "subt_simple_tunnel_loop";
 /// The issue's tolerance below `d_s`, m.
@@ -70,4 +76,37 @@ fn the_loop_is_flown_round_in_planes_mode_without_collision() {
         (last[0] - 40.0).abs() < 2.5 && last[1] < 0.0 && last[1] > -5.0,
         "ended at {last:?}"
     );
+}
+
+#[test]
+fn a_control_step_with_a_route_hint_does_not_allocate() {
+    let text = r#"
+[world.tunnel]
+cross_section = { shape = "rectangular", width_m = 6.0, height_m = 4.0 }
+segments = [{ kind = "straight", length_m = 30.0 }]
+flight_height_m = 1.0
+[start]
+position = [2.0, 0.0, 0.0]
+[run]
+duration = 20.0
+[[mission.route]]
+from_along_m = 0.0
+to_along_m = 30.0
+[controller.solver]
+backend = "sqp"
+[controller.perception]
+mode = "planes"
+"#;
+    let s = Scenario::from_toml_str(text, "t", "t.toml", Path::new("."), &Settings::default()).unwrap();
+    let mut closed_loop = ClosedLoop::new(&s).unwrap();
+    // the stretch covers the whole path: every cruise step carries a hint
+    assert!(!closed_loop.world().path_world_m().is_empty(), "no path, no hint");
+    for _ in 0..120 {
+        assert!(closed_loop.step());
+    }
+    assert_eq!(closed_loop.rows().last().unwrap().mission_phase, "cruise");
+    let (steps, n) = counted(|| (0..100).filter(|_| closed_loop.step()).count());
+    assert_eq!(steps, 100, "the loop ended early");
+    assert!(counter_is_live());
+    assert_eq!(n, 0, "{n} allocations in 100 control steps");
 }
