@@ -18,6 +18,7 @@ mod metrics;
 mod mission;
 mod outline;
 mod progress;
+mod route;
 mod scenario;
 mod shipped;
 
@@ -31,6 +32,7 @@ pub use metrics::{
 };
 pub use mission::{
     Mission, MissionAction, MissionCommand, MissionInput, MissionOutput, MissionPhase, MissionSettings,
+    RouteStretch,
 };
 pub use outline::{world_outline, write_outline_csv, OutlineSegment};
 pub use progress::PathTracker;
