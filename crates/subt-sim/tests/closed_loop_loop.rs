@@ -1,0 +1,112 @@
+//! `subt_simple_tunnel_loop`, the shipped scenario of issue 9: the whole built-in loop of the
+//! SubT tile network `subt_simple_tunnel_02` (252.7 m: the entrance drift, left at the 4-way
+//! at (40, 0), round the loop and straight on through the T at (80, 0), back to the 4-way),
+//! in `planes` mode with the scenario's route hints at the two junctions. Seed 1 in full
+//! (about 260 s simulated, 3-5 s of wall time in release): no collision, the true clearance
+//! in flight at least `d_s - 0.1 m`, the mission done at the end of the path with at least
+//! 95 % of the loop covered; and where the route goes (the hint is what makes it the path:
+//! at the 4-way the vehicle turns north, at the T it goes on south, never into the middle
+//! drift between them). And a control step with a route hint allocates nothing.
+
+use std::path::Path;
+
+use subt_core::Settings;
+use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, Scenario};
+
+mod support;
+use support::counting_alloc::{counted, counter_is_live};
+
+const NAME: &str = "subt_simple_tunnel_loop";
+/// The issue's tolerance below `d_s`, m.
+const CLEARANCE_MARGIN_M: f64 = 0.1;
+
+fn fly(seed: u64) -> RunOutcome {
+    let mut scenario = shipped_scenario(NAME).unwrap();
+    scenario.run.seed = seed;
+    ClosedLoop::new(&scenario).unwrap().finish()
+}
+
+#[test]
+fn the_loop_is_flown_round_in_planes_mode_without_collision() {
+    let scenario = shipped_scenario(NAME).unwrap();
+    assert_eq!(
+        scenario.controller.perception.mode,
+        subt_core::perception::PerceptionMode::Planes
+    );
+    assert_eq!(scenario.mission.route.len(), 2, "the 4-way and the T");
+    let ds = scenario.controller.navigator.safety_distance_m;
+    let outcome = fly(1);
+    let m = &outcome.metrics;
+    assert!(!m.collided, "collided at {:?} s", m.first_collision_s);
+    assert_eq!(
+        outcome.end_reason,
+        EndReason::MissionDone,
+        "ended {:?}",
+        outcome.end_reason
+    );
+    let clearance = m.min_clearance_m;
+    assert!(
+        clearance >= ds - CLEARANCE_MARGIN_M,
+        "min in-flight clearance {clearance} m"
+    );
+    let wall = m.min_wall_clearance_m.expect("a wall");
+    assert!(wall >= ds - CLEARANCE_MARGIN_M, "min wall clearance {wall} m");
+    let coverage = m.path_coverage.expect("a coverage");
+    assert!(coverage >= 0.95, "coverage {coverage}");
+    assert_eq!(m.fallbacks, 0);
+
+    // the route: north at the 4-way (x stays near 40 while y grows past 10), never east of
+    // x = 45 in the middle drift (|y| < 2.7) between the junctions, and back down at the end
+    let in_middle_drift = |r: &&subt_sim::runner::LogRow| {
+        let [x, y, _] = r.position_world_m;
+        x > 45.0 && x < 75.0 && y.abs() < 2.7
+    };
+    assert!(
+        !outcome.rows.iter().any(|r| in_middle_drift(&r)),
+        "took the middle drift"
+    );
+    let first_north = outcome
+        .rows
+        .iter()
+        .position(|r| r.position_world_m[1] > 10.0)
+        .expect("went north");
+    assert!((outcome.rows[first_north].position_world_m[0] - 40.0).abs() < 2.5);
+    let last = outcome.rows.last().unwrap().position_world_m;
+    assert!(
+        (last[0] - 40.0).abs() < 2.5 && last[1] < 0.0 && last[1] > -5.0,
+        "ended at {last:?}"
+    );
+}
+
+#[test]
+fn a_control_step_with_a_route_hint_does_not_allocate() {
+    let text = r#"
+[world.tunnel]
+cross_section = { shape = "rectangular", width_m = 6.0, height_m = 4.0 }
+segments = [{ kind = "straight", length_m = 30.0 }]
+flight_height_m = 1.0
+[start]
+position = [2.0, 0.0, 0.0]
+[run]
+duration = 20.0
+[[mission.route]]
+from_along_m = 0.0
+to_along_m = 30.0
+[controller.solver]
+backend = "sqp"
+[controller.perception]
+mode = "planes"
+"#;
+    let s = Scenario::from_toml_str(text, "t", "t.toml", Path::new("."), &Settings::default()).unwrap();
+    let mut closed_loop = ClosedLoop::new(&s).unwrap();
+    // the stretch covers the whole path: every cruise step carries a hint
+    assert!(!closed_loop.world().path_world_m().is_empty(), "no path, no hint");
+    for _ in 0..120 {
+        assert!(closed_loop.step());
+    }
+    assert_eq!(closed_loop.rows().last().unwrap().mission_phase, "cruise");
+    let (steps, n) = counted(|| (0..100).filter(|_| closed_loop.step()).count());
+    assert_eq!(steps, 100, "the loop ended early");
+    assert!(counter_is_live());
+    assert_eq!(n, 0, "{n} allocations in 100 control steps");
+}
