@@ -88,6 +88,7 @@ fn step(nav: &mut Navigator) -> StepOutput {
             altitude_m: 1.0,
             vx_mps: 1.0,
             vy_mps: 0.0,
+            direction_hint_rad: None,
         },
     };
     nav.step(&input, 0.05)
