@@ -16,7 +16,9 @@ use crate::heading::{free_direction, HeadingFilter};
 use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACLES};
 use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
-use crate::perception::{obstacle_distances, upward_distance, LaserScan, PerceptionMode, RangeReading};
+use crate::perception::{
+    obstacle_distances, upward_distance, LaserScan, PerceptionMode, PointCloud, RangeReading,
+};
 use crate::solver::{SolveReport, Solver, SolverError};
 use crate::validate::ConfigError;
 
@@ -38,6 +40,11 @@ pub struct References {
 pub struct StepInput<'a> {
     /// The newest 2D scan, if one arrived since the last step.
     pub scan: Option<&'a LaserScan>,
+    /// The newest 3D lidar sweep, if one arrived since the last step. Used in `planes` mode
+    /// (walls from the swept band, roof and floor from the footprint: see
+    /// `navigator/planes.rs`); ignored in `paper-axes` mode, whose five axes stay the 2D
+    /// scan's as in the paper.
+    pub cloud: Option<PointCloud<'a>>,
     /// The newest upward range reading (z+), if any.
     pub range_up: Option<RangeReading>,
     /// Gyro z rate `w_z` [rad/s] for the heading filter (body, CCW positive).
@@ -181,7 +188,7 @@ impl Navigator {
             held_m: [settings.navigator.unknown_distance_m; N_OBSTACLES],
             held_age_s: [f64::INFINITY; N_OBSTACLES],
             altitude_bias_m: 0.0,
-            planes: planes::PlaneTracker::new(),
+            planes: planes::PlaneTracker::new(settings),
         })
     }
 
@@ -193,6 +200,17 @@ impl Navigator {
     /// The estimator (read-only).
     pub fn estimator(&self) -> &Ekf {
         &self.ekf
+    }
+
+    /// Point clouds whose planes a step used (`planes` mode; a rejected cloud is not
+    /// counted).
+    pub fn clouds_used(&self) -> u64 {
+        self.planes.clouds_used()
+    }
+
+    /// Point clouds a step could not reduce to planes (no valid point, bad geometry).
+    pub fn clouds_rejected(&self) -> u64 {
+        self.planes.clouds_rejected()
     }
 
     /// The last planned input sequence `u_0..u_{N-1}`.
@@ -236,6 +254,7 @@ impl Navigator {
                 let step = self.planes.update(
                     &self.settings,
                     input.scan,
+                    input.cloud.as_ref(),
                     input.range_up.as_ref(),
                     &state,
                     input.references.altitude_m,

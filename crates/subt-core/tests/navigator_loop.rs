@@ -24,6 +24,7 @@ fn fly_at_wall(safety_distance_m: f64, steps: usize) -> (f64, f64, f64) {
         box_scan([x[6], x[7], x[8], x[9]], &mut scan);
         let input = StepInput {
             scan: Some(&scan),
+            cloud: None,
             range_up: Some(RangeReading {
                 range_m: x[10],
                 range_min_m: 0.1,
@@ -74,6 +75,7 @@ fn bad_input_gives_a_finite_fallback_with_a_reason() {
     scan.ranges[10] = f64::NAN;
     let input = StepInput {
         scan: Some(&scan),
+        cloud: None,
         range_up: None,
         yaw_rate_rps: f64::NAN,
         estimate: Some([f64::NAN, 0.0, 0.0, 0.0, 0.0, 0.0]),

@@ -23,6 +23,7 @@ fn planes_settings() -> Settings {
 fn input<'a>(scan: Option<&'a subt_core::perception::LaserScan>, x: &[f64; NX]) -> StepInput<'a> {
     StepInput {
         scan,
+        cloud: None,
         range_up: Some(RangeReading {
             range_m: x[10],
             range_min_m: 0.1,

@@ -50,6 +50,7 @@ fn walls(d: [f64; 4]) -> LaserScan {
 fn step(nav: &mut Navigator, scan: Option<&LaserScan>, estimate: [f64; 6], dt_s: f64) -> StepOutput {
     let input = StepInput {
         scan,
+        cloud: None,
         range_up: Some(up(2.0)),
         yaw_rate_rps: 0.0,
         estimate: Some(estimate),
@@ -223,6 +224,7 @@ fn the_fallback_brakes_holds_altitude_and_resets_the_plan() {
     let (z, vx, vy, vz) = (0.8, 0.5, -0.2, 0.1);
     let input = StepInput {
         scan: Some(&scan),
+        cloud: None,
         range_up: None,
         yaw_rate_rps: 0.0,
         estimate: Some([z, vx, vy, vz, f64::NAN, 0.0]),
@@ -348,6 +350,7 @@ fn the_ocp_flies_the_shaped_altitude_reference() {
         let mut nav = Navigator::new(&s).unwrap();
         let input = StepInput {
             scan: Some(&scan),
+            cloud: None,
             range_up: Some(up(2.0)),
             yaw_rate_rps: 0.0,
             estimate: Some(state),

@@ -12,7 +12,7 @@
 use std::f64::consts::PI;
 
 use subt_core::navigator::{Command, Fallback, Navigator, References, StepInput, StepOutput};
-use subt_core::perception::{wrap_angle_rad, RangeReading};
+use subt_core::perception::{wrap_angle_rad, PointCloud, RangeReading};
 use subt_core::{ConfigError, Settings};
 
 use crate::log::LogRow;
@@ -211,6 +211,11 @@ impl Onboard {
         self.sensors.set_scan(header, ranges_m, t_s, &self.settings)
     }
 
+    /// A 3D lidar sweep at `t_s` (sensor frame, FLU axes; NaN points are no-returns).
+    pub fn on_cloud(&mut self, cloud: &PointCloud<'_>, t_s: f64) -> Result<(), Rejection> {
+        self.sensors.set_cloud(cloud, t_s, &self.settings)
+    }
+
     /// A mission event; returns the new phase when it changed.
     pub fn event(&mut self, event: MissionEvent) -> Option<MissionPhase> {
         let z = self.altitude_m(f64::NAN);
@@ -257,10 +262,19 @@ impl Onboard {
             .find(|x| !self.sensors.is_fresh(*x, now_s, s))
     }
 
-    /// The stale sensor a flight brakes for at `now_s`: a state sensor first, then the scan.
+    /// The stale sensor a flight brakes for at `now_s`: a state sensor first, then the scan,
+    /// then the cloud when `cloud_required`.
     fn stale_sensor(&self, now_s: f64) -> Option<Sensor> {
+        let stale = |x: Sensor| !self.sensors.is_fresh(x, now_s, &self.settings);
         self.stale_state_sensor(now_s)
-            .or_else(|| (!self.sensors.is_fresh(Sensor::Scan, now_s, &self.settings)).then_some(Sensor::Scan))
+            .or_else(|| stale(Sensor::Scan).then_some(Sensor::Scan))
+            .or_else(|| (self.settings.cloud_required && stale(Sensor::Cloud)).then_some(Sensor::Cloud))
+    }
+
+    /// Whether a brake is one of perception's (scan or cloud): the state is trustworthy, the
+    /// NMPC flies with zero velocity references.
+    fn perception_brake(&self) -> bool {
+        matches!(self.brake, Some(Sensor::Scan | Sensor::Cloud))
     }
 
     /// Updates the brake (only while `flying`) and counts a new one; the notice of a change.
@@ -359,7 +373,7 @@ impl Onboard {
             row.fallback = stale_name(sensor);
             hover
         } else {
-            let references = if self.brake == Some(Sensor::Scan) {
+            let references = if self.perception_brake() {
                 References {
                     vx_mps: 0.0,
                     vy_mps: 0.0,
@@ -443,8 +457,20 @@ impl Onboard {
             .as_ref()
             .filter(|_| fresh_scan)
             .map(|s| &s.value);
+        let now_s = self.last_step_s.unwrap_or(0.0);
+        let fresh_cloud = self.sensors.cloud_is_new
+            && self.brake != Some(Sensor::Cloud)
+            && self.sensors.is_fresh(Sensor::Cloud, now_s, &self.settings);
+        self.sensors.cloud_is_new = false;
+        let cloud = self
+            .sensors
+            .cloud
+            .as_ref()
+            .filter(|_| fresh_cloud)
+            .map(|c| c.value.cloud());
         let input = StepInput {
             scan,
+            cloud,
             range_up,
             yaw_rate_rps: gyro_z,
             estimate,
@@ -472,6 +498,7 @@ pub fn stale_name(s: Sensor) -> &'static str {
         Sensor::RangeUp => "stale_range_up",
         Sensor::Imu => "stale_imu",
         Sensor::Flow => "stale_flow",
+        Sensor::Cloud => "stale_cloud",
     }
 }
 

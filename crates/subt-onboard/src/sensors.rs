@@ -5,7 +5,7 @@
 //! counter-clockwise seen from above) and in SI units; the adapters convert
 //! (`crates/subt-mavlink/src/frames.rs` for MAVLink's NED/FRD).
 
-use subt_core::perception::{LaserScan, RangeReading};
+use subt_core::perception::{LaserScan, PointCloud, RangeReading};
 
 use crate::settings::OnboardSettings;
 
@@ -76,6 +76,8 @@ pub enum Sensor {
     Imu,
     /// The optical flow.
     Flow,
+    /// The 3D lidar's point cloud.
+    Cloud,
 }
 
 impl Sensor {
@@ -89,11 +91,12 @@ impl Sensor {
             Sensor::RangeUp => "range_up",
             Sensor::Imu => "imu",
             Sensor::Flow => "flow",
+            Sensor::Cloud => "cloud",
         }
     }
 
     /// Every sensor, in the order of the counters.
-    pub const ALL: [Sensor; 7] = [
+    pub const ALL: [Sensor; 8] = [
         Sensor::Scan,
         Sensor::Attitude,
         Sensor::Velocity,
@@ -101,6 +104,7 @@ impl Sensor {
         Sensor::RangeUp,
         Sensor::Imu,
         Sensor::Flow,
+        Sensor::Cloud,
     ];
 
     fn index(self) -> usize {
@@ -117,6 +121,38 @@ pub enum Rejection {
     OutOfRange,
     /// A scan with fewer beams than `onboard.min_scan_beams`, or an uninterpretable one.
     ShortScan,
+    /// A point cloud without a single valid point (every point NaN, infinite or the
+    /// `(0, 0, 0)` of a no-return), or an empty one.
+    NoValidPoint,
+    /// A point cloud with more points than `onboard.cloud_max_points`.
+    TooManyPoints,
+}
+
+/// The latest valid point cloud, in a buffer allocated once (`onboard.cloud_max_points`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StoredCloud {
+    /// The points `[x, y, z]` in the sensor frame (FLU axes) \[m\]; NaN: no return.
+    pub points_m: Vec<[f32; 3]>,
+    /// The sensor's origin in the body frame \[m\].
+    pub sensor_offset_m: [f64; 3],
+    /// The sensor's longest range \[m\].
+    pub range_max_m: f64,
+}
+
+impl StoredCloud {
+    /// The cloud as perception's input (borrowed).
+    pub fn cloud(&self) -> PointCloud<'_> {
+        PointCloud {
+            points_m: &self.points_m,
+            sensor_offset_m: self.sensor_offset_m,
+            range_max_m: self.range_max_m,
+        }
+    }
+}
+
+/// A point that says something: finite and not the `(0, 0, 0)` of a no-return.
+fn is_valid_point(p: &[f32; 3]) -> bool {
+    p.iter().all(|c| c.is_finite()) && p.iter().any(|c| *c != 0.0)
 }
 
 /// A sample and the time it arrived [s] (the caller's clock).
@@ -147,8 +183,13 @@ pub struct SensorSet {
     pub imu: Option<Stamped<Imu>>,
     /// Latest optical flow.
     pub flow: Option<Stamped<Flow>>,
+    /// Latest valid point cloud (its buffer is allocated once, on the first cloud, with
+    /// `onboard.cloud_max_points` points: none without a 3D lidar).
+    pub cloud: Option<Stamped<StoredCloud>>,
+    /// Whether the cloud is newer than the last step (a step uses each cloud once).
+    pub cloud_is_new: bool,
     /// Rejected samples per sensor, in [`Sensor::ALL`] order.
-    pub rejected: [u64; 7],
+    pub rejected: [u64; 8],
     /// Scratch buffer of an incoming scan (swapped in once it passed the checks).
     scratch: Vec<f64>,
 }
@@ -305,6 +346,44 @@ impl SensorSet {
         Ok(())
     }
 
+    /// Stores a point cloud (sensor frame, FLU axes): copied into the buffer made on the
+    /// first cloud with `cloud_max_points` points (no allocation after it). NaN points and
+    /// `(0, 0, 0)` are legal no-returns; rejected (and counted): a cloud without any valid
+    /// point ([`Rejection::NoValidPoint`]), more points than `cloud_max_points`
+    /// ([`Rejection::TooManyPoints`]), a non-finite sensor offset or range limit
+    /// ([`Rejection::NonFinite`]), a range limit `<= 0` ([`Rejection::OutOfRange`]). A
+    /// rejected cloud leaves the previous one as it was (it ages out by its own stamp).
+    pub fn set_cloud(&mut self, cloud: &PointCloud<'_>, t_s: f64, s: &OnboardSettings) -> Result<(), Rejection> {
+        let r = if !(cloud.sensor_offset_m.iter().all(|v| v.is_finite()) && cloud.range_max_m.is_finite()) {
+            Err(Rejection::NonFinite)
+        } else if cloud.range_max_m <= 0.0 {
+            Err(Rejection::OutOfRange)
+        } else if cloud.points_m.len() > s.cloud_max_points {
+            Err(Rejection::TooManyPoints)
+        } else if !cloud.points_m.iter().any(is_valid_point) {
+            Err(Rejection::NoValidPoint)
+        } else {
+            Ok(())
+        };
+        self.count(Sensor::Cloud, r)?;
+        let stamped = self.cloud.get_or_insert_with(|| Stamped {
+            value: StoredCloud {
+                points_m: Vec::with_capacity(s.cloud_max_points),
+                sensor_offset_m: [0.0; 3],
+                range_max_m: 1.0,
+            },
+            t_s,
+        });
+        let stored = &mut stamped.value;
+        stored.points_m.clear();
+        stored.points_m.extend_from_slice(cloud.points_m);
+        stored.sensor_offset_m = cloud.sensor_offset_m;
+        stored.range_max_m = cloud.range_max_m;
+        stamped.t_s = t_s;
+        self.cloud_is_new = true;
+        Ok(())
+    }
+
     /// Whether `sensor`'s latest sample is younger than its timeout at `now_s`.
     pub fn is_fresh(&self, sensor: Sensor, now_s: f64, s: &OnboardSettings) -> bool {
         let (t, timeout) = match sensor {
@@ -315,6 +394,7 @@ impl SensorSet {
             Sensor::RangeUp => (self.range_up.as_ref().map(|x| x.t_s), s.range_up_timeout_s),
             Sensor::Imu => (self.imu.as_ref().map(|x| x.t_s), s.imu_timeout_s),
             Sensor::Flow => (self.flow.as_ref().map(|x| x.t_s), s.flow_timeout_s),
+            Sensor::Cloud => (self.cloud.as_ref().map(|x| x.t_s), s.cloud_timeout_s),
         };
         matches!(t, Some(t) if now_s - t <= timeout && now_s - t >= -timeout)
     }

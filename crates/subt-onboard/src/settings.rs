@@ -59,6 +59,15 @@ pub struct OnboardSettings {
     pub flow_timeout_s: f64,
     /// A scan with fewer beams is rejected.
     pub min_scan_beams: usize,
+    /// The 3D lidar's point cloud is stale after this [s].
+    pub cloud_timeout_s: f64,
+    /// Most points of one cloud (the buffer made on the first cloud; a larger cloud is
+    /// rejected). Default 65536: a 32 x 2048 unit (Ouster OS0-32 in 2048 x 10 mode).
+    pub cloud_max_points: usize,
+    /// Whether the flight needs the cloud: a stale cloud then brakes like a stale scan
+    /// (velocity references zero). Default `false`: a stale cloud is left out (the
+    /// navigator holds its planes, then falls back to the scan's walls).
+    pub cloud_required: bool,
     /// An attitude with `|roll|` or `|pitch|` above this is rejected [rad].
     pub max_tilt_rad: f64,
     /// A velocity with a component above this is rejected [m/s].
@@ -88,6 +97,9 @@ impl Default for OnboardSettings {
             imu_timeout_s: 0.1,
             flow_timeout_s: 0.3,
             min_scan_beams: 8,
+            cloud_timeout_s: 0.5,
+            cloud_max_points: 65536,
+            cloud_required: false,
             max_tilt_rad: 1.0,
             max_speed_mps: 10.0,
             flow_std_mps: 0.05,
@@ -140,6 +152,7 @@ impl OnboardSettings {
             ("onboard.range_up_timeout_s", self.range_up_timeout_s),
             ("onboard.imu_timeout_s", self.imu_timeout_s),
             ("onboard.flow_timeout_s", self.flow_timeout_s),
+            ("onboard.cloud_timeout_s", self.cloud_timeout_s),
             ("onboard.max_tilt_rad", self.max_tilt_rad),
             ("onboard.max_speed_mps", self.max_speed_mps),
             ("onboard.flow_std_mps", self.flow_std_mps),
@@ -150,6 +163,12 @@ impl OnboardSettings {
             return Err(ConfigError::bad(
                 "onboard.min_scan_beams",
                 format!("must be >= 3, got {}", self.min_scan_beams),
+            ));
+        }
+        if !(1..=(1 << 22)).contains(&self.cloud_max_points) {
+            return Err(ConfigError::bad(
+                "onboard.cloud_max_points",
+                format!("must be in 1..=4194304, got {}", self.cloud_max_points),
             ));
         }
         Ok(())
@@ -167,6 +186,10 @@ mod tests {
         assert!(e.to_string().contains("onboard.hover_throttle"), "{e}");
         let e = OnboardSettings::from_toml_str("scan_timeout_s = 0.0").unwrap_err();
         assert!(e.to_string().contains("onboard.scan_timeout_s"), "{e}");
+        let e = OnboardSettings::from_toml_str("cloud_max_points = 0").unwrap_err();
+        assert!(e.to_string().contains("onboard.cloud_max_points"), "{e}");
+        let e = OnboardSettings::from_toml_str("cloud_timeout_s = -1.0").unwrap_err();
+        assert!(e.to_string().contains("onboard.cloud_timeout_s"), "{e}");
         let e = OnboardSettings::from_toml_str("hover_trottle = 0.4").unwrap_err();
         assert!(e.to_string().contains("hover_trottle"), "{e}");
         let s = OnboardSettings::from_toml_str("velocity_source = \"ekf\"\nhover_throttle = 0.35").unwrap();

@@ -108,6 +108,7 @@ fn fresh_data_is_a_plain_navigator_step_and_a_stale_scan_brakes() {
         let g = o.guarded_step(t, TS_S, 0.01, &CRUISE, true);
         let input = StepInput {
             scan: (k % 2 == 0).then_some(&scan),
+            cloud: None,
             range_up: Some(DOWN),
             yaw_rate_rps: 0.01,
             estimate: None,

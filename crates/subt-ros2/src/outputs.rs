@@ -93,7 +93,7 @@ pub struct DiagContext<'a> {
     /// The sensors that are not fresh now.
     pub stale: &'a [Sensor],
     /// Rejected samples per sensor, in `Sensor::ALL` order.
-    pub rejected: [u64; 7],
+    pub rejected: [u64; 8],
 }
 
 fn kv(key: &str, value: impl ToString) -> KeyValue {

@@ -13,11 +13,36 @@ use crate::config::Settings;
 use crate::model::idx;
 use crate::ocp::planes::{PlaneRow, PlaneRows, FLOOR_NORMAL};
 use crate::perception::{
-    planes_from_scan, roof_from_range, ConstraintPlane, LaserScan, Levelling, PlaneSet, RangeReading,
+    planes_from_cloud, planes_from_scan, roof_from_range, CloudScan, ConstraintPlane, LaserScan,
+    Levelling, PlaneSet, PointCloud, RangeReading,
 };
 
-/// The wall and roof planes held between scans, with their ages.
-#[derive(Debug, Clone, Copy)]
+/// The planes of the last point cloud, held between sweeps.
+#[derive(Debug, Clone)]
+struct CloudTrack {
+    /// The reduction's buffers (`cloud_bins` beams, made once).
+    reduction: CloudScan,
+    /// The cloud's wall planes (dead-reckoned while they age).
+    walls: PlaneSet,
+    /// The cloud's roof and floor, if it showed them.
+    roof: Option<ConstraintPlane>,
+    floor: Option<ConstraintPlane>,
+    /// Time since the last usable cloud [s] (infinite before the first).
+    age_s: f64,
+    /// Clouds used and clouds rejected.
+    used: u64,
+    rejected: u64,
+}
+
+impl CloudTrack {
+    /// Whether the cloud's planes are still held (`age <= hold`).
+    fn live(&self, hold_s: f64) -> bool {
+        self.age_s <= hold_s
+    }
+}
+
+/// The wall and roof planes held between scans (and clouds), with their ages.
+#[derive(Debug, Clone)]
 pub(super) struct PlaneTracker {
     /// The last wall planes (dead-reckoned while they age).
     walls: PlaneSet,
@@ -27,8 +52,10 @@ pub(super) struct PlaneTracker {
     roof: Option<ConstraintPlane>,
     /// Time since `roof` was last measured [s].
     roof_age_s: f64,
-    /// Workspace of `planes_from_scan`.
+    /// Workspace of `planes_from_scan` and `planes_from_cloud`.
     scratch: PlaneSet,
+    /// The point cloud's planes.
+    cloud: CloudTrack,
 }
 
 /// What the tracker made of one step.
@@ -48,23 +75,96 @@ fn dead_reckon(plane: &mut ConstraintPlane, v_mps: [f64; 3], dt_s: f64) {
 }
 
 impl PlaneTracker {
-    /// No planes yet.
-    pub(super) const fn new() -> Self {
+    /// No planes yet; the cloud reduction's buffers for `perception.cloud_bins` (the one
+    /// allocation).
+    pub(super) fn new(settings: &Settings) -> Self {
         PlaneTracker {
             walls: PlaneSet::new(),
             walls_age_s: f64::INFINITY,
             roof: None,
             roof_age_s: f64::INFINITY,
             scratch: PlaneSet::new(),
+            cloud: CloudTrack {
+                reduction: CloudScan::new(&settings.perception),
+                walls: PlaneSet::new(),
+                roof: None,
+                floor: None,
+                age_s: f64::INFINITY,
+                used: 0,
+                rejected: 0,
+            },
         }
     }
 
-    /// The rows of this step from the scan, the upward reading, the estimate
+    /// Clouds whose planes were taken.
+    pub(super) fn clouds_used(&self) -> u64 {
+        self.cloud.used
+    }
+
+    /// Clouds that could not be reduced to planes.
+    pub(super) fn clouds_rejected(&self) -> u64 {
+        self.cloud.rejected
+    }
+
+    /// Takes a new cloud's planes, or ages (dead-reckons, then drops) the held ones.
+    fn update_cloud(
+        &mut self,
+        settings: &Settings,
+        cloud: Option<&PointCloud<'_>>,
+        levelling: Levelling,
+        v_mps: [f64; 3],
+        dt_s: f64,
+    ) {
+        let track = &mut self.cloud;
+        let measured = cloud.and_then(|c| {
+            match planes_from_cloud(
+                c,
+                &settings.perception,
+                levelling,
+                &mut track.reduction,
+                &mut self.scratch,
+            ) {
+                Ok(p) => Some(p),
+                Err(_) => {
+                    track.rejected += 1;
+                    None
+                }
+            }
+        });
+        if let Some(p) = measured {
+            track.walls.clear();
+            for wall in &self.scratch.as_slice()[..p.walls.walls] {
+                track.walls.push(*wall);
+            }
+            track.roof = track.reduction.roof;
+            track.floor = track.reduction.floor;
+            track.age_s = 0.0;
+            track.used += 1;
+            return;
+        }
+        track.age_s += dt_s;
+        if track.live(settings.navigator.unknown_hold_s) {
+            for plane in track.walls.as_mut_slice() {
+                dead_reckon(plane, v_mps, dt_s);
+            }
+            for plane in [track.roof.as_mut(), track.floor.as_mut()].into_iter().flatten() {
+                dead_reckon(plane, v_mps, dt_s);
+            }
+        } else {
+            track.walls.clear();
+            track.roof = None;
+            track.floor = None;
+        }
+    }
+
+    /// The rows of this step from the scan, the cloud, the upward reading, the estimate
     /// `[z, vx, vy, vz, phi, theta]` and the mission's altitude reference `z_r` [m].
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn update(
         &mut self,
         settings: &Settings,
         scan: Option<&LaserScan>,
+        cloud: Option<&PointCloud<'_>>,
         range_up: Option<&RangeReading>,
         state: &[f64; 6],
         z_ref_m: f64,
@@ -118,6 +218,9 @@ impl PlaneTracker {
                 }
             }
         }
+        if cloud.is_some() || self.cloud.age_s.is_finite() {
+            self.update_cloud(settings, cloud, levelling, v_mps, dt_s);
+        }
         PlanesStep {
             rows: self.rows(settings, state, z_ref_m),
             scan_rejected,
@@ -125,7 +228,8 @@ impl PlaneTracker {
     }
 
     /// Walls, then the roof (both at `d_s`), then the floor at the estimate's altitude
-    /// (`d_s_floor`, or the altitude or `z_r` when lower).
+    /// (`d_s_floor`, or the altitude or `z_r` when lower); with a live cloud its walls, the
+    /// nearer roof and the nearer floor (see the module doc).
     fn rows(&self, settings: &Settings, state: &[f64; 6], z_ref_m: f64) -> PlaneRows {
         let d_s_m = settings.navigator.safety_distance_m;
         let mut rows = PlaneRows::new();
@@ -134,10 +238,19 @@ impl PlaneTracker {
             distance_m: p.distance_m,
             safety_distance_m,
         };
-        for wall in self.walls.iter() {
+        let cloud = self
+            .cloud
+            .live(settings.navigator.unknown_hold_s)
+            .then_some(&self.cloud);
+        let walls = cloud.map_or(&self.walls, |c| &c.walls);
+        for wall in walls.iter() {
             rows.push(as_row(wall, d_s_m));
         }
-        if let Some(roof) = &self.roof {
+        let roof = match (self.roof, cloud.and_then(|c| c.roof)) {
+            (Some(a), Some(b)) => Some(if b.distance_m < a.distance_m { b } else { a }),
+            (a, b) => a.or(b),
+        };
+        if let Some(roof) = &roof {
             rows.push(as_row(roof, d_s_m));
         }
         // Below `d_s_floor` (take-off from the ground) the floor row keeps the vehicle from
@@ -150,10 +263,20 @@ impl PlaneTracker {
         } else {
             z_m
         };
+        let d_s_floor_m = settings.perception.floor_safety_distance_m;
+        // In flight (the altitude at least `d_s_floor`, neither taking off nor landing on
+        // the floor), a cloud's floor nearer than the altitude (a rock or a rise inside the
+        // footprint) is where the row sits: the OCP lifts the vehicle over it.
+        let in_flight = z_m >= d_s_floor_m;
+        let distance_m = cloud
+            .and_then(|c| c.floor)
+            .map(|f| f.distance_m.max(0.0))
+            .filter(|d| in_flight && *d < z_m)
+            .unwrap_or(z_m);
         rows.push(PlaneRow {
             normal: FLOOR_NORMAL,
-            distance_m: z_m,
-            safety_distance_m: settings.perception.floor_safety_distance_m.min(z_m).min(z_ref_m),
+            distance_m,
+            safety_distance_m: d_s_floor_m.min(z_m).min(z_ref_m),
         });
         rows
     }

@@ -27,8 +27,8 @@ impl Onboard {
     /// references and yaw-rate override), `flying` (whether a brake applies: not before
     /// take-off or after the end), the gyro z rate `yaw_rate_rps` for the heading filter and
     /// the period `dt_s` handed to `Navigator::step`. The checks are [`Self::step`]'s: a stale
-    /// state sensor holds a level hover without the NMPC; a stale scan zeroes the velocity
-    /// references and keeps the old scan out. Mission, yaw setpoint and thrust are the host's.
+    /// state sensor holds a level hover without the NMPC; a stale scan (or a stale cloud
+    /// when `cloud_required`) zeroes the velocity references and keeps the old one out. Mission, yaw setpoint and thrust are the host's.
     pub fn guarded_step(
         &mut self,
         now_s: f64,
@@ -40,9 +40,9 @@ impl Onboard {
         self.last_step_s = Some(now_s);
         let notice = self.update_brake(self.stale_sensor(now_s), flying);
         let mut output = match self.brake {
-            Some(sensor) if sensor != Sensor::Scan => self.hover_output(),
+            Some(sensor) if !matches!(sensor, Sensor::Scan | Sensor::Cloud) => self.hover_output(),
             brake => {
-                let references = if brake == Some(Sensor::Scan) {
+                let references = if self.perception_brake() {
                     References {
                         vx_mps: 0.0,
                         vy_mps: 0.0,

@@ -6,13 +6,14 @@
 //!    progress along the path;
 //! 2. the controller's step (`runner/controller.rs`: by default `Navigator::step` behind the
 //!    onboard core's freshness checks and stale brake, `subt_onboard::Onboard::guarded_step`)
-//!    with the newest scan and upward range since the last step and the mean gyro z over the
+//!    with the newest scan, 3D lidar sweep (`[sensors.lidar3d] enabled = true`) and upward
+//!    range since the last step and the mean gyro z over the
 //!    last period (timed with `Instant`: the core has no clock);
 //! 3. log row (truth at `t_k`, the estimate the step used, measured and true distances);
 //! 4. `Ts` of plant sub-steps (`plant.integration_rate_hz`) with the command held; after
 //!    each, ground contact, collision check, and the sensors: every IMU sample goes to
 //!    `on_imu`, every flow sample to `on_flow` (std floored at [`FLOW_STD_FLOOR_MPS`]),
-//!    every downward range to `on_range_down`.
+//!    every downward range to `on_range_down`, every 3D sweep to `on_cloud`.
 //!
 //! The navigator sees only the sensors: its own EKF estimate (`StepInput.estimate: None`),
 //! never the plant's state. Deterministic per seed: the solver runs without its wall-clock
@@ -94,6 +95,8 @@ pub struct ClosedLoop<C: Controller = InProcess> {
     /// The newest scan (copied out of the lidar), and whether it is new since the last step.
     scan: LaserScan,
     scan_fresh: bool,
+    /// A 3D lidar sweep arrived since the last step (`StepInput::cloud` borrows it).
+    cloud_fresh: bool,
     range_up: Option<RangeReading>,
     gyro_z_sum: f64,
     gyro_z_count: u32,
@@ -208,6 +211,7 @@ impl<C: Controller> ClosedLoop<C> {
             progress,
             scan,
             scan_fresh: false,
+            cloud_fresh: false,
             range_up: None,
             gyro_z_sum: 0.0,
             gyro_z_count: 0,
@@ -312,6 +316,10 @@ impl<C: Controller> ClosedLoop<C> {
         });
         let input = StepInput {
             scan: self.scan_fresh.then_some(&self.scan),
+            cloud: match &self.sensors.lidar3d {
+                Some(lidar3d) if self.cloud_fresh => Some(lidar3d.last_delivered().cloud()),
+                _ => None,
+            },
             range_up: self.range_up.take(),
             yaw_rate_rps: gyro_z_rps,
             estimate: None,
@@ -330,6 +338,7 @@ impl<C: Controller> ClosedLoop<C> {
         let solve_us = started.elapsed().as_secs_f64() * 1e6;
         let solve_cpu_us = (thread_cpu_time_s() - cpu_started_s) * 1e6;
         self.scan_fresh = false;
+        self.cloud_fresh = false;
         let command = out.command;
         let floor = self
             .world
@@ -429,6 +438,12 @@ impl<C: Controller> ClosedLoop<C> {
             self.controller.on_scan(scan);
             self.scan.ranges.copy_from_slice(&scan.scan.ranges);
             self.scan_fresh = true;
+        }
+        if let Some(lidar3d) = &mut self.sensors.lidar3d {
+            while let Some(cloud) = lidar3d.poll(t_s) {
+                self.controller.on_cloud(cloud);
+                self.cloud_fresh = true;
+            }
         }
     }
 

@@ -12,8 +12,9 @@
 //! MAVLink and lets a separate `subt fly` process be the navigator.
 //!
 //! The loop calls, in this order: [`Controller::on_imu`], [`Controller::on_flow`],
-//! [`Controller::on_range_down`], [`Controller::on_range_up`], [`Controller::on_scan`] for
-//! every sample as it is delivered (after each plant sub-step), then
+//! [`Controller::on_range_down`], [`Controller::on_range_up`], [`Controller::on_scan`],
+//! [`Controller::on_cloud`] (with `[sensors.lidar3d] enabled = true`) for every sample as it
+//! is delivered (after each plant sub-step), then
 //! [`Controller::on_substep`] once per sub-step, and [`Controller::step`] once per control
 //! period `Ts`. The command `step` returns is held for `Ts`.
 
@@ -24,7 +25,7 @@ use subt_onboard::{Flow, Imu, MissionOutput, Onboard, OnboardSettings, ScanHeade
 use super::mission::MissionPhase;
 use super::scenario::Scenario;
 use crate::plant::Plant;
-use crate::sensors::{FlowSample, ImuSample, LidarScanSample, RangeSample, SensorSuiteSettings};
+use crate::sensors::{FlowSample, ImuSample, Lidar3dSample, LidarScanSample, RangeSample, SensorSuiteSettings};
 
 /// What one control step hands the controller besides the navigator's input.
 #[derive(Debug, Clone, Copy)]
@@ -54,6 +55,8 @@ pub trait Controller {
     fn on_range_up(&mut self, _range: &RangeSample) {}
     /// A 2D scan (the loop also buffers it for [`StepInput::scan`]).
     fn on_scan(&mut self, _scan: &LidarScanSample) {}
+    /// A 3D lidar sweep (the loop also hands it to [`StepInput::cloud`] of the next step).
+    fn on_cloud(&mut self, _cloud: &Lidar3dSample) {}
     /// After each plant sub-step and its sensors, at simulated time `t_s`.
     fn on_substep(&mut self, _t_s: f64, _plant: &Plant) {}
     /// The estimate `[z, vx, vy, vz, phi, theta]` the mission and the log use.
@@ -66,8 +69,9 @@ pub trait Controller {
 /// `Navigator::step`, with its EKF on the IMU, flow and downward range (there is no attitude
 /// source: the EKF estimates roll and pitch, the plant flies the yaw rate). The simulator's
 /// mission ([`ControlContext`]) gives the references and the turn's yaw-rate override;
-/// every sample is stamped with its measurement time. `StepInput::scan` and
-/// `StepInput::range_up` are not read: the onboard core keeps the latest valid sample itself.
+/// every sample is stamped with its measurement time. `StepInput::scan`, `StepInput::cloud`
+/// and `StepInput::range_up` are not read: the onboard core keeps the latest valid sample
+/// itself.
 pub struct InProcess {
     onboard: Onboard,
     brake: Option<Sensor>,
@@ -75,7 +79,8 @@ pub struct InProcess {
 
 /// The onboard settings of the simulated vehicle: `subt fly`'s defaults with the EKF as the
 /// velocity source and the control rate `1 / Ts`; a sensor slower than its default timeout
-/// allows gets `latency + 3` periods instead (so only a real outage goes stale).
+/// allows gets `latency + 3` periods instead (so only a real outage goes stale). With the 3D
+/// lidar enabled its cloud is required (a stale cloud brakes like a stale scan).
 pub fn onboard_settings(ts_s: f64, sensors: &SensorSuiteSettings) -> OnboardSettings {
     let d = OnboardSettings::default();
     let timeout = |default_s: f64, rate_hz: f64, latency_s: f64| default_s.max(latency_s + 3.0 / rate_hz);
@@ -93,6 +98,9 @@ pub fn onboard_settings(ts_s: f64, sensors: &SensorSuiteSettings) -> OnboardSett
         imu_timeout_s: timeout(d.imu_timeout_s, s.imu.rate_hz, s.imu.latency_s),
         flow_timeout_s: timeout(d.flow_timeout_s, s.flow.rate_hz, s.flow.latency_s),
         min_scan_beams: d.min_scan_beams.min(s.lidar.beam_count).max(3),
+        cloud_timeout_s: timeout(d.cloud_timeout_s, s.lidar3d.rate_hz, s.lidar3d.latency_s),
+        cloud_max_points: d.cloud_max_points.max(s.lidar3d.rings * s.lidar3d.columns),
+        cloud_required: s.lidar3d.enabled,
         ..d
     }
 }
@@ -175,6 +183,11 @@ impl Controller for InProcess {
         let _ = self
             .onboard
             .on_scan(header, scan.ranges.iter().copied(), sample.stamp_s);
+    }
+
+    #[inline]
+    fn on_cloud(&mut self, sample: &Lidar3dSample) {
+        let _ = self.onboard.on_cloud(&sample.cloud(), sample.stamp_s);
     }
 
     #[inline]
