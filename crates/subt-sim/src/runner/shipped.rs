@@ -26,6 +26,14 @@ pub const SHIPPED_SCENARIOS: &[(&str, &str)] = &[
         scenario_text!("paper_blockage_return.toml"),
     ),
     ("subt_tile_network", scenario_text!("subt_tile_network.toml")),
+    (
+        "subt_indian_tunnel_3d",
+        scenario_text!("subt_indian_tunnel_3d.toml"),
+    ),
+    (
+        "subt_cave_straight_3d",
+        scenario_text!("subt_cave_straight_3d.toml"),
+    ),
 ];
 
 /// A shipped scenario by name (with the paper's controller defaults under its overrides).
