@@ -194,3 +194,35 @@ fn a_planes_step_with_a_cloud_does_not_allocate() {
     assert_eq!(nav.clouds_used(), 13);
 }
 
+
+#[test]
+fn a_floor_that_leaves_the_field_of_view_is_held_until_the_hold_is_over() {
+    // The rock under the footprint, then sweeps without it (it went into the cone below the
+    // lowest ring): the floor row stays on it for `unknown_hold_s`, then the altitude again.
+    let s = settings(PerceptionMode::Planes);
+    let hold_s = s.navigator.unknown_hold_s;
+    let scan = open_scan();
+    let rock = rock_cloud(0.6, -40.0);
+    let mut walls_only = rock_cloud(0.6, -40.0);
+    walls_only[725] = [f32::NAN; 3];
+    let mut nav = Navigator::new(&s).unwrap();
+    let rock_below_m = 0.6 * 40f64.to_radians().sin();
+    assert!((floor_distance_m(&step(&mut nav, &scan, Some(&rock))) - rock_below_m).abs() < 1e-6);
+    let mut t = 0.0;
+    while t + 0.05 <= hold_s - 1e-9 {
+        let out = step(&mut nav, &scan, Some(&walls_only));
+        t += 0.05;
+        assert!(
+            (floor_distance_m(&out) - rock_below_m).abs() < 1e-6,
+            "held at {t:.2} s (vz = 0): {}",
+            floor_distance_m(&out)
+        );
+    }
+    let out = step(&mut nav, &scan, Some(&walls_only));
+    assert_eq!(floor_distance_m(&out), 1.5, "after the hold: the altitude");
+    // A nearer floor replaces a held one at once.
+    let near = rock_cloud(0.5, -40.0);
+    step(&mut nav, &scan, Some(&rock));
+    let out = step(&mut nav, &scan, Some(&near));
+    assert!((floor_distance_m(&out) - 0.5 * 40f64.to_radians().sin()).abs() < 1e-6);
+}

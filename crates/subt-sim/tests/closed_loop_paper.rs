@@ -228,9 +228,9 @@ fn every_shipped_scenario_parses_and_round_trips() {
         paper.solver.backend = s.controller.solver.backend;
         if name.ends_with("_3d") {
             // the 3D lidar's scenarios (tests/closed_loop_caves_3d.rs): planes mode, the
-            // footprint and the floor's safety distance at d_s
+            // footprint at 1.5 m, the floor's safety distance at d_s
             paper.perception.mode = subt_core::perception::PerceptionMode::Planes;
-            paper.perception.cloud_footprint_radius_m = 1.0;
+            paper.perception.cloud_footprint_radius_m = 1.5;
             paper.perception.floor_safety_distance_m = 1.0;
         }
         assert_eq!(

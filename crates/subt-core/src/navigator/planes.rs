@@ -7,7 +7,22 @@
 //! A scan that cannot be used keeps the last wall planes, each dead-reckoned along its normal
 //! with the estimated velocity (`d_r' = -n_r . v`, the planes' form of the paper's
 //! `ddot^a`), for `navigator.unknown_hold_s`; then no wall plane. The roof is held the same
-//! way. Nothing here allocates.
+//! way. Nothing here allocates after [`PlaneTracker::new`].
+//!
+//! With a 3D lidar (`StepInput::cloud`), each sweep goes through `planes_from_cloud`
+//! (levelled like the scan). While the cloud's walls are younger than `unknown_hold_s`
+//! (dead-reckoned between sweeps like the scan's), **the walls are the cloud's**: its band
+//! holds the scan plane and what lies above and below it, and merging both would spend the
+//! `K_MAX` slots twice on the same wall. The roof is the **nearer** of the cloud's roof and
+//! the upward range's; the floor the **nearer** of the cloud's floor (the highest point below
+//! the band inside `cloud_footprint_radius_m`) and the altitude, in flight only (altitude at
+//! least `d_s_floor`: on the ground and at take-off the altitude alone, so the take-off rule
+//! of [`PlaneTracker::rows`] holds). The cloud's roof and floor are each held for the hold
+//! (dead-reckoned with `vz`) unless a newer one is nearer: a rock below leaves a lidar's field
+//! of view (the cone under its lowest ring) as the vehicle comes over it, and must not vanish
+//! with the next sweep. A cloud that goes missing for longer than the hold gives the walls
+//! back to the scan. Without any cloud every number is computed exactly as before (the
+//! 2D-only flights stay bitwise equal).
 
 use crate::config::Settings;
 use crate::model::idx;
@@ -24,9 +39,12 @@ struct CloudTrack {
     reduction: CloudScan,
     /// The cloud's wall planes (dead-reckoned while they age).
     walls: PlaneSet,
-    /// The cloud's roof and floor, if it showed them.
+    /// The cloud's roof and floor, if it showed them (each the nearer of the newest and the
+    /// held one, see [`hold_nearer`]), with their ages [s].
     roof: Option<ConstraintPlane>,
+    roof_age_s: f64,
     floor: Option<ConstraintPlane>,
+    floor_age_s: f64,
     /// Time since the last usable cloud [s] (infinite before the first).
     age_s: f64,
     /// Clouds used and clouds rejected.
@@ -74,6 +92,34 @@ fn dead_reckon(plane: &mut ConstraintPlane, v_mps: [f64; 3], dt_s: f64) {
     plane.distance_m = (plane.distance_m + rate * dt_s).max(0.0);
 }
 
+/// The cloud's roof or floor: the held plane ages (dead-reckoned, dropped after `hold_s`);
+/// a newly `seen` one replaces it when nearer or when none is held. A rock or a rise below
+/// the vehicle leaves the lidar's field of view as the vehicle comes over it (a cone below
+/// the lowest ring); so it stays a floor until the hold is over instead of vanishing with the
+/// next sweep.
+fn hold_nearer(
+    plane: &mut Option<ConstraintPlane>,
+    age_s: &mut f64,
+    seen: Option<ConstraintPlane>,
+    hold_s: f64,
+    v_mps: [f64; 3],
+    dt_s: f64,
+) {
+    *age_s += dt_s;
+    if *age_s > hold_s {
+        *plane = None;
+    }
+    if let Some(held) = plane.as_mut() {
+        dead_reckon(held, v_mps, dt_s);
+    }
+    if let Some(new) = seen.filter(|n| n.distance_m.is_finite()) {
+        if plane.is_none_or(|held| new.distance_m <= held.distance_m) {
+            *plane = Some(new);
+            *age_s = 0.0;
+        }
+    }
+}
+
 impl PlaneTracker {
     /// No planes yet; the cloud reduction's buffers for `perception.cloud_bins` (the one
     /// allocation).
@@ -88,7 +134,9 @@ impl PlaneTracker {
                 reduction: CloudScan::new(&settings.perception),
                 walls: PlaneSet::new(),
                 roof: None,
+                roof_age_s: f64::INFINITY,
                 floor: None,
+                floor_age_s: f64::INFINITY,
                 age_s: f64::INFINITY,
                 used: 0,
                 rejected: 0,
@@ -131,29 +179,29 @@ impl PlaneTracker {
                 }
             }
         });
+        let hold_s = settings.navigator.unknown_hold_s;
+        let (roof, floor) = match measured {
+            Some(_) => (track.reduction.roof, track.reduction.floor),
+            None => (None, None),
+        };
+        hold_nearer(&mut track.roof, &mut track.roof_age_s, roof, hold_s, v_mps, dt_s);
+        hold_nearer(&mut track.floor, &mut track.floor_age_s, floor, hold_s, v_mps, dt_s);
         if let Some(p) = measured {
             track.walls.clear();
             for wall in &self.scratch.as_slice()[..p.walls.walls] {
                 track.walls.push(*wall);
             }
-            track.roof = track.reduction.roof;
-            track.floor = track.reduction.floor;
             track.age_s = 0.0;
             track.used += 1;
             return;
         }
         track.age_s += dt_s;
-        if track.live(settings.navigator.unknown_hold_s) {
+        if track.live(hold_s) {
             for plane in track.walls.as_mut_slice() {
-                dead_reckon(plane, v_mps, dt_s);
-            }
-            for plane in [track.roof.as_mut(), track.floor.as_mut()].into_iter().flatten() {
                 dead_reckon(plane, v_mps, dt_s);
             }
         } else {
             track.walls.clear();
-            track.roof = None;
-            track.floor = None;
         }
     }
 
