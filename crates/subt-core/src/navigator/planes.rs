@@ -40,12 +40,12 @@ struct CloudTrack {
     /// The cloud's wall planes (dead-reckoned while they age).
     walls: PlaneSet,
     /// The cloud's roof and floor, if it showed them (each the nearer of the newest and the
-    /// held one, see [`hold_nearer`]), with their ages [s].
+    /// held one, see [`hold_nearer`]), with their ages \[s\].
     roof: Option<ConstraintPlane>,
     roof_age_s: f64,
     floor: Option<ConstraintPlane>,
     floor_age_s: f64,
-    /// Time since the last usable cloud [s] (infinite before the first).
+    /// Time since the last usable cloud \[s\] (infinite before the first).
     age_s: f64,
     /// Clouds used and clouds rejected.
     used: u64,
