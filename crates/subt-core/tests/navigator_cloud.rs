@@ -76,7 +76,10 @@ fn settings(mode: PerceptionMode) -> Settings {
 
 fn floor_distance_m(out: &StepOutput) -> f64 {
     let rows = out.planes.as_slice();
-    let floor = rows.iter().find(|r| r.normal == FLOOR_NORMAL).expect("a floor row");
+    let floor = rows
+        .iter()
+        .find(|r| r.normal == FLOOR_NORMAL)
+        .expect("a floor row");
     floor.distance_m
 }
 
@@ -89,10 +92,17 @@ fn a_rock_below_the_scan_plane_lifts_the_plan_with_the_cloud_and_not_without() {
     let cloud = rock_cloud(0.6, -40.0);
     let mut without = Navigator::new(&s).unwrap();
     let mut with = Navigator::new(&s).unwrap();
-    let (a, b) = (step(&mut without, &scan, None), step(&mut with, &scan, Some(&cloud)));
+    let (a, b) = (
+        step(&mut without, &scan, None),
+        step(&mut with, &scan, Some(&cloud)),
+    );
     assert_eq!(with.clouds_used(), 1);
     assert_eq!(without.clouds_used(), 0);
-    assert_eq!(floor_distance_m(&a), 1.5, "without a cloud the floor is the altitude");
+    assert_eq!(
+        floor_distance_m(&a),
+        1.5,
+        "without a cloud the floor is the altitude"
+    );
     let rock_below_m = 0.6 * 40f64.to_radians().sin();
     assert!(
         (floor_distance_m(&b) - rock_below_m).abs() < 1e-6,
@@ -113,7 +123,10 @@ fn a_rock_below_the_scan_plane_lifts_the_plan_with_the_cloud_and_not_without() {
     s.perception.cloud_band_min_z_m = -0.5;
     let mut without = Navigator::new(&s).unwrap();
     let mut with = Navigator::new(&s).unwrap();
-    let (a, b) = (step(&mut without, &scan, None), step(&mut with, &scan, Some(&cloud)));
+    let (a, b) = (
+        step(&mut without, &scan, None),
+        step(&mut with, &scan, Some(&cloud)),
+    );
     let ahead = |o: &StepOutput| {
         o.planes
             .as_slice()
@@ -122,10 +135,26 @@ fn a_rock_below_the_scan_plane_lifts_the_plan_with_the_cloud_and_not_without() {
             .map(|r| r.distance_m)
             .fold(f64::INFINITY, f64::min)
     };
-    assert!(ahead(&a) > 7.0, "without the cloud the nearest wall ahead is the scan's: {}", ahead(&a));
-    assert!((ahead(&b) - 0.41).abs() < 0.01, "the rock is a wall 0.41 m ahead: {}", ahead(&b));
-    assert!(a.command.pitch_rad > 0.0, "free: accelerates forward ({})", a.command.pitch_rad);
-    assert!(b.command.pitch_rad < 0.0, "rock: brakes ({})", b.command.pitch_rad);
+    assert!(
+        ahead(&a) > 7.0,
+        "without the cloud the nearest wall ahead is the scan's: {}",
+        ahead(&a)
+    );
+    assert!(
+        (ahead(&b) - 0.41).abs() < 0.01,
+        "the rock is a wall 0.41 m ahead: {}",
+        ahead(&b)
+    );
+    assert!(
+        a.command.pitch_rad > 0.0,
+        "free: accelerates forward ({})",
+        a.command.pitch_rad
+    );
+    assert!(
+        b.command.pitch_rad < 0.0,
+        "rock: brakes ({})",
+        b.command.pitch_rad
+    );
 }
 
 #[test]
@@ -154,7 +183,10 @@ fn the_cloud_is_held_between_sweeps_then_the_walls_go_back_to_the_scan() {
     for _ in 0..steps {
         last = step(&mut nav, &scan, None);
     }
-    assert!(nearest_ahead(&last) > 7.0, "after the hold the scan's walls again");
+    assert!(
+        nearest_ahead(&last) > 7.0,
+        "after the hold the scan's walls again"
+    );
     assert_eq!(nav.clouds_used(), 1);
     // A cloud without any valid point is rejected (counted), never a panic.
     let empty = vec![[f32::NAN; 3]; 16];
@@ -170,7 +202,10 @@ fn paper_axes_mode_ignores_the_cloud() {
     let cloud = rock_cloud(0.6, -20.0);
     let mut without = Navigator::new(&s).unwrap();
     let mut with = Navigator::new(&s).unwrap();
-    let (a, b) = (step(&mut without, &scan, None), step(&mut with, &scan, Some(&cloud)));
+    let (a, b) = (
+        step(&mut without, &scan, None),
+        step(&mut with, &scan, Some(&cloud)),
+    );
     assert_eq!(a.command, b.command);
     assert_eq!(with.clouds_used(), 0);
 }
@@ -193,7 +228,6 @@ fn a_planes_step_with_a_cloud_does_not_allocate() {
     assert_eq!(n, 0, "{n} allocations in 20 steps with clouds");
     assert_eq!(nav.clouds_used(), 13);
 }
-
 
 #[test]
 fn a_floor_that_leaves_the_field_of_view_is_held_until_the_hold_is_over() {

@@ -353,7 +353,12 @@ impl SensorSet {
     /// ([`Rejection::TooManyPoints`]), a non-finite sensor offset or range limit
     /// ([`Rejection::NonFinite`]), a range limit `<= 0` ([`Rejection::OutOfRange`]). A
     /// rejected cloud leaves the previous one as it was (it ages out by its own stamp).
-    pub fn set_cloud(&mut self, cloud: &PointCloud<'_>, t_s: f64, s: &OnboardSettings) -> Result<(), Rejection> {
+    pub fn set_cloud(
+        &mut self,
+        cloud: &PointCloud<'_>,
+        t_s: f64,
+        s: &OnboardSettings,
+    ) -> Result<(), Rejection> {
         let r = if !(cloud.sensor_offset_m.iter().all(|v| v.is_finite()) && cloud.range_max_m.is_finite()) {
             Err(Rejection::NonFinite)
         } else if cloud.range_max_m <= 0.0 {

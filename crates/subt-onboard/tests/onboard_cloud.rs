@@ -8,8 +8,7 @@ use subt_core::navigator::References;
 use subt_core::perception::{LaserScan, PerceptionMode, PointCloud, RangeReading};
 use subt_core::Settings;
 use subt_onboard::{
-    Flow, Imu, MissionOutput, Notice, Onboard, OnboardSettings, Rejection, ScanHeader, Sensor,
-    VelocitySource,
+    Flow, Imu, MissionOutput, Notice, Onboard, OnboardSettings, Rejection, ScanHeader, Sensor, VelocitySource,
 };
 
 const TS_S: f64 = 0.05;
@@ -96,7 +95,10 @@ fn clouds_without_a_valid_point_or_with_a_bad_header_are_rejected_and_counted() 
     assert_eq!(o.on_cloud(&cloud(&good), 1.0), Ok(()));
     let stored = o.sensors().cloud.as_ref().unwrap();
     assert_eq!((stored.t_s, stored.value.points_m.len()), (1.0, 720));
-    assert!(stored.value.points_m[0][0].is_nan(), "NaN points are kept as no-returns");
+    assert!(
+        stored.value.points_m[0][0].is_nan(),
+        "NaN points are kept as no-returns"
+    );
     let buffer = stored.value.points_m.as_ptr();
     let capacity = stored.value.points_m.capacity();
     assert_eq!(capacity, o.settings().cloud_max_points);
@@ -105,9 +107,17 @@ fn clouds_without_a_valid_point_or_with_a_bad_header_are_rejected_and_counted() 
     let zeros = vec![[0.0f32; 3]; 100];
     let inf = vec![[f32::INFINITY, 0.0, 0.0]; 3];
     for (points, why) in [(&nan, "all NaN"), (&zeros, "all zero"), (&inf, "infinite")] {
-        assert_eq!(o.on_cloud(&cloud(points), 1.1), Err(Rejection::NoValidPoint), "{why}");
+        assert_eq!(
+            o.on_cloud(&cloud(points), 1.1),
+            Err(Rejection::NoValidPoint),
+            "{why}"
+        );
     }
-    assert_eq!(o.on_cloud(&cloud(&[]), 1.1), Err(Rejection::NoValidPoint), "empty");
+    assert_eq!(
+        o.on_cloud(&cloud(&[]), 1.1),
+        Err(Rejection::NoValidPoint),
+        "empty"
+    );
     let bad_offset = PointCloud {
         sensor_offset_m: [0.0, f64::NAN, 0.0],
         ..cloud(&good)
@@ -168,7 +178,10 @@ fn fly(
 fn a_stale_cloud_brakes_like_a_stale_scan_when_required_and_each_cloud_is_used_once() {
     let mut o = onboard(true);
     let steps = fly(&mut o, 0.0, 20, |_| true);
-    assert!(steps.iter().all(|(_, b, _)| b.is_none()), "fresh clouds: no brake");
+    assert!(
+        steps.iter().all(|(_, b, _)| b.is_none()),
+        "fresh clouds: no brake"
+    );
     assert_eq!(o.navigator().clouds_used(), 10, "each of the 10 clouds once");
     // No more clouds: after the timeout the brake, the NMPC still flying.
     let timeout = o.settings().cloud_timeout_s;

@@ -18,7 +18,11 @@ const CLEARANCE_MARGIN_M: f64 = 0.1;
 
 fn fly(name: &str, duration_s: Option<f64>) -> EndReason {
     let mut scenario = shipped_scenario(name).unwrap();
-    assert_eq!(scenario.controller.perception.mode, PerceptionMode::Planes, "{name}");
+    assert_eq!(
+        scenario.controller.perception.mode,
+        PerceptionMode::Planes,
+        "{name}"
+    );
     assert!(scenario.sensors.lidar3d.enabled, "{name}");
     if let Some(d) = duration_s {
         scenario.run.duration = d;

@@ -28,8 +28,8 @@ use crate::config::Settings;
 use crate::model::idx;
 use crate::ocp::planes::{PlaneRow, PlaneRows, FLOOR_NORMAL};
 use crate::perception::{
-    planes_from_cloud, planes_from_scan, roof_from_range, CloudScan, ConstraintPlane, LaserScan,
-    Levelling, PlaneSet, PointCloud, RangeReading,
+    planes_from_cloud, planes_from_scan, roof_from_range, CloudScan, ConstraintPlane, LaserScan, Levelling,
+    PlaneSet, PointCloud, RangeReading,
 };
 
 /// The planes of the last point cloud, held between sweeps.
@@ -185,7 +185,14 @@ impl PlaneTracker {
             None => (None, None),
         };
         hold_nearer(&mut track.roof, &mut track.roof_age_s, roof, hold_s, v_mps, dt_s);
-        hold_nearer(&mut track.floor, &mut track.floor_age_s, floor, hold_s, v_mps, dt_s);
+        hold_nearer(
+            &mut track.floor,
+            &mut track.floor_age_s,
+            floor,
+            hold_s,
+            v_mps,
+            dt_s,
+        );
         if let Some(p) = measured {
             track.walls.clear();
             for wall in &self.scratch.as_slice()[..p.walls.walls] {

@@ -25,7 +25,9 @@ use subt_onboard::{Flow, Imu, MissionOutput, Onboard, OnboardSettings, ScanHeade
 use super::mission::MissionPhase;
 use super::scenario::Scenario;
 use crate::plant::Plant;
-use crate::sensors::{FlowSample, ImuSample, Lidar3dSample, LidarScanSample, RangeSample, SensorSuiteSettings};
+use crate::sensors::{
+    FlowSample, ImuSample, Lidar3dSample, LidarScanSample, RangeSample, SensorSuiteSettings,
+};
 
 /// What one control step hands the controller besides the navigator's input.
 #[derive(Debug, Clone, Copy)]
