@@ -7,8 +7,10 @@
 //! the core's FLU frame and SI units (the adapters convert).
 //!
 //! * [`sensors`]: latest sample per sensor with its stamp, validity checks (NaN, a 0 m
-//!   range, a short scan are rejected and counted: they never reach the NMPC as numbers),
-//!   freshness against per-sensor timeouts;
+//!   range, a short scan, a point cloud without a valid point are rejected and counted: they
+//!   never reach the NMPC as numbers), freshness against per-sensor timeouts; the 3D lidar's
+//!   cloud in a buffer made once (`onboard.cloud_max_points`), braking when stale only if
+//!   `onboard.cloud_required`;
 //! * [`core`]: [`Onboard::step`]: the stale brake (forward reference 0 on a stale scan, a
 //!   level hover without a trustworthy state, within one control period; resumes on fresh
 //!   data), the yaw setpoint integrated from the heading correction's yaw rate, thrust

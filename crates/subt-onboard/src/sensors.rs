@@ -1,5 +1,7 @@
 //! The latest sample of each sensor with its time stamp, the validity checks that keep
 //! malformed fields out of the NMPC, and the freshness test against each sensor's timeout.
+//! A 3D lidar's point cloud ([`SensorSet::set_cloud`]) is copied into a buffer made on the
+//! first cloud (none is made for a 2D-only flight).
 //!
 //! Every input is already in the core's frame (FLU body: x forward, y left, z up; yaw
 //! counter-clockwise seen from above) and in SI units; the adapters convert
