@@ -81,6 +81,7 @@ fn step(nav: &mut Navigator) -> StepOutput {
     box_scan([20.0, 20.0, 1.2, 1.8], &mut scan);
     let input = StepInput {
         scan: Some(&scan),
+        cloud: None,
         range_up: None,
         yaw_rate_rps: 0.0,
         estimate: Some([1.0, 0.8, 0.0, 0.0, 0.0, -0.05]),

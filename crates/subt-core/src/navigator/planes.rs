@@ -7,17 +7,60 @@
 //! A scan that cannot be used keeps the last wall planes, each dead-reckoned along its normal
 //! with the estimated velocity (`d_r' = -n_r . v`, the planes' form of the paper's
 //! `ddot^a`), for `navigator.unknown_hold_s`; then no wall plane. The roof is held the same
-//! way. Nothing here allocates.
+//! way. Nothing here allocates after [`PlaneTracker::new`].
+//!
+//! With a 3D lidar (`StepInput::cloud`), each sweep goes through `planes_from_cloud`
+//! (levelled like the scan). While the cloud's walls are younger than `unknown_hold_s`
+//! (dead-reckoned between sweeps like the scan's), **the walls are the cloud's**: its band
+//! holds the scan plane and what lies above and below it, and merging both would spend the
+//! `K_MAX` slots twice on the same wall. The roof is the **nearer** of the cloud's roof and
+//! the upward range's; the floor the **nearer** of the cloud's floor (the highest point below
+//! the band inside `cloud_footprint_radius_m`) and the altitude, in flight only (altitude at
+//! least `d_s_floor`: on the ground and at take-off the altitude alone, so the take-off rule
+//! of [`PlaneTracker::rows`] holds). The cloud's roof and floor are each held for the hold
+//! (dead-reckoned with `vz`) unless a newer one is nearer: a rock below leaves a lidar's field
+//! of view (the cone under its lowest ring) as the vehicle comes over it, and must not vanish
+//! with the next sweep. A cloud that goes missing for longer than the hold gives the walls
+//! back to the scan. Without any cloud every number is computed exactly as before (the
+//! 2D-only flights stay bitwise equal).
 
 use crate::config::Settings;
 use crate::model::idx;
 use crate::ocp::planes::{PlaneRow, PlaneRows, FLOOR_NORMAL};
 use crate::perception::{
-    planes_from_scan, roof_from_range, ConstraintPlane, LaserScan, Levelling, PlaneSet, RangeReading,
+    planes_from_cloud, planes_from_scan, roof_from_range, CloudScan, ConstraintPlane, LaserScan, Levelling,
+    PlaneSet, PointCloud, RangeReading,
 };
 
-/// The wall and roof planes held between scans, with their ages.
-#[derive(Debug, Clone, Copy)]
+/// The planes of the last point cloud, held between sweeps.
+#[derive(Debug, Clone)]
+struct CloudTrack {
+    /// The reduction's buffers (`cloud_bins` beams, made once).
+    reduction: CloudScan,
+    /// The cloud's wall planes (dead-reckoned while they age).
+    walls: PlaneSet,
+    /// The cloud's roof and floor, if it showed them (each the nearer of the newest and the
+    /// held one, see [`hold_nearer`]), with their ages \[s\].
+    roof: Option<ConstraintPlane>,
+    roof_age_s: f64,
+    floor: Option<ConstraintPlane>,
+    floor_age_s: f64,
+    /// Time since the last usable cloud \[s\] (infinite before the first).
+    age_s: f64,
+    /// Clouds used and clouds rejected.
+    used: u64,
+    rejected: u64,
+}
+
+impl CloudTrack {
+    /// Whether the cloud's planes are still held (`age <= hold`).
+    fn live(&self, hold_s: f64) -> bool {
+        self.age_s <= hold_s
+    }
+}
+
+/// The wall and roof planes held between scans (and clouds), with their ages.
+#[derive(Debug, Clone)]
 pub(super) struct PlaneTracker {
     /// The last wall planes (dead-reckoned while they age).
     walls: PlaneSet,
@@ -27,8 +70,10 @@ pub(super) struct PlaneTracker {
     roof: Option<ConstraintPlane>,
     /// Time since `roof` was last measured [s].
     roof_age_s: f64,
-    /// Workspace of `planes_from_scan`.
+    /// Workspace of `planes_from_scan` and `planes_from_cloud`.
     scratch: PlaneSet,
+    /// The point cloud's planes.
+    cloud: CloudTrack,
 }
 
 /// What the tracker made of one step.
@@ -47,24 +92,134 @@ fn dead_reckon(plane: &mut ConstraintPlane, v_mps: [f64; 3], dt_s: f64) {
     plane.distance_m = (plane.distance_m + rate * dt_s).max(0.0);
 }
 
+/// The cloud's roof or floor: the held plane ages (dead-reckoned, dropped after `hold_s`);
+/// a newly `seen` one replaces it when nearer or when none is held. A rock or a rise below
+/// the vehicle leaves the lidar's field of view as the vehicle comes over it (a cone below
+/// the lowest ring); so it stays a floor until the hold is over instead of vanishing with the
+/// next sweep.
+fn hold_nearer(
+    plane: &mut Option<ConstraintPlane>,
+    age_s: &mut f64,
+    seen: Option<ConstraintPlane>,
+    hold_s: f64,
+    v_mps: [f64; 3],
+    dt_s: f64,
+) {
+    *age_s += dt_s;
+    if *age_s > hold_s {
+        *plane = None;
+    }
+    if let Some(held) = plane.as_mut() {
+        dead_reckon(held, v_mps, dt_s);
+    }
+    if let Some(new) = seen.filter(|n| n.distance_m.is_finite()) {
+        if plane.is_none_or(|held| new.distance_m <= held.distance_m) {
+            *plane = Some(new);
+            *age_s = 0.0;
+        }
+    }
+}
+
 impl PlaneTracker {
-    /// No planes yet.
-    pub(super) const fn new() -> Self {
+    /// No planes yet; the cloud reduction's buffers for `perception.cloud_bins` (the one
+    /// allocation).
+    pub(super) fn new(settings: &Settings) -> Self {
         PlaneTracker {
             walls: PlaneSet::new(),
             walls_age_s: f64::INFINITY,
             roof: None,
             roof_age_s: f64::INFINITY,
             scratch: PlaneSet::new(),
+            cloud: CloudTrack {
+                reduction: CloudScan::new(&settings.perception),
+                walls: PlaneSet::new(),
+                roof: None,
+                roof_age_s: f64::INFINITY,
+                floor: None,
+                floor_age_s: f64::INFINITY,
+                age_s: f64::INFINITY,
+                used: 0,
+                rejected: 0,
+            },
         }
     }
 
-    /// The rows of this step from the scan, the upward reading, the estimate
+    /// Clouds whose planes were taken.
+    pub(super) fn clouds_used(&self) -> u64 {
+        self.cloud.used
+    }
+
+    /// Clouds that could not be reduced to planes.
+    pub(super) fn clouds_rejected(&self) -> u64 {
+        self.cloud.rejected
+    }
+
+    /// Takes a new cloud's planes, or ages (dead-reckons, then drops) the held ones.
+    fn update_cloud(
+        &mut self,
+        settings: &Settings,
+        cloud: Option<&PointCloud<'_>>,
+        levelling: Levelling,
+        v_mps: [f64; 3],
+        dt_s: f64,
+    ) {
+        let track = &mut self.cloud;
+        let measured = cloud.and_then(|c| {
+            match planes_from_cloud(
+                c,
+                &settings.perception,
+                levelling,
+                &mut track.reduction,
+                &mut self.scratch,
+            ) {
+                Ok(p) => Some(p),
+                Err(_) => {
+                    track.rejected += 1;
+                    None
+                }
+            }
+        });
+        let hold_s = settings.navigator.unknown_hold_s;
+        let (roof, floor) = match measured {
+            Some(_) => (track.reduction.roof, track.reduction.floor),
+            None => (None, None),
+        };
+        hold_nearer(&mut track.roof, &mut track.roof_age_s, roof, hold_s, v_mps, dt_s);
+        hold_nearer(
+            &mut track.floor,
+            &mut track.floor_age_s,
+            floor,
+            hold_s,
+            v_mps,
+            dt_s,
+        );
+        if let Some(p) = measured {
+            track.walls.clear();
+            for wall in &self.scratch.as_slice()[..p.walls.walls] {
+                track.walls.push(*wall);
+            }
+            track.age_s = 0.0;
+            track.used += 1;
+            return;
+        }
+        track.age_s += dt_s;
+        if track.live(hold_s) {
+            for plane in track.walls.as_mut_slice() {
+                dead_reckon(plane, v_mps, dt_s);
+            }
+        } else {
+            track.walls.clear();
+        }
+    }
+
+    /// The rows of this step from the scan, the cloud, the upward reading, the estimate
     /// `[z, vx, vy, vz, phi, theta]` and the mission's altitude reference `z_r` [m].
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn update(
         &mut self,
         settings: &Settings,
         scan: Option<&LaserScan>,
+        cloud: Option<&PointCloud<'_>>,
         range_up: Option<&RangeReading>,
         state: &[f64; 6],
         z_ref_m: f64,
@@ -118,6 +273,9 @@ impl PlaneTracker {
                 }
             }
         }
+        if cloud.is_some() || self.cloud.age_s.is_finite() {
+            self.update_cloud(settings, cloud, levelling, v_mps, dt_s);
+        }
         PlanesStep {
             rows: self.rows(settings, state, z_ref_m),
             scan_rejected,
@@ -125,17 +283,27 @@ impl PlaneTracker {
     }
 
     /// Walls, then the roof (both at `d_s`), then the floor at the estimate's altitude
-    /// (`d_s_floor`, or the altitude or `z_r` when lower).
+    /// (`d_s_floor`, or the altitude or `z_r` when lower); with a live cloud its walls, the
+    /// nearer roof and the nearer floor (see the module doc).
     fn rows(&self, settings: &Settings, state: &[f64; 6], z_ref_m: f64) -> PlaneRows {
         let d_s_m = settings.navigator.safety_distance_m;
         let mut rows = PlaneRows::new();
         let as_row = |p: &ConstraintPlane, safety_distance_m: f64| {
             PlaneRow::new(p.normal, p.distance_m, safety_distance_m)
         };
-        for wall in self.walls.iter() {
+        let cloud = self
+            .cloud
+            .live(settings.navigator.unknown_hold_s)
+            .then_some(&self.cloud);
+        let walls = cloud.map_or(&self.walls, |c| &c.walls);
+        for wall in walls.iter() {
             rows.push(as_row(wall, d_s_m));
         }
-        if let Some(roof) = &self.roof {
+        let roof = match (self.roof, cloud.and_then(|c| c.roof)) {
+            (Some(a), Some(b)) => Some(if b.distance_m < a.distance_m { b } else { a }),
+            (a, b) => a.or(b),
+        };
+        if let Some(roof) = &roof {
             rows.push(as_row(roof, d_s_m));
         }
         // Below `d_s_floor` (take-off from the ground) the floor row keeps the vehicle from
@@ -148,10 +316,20 @@ impl PlaneTracker {
         } else {
             z_m
         };
+        let d_s_floor_m = settings.perception.floor_safety_distance_m;
+        // In flight (the altitude at least `d_s_floor`, neither taking off nor landing on
+        // the floor), a cloud's floor nearer than the altitude (a rock or a rise inside the
+        // footprint) is where the row sits: the OCP lifts the vehicle over it.
+        let in_flight = z_m >= d_s_floor_m;
+        let distance_m = cloud
+            .and_then(|c| c.floor)
+            .map(|f| f.distance_m.max(0.0))
+            .filter(|d| in_flight && *d < z_m)
+            .unwrap_or(z_m);
         rows.push(PlaneRow::new(
             FLOOR_NORMAL,
-            z_m,
-            settings.perception.floor_safety_distance_m.min(z_m).min(z_ref_m),
+            distance_m,
+            d_s_floor_m.min(z_m).min(z_ref_m),
         ));
         rows
     }

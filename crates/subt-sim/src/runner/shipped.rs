@@ -30,6 +30,14 @@ pub const SHIPPED_SCENARIOS: &[(&str, &str)] = &[
         "subt_simple_tunnel_loop",
         scenario_text!("subt_simple_tunnel_loop.toml"),
     ),
+    (
+        "subt_indian_tunnel_3d",
+        scenario_text!("subt_indian_tunnel_3d.toml"),
+    ),
+    (
+        "subt_cave_straight_3d",
+        scenario_text!("subt_cave_straight_3d.toml"),
+    ),
 ];
 
 /// A shipped scenario by name (with the paper's controller defaults under its overrides).
