@@ -9,6 +9,13 @@
 //! already exists is skipped unless `--force`, so an interrupted shard can be restarted. At the end the shard is merged into
 //! `OUT/campaign.csv`, `OUT/campaign.md` and `OUT/campaign.png`/`.svg`.
 //!
+//! `--controllers nmpc,velocity-clamp,potential-field` flies every job with each controller
+//! (`run.controller`, `crates/subt-baselines`; a baseline's runs go to
+//! `OUT/runs/<scenario>/<controller>/seed-NNNN`), and `--baseline KEY=VALUE` overrides a
+//! `[baseline]` setting of every scenario (e.g. `potential_field.repulsive_gain_m3ps=0.5`,
+//! for the tuning sweeps). Each `metrics.json` gets the `controller` and its
+//! `control_effort` (RMS commanded tilt and thrust deviation from hover over the steps).
+//!
 //! Random tunnel `k` (`--random-tunnels K` gives `k = 1..=K`) is
 //! `TunnelSpec::random(k, &RandomTunnelSettings::default())` flown with the controller,
 //! sensors, plant and references of `paper_tunnel_6x4`, to the end of its path.
@@ -24,8 +31,8 @@ use rayon::prelude::*;
 use subt_core::Settings;
 use subt_report::campaign::{merge, CampaignPlan, Job, JobScenario, Manifest, Shard, RANDOM_TUNNEL_SCENARIO};
 use subt_sim::runner::{
-    world_outline, write_log_csv, write_outline_csv, ClosedLoop, Scenario, StartSpec, WorldSource,
-    MAX_DURATION_S,
+    merge_onto, world_outline, write_log_csv, write_outline_csv, ClosedLoop, ControllerKind, LogRow, Scenario,
+    StartSpec, WorldSource, MAX_DURATION_S,
 };
 use subt_sim::world::{RandomTunnelSettings, TunnelSpec};
 use subt_sim::SensorSuiteSettings;
@@ -87,6 +94,14 @@ pub struct CampaignArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Controllers, comma-separated, each flying every job: `nmpc`, `velocity-clamp`,
+    /// `potential-field`.
+    #[arg(long, value_delimiter = ',', default_value = "nmpc")]
+    pub controllers: Vec<String>,
+    /// Override a `[baseline]` setting of every scenario, `SECTION.KEY=VALUE` (TOML value),
+    /// e.g. `velocity_clamp.cp_dist_m=0.8`; repeatable.
+    #[arg(long = "baseline", value_name = "KEY=VALUE")]
+    pub baseline_overrides: Vec<String>,
 }
 
 /// Subcommands of `subt campaign`.
@@ -165,6 +180,10 @@ fn job_scenario(
         }
     };
     s.run.seed = job.seed;
+    s.run.controller = job.controller.parse::<ControllerKind>()?;
+    if !args.baseline_overrides.is_empty() {
+        s.baseline = merge_onto(&s.baseline, &baseline_overrides(&args.baseline_overrides)?, "baseline", "--baseline")?;
+    }
     if args.noise == OnOff::Off {
         s.sensors = SensorSuiteSettings::ideal();
     }
@@ -175,10 +194,51 @@ fn job_scenario(
     Ok(s)
 }
 
+/// `--baseline SECTION.KEY=VALUE` arguments as one nested TOML table.
+fn baseline_overrides(args: &[String]) -> anyhow::Result<toml::Table> {
+    let mut root = toml::Table::new();
+    for a in args {
+        let (path, value) = a
+            .split_once('=')
+            .with_context(|| format!("--baseline `{a}`: expected SECTION.KEY=VALUE"))?;
+        let value: toml::Value = format!("v = {}", value.trim())
+            .parse::<toml::Table>()
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .with_context(|| format!("--baseline `{a}`: `{value}` is not a TOML value"))?;
+        let parts: Vec<&str> = path.trim().split('.').collect();
+        let mut table = &mut root;
+        for part in &parts[..parts.len() - 1] {
+            table = table
+                .entry(part.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .with_context(|| format!("--baseline `{a}`: `{part}` is not a section"))?;
+        }
+        table.insert(parts[parts.len() - 1].to_string(), value);
+    }
+    Ok(root)
+}
+
+/// The control effort of a run: RMS commanded tilt `sqrt(phi_d^2 + theta_d^2)` [deg] and RMS
+/// thrust deviation from hover `T - g` [m/s^2] over its steps.
+fn control_effort(rows: &[LogRow], gravity_mps2: f64) -> serde_json::Value {
+    let n = rows.len().max(1) as f64;
+    let tilt2: f64 = rows
+        .iter()
+        .map(|r| r.command.roll_rad.powi(2) + r.command.pitch_rad.powi(2))
+        .sum();
+    let thrust2: f64 = rows.iter().map(|r| (r.command.thrust_mps2 - gravity_mps2).powi(2)).sum();
+    serde_json::json!({
+        "tilt_rms_deg": (tilt2 / n).sqrt().to_degrees(),
+        "thrust_dev_rms_mps2": (thrust2 / n).sqrt(),
+    })
+}
+
 /// Flies one job and writes its files into a staging folder, then moves them into place.
 fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> anyhow::Result<bool> {
     let dir = job.run_dir(out);
-    let mut closed_loop = ClosedLoop::new(scenario).context("setting up the run")?;
+    let mut closed_loop = ClosedLoop::selected(scenario).context("setting up the run")?;
     let outline = log.then(|| {
         let world = closed_loop.world();
         let p = closed_loop.plant().state().position_world_m;
@@ -193,7 +253,15 @@ fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> 
     std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
     let write = || -> anyhow::Result<Vec<&'static str>> {
         let mut files = vec!["metrics.json"];
-        let text = serde_json::to_string_pretty(&outcome.metrics).context("serializing metrics")?;
+        let mut metrics = serde_json::to_value(&outcome.metrics).context("serializing metrics")?;
+        if let Some(m) = metrics.as_object_mut() {
+            m.insert("controller".into(), scenario.run.controller.as_str().into());
+            m.insert(
+                "control_effort".into(),
+                control_effort(&outcome.rows, scenario.controller.model.gravity_mps2),
+            );
+        }
+        let text = serde_json::to_string_pretty(&metrics).context("serializing metrics")?;
         std::fs::write(staging.join("metrics.json"), text + "\n").context("writing metrics.json")?;
         if let Some(outline) = &outline {
             let mut f = std::io::BufWriter::new(std::fs::File::create(staging.join("log.csv"))?);
@@ -231,8 +299,13 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
         seeds: args.seeds,
         random_tunnels: args.random_tunnels,
         noise: args.noise == OnOff::On,
+        controllers: args.controllers.iter().map(|c| c.trim().to_string()).collect(),
     };
     plan.validate()?;
+    for c in &plan.controllers {
+        c.parse::<ControllerKind>()
+            .map_err(|e| anyhow::anyhow!("--controllers: {e}"))?;
+    }
     // Load every scenario once, before any run, so a typo fails fast.
     let named: Vec<(String, Scenario)> = plan
         .scenarios

@@ -49,6 +49,7 @@ fn two_shards(root: &Path) -> Vec<PathBuf> {
         seeds: 10,
         random_tunnels: 0,
         noise: true,
+        controllers: vec!["nmpc".into()],
     };
     let mut dirs = Vec::new();
     for k in 1..=2 {

@@ -8,8 +8,8 @@ use std::path::{Path, PathBuf};
 use serde_json::Value;
 
 use super::figure::CampaignFigure;
-use super::plan::Manifest;
-use super::summary::{summarize, ScenarioSummary, SUCCESS_COVERAGE};
+use super::plan::{Manifest, DEFAULT_CONTROLLER, RANDOM_TUNNEL_SCENARIO};
+use super::summary::{summarize, summarize_by, ScenarioSummary, SUCCESS_COVERAGE};
 use crate::error::ReportError;
 use crate::figures::write_figure;
 use crate::run::{read_json, Fields, METRICS_FILE};
@@ -59,6 +59,16 @@ pub struct CampaignRow {
     pub end_reason: String,
     /// The run's directory.
     pub run_dir: PathBuf,
+    /// The controller that flew it (`controller`; `nmpc` when absent).
+    pub controller: String,
+    /// Simulated time of the run [s] (`simulated_s`): the time to traverse of a success.
+    pub simulated_s: Option<f64>,
+    /// RMS of the commanded tilt `sqrt(phi_d^2 + theta_d^2)` over the run's steps [deg]
+    /// (`control_effort.tilt_rms_deg`, written by `subt campaign`).
+    pub tilt_rms_deg: Option<f64>,
+    /// RMS of the commanded thrust's deviation from hover `T - g` [m/s^2]
+    /// (`control_effort.thrust_dev_rms_mps2`).
+    pub thrust_dev_rms_mps2: Option<f64>,
 }
 
 impl CampaignRow {
@@ -106,6 +116,12 @@ impl CampaignRow {
             mean_speed_mps: f.number("mean_speed_mps")?,
             end_reason: f.string("end_reason")?.unwrap_or_default(),
             run_dir: file.parent().map(Path::to_path_buf).unwrap_or_default(),
+            controller: f
+                .string("controller")?
+                .unwrap_or_else(|| DEFAULT_CONTROLLER.to_string()),
+            simulated_s: f.number("simulated_s")?,
+            tilt_rms_deg: f.number("control_effort.tilt_rms_deg")?,
+            thrust_dev_rms_mps2: f.number("control_effort.thrust_dev_rms_mps2")?,
         })
     }
 
@@ -114,13 +130,42 @@ impl CampaignRow {
         !self.collided && self.path_coverage.is_some_and(|c| c >= SUCCESS_COVERAGE)
     }
 
-    /// The group the summary puts this row in: scenario, and the noise setting when known.
+    /// The group the summary puts this row in: scenario, the controller unless it is the
+    /// NMPC, and the noise setting when known.
     pub fn group(&self) -> String {
-        match self.noise {
-            Some(true) => format!("{} (noise on)", self.scenario),
-            Some(false) => format!("{} (noise off)", self.scenario),
-            None => self.scenario.clone(),
+        let name = if self.controller == DEFAULT_CONTROLLER {
+            self.scenario.clone()
+        } else {
+            format!("{} [{}]", self.scenario, self.controller)
+        };
+        with_noise(name, self.noise)
+    }
+
+    /// The scenario family: `paper trials` (`paper_*`), `random tunnels`, `SubT meshes`
+    /// (`subt_*`), else the scenario's name.
+    pub fn family(&self) -> String {
+        if self.scenario.starts_with("paper_") {
+            "paper trials".into()
+        } else if self.scenario.starts_with(RANDOM_TUNNEL_SCENARIO) {
+            "random tunnels".into()
+        } else if self.scenario.starts_with("subt_") {
+            "SubT meshes".into()
+        } else {
+            self.scenario.clone()
         }
+    }
+
+    /// The group of the controllers' table: controller, family and noise.
+    pub fn family_group(&self) -> String {
+        with_noise(format!("{} | {}", self.controller, self.family()), self.noise)
+    }
+}
+
+fn with_noise(name: String, noise: Option<bool>) -> String {
+    match noise {
+        Some(true) => format!("{name} (noise on)"),
+        Some(false) => format!("{name} (noise off)"),
+        None => name,
     }
 }
 
@@ -163,6 +208,7 @@ pub fn collect_rows(dirs: &[PathBuf]) -> Result<(Vec<CampaignRow>, usize), Repor
                     && r.world == row.world
                     && r.seed == row.seed
                     && r.noise == row.noise
+                    && r.controller == row.controller
                     && r.settings_hash == row.settings_hash
             };
             if rows.iter().any(same) {
@@ -207,6 +253,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, ReportError> 
         });
     }
     let summaries = summarize(&rows);
+    let several_controllers = rows.iter().any(|r| r.controller != rows[0].controller);
     std::fs::create_dir_all(out).map_err(|e| ReportError::io(out, e))?;
     let csv = out.join(CAMPAIGN_CSV);
     std::fs::write(&csv, rows_csv(&rows)).map_err(|e| ReportError::io(&csv, e))?;
@@ -214,7 +261,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, ReportError> 
     std::fs::write(&md, summary_markdown(&summaries, &rows, duplicates))
         .map_err(|e| ReportError::io(&md, e))?;
     let mut written = vec![csv, md];
-    written.extend(write_figure(out, &CampaignFigure::new(&rows, &summaries))?);
+    if several_controllers {
+        let families = summarize_by(&rows, CampaignRow::family_group);
+        written.extend(write_figure(out, &CampaignFigure::new(&rows, &families))?);
+    } else {
+        written.extend(write_figure(out, &CampaignFigure::new(&rows, &summaries))?);
+    }
     Ok(MergeOutcome {
         rows,
         summaries,
@@ -241,7 +293,8 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
         "scenario,world,seed,noise,success,collided,first_collision_s,min_clearance_m,min_wall_true_m,\
          safety_distance_m,\
          path_coverage,solver_median_us,solver_p99_us,solver_max_us,budget_misses,fallbacks,\
-         distance_travelled_m,mean_speed_mps,end_reason,settings_hash,run_dir\n",
+         distance_travelled_m,mean_speed_mps,end_reason,settings_hash,run_dir,controller,simulated_s,\
+         tilt_rms_deg,thrust_dev_rms_mps2\n",
     );
     for r in rows {
         let noise = match r.noise {
@@ -251,7 +304,7 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
         };
         let _ = writeln!(
             s,
-            "{},{},{},{noise},{},{},{},{:.4},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{}",
+            "{},{},{},{noise},{},{},{},{:.4},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{},{},{},{},{}",
             csv_cell(&r.scenario),
             csv_cell(&r.world),
             r.seed,
@@ -272,6 +325,10 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
             csv_cell(&r.end_reason),
             csv_cell(&r.settings_hash),
             csv_cell(&r.run_dir.display().to_string()),
+            csv_cell(&r.controller),
+            opt(r.simulated_s, 2),
+            opt(r.tilt_rms_deg, 3),
+            opt(r.thrust_dev_rms_mps2, 4),
         );
     }
     s
@@ -293,8 +350,13 @@ fn run_line(r: &CampaignRow) -> String {
         .map(|w| format!(", nearest wall {w:.3} m"))
         .unwrap_or_default();
     format!(
-        "- `{}` ({}, seed {}): {why}; clearance {:.3} m{wall}; ended `{}`; `{}`\n",
+        "- `{}`{} ({}, seed {}): {why}; clearance {:.3} m{wall}; ended `{}`; `{}`\n",
         r.scenario,
+        if r.controller == DEFAULT_CONTROLLER {
+            String::new()
+        } else {
+            format!(" [{}]", r.controller)
+        },
         r.world,
         r.seed,
         r.min_clearance_m,
@@ -354,6 +416,9 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], rows: &[CampaignRow], dup
             g.budget_misses,
         );
     }
+    if rows.iter().any(|r| r.controller != rows[0].controller) {
+        s.push_str(&controllers_markdown(&summarize_by(rows, CampaignRow::family_group)));
+    }
     let failed: Vec<&CampaignRow> = rows.iter().filter(|r| !r.success()).collect();
     let _ = writeln!(s, "\n## Failed runs ({})\n", failed.len());
     if failed.is_empty() {
@@ -367,6 +432,48 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], rows: &[CampaignRow], dup
     let _ = writeln!(s, "\n## Closest runs (smallest clearance)\n");
     for r in closest.into_iter().take(CLOSEST_RUNS) {
         s.push_str(&run_line(r));
+    }
+    s
+}
+
+fn opt_cell(v: Option<f64>, decimals: usize) -> String {
+    v.map(|v| format!("{v:.decimals$}")).unwrap_or_else(|| "-".into())
+}
+
+/// The controllers' table: one line per controller, scenario family and noise setting.
+/// Time to traverse = simulated time of the successful runs (median); mean speed = distance
+/// flown over flight time (median over runs); control effort = RMS commanded tilt
+/// `sqrt(phi_d^2 + theta_d^2)` [deg] and RMS thrust deviation from hover `T - g` [m/s^2]
+/// over the run's steps (medians over runs).
+pub fn controllers_markdown(families: &[ScenarioSummary]) -> String {
+    let mut s = String::from(
+        "\n## By controller and scenario family\n\n\
+         Success = no collision and coverage >= 90%. Clearance = the runs' minimum true body clearance \
+         (min / median over runs). Time to traverse = simulated time of the successful runs (median). \
+         Mean speed = distance flown / flight time (median over runs). Control effort = RMS commanded \
+         tilt sqrt(phi_d^2 + theta_d^2) and RMS thrust deviation from hover |T - g| over each run's \
+         steps (medians over runs).\n\n\
+         | controller \\| family | runs | success | collisions | clearance min / median [m] | mean speed [m/s] \
+         | time to traverse [s] | tilt RMS [deg] | thrust dev. RMS [m/s^2] |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for g in families {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {}/{} ({:.1}%) | {} | {:.3} / {:.3} | {} | {} | {} | {} |",
+            g.group.replace('|', "\\|"),
+            g.runs,
+            g.successes,
+            g.runs,
+            100.0 * g.success_rate(),
+            g.collisions,
+            g.clearance_m[0],
+            g.clearance_m[2],
+            opt_cell(g.mean_speed_median_mps, 3),
+            opt_cell(g.traverse_time_median_s, 1),
+            opt_cell(g.tilt_rms_median_deg, 2),
+            opt_cell(g.thrust_dev_rms_median_mps2, 3),
+        );
     }
     s
 }

@@ -16,7 +16,9 @@ mod summary;
 
 pub use figure::CampaignFigure;
 pub use merge::{
-    collect_rows, merge, rows_csv, summary_markdown, CampaignRow, MergeOutcome, CAMPAIGN_CSV, SUMMARY_MD,
+    collect_rows, controllers_markdown, merge, rows_csv, summary_markdown, CampaignRow, MergeOutcome, CAMPAIGN_CSV, SUMMARY_MD,
 };
-pub use plan::{CampaignPlan, Job, JobScenario, Manifest, Shard, MANIFEST_FILE, RANDOM_TUNNEL_SCENARIO};
-pub use summary::{quantile, summarize, ScenarioSummary, SUCCESS_COVERAGE};
+pub use plan::{
+    CampaignPlan, Job, JobScenario, Manifest, Shard, DEFAULT_CONTROLLER, MANIFEST_FILE, RANDOM_TUNNEL_SCENARIO,
+};
+pub use summary::{quantile, summarize, summarize_by, ScenarioSummary, SUCCESS_COVERAGE};

@@ -74,13 +74,27 @@ pub enum JobScenario {
     },
 }
 
-/// One run of the campaign: a scenario and a seed.
+/// The controller every campaign flies unless told otherwise (`subt_baselines::ControllerKind`).
+pub const DEFAULT_CONTROLLER: &str = "nmpc";
+
+/// One run of the campaign: a scenario, a seed and the controller that flies it.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Job {
     /// What to fly.
     pub scenario: JobScenario,
     /// Seed of every random stream of the run (sensor noise, gusts).
     pub seed: u64,
+    /// Which controller flies it (`nmpc`, `velocity-clamp`, `potential-field`).
+    #[serde(default = "default_controller")]
+    pub controller: String,
+}
+
+fn default_controller() -> String {
+    DEFAULT_CONTROLLER.to_string()
+}
+
+fn default_controllers() -> Vec<String> {
+    vec![default_controller()]
 }
 
 impl Job {
@@ -98,11 +112,14 @@ impl Job {
         }
     }
 
-    /// `out/runs/<scenario>/seed-NNNN`.
+    /// `out/runs/<scenario>/seed-NNNN` for the NMPC, `out/runs/<scenario>/<controller>/seed-NNNN`
+    /// for another controller.
     pub fn run_dir(&self, out: &Path) -> PathBuf {
-        out.join("runs")
-            .join(self.scenario_dir_name())
-            .join(format!("seed-{:04}", self.seed))
+        let mut dir = out.join("runs").join(self.scenario_dir_name());
+        if self.controller != DEFAULT_CONTROLLER {
+            dir = dir.join(sanitize(&self.controller));
+        }
+        dir.join(format!("seed-{:04}", self.seed))
     }
 }
 
@@ -129,6 +146,9 @@ pub struct CampaignPlan {
     pub random_tunnels: u64,
     /// Sensor noise on (the scenario's sensors) or off (ideal sensors).
     pub noise: bool,
+    /// Controllers, each flying every job (`--controllers`; default `nmpc` alone).
+    #[serde(default = "default_controllers")]
+    pub controllers: Vec<String>,
 }
 
 impl CampaignPlan {
@@ -144,6 +164,17 @@ impl CampaignPlan {
                 "needs at least one scenario or --random-tunnels K >= 1",
             ));
         }
+        if self.controllers.is_empty() {
+            return Err(ReportError::bad_argument("--controllers", "needs at least one controller"));
+        }
+        for (i, c) in self.controllers.iter().enumerate() {
+            if self.controllers[..i].contains(c) {
+                return Err(ReportError::bad_argument(
+                    "--controllers",
+                    format!("`{c}` is listed twice"),
+                ));
+            }
+        }
         for (i, s) in self.scenarios.iter().enumerate() {
             if s.trim().is_empty() {
                 return Err(ReportError::bad_argument("--scenarios", "empty scenario name"));
@@ -158,7 +189,8 @@ impl CampaignPlan {
         Ok(())
     }
 
-    /// Every job, scenario-major then seed: named scenarios first, then the random tunnels.
+    /// Every job, scenario-major, then seed, then controller: named scenarios first, then the
+    /// random tunnels (with one controller, the order of a plan without controllers).
     pub fn jobs(&self) -> Vec<Job> {
         let mut jobs = Vec::new();
         let kinds = self
@@ -168,10 +200,13 @@ impl CampaignPlan {
             .chain((1..=self.random_tunnels).map(|index| JobScenario::RandomTunnel { index }));
         for scenario in kinds {
             for seed in 1..=self.seeds {
-                jobs.push(Job {
-                    scenario: scenario.clone(),
-                    seed,
-                });
+                for controller in &self.controllers {
+                    jobs.push(Job {
+                        scenario: scenario.clone(),
+                        seed,
+                        controller: controller.clone(),
+                    });
+                }
             }
         }
         jobs
@@ -236,6 +271,7 @@ mod tests {
             seeds: 5,
             random_tunnels: 2,
             noise: true,
+            controllers: vec!["nmpc".into()],
         }
     }
 
@@ -284,5 +320,22 @@ mod tests {
         let mut p = plan();
         p.scenarios.push("a".into());
         assert!(p.validate().unwrap_err().to_string().contains("twice"));
+        let mut p = plan();
+        p.controllers.clear();
+        assert!(p.validate().unwrap_err().to_string().contains("--controllers"));
+    }
+
+    #[test]
+    fn every_controller_flies_every_job_in_its_own_folder() {
+        let mut p = plan();
+        p.controllers = vec!["nmpc".into(), "velocity-clamp".into(), "potential-field".into()];
+        let jobs = p.jobs();
+        assert_eq!(jobs.len(), 60);
+        assert_eq!(jobs[1].run_dir(Path::new("out")), Path::new("out/runs/a/velocity-clamp/seed-0001"));
+        assert_eq!(jobs[0].run_dir(Path::new("out")), Path::new("out/runs/a/seed-0001"));
+        let mut dirs: Vec<PathBuf> = jobs.iter().map(|j| j.run_dir(Path::new("out"))).collect();
+        dirs.sort();
+        dirs.dedup();
+        assert_eq!(dirs.len(), 60);
     }
 }

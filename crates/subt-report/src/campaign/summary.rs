@@ -35,6 +35,14 @@ pub struct ScenarioSummary {
     pub clearances: Vec<(f64, bool)>,
     /// Every run's nearest horizontal wall [m] with its success, for the figure.
     pub walls: Vec<(f64, bool)>,
+    /// Median over the runs of the mean speed [m/s].
+    pub mean_speed_median_mps: Option<f64>,
+    /// Median simulated time of the successful runs [s] (time to traverse).
+    pub traverse_time_median_s: Option<f64>,
+    /// Median over the runs of the RMS commanded tilt [deg].
+    pub tilt_rms_median_deg: Option<f64>,
+    /// Median over the runs of the RMS thrust deviation from hover [m/s^2].
+    pub thrust_dev_rms_median_mps2: Option<f64>,
 }
 
 impl ScenarioSummary {
@@ -50,9 +58,19 @@ impl ScenarioSummary {
 
 /// Groups `rows` by [`CampaignRow::group`], in order of first appearance.
 pub fn summarize(rows: &[CampaignRow]) -> Vec<ScenarioSummary> {
+    summarize_by(rows, CampaignRow::group)
+}
+
+fn median_of(values: impl Iterator<Item = f64>) -> Option<f64> {
+    let v: Vec<f64> = values.collect();
+    (!v.is_empty()).then(|| quantile(&v, 0.5))
+}
+
+/// Groups `rows` by `key` (e.g. [`CampaignRow::family_group`]), in order of first appearance.
+pub fn summarize_by(rows: &[CampaignRow], key: impl Fn(&CampaignRow) -> String) -> Vec<ScenarioSummary> {
     let mut groups: Vec<String> = Vec::new();
     for r in rows {
-        let g = r.group();
+        let g = key(r);
         if !groups.contains(&g) {
             groups.push(g);
         }
@@ -60,7 +78,7 @@ pub fn summarize(rows: &[CampaignRow]) -> Vec<ScenarioSummary> {
     groups
         .into_iter()
         .map(|group| {
-            let members: Vec<&CampaignRow> = rows.iter().filter(|r| r.group() == group).collect();
+            let members: Vec<&CampaignRow> = rows.iter().filter(|r| key(r) == group).collect();
             let clearance: Vec<f64> = members.iter().map(|r| r.min_clearance_m).collect();
             let walls: Vec<(f64, bool)> = members
                 .iter()
@@ -89,6 +107,12 @@ pub fn summarize(rows: &[CampaignRow]) -> Vec<ScenarioSummary> {
                 solver_p99_us: [quantile(&p99, 0.5), quantile(&p99, 1.0)],
                 budget_misses: members.iter().map(|r| r.budget_misses).sum(),
                 clearances: members.iter().map(|r| (r.min_clearance_m, r.success())).collect(),
+                mean_speed_median_mps: median_of(members.iter().filter_map(|r| r.mean_speed_mps)),
+                traverse_time_median_s: median_of(
+                    members.iter().filter(|r| r.success()).filter_map(|r| r.simulated_s),
+                ),
+                tilt_rms_median_deg: median_of(members.iter().filter_map(|r| r.tilt_rms_deg)),
+                thrust_dev_rms_median_mps2: median_of(members.iter().filter_map(|r| r.thrust_dev_rms_mps2)),
                 group,
             }
         })

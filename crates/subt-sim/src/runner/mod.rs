@@ -10,6 +10,7 @@
 //! # Ok::<(), subt_sim::SimError>(())
 //! ```
 
+mod baseline;
 mod closed_loop;
 mod controller;
 mod cpu_time;
@@ -21,6 +22,8 @@ mod progress;
 mod scenario;
 mod shipped;
 
+pub use baseline::{Baseline, Selected};
+pub use subt_baselines::{BaselineSettings, ControllerKind};
 pub use closed_loop::{ClosedLoop, EndReason, RunOutcome, FLOW_STD_FLOOR_MPS};
 pub use controller::{ControlContext, Controller, InProcess};
 pub use cpu_time::thread_cpu_time_s;

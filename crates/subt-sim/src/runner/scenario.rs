@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use subt_baselines::{BaselineSettings, ControllerKind};
 use subt_core::Settings;
 
 use super::mission::{MissionCommand, MissionSettings};
@@ -99,6 +100,11 @@ pub struct RunSpec {
     /// step's time is still measured against the budget and counted in the metrics.
     #[serde(default)]
     pub wall_clock_budget: bool,
+    /// Which controller flies: `nmpc` (default), `velocity-clamp` or `potential-field`
+    /// (`crates/subt-baselines`, settings in `[baseline]`). Not written when `nmpc`, so the
+    /// NMPC's scenarios keep their settings hash.
+    #[serde(default, skip_serializing_if = "ControllerKind::is_nmpc")]
+    pub controller: ControllerKind,
 }
 
 fn default_duration_s() -> f64 {
@@ -116,6 +122,7 @@ impl Default for RunSpec {
             seed: default_seed(),
             continue_after_collision: false,
             wall_clock_budget: false,
+            controller: ControllerKind::Nmpc,
         }
     }
 }
@@ -145,6 +152,8 @@ struct ScenarioFile {
     plant: toml::Table,
     #[serde(default)]
     controller: toml::Table,
+    #[serde(default)]
+    baseline: toml::Table,
 }
 
 /// A parsed, validated scenario with every section complete (defaults merged in).
@@ -174,6 +183,10 @@ pub struct Scenario {
     pub plant: PlantSettings,
     /// The navigator's settings (the paper's defaults with the file's overrides).
     pub controller: Settings,
+    /// The reactive baselines' settings (`[baseline]`, partial; used when `run.controller`
+    /// names a baseline; not written when default).
+    #[serde(skip_serializing_if = "BaselineSettings::is_default")]
+    pub baseline: BaselineSettings,
 }
 
 /// Deep-merges `overrides` into `base` (tables recursively, everything else replaced).
@@ -263,6 +276,7 @@ impl Scenario {
         controller
             .validate()
             .map_err(|e| SimError::bad("controller", format!("{file}: {e}")))?;
+        let baseline: BaselineSettings = merge_onto(&BaselineSettings::default(), &raw.baseline, "baseline", file)?;
         let mut world = raw.world;
         if let Some(mesh) = &world.mesh {
             if mesh.is_relative() {
@@ -283,6 +297,7 @@ impl Scenario {
             sensors,
             plant,
             controller,
+            baseline,
         };
         scenario.validate(file)?;
         Ok(scenario)
@@ -353,6 +368,9 @@ impl Scenario {
             .validate()
             .map_err(|e| bad("sensors", e.to_string()))?;
         self.plant.validate().map_err(|e| bad("plant", e.to_string()))?;
+        self.baseline
+            .validate()
+            .map_err(|e| bad("baseline", e.to_string()))?;
         Ok(())
     }
 
