@@ -58,7 +58,7 @@ pub struct CampaignArgs {
     /// `merge`: merge campaign directories.
     #[command(subcommand)]
     pub command: Option<CampaignCommand>,
-    /// Number of seeds per scenario; the seeds are 1..=N.
+    /// Number of seeds per scenario; the seeds are 1..=N (see `--first-seed`).
     #[arg(long, default_value_t = 100)]
     pub seeds: u64,
     /// Scenarios, comma-separated: shipped names or TOML files.
@@ -98,6 +98,13 @@ pub struct CampaignArgs {
     /// `potential-field`.
     #[arg(long, value_delimiter = ',', default_value = "nmpc")]
     pub controllers: Vec<String>,
+    /// First seed: the seeds are `S..S+N` (`--seeds N`), e.g. tuning on seeds the evaluation
+    /// does not fly.
+    #[arg(long, default_value_t = 1)]
+    pub first_seed: u64,
+    /// First random tunnel: the tunnels are `T..T+K` (`--random-tunnels K`).
+    #[arg(long, default_value_t = 1)]
+    pub first_tunnel: u64,
     /// Override a `[baseline]` setting of every scenario, `SECTION.KEY=VALUE` (TOML value),
     /// e.g. `velocity_clamp.cp_dist_m=0.8`; repeatable.
     #[arg(long = "baseline", value_name = "KEY=VALUE")]
@@ -300,6 +307,8 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
         random_tunnels: args.random_tunnels,
         noise: args.noise == OnOff::On,
         controllers: args.controllers.iter().map(|c| c.trim().to_string()).collect(),
+        first_seed: args.first_seed,
+        first_tunnel: args.first_tunnel,
     };
     plan.validate()?;
     for c in &plan.controllers {

@@ -128,3 +128,58 @@ fn bad_arguments_are_named() {
     }
     let _ = std::fs::remove_dir_all(&root);
 }
+
+/// `--controllers`: every job flown by each controller, each baseline's runs in their own
+/// folder with the controller and its control effort in `metrics.json`, and the summary's
+/// table by controller and scenario family.
+#[test]
+fn controllers_fly_every_job_and_the_summary_compares_them() {
+    let root = scratch("campaign_controllers");
+    let out = root.join("c");
+    let result = subt()
+        .args([
+            "campaign",
+            "--seeds",
+            "1",
+            "--scenarios",
+            "paper_tunnel_6x4",
+            "--duration",
+            "3",
+            "--threads",
+            "2",
+            "--quiet",
+            "--controllers",
+            "nmpc,velocity-clamp,potential-field",
+            "--baseline",
+            "velocity_clamp.cp_dist_m=0.8",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&result.stderr).into_owned();
+    assert!(result.status.success(), "subt campaign failed: {stderr}");
+    for (dir, controller) in [
+        ("runs/paper_tunnel_6x4/seed-0001", "nmpc"),
+        ("runs/paper_tunnel_6x4/velocity-clamp/seed-0001", "velocity-clamp"),
+        ("runs/paper_tunnel_6x4/potential-field/seed-0001", "potential-field"),
+    ] {
+        let text = std::fs::read_to_string(out.join(dir).join("metrics.json")).unwrap();
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(v["controller"], controller, "{dir}");
+        let tilt = v["control_effort"]["tilt_rms_deg"].as_f64().unwrap();
+        assert!(tilt.is_finite() && tilt >= 0.0, "{dir}: {tilt}");
+    }
+    let md = std::fs::read_to_string(out.join("campaign.md")).unwrap();
+    assert!(md.contains("## By controller and scenario family"), "{md}");
+    for c in ["nmpc", "velocity-clamp", "potential-field"] {
+        assert!(md.contains(&format!("| {c} \\| paper trials (noise on) | 1 |")), "{c}: {md}");
+    }
+    let bad = subt()
+        .args(["campaign", "--seeds", "1", "--scenarios", "paper_tunnel_6x4", "--controllers", "pid", "--out"])
+        .arg(root.join("bad"))
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--controllers"));
+}

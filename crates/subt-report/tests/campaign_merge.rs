@@ -50,6 +50,8 @@ fn two_shards(root: &Path) -> Vec<PathBuf> {
         random_tunnels: 0,
         noise: true,
         controllers: vec!["nmpc".into()],
+        first_seed: 1,
+        first_tunnel: 1,
     };
     let mut dirs = Vec::new();
     for k in 1..=2 {

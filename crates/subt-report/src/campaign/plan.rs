@@ -149,6 +149,18 @@ pub struct CampaignPlan {
     /// Controllers, each flying every job (`--controllers`; default `nmpc` alone).
     #[serde(default = "default_controllers")]
     pub controllers: Vec<String>,
+    /// First seed (`--first-seed`): the seeds are `first_seed..first_seed + seeds` (e.g. a
+    /// tuning campaign on seeds the evaluation does not fly). Default 1.
+    #[serde(default = "one")]
+    pub first_seed: u64,
+    /// First random tunnel (`--first-tunnel`): the tunnels are
+    /// `first_tunnel..first_tunnel + random_tunnels`. Default 1.
+    #[serde(default = "one")]
+    pub first_tunnel: u64,
+}
+
+fn one() -> u64 {
+    1
 }
 
 impl CampaignPlan {
@@ -162,6 +174,12 @@ impl CampaignPlan {
             return Err(ReportError::bad_argument(
                 "--scenarios",
                 "needs at least one scenario or --random-tunnels K >= 1",
+            ));
+        }
+        if self.first_seed == 0 || self.first_tunnel == 0 {
+            return Err(ReportError::bad_argument(
+                "--first-seed",
+                "seeds and tunnels start at 1 or later",
             ));
         }
         if self.controllers.is_empty() {
@@ -197,9 +215,12 @@ impl CampaignPlan {
             .scenarios
             .iter()
             .map(|s| JobScenario::Named(s.clone()))
-            .chain((1..=self.random_tunnels).map(|index| JobScenario::RandomTunnel { index }));
+            .chain(
+                (self.first_tunnel..self.first_tunnel + self.random_tunnels)
+                    .map(|index| JobScenario::RandomTunnel { index }),
+            );
         for scenario in kinds {
-            for seed in 1..=self.seeds {
+            for seed in self.first_seed..self.first_seed + self.seeds {
                 for controller in &self.controllers {
                     jobs.push(Job {
                         scenario: scenario.clone(),
@@ -272,6 +293,8 @@ mod tests {
             random_tunnels: 2,
             noise: true,
             controllers: vec!["nmpc".into()],
+            first_seed: 1,
+            first_tunnel: 1,
         }
     }
 
