@@ -73,8 +73,9 @@ impl FromStr for ControllerKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct VelocityClampSettings {
-    /// `CP_DIST` [m]: distance to keep to every obstacle. PX4 default -1 (off); here 1.0,
-    /// the NMPC's `d_s`, so both keep the same distance (the sweep in the README checks 0.6-1.2).
+    /// `CP_DIST` [m]: distance to keep to every obstacle. PX4 default -1 (off); here 0.4,
+    /// the best of the README's tuning sweep (0.4-1.0; at the NMPC's `d_s` = 1 m the clamp
+    /// stops in every tunnel narrower than about 3 m + drift, 6/20 successes).
     pub cp_dist_m: f64,
     /// `CP_DELAY` [s]: sensor plus tracking delay the stopping distance allows for (PX4: 0.4).
     pub cp_delay_s: f64,
@@ -93,7 +94,7 @@ pub struct VelocityClampSettings {
 impl Default for VelocityClampSettings {
     fn default() -> Self {
         VelocityClampSettings {
-            cp_dist_m: 1.0,
+            cp_dist_m: 0.4,
             cp_delay_s: 0.4,
             cp_guide_ang_deg: 30.0,
             cp_go_no_data: false,
@@ -108,7 +109,7 @@ impl VelocityClampSettings {
     /// Key table of `[baseline.velocity_clamp]`.
     #[rustfmt::skip]
     pub const KEY_DOCS: &'static [KeyDoc] = &[
-        key("cp_dist_m", "m", NON_NEGATIVE, "`CP_DIST`: distance kept to every bin (PX4 default -1 = off; here the NMPC's d_s)"),
+        key("cp_dist_m", "m", NON_NEGATIVE, "`CP_DIST`: distance kept to every bin (PX4 default -1 = off; tuned, README)"),
         key("cp_delay_s", "s", Allowed::closed(0.0, 1.0), "`CP_DELAY`: sensor + tracking delay in the stopping distance (PX4: 0.4)"),
         key("cp_guide_ang_deg", "deg", Allowed::closed(0.0, 90.0), "`CP_GUIDE_ANG`: largest turn of the setpoint toward a freer bin (PX4: 30)"),
         key("cp_go_no_data", "-", Allowed::Bool, "`CP_GO_NO_DATA`: allow moving into bins without data (PX4: false)"),
@@ -152,7 +153,7 @@ impl Default for PotentialFieldSettings {
         PotentialFieldSettings {
             attractive_gain: 1.0,
             repulsive_gain_m3ps: 0.3,
-            influence_distance_m: 2.0,
+            influence_distance_m: 2.5,
             min_distance_m: 0.2,
             max_speed_mps: 1.0,
         }

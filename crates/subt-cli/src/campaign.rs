@@ -116,6 +116,22 @@ pub struct CampaignArgs {
 pub enum CampaignCommand {
     /// Merge campaign directories (e.g. one per shard) into one table and figure.
     Merge(MergeArgs),
+    /// Draw runs flown on the same tunnel (with `--log`) into one figure, `comparison.png`.
+    Compare(CompareArgs),
+}
+
+/// Arguments of `subt campaign compare`.
+#[derive(clap::Args, Debug)]
+pub struct CompareArgs {
+    /// Run directories (each with `log.csv`, `metrics.json`, `world_outline.csv`).
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Figure title.
+    #[arg(long, default_value = "Two flights on one tunnel")]
+    pub title: String,
+    /// Where to write `comparison.png`/`.svg`.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// Arguments of `subt campaign merge`.
@@ -133,6 +149,13 @@ pub struct MergeArgs {
 pub fn run(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> {
     match &args.command {
         Some(CampaignCommand::Merge(m)) => run_merge(&m.dirs, &m.out),
+        Some(CampaignCommand::Compare(c)) => {
+            let figure = subt_report::campaign::ComparisonFigure::read(&c.runs, &c.title)?;
+            for p in subt_report::figures::write_figure(&c.out, &figure)? {
+                eprintln!("wrote {}", p.display());
+            }
+            Ok(())
+        }
         None => run_campaign(args, settings),
     }
 }

@@ -9,11 +9,13 @@
 //! A run **succeeds** when the body never touched the mesh and the path coverage is at
 //! least [`SUCCESS_COVERAGE`] (a run without coverage, i.e. a world without a path, fails).
 
+mod compare;
 mod figure;
 mod merge;
 mod plan;
 mod summary;
 
+pub use compare::ComparisonFigure;
 pub use figure::CampaignFigure;
 pub use merge::{
     collect_rows, controllers_markdown, merge, rows_csv, summary_markdown, CampaignRow, MergeOutcome, CAMPAIGN_CSV, SUMMARY_MD,
