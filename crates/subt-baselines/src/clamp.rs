@@ -107,7 +107,11 @@ impl VelocityClamp {
         } else {
             [0.0, 0.0]
         };
-        let age = if data_age_s.is_finite() { data_age_s.max(0.0) } else { 0.0 };
+        let age = if data_age_s.is_finite() {
+            data_age_s.max(0.0)
+        } else {
+            0.0
+        };
         let dir0 = [setpoint_mps[0] / length, setpoint_mps[1] / length];
         let sp0 = setpoint_bin(dir0[1].atan2(dir0[0]));
         let (sp, dir) = self.adapt_direction(bins, sp0, dir0);

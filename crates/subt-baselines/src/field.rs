@@ -53,7 +53,8 @@ impl PotentialField {
                 continue;
             }
             let d = r.max(s.min_distance_m);
-            let magnitude = s.repulsive_gain_m3ps * (1.0 / d - 1.0 / s.influence_distance_m).max(0.0) / (d * d) * width;
+            let magnitude =
+                s.repulsive_gain_m3ps * (1.0 / d - 1.0 / s.influence_distance_m).max(0.0) / (d * d) * width;
             let (sin, cos) = scan.beam_angle_rad(i).sin_cos();
             v[0] -= magnitude * cos;
             v[1] -= magnitude * sin;
@@ -75,7 +76,10 @@ impl PotentialField {
     ) -> [f64; 2] {
         let s = &self.settings;
         let attract = if reference_mps.iter().all(|x| x.is_finite()) {
-            [s.attractive_gain * reference_mps[0], s.attractive_gain * reference_mps[1]]
+            [
+                s.attractive_gain * reference_mps[0],
+                s.attractive_gain * reference_mps[1],
+            ]
         } else {
             [0.0, 0.0]
         };

@@ -47,7 +47,11 @@ impl InnerLoop {
             roll_rad: 0.0_f64.clamp(self.box_[0], self.box_[1]),
             pitch_rad: 0.0_f64.clamp(self.box_[2], self.box_[3]),
             thrust_mps2: self.gravity_mps2.clamp(self.box_[4], self.box_[5]),
-            yaw_rate_rps: if yaw_rate_rps.is_finite() { yaw_rate_rps } else { 0.0 },
+            yaw_rate_rps: if yaw_rate_rps.is_finite() {
+                yaw_rate_rps
+            } else {
+                0.0
+            },
         }
     }
 
@@ -56,13 +60,15 @@ impl InnerLoop {
     pub fn command(&self, state: &[f64; 6], v_d: [f64; 2], z_r_m: f64, yaw_rate_rps: f64) -> Command {
         let s = &self.settings;
         let g = self.gravity_mps2;
-        let usable = state.iter().all(|x| x.is_finite()) && v_d.iter().all(|x| x.is_finite()) && z_r_m.is_finite();
+        let usable =
+            state.iter().all(|x| x.is_finite()) && v_d.iter().all(|x| x.is_finite()) && z_r_m.is_finite();
         if !usable {
             return self.hover(yaw_rate_rps);
         }
         let ax = s.velocity_gain_per_s * (v_d[0] - state[idx::VX]);
         let ay = s.velocity_gain_per_s * (v_d[1] - state[idx::VY]);
-        let az = s.vertical_velocity_gain_per_s * (s.altitude_gain_per_s * (z_r_m - state[idx::Z]) - state[idx::VZ]);
+        let az = s.vertical_velocity_gain_per_s
+            * (s.altitude_gain_per_s * (z_r_m - state[idx::Z]) - state[idx::VZ]);
         let pitch = (ax / g).atan().clamp(self.box_[2], self.box_[3]);
         let roll = (-ay / g).atan().clamp(self.box_[0], self.box_[1]);
         let tilt = (roll.cos() * pitch.cos()).max(0.5);
@@ -71,9 +77,16 @@ impl InnerLoop {
             roll_rad: roll,
             pitch_rad: pitch,
             thrust_mps2: thrust,
-            yaw_rate_rps: if yaw_rate_rps.is_finite() { yaw_rate_rps } else { 0.0 },
+            yaw_rate_rps: if yaw_rate_rps.is_finite() {
+                yaw_rate_rps
+            } else {
+                0.0
+            },
         };
-        if [cmd.roll_rad, cmd.pitch_rad, cmd.thrust_mps2].iter().all(|x| x.is_finite()) {
+        if [cmd.roll_rad, cmd.pitch_rad, cmd.thrust_mps2]
+            .iter()
+            .all(|x| x.is_finite())
+        {
             cmd
         } else {
             self.hover(yaw_rate_rps)

@@ -62,7 +62,11 @@ pub struct BaselineNavigator {
 impl BaselineNavigator {
     /// Validates both settings and builds the baseline `kind` (an error for `nmpc`, which is
     /// `subt_core::navigator::Navigator`).
-    pub fn new(kind: ControllerKind, settings: &Settings, baseline: &BaselineSettings) -> Result<Self, ConfigError> {
+    pub fn new(
+        kind: ControllerKind,
+        settings: &Settings,
+        baseline: &BaselineSettings,
+    ) -> Result<Self, ConfigError> {
         settings.validate()?;
         baseline.validate()?;
         let law = match kind {
@@ -131,7 +135,9 @@ impl BaselineNavigator {
             self.settings.ocp.sample_time_s
         };
         let perception = &self.settings.perception;
-        let state = input.estimate.unwrap_or_else(|| self.ekf.estimate().model_state());
+        let state = input
+            .estimate
+            .unwrap_or_else(|| self.ekf.estimate().model_state());
         // Perception: keep the newest scan and its bins; the five distances for the log.
         let mut measured_m = [None; N_OBSTACLES];
         let mut scan_rejected = false;

@@ -73,13 +73,14 @@ impl FromStr for ControllerKind {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct VelocityClampSettings {
-    /// `CP_DIST` [m]: distance to keep to every obstacle. PX4 default -1 (off); here 0.4,
-    /// the best of the README's tuning sweep (0.4-1.0; at the NMPC's `d_s` = 1 m the clamp
-    /// stops in every tunnel narrower than about 3 m + drift, 6/20 successes).
+    /// `CP_DIST` [m]: distance to keep to every obstacle. PX4 default -1 (off); here 1.0 (the
+    /// NMPC's `d_s`), the best of the README's tuning sweep together with `CP_GUIDE_ANG` = 0.
     pub cp_dist_m: f64,
     /// `CP_DELAY` [s]: sensor plus tracking delay the stopping distance allows for (PX4: 0.4).
     pub cp_delay_s: f64,
-    /// `CP_GUIDE_ANG` [deg]: how far the setpoint may be turned toward a freer bin (PX4: 30).
+    /// `CP_GUIDE_ANG` [deg]: how far the setpoint may be turned toward a freer bin. PX4: 30;
+    /// here 0 (the sweep: 30 and 60 turn the setpoint toward the tunnel's far diagonal and
+    /// into the walls, 6-17/20 successes against 20/20 at 0).
     pub cp_guide_ang_deg: f64,
     /// `CP_GO_NO_DATA`: move toward bins without data (PX4: false).
     pub cp_go_no_data: bool,
@@ -94,9 +95,9 @@ pub struct VelocityClampSettings {
 impl Default for VelocityClampSettings {
     fn default() -> Self {
         VelocityClampSettings {
-            cp_dist_m: 0.4,
+            cp_dist_m: 1.0,
             cp_delay_s: 0.4,
-            cp_guide_ang_deg: 30.0,
+            cp_guide_ang_deg: 0.0,
             cp_go_no_data: false,
             xy_p_per_s: 0.95,
             jerk_max_mps3: 8.0,
@@ -111,7 +112,7 @@ impl VelocityClampSettings {
     pub const KEY_DOCS: &'static [KeyDoc] = &[
         key("cp_dist_m", "m", NON_NEGATIVE, "`CP_DIST`: distance kept to every bin (PX4 default -1 = off; tuned, README)"),
         key("cp_delay_s", "s", Allowed::closed(0.0, 1.0), "`CP_DELAY`: sensor + tracking delay in the stopping distance (PX4: 0.4)"),
-        key("cp_guide_ang_deg", "deg", Allowed::closed(0.0, 90.0), "`CP_GUIDE_ANG`: largest turn of the setpoint toward a freer bin (PX4: 30)"),
+        key("cp_guide_ang_deg", "deg", Allowed::closed(0.0, 90.0), "`CP_GUIDE_ANG`: largest turn of the setpoint toward a freer bin (PX4: 30; tuned: 0, README)"),
         key("cp_go_no_data", "-", Allowed::Bool, "`CP_GO_NO_DATA`: allow moving into bins without data (PX4: false)"),
         key("xy_p_per_s", "1/s", POSITIVE, "`MPC_XY_P`: speed limit = gain x stopping distance (PX4: 0.95)"),
         key("jerk_max_mps3", "m/s^3", POSITIVE, "`MPC_JERK_MAX` of the smooth-stop speed limit (PX4: 8)"),
@@ -257,7 +258,10 @@ fn check_closed(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigE
     if value.is_finite() && (lo..=hi).contains(&value) {
         Ok(())
     } else {
-        Err(ConfigError::bad(field, format!("must be in [{lo}, {hi}], got {value}")))
+        Err(ConfigError::bad(
+            field,
+            format!("must be in [{lo}, {hi}], got {value}"),
+        ))
     }
 }
 
@@ -273,10 +277,18 @@ mod tests {
         assert!(s.validate().unwrap_err().to_string().contains("cp_delay_s"));
         let mut s = BaselineSettings::default();
         s.potential_field.influence_distance_m = 0.0;
-        assert!(s.validate().unwrap_err().to_string().contains("influence_distance_m"));
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("influence_distance_m"));
         let mut s = BaselineSettings::default();
         s.inner_loop.velocity_gain_per_s = f64::NAN;
-        assert!(s.validate().unwrap_err().to_string().contains("velocity_gain_per_s"));
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("velocity_gain_per_s"));
     }
 
     #[test]
@@ -301,6 +313,10 @@ mod tests {
         for k in ControllerKind::ALL {
             assert_eq!(k.as_str().parse::<ControllerKind>().unwrap(), k);
         }
-        assert!("mpc".parse::<ControllerKind>().unwrap_err().to_string().contains("controller"));
+        assert!("mpc"
+            .parse::<ControllerKind>()
+            .unwrap_err()
+            .to_string()
+            .contains("controller"));
     }
 }

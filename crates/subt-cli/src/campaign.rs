@@ -31,8 +31,8 @@ use rayon::prelude::*;
 use subt_core::Settings;
 use subt_report::campaign::{merge, CampaignPlan, Job, JobScenario, Manifest, Shard, RANDOM_TUNNEL_SCENARIO};
 use subt_sim::runner::{
-    merge_onto, world_outline, write_log_csv, write_outline_csv, ClosedLoop, ControllerKind, LogRow, Scenario,
-    StartSpec, WorldSource, MAX_DURATION_S,
+    merge_onto, world_outline, write_log_csv, write_outline_csv, ClosedLoop, ControllerKind, LogRow,
+    Scenario, StartSpec, WorldSource, MAX_DURATION_S,
 };
 use subt_sim::world::{RandomTunnelSettings, TunnelSpec};
 use subt_sim::SensorSuiteSettings;
@@ -212,7 +212,12 @@ fn job_scenario(
     s.run.seed = job.seed;
     s.run.controller = job.controller.parse::<ControllerKind>()?;
     if !args.baseline_overrides.is_empty() {
-        s.baseline = merge_onto(&s.baseline, &baseline_overrides(&args.baseline_overrides)?, "baseline", "--baseline")?;
+        s.baseline = merge_onto(
+            &s.baseline,
+            &baseline_overrides(&args.baseline_overrides)?,
+            "baseline",
+            "--baseline",
+        )?;
     }
     if args.noise == OnOff::Off {
         s.sensors = SensorSuiteSettings::ideal();
@@ -258,7 +263,10 @@ fn control_effort(rows: &[LogRow], gravity_mps2: f64) -> serde_json::Value {
         .iter()
         .map(|r| r.command.roll_rad.powi(2) + r.command.pitch_rad.powi(2))
         .sum();
-    let thrust2: f64 = rows.iter().map(|r| (r.command.thrust_mps2 - gravity_mps2).powi(2)).sum();
+    let thrust2: f64 = rows
+        .iter()
+        .map(|r| (r.command.thrust_mps2 - gravity_mps2).powi(2))
+        .sum();
     serde_json::json!({
         "tilt_rms_deg": (tilt2 / n).sqrt().to_degrees(),
         "thrust_dev_rms_mps2": (thrust2 / n).sqrt(),

@@ -162,7 +162,10 @@ fn controllers_fly_every_job_and_the_summary_compares_them() {
     for (dir, controller) in [
         ("runs/paper_tunnel_6x4/seed-0001", "nmpc"),
         ("runs/paper_tunnel_6x4/velocity-clamp/seed-0001", "velocity-clamp"),
-        ("runs/paper_tunnel_6x4/potential-field/seed-0001", "potential-field"),
+        (
+            "runs/paper_tunnel_6x4/potential-field/seed-0001",
+            "potential-field",
+        ),
     ] {
         let text = std::fs::read_to_string(out.join(dir).join("metrics.json")).unwrap();
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -173,10 +176,22 @@ fn controllers_fly_every_job_and_the_summary_compares_them() {
     let md = std::fs::read_to_string(out.join("campaign.md")).unwrap();
     assert!(md.contains("## By controller and scenario family"), "{md}");
     for c in ["nmpc", "velocity-clamp", "potential-field"] {
-        assert!(md.contains(&format!("| {c} \\| paper trials (noise on) | 1 |")), "{c}: {md}");
+        assert!(
+            md.contains(&format!("| {c} \\| paper trials (noise on) | 1 |")),
+            "{c}: {md}"
+        );
     }
     let bad = subt()
-        .args(["campaign", "--seeds", "1", "--scenarios", "paper_tunnel_6x4", "--controllers", "pid", "--out"])
+        .args([
+            "campaign",
+            "--seeds",
+            "1",
+            "--scenarios",
+            "paper_tunnel_6x4",
+            "--controllers",
+            "pid",
+            "--out",
+        ])
         .arg(root.join("bad"))
         .output()
         .unwrap();

@@ -25,15 +25,27 @@ fn one_short_flight_per_baseline_stays_finite_and_moves_forward() {
                 "{kind}: non-finite at t = {} s",
                 r.t_s
             );
-            assert!((ocp.roll_min_rad..=ocp.roll_max_rad).contains(&c.roll_rad), "{kind}: {c:?}");
-            assert!((ocp.pitch_min_rad..=ocp.pitch_max_rad).contains(&c.pitch_rad), "{kind}: {c:?}");
-            assert!((ocp.thrust_min_mps2..=ocp.thrust_max_mps2).contains(&c.thrust_mps2), "{kind}: {c:?}");
+            assert!(
+                (ocp.roll_min_rad..=ocp.roll_max_rad).contains(&c.roll_rad),
+                "{kind}: {c:?}"
+            );
+            assert!(
+                (ocp.pitch_min_rad..=ocp.pitch_max_rad).contains(&c.pitch_rad),
+                "{kind}: {c:?}"
+            );
+            assert!(
+                (ocp.thrust_min_mps2..=ocp.thrust_max_mps2).contains(&c.thrust_mps2),
+                "{kind}: {c:?}"
+            );
         }
         let first = outcome.rows.first().unwrap().position_world_m;
         let last = outcome.rows.last().unwrap().position_world_m;
         let moved = (last[0] - first[0]).hypot(last[1] - first[1]);
         assert!(moved > 1.0, "{kind}: moved only {moved:.2} m in 12 s");
-        assert!(!outcome.metrics.collided, "{kind} collided in the straight tunnel");
+        assert!(
+            !outcome.metrics.collided,
+            "{kind} collided in the straight tunnel"
+        );
     }
 }
 

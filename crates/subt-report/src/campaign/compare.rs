@@ -36,7 +36,10 @@ impl Flight {
         } else {
             format!("FAILED, coverage {:.0}%", 100.0 * r.path_coverage.unwrap_or(0.0))
         };
-        format!("{} (seed {}): {outcome}, min clearance {:.2} m", r.controller, r.seed, r.min_clearance_m)
+        format!(
+            "{} (seed {}): {outcome}, min clearance {:.2} m",
+            r.controller, r.seed, r.min_clearance_m
+        )
     }
 
     fn colour(&self) -> RGBColor {
@@ -78,7 +81,13 @@ impl ComparisonFigure {
         let mut hi = [f64::NEG_INFINITY; 2];
         for f in &self.flights {
             let pts = f.data.log.x_m.iter().zip(&f.data.log.y_m).map(|(x, y)| [*x, *y]);
-            let map = f.data.map.as_ref().and_then(|m| m.bounds_m()).into_iter().flat_map(|(a, b)| [a, b]);
+            let map = f
+                .data
+                .map
+                .as_ref()
+                .and_then(|m| m.bounds_m())
+                .into_iter()
+                .flat_map(|(a, b)| [a, b]);
             for p in pts.chain(map).filter(|p| p[0].is_finite() && p[1].is_finite()) {
                 for k in 0..2 {
                     lo[k] = lo[k].min(p[k]);
@@ -153,7 +162,12 @@ impl ComparisonFigure {
             .iter()
             .filter_map(|f| finite_span(&f.data.log.t_s).map(|s| s.1))
             .fold(1.0, f64::max);
-        let all: Vec<f64> = self.flights.iter().flat_map(|f| values(f)).filter(|v| v.is_finite()).collect();
+        let all: Vec<f64> = self
+            .flights
+            .iter()
+            .flat_map(|f| values(f))
+            .filter(|v| v.is_finite())
+            .collect();
         let hi = all.iter().copied().fold(0.1_f64, f64::max) * 1.1;
         let mut chart = ChartBuilder::on(area)
             .caption(caption, font(CAPTION_PX))
@@ -197,7 +211,9 @@ impl Figure for ComparisonFigure {
         let (map, rest) = body.split_vertically(MAP_PX);
         self.draw_map(&map)?;
         let (speed, clearance) = rest.split_vertically(PLOT_PX);
-        self.draw_series(&speed, "horizontal speed", "speed [m/s]", |f| f.data.log.speed_mps.clone())?;
+        self.draw_series(&speed, "horizontal speed", "speed [m/s]", |f| {
+            f.data.log.speed_mps.clone()
+        })?;
         self.draw_series(&clearance, "true clearance to the mesh", "clearance [m]", |f| {
             f.data.log.clearance_m.clone()
         })

@@ -417,7 +417,10 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], rows: &[CampaignRow], dup
         );
     }
     if rows.iter().any(|r| r.controller != rows[0].controller) {
-        s.push_str(&controllers_markdown(&summarize_by(rows, CampaignRow::family_group)));
+        s.push_str(&controllers_markdown(&summarize_by(
+            rows,
+            CampaignRow::family_group,
+        )));
     }
     let failed: Vec<&CampaignRow> = rows.iter().filter(|r| !r.success()).collect();
     let _ = writeln!(s, "\n## Failed runs ({})\n", failed.len());

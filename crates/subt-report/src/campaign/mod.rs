@@ -18,9 +18,11 @@ mod summary;
 pub use compare::ComparisonFigure;
 pub use figure::CampaignFigure;
 pub use merge::{
-    collect_rows, controllers_markdown, merge, rows_csv, summary_markdown, CampaignRow, MergeOutcome, CAMPAIGN_CSV, SUMMARY_MD,
+    collect_rows, controllers_markdown, merge, rows_csv, summary_markdown, CampaignRow, MergeOutcome,
+    CAMPAIGN_CSV, SUMMARY_MD,
 };
 pub use plan::{
-    CampaignPlan, Job, JobScenario, Manifest, Shard, DEFAULT_CONTROLLER, MANIFEST_FILE, RANDOM_TUNNEL_SCENARIO,
+    CampaignPlan, Job, JobScenario, Manifest, Shard, DEFAULT_CONTROLLER, MANIFEST_FILE,
+    RANDOM_TUNNEL_SCENARIO,
 };
 pub use summary::{quantile, summarize, summarize_by, ScenarioSummary, SUCCESS_COVERAGE};

@@ -183,7 +183,10 @@ impl CampaignPlan {
             ));
         }
         if self.controllers.is_empty() {
-            return Err(ReportError::bad_argument("--controllers", "needs at least one controller"));
+            return Err(ReportError::bad_argument(
+                "--controllers",
+                "needs at least one controller",
+            ));
         }
         for (i, c) in self.controllers.iter().enumerate() {
             if self.controllers[..i].contains(c) {
@@ -354,8 +357,14 @@ mod tests {
         p.controllers = vec!["nmpc".into(), "velocity-clamp".into(), "potential-field".into()];
         let jobs = p.jobs();
         assert_eq!(jobs.len(), 60);
-        assert_eq!(jobs[1].run_dir(Path::new("out")), Path::new("out/runs/a/velocity-clamp/seed-0001"));
-        assert_eq!(jobs[0].run_dir(Path::new("out")), Path::new("out/runs/a/seed-0001"));
+        assert_eq!(
+            jobs[1].run_dir(Path::new("out")),
+            Path::new("out/runs/a/velocity-clamp/seed-0001")
+        );
+        assert_eq!(
+            jobs[0].run_dir(Path::new("out")),
+            Path::new("out/runs/a/seed-0001")
+        );
         let mut dirs: Vec<PathBuf> = jobs.iter().map(|j| j.run_dir(Path::new("out"))).collect();
         dirs.sort();
         dirs.dedup();

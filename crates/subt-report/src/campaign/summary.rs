@@ -109,7 +109,10 @@ pub fn summarize_by(rows: &[CampaignRow], key: impl Fn(&CampaignRow) -> String) 
                 clearances: members.iter().map(|r| (r.min_clearance_m, r.success())).collect(),
                 mean_speed_median_mps: median_of(members.iter().filter_map(|r| r.mean_speed_mps)),
                 traverse_time_median_s: median_of(
-                    members.iter().filter(|r| r.success()).filter_map(|r| r.simulated_s),
+                    members
+                        .iter()
+                        .filter(|r| r.success())
+                        .filter_map(|r| r.simulated_s),
                 ),
                 tilt_rms_median_deg: median_of(members.iter().filter_map(|r| r.tilt_rms_deg)),
                 thrust_dev_rms_median_mps2: median_of(members.iter().filter_map(|r| r.thrust_dev_rms_mps2)),

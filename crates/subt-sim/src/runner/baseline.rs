@@ -33,9 +33,14 @@ impl Baseline {
     /// The baseline `scenario.run.controller` names, with the scenario's navigator settings
     /// (estimator, heading, perception, input box) and `[baseline]` settings.
     pub fn new(scenario: &Scenario) -> Result<Self, ConfigError> {
-        let onboard = super::controller::onboard_settings(scenario.controller.ocp.sample_time_s, &scenario.sensors);
+        let onboard =
+            super::controller::onboard_settings(scenario.controller.ocp.sample_time_s, &scenario.sensors);
         Ok(Baseline {
-            navigator: BaselineNavigator::new(scenario.run.controller, &scenario.controller, &scenario.baseline)?,
+            navigator: BaselineNavigator::new(
+                scenario.run.controller,
+                &scenario.controller,
+                &scenario.baseline,
+            )?,
             imu_timeout_s: onboard.imu_timeout_s,
         })
     }

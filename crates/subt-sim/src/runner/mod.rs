@@ -23,7 +23,6 @@ mod scenario;
 mod shipped;
 
 pub use baseline::{Baseline, Selected};
-pub use subt_baselines::{BaselineSettings, ControllerKind};
 pub use closed_loop::{ClosedLoop, EndReason, RunOutcome, FLOW_STD_FLOOR_MPS};
 pub use controller::{ControlContext, Controller, InProcess};
 pub use cpu_time::thread_cpu_time_s;
@@ -39,3 +38,4 @@ pub use outline::{world_outline, write_outline_csv, OutlineSegment};
 pub use progress::PathTracker;
 pub use scenario::{merge_onto, ReferenceSpec, RunSpec, Scenario, StartSpec, WorldSource, MAX_DURATION_S};
 pub use shipped::{shipped_scenario, SHIPPED_SCENARIOS};
+pub use subt_baselines::{BaselineSettings, ControllerKind};

@@ -276,7 +276,8 @@ impl Scenario {
         controller
             .validate()
             .map_err(|e| SimError::bad("controller", format!("{file}: {e}")))?;
-        let baseline: BaselineSettings = merge_onto(&BaselineSettings::default(), &raw.baseline, "baseline", file)?;
+        let baseline: BaselineSettings =
+            merge_onto(&BaselineSettings::default(), &raw.baseline, "baseline", file)?;
         let mut world = raw.world;
         if let Some(mesh) = &world.mesh {
             if mesh.is_relative() {
