@@ -1,7 +1,7 @@
 //! The comparison figure of two runs on the same tunnel (`subt campaign compare A B`): both
 //! trajectories over the tunnel map (walls at flight height), each coloured by its outcome
 //! (success green-blue, failure red) with its end and any collision marked, and below it each
-//! run's speed and minimum clearance over time. Used for the README's "a failing and a
+//! run's speed and nearest horizontal wall over time. Used for the README's "a failing and a
 //! passing flight" figure (`docs/figures/baselines_*.png`).
 
 use plotters::coord::Shift;
@@ -36,10 +36,11 @@ impl Flight {
         } else {
             format!("FAILED, coverage {:.0}%", 100.0 * r.path_coverage.unwrap_or(0.0))
         };
-        format!(
-            "{} (seed {}): {outcome}, min clearance {:.2} m",
-            r.controller, r.seed, r.min_clearance_m
-        )
+        let wall = r
+            .min_wall_true_m
+            .map(|w| format!(", nearest wall {w:.2} m"))
+            .unwrap_or_default();
+        format!("{} (seed {}): {outcome}{wall}", r.controller, r.seed)
     }
 
     fn colour(&self) -> RGBColor {
@@ -165,7 +166,7 @@ impl ComparisonFigure {
         let all: Vec<f64> = self
             .flights
             .iter()
-            .flat_map(|f| values(f))
+            .flat_map(&values)
             .filter(|v| v.is_finite())
             .collect();
         let hi = all.iter().copied().fold(0.1_f64, f64::max) * 1.1;
@@ -214,8 +215,16 @@ impl Figure for ComparisonFigure {
         self.draw_series(&speed, "horizontal speed", "speed [m/s]", |f| {
             f.data.log.speed_mps.clone()
         })?;
-        self.draw_series(&clearance, "true clearance to the mesh", "clearance [m]", |f| {
-            f.data.log.clearance_m.clone()
-        })
+        self.draw_series(
+            &clearance,
+            "nearest wall along x+, x-, y+, y- (true)",
+            "distance [m]",
+            |f| {
+                let t = &f.data.log.true_m;
+                (0..f.data.log.len())
+                    .map(|k| t[..4].iter().map(|v| v[k]).fold(f64::INFINITY, f64::min))
+                    .collect()
+            },
+        )
     }
 }

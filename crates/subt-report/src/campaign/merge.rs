@@ -449,21 +449,33 @@ fn opt_cell(v: Option<f64>, decimals: usize) -> String {
 /// `sqrt(phi_d^2 + theta_d^2)` [deg] and RMS thrust deviation from hover `T - g` [m/s^2]
 /// over the run's steps (medians over runs).
 pub fn controllers_markdown(families: &[ScenarioSummary]) -> String {
+    // Family (and noise) first, then the controllers in their usual order.
+    let rank = |g: &str| {
+        let (controller, family) = g.split_once(" | ").unwrap_or((g, ""));
+        let c = ["nmpc", "velocity-clamp", "potential-field"]
+            .iter()
+            .position(|k| *k == controller)
+            .unwrap_or(3);
+        (family.to_string(), c, controller.to_string())
+    };
+    let mut families: Vec<&ScenarioSummary> = families.iter().collect();
+    families.sort_by_key(|g| rank(&g.group));
     let mut s = String::from(
         "\n## By controller and scenario family\n\n\
          Success = no collision and coverage >= 90%. Clearance = the runs' minimum true body clearance \
-         (min / median over runs). Time to traverse = simulated time of the successful runs (median). \
+         (min / median over runs; the minimum is often the floor at take-off). Nearest wall = smallest true \
+         distance along the horizontal axes (min / median over runs). Time to traverse = simulated time of the successful runs (median). \
          Mean speed = distance flown / flight time (median over runs). Control effort = RMS commanded \
          tilt sqrt(phi_d^2 + theta_d^2) and RMS thrust deviation from hover |T - g| over each run's \
          steps (medians over runs).\n\n\
-         | controller \\| family | runs | success | collisions | clearance min / median [m] | mean speed [m/s] \
-         | time to traverse [s] | tilt RMS [deg] | thrust dev. RMS [m/s^2] |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         | controller \\| family | runs | success | collisions | clearance min / median [m] | nearest wall min / median [m] \
+         | mean speed [m/s] | time to traverse [s] | tilt RMS [deg] | thrust dev. RMS [m/s^2] |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for g in families {
         let _ = writeln!(
             s,
-            "| {} | {} | {}/{} ({:.1}%) | {} | {:.3} / {:.3} | {} | {} | {} | {} |",
+            "| {} | {} | {}/{} ({:.1}%) | {} | {:.3} / {:.3} | {} | {} | {} | {} | {} |",
             g.group.replace('|', "\\|"),
             g.runs,
             g.successes,
@@ -472,6 +484,9 @@ pub fn controllers_markdown(families: &[ScenarioSummary]) -> String {
             g.collisions,
             g.clearance_m[0],
             g.clearance_m[2],
+            g.wall_m
+                .map(|w| format!("{:.3} / {:.3}", w[0], w[1]))
+                .unwrap_or_else(|| "-".into()),
             opt_cell(g.mean_speed_median_mps, 3),
             opt_cell(g.traverse_time_median_s, 1),
             opt_cell(g.tilt_rms_median_deg, 2),
