@@ -153,7 +153,7 @@ impl Default for PotentialFieldSettings {
     fn default() -> Self {
         PotentialFieldSettings {
             attractive_gain: 1.0,
-            repulsive_gain_m3ps: 0.3,
+            repulsive_gain_m3ps: 1.0,
             influence_distance_m: 2.5,
             min_distance_m: 0.2,
             max_speed_mps: 1.0,

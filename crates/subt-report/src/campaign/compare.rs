@@ -186,7 +186,7 @@ impl ComparisonFigure {
                 .iter()
                 .zip(&v)
                 .filter(|(t, v)| t.is_finite() && v.is_finite())
-                .map(|(t, v)| (*t, *v))
+                .map(|(t, v)| (*t, v.clamp(0.0, hi)))
                 .collect();
             chart.draw_series(std::iter::once(PathElement::new(
                 decimate(line, MAX_LINE_POINTS),
