@@ -13,7 +13,8 @@
 //! This is the scheme the paper argues against: in front of a blockage the attraction and the
 //! repulsion cancel (a local minimum: the vehicle stops short of it and stays, unless the
 //! heading correction turns it), and in a narrow bend the two walls' repulsions pass through
-//! zero on the centreline and the inner loop lags them (an oscillation); the README shows both.
+//! zero on the centreline and the inner loop lags them (an oscillation); the README's
+//! "Against reactive baselines" says where the campaign found which.
 
 use subt_core::perception::{beam_classes, BeamClass, LaserScan, PerceptionSettings};
 
