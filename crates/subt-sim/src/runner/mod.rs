@@ -10,6 +10,7 @@
 //! # Ok::<(), subt_sim::SimError>(())
 //! ```
 
+mod baseline;
 mod closed_loop;
 mod controller;
 mod cpu_time;
@@ -23,6 +24,7 @@ mod route;
 mod scenario;
 mod shipped;
 
+pub use baseline::{Baseline, Selected};
 pub use closed_loop::{ClosedLoop, EndReason, RunOutcome, FLOW_STD_FLOOR_MPS};
 pub use controller::{ControlContext, Controller, InProcess};
 pub use cpu_time::thread_cpu_time_s;
@@ -43,3 +45,4 @@ pub use outline::{world_outline, write_outline_csv, OutlineSegment};
 pub use progress::PathTracker;
 pub use scenario::{merge_onto, ReferenceSpec, RunSpec, Scenario, StartSpec, WorldSource, MAX_DURATION_S};
 pub use shipped::{shipped_scenario, SHIPPED_SCENARIOS};
+pub use subt_baselines::{BaselineSettings, ControllerKind};

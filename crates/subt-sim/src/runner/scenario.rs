@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
+use subt_baselines::{BaselineSettings, ControllerKind};
 use subt_core::Settings;
 
 use super::faults::LoopFaults;
@@ -100,6 +101,11 @@ pub struct RunSpec {
     /// step's time is still measured against the budget and counted in the metrics.
     #[serde(default)]
     pub wall_clock_budget: bool,
+    /// Which controller flies: `nmpc` (default), `velocity-clamp` or `potential-field`
+    /// (`crates/subt-baselines`, settings in `[baseline]`). Not written when `nmpc`, so the
+    /// NMPC's scenarios keep their settings hash.
+    #[serde(default, skip_serializing_if = "ControllerKind::is_nmpc")]
+    pub controller: ControllerKind,
 }
 
 fn default_duration_s() -> f64 {
@@ -117,6 +123,7 @@ impl Default for RunSpec {
             seed: default_seed(),
             continue_after_collision: false,
             wall_clock_budget: false,
+            controller: ControllerKind::Nmpc,
         }
     }
 }
@@ -148,6 +155,8 @@ struct ScenarioFile {
     faults: LoopFaults,
     #[serde(default)]
     controller: toml::Table,
+    #[serde(default)]
+    baseline: toml::Table,
 }
 
 /// A parsed, validated scenario with every section complete (defaults merged in).
@@ -179,6 +188,10 @@ pub struct Scenario {
     pub faults: LoopFaults,
     /// The navigator's settings (the paper's defaults with the file's overrides).
     pub controller: Settings,
+    /// The reactive baselines' settings (`[baseline]`, partial; used when `run.controller`
+    /// names a baseline; not written when default).
+    #[serde(skip_serializing_if = "BaselineSettings::is_default")]
+    pub baseline: BaselineSettings,
 }
 
 /// Deep-merges `overrides` into `base` (tables recursively, everything else replaced).
@@ -270,6 +283,8 @@ impl Scenario {
         controller
             .validate()
             .map_err(|e| SimError::bad("controller", format!("{file}: {e}")))?;
+        let baseline: BaselineSettings =
+            merge_onto(&BaselineSettings::default(), &raw.baseline, "baseline", file)?;
         let mut world = raw.world;
         if let Some(mesh) = &world.mesh {
             if mesh.is_relative() {
@@ -291,6 +306,7 @@ impl Scenario {
             plant,
             faults: raw.faults,
             controller,
+            baseline,
         };
         scenario.validate(file)?;
         Ok(scenario)
@@ -364,6 +380,9 @@ impl Scenario {
         self.faults
             .validate(self.controller.ocp.sample_time_s)
             .map_err(|e| bad("faults", e.to_string()))?;
+        self.baseline
+            .validate()
+            .map_err(|e| bad("baseline", e.to_string()))?;
         Ok(())
     }
 
