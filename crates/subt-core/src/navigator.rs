@@ -549,6 +549,29 @@ impl Navigator {
         }
     }
 
+    /// A level hover without the NMPC for a host whose state is partly stale (the onboard
+    /// core's brake): roll and pitch 0, yaw rate 0, and the fallback's thrust law
+    /// `g + k_z (z_r - z) - k_vz vz` with whatever is known (`None` or non-finite: that term
+    /// is left out; nothing known: `T = g`), clamped to the OCP's thrust box. Without the
+    /// altitude term a thrust mismatch climbs (or sinks) for as long as the brake lasts.
+    pub fn hover_command(&self, z_m: Option<f64>, vz_mps: Option<f64>, z_ref_m: f64) -> Command {
+        let nav = &self.settings.navigator;
+        let ocp = &self.settings.ocp;
+        let mut thrust = self.settings.model.gravity_mps2;
+        if let Some(z) = z_m.filter(|z| z.is_finite() && z_ref_m.is_finite()) {
+            thrust += nav.fallback_altitude_gain_per_s2 * (z_ref_m - z);
+        }
+        if let Some(vz) = vz_mps.filter(|v| v.is_finite()) {
+            thrust -= nav.fallback_vertical_velocity_gain_per_s * vz;
+        }
+        Command {
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            thrust_mps2: thrust.clamp(ocp.thrust_min_mps2, ocp.thrust_max_mps2),
+            yaw_rate_rps: 0.0,
+        }
+    }
+
     /// A safe command without the NMPC: tilt against the velocity (brake), hold the
     /// altitude reference with a PD thrust law, keep the heading command.
     fn fallback_command(&self, state: &[f64; 6], r: &References, yaw_rate_rps: f64) -> Command {

@@ -259,22 +259,36 @@ impl Onboard {
             .iter()
             .copied()
             .filter(|x| self.attitude_required || *x != Sensor::Attitude)
-            .find(|x| !self.sensors.is_fresh(*x, now_s, s))
+            .find(|x| match x {
+                // a stale flow within its dead reckoning is no state brake (see stale_sensor)
+                Sensor::Flow => !self.sensors.flow_within_dead_reckoning(now_s, s),
+                _ => !self.sensors.is_fresh(*x, now_s, s),
+            })
     }
 
     /// The stale sensor a flight brakes for at `now_s`: a state sensor first, then the scan,
     /// then the cloud when `cloud_required`.
     fn stale_sensor(&self, now_s: f64) -> Option<Sensor> {
         let stale = |x: Sensor| !self.sensors.is_fresh(x, now_s, &self.settings);
+        let ekf = self.settings.velocity_source == VelocitySource::Ekf;
         self.stale_state_sensor(now_s)
+            .or_else(|| (ekf && stale(Sensor::Flow)).then_some(Sensor::Flow))
             .or_else(|| stale(Sensor::Scan).then_some(Sensor::Scan))
             .or_else(|| (self.settings.cloud_required && stale(Sensor::Cloud)).then_some(Sensor::Cloud))
     }
 
-    /// Whether a brake is one of perception's (scan or cloud): the state is trustworthy, the
-    /// NMPC flies with zero velocity references.
-    fn perception_brake(&self) -> bool {
-        matches!(self.brake, Some(Sensor::Scan | Sensor::Cloud))
+    /// Whether the brake lets the NMPC fly with zero velocity references: a stale scan or
+    /// cloud (the state is trustworthy), or a flow within its dead reckoning (checked by
+    /// `stale_state_sensor` first: past it, the flow is a state brake, the level hover).
+    fn perception_brake(&self, now_s: f64) -> bool {
+        match self.brake {
+            Some(Sensor::Scan | Sensor::Cloud) => true,
+            Some(Sensor::Flow) => {
+                self.settings.velocity_source == VelocitySource::Ekf
+                    && self.sensors.flow_within_dead_reckoning(now_s, &self.settings)
+            }
+            _ => false,
+        }
     }
 
     /// Updates the brake (only while `flying`) and counts a new one; the notice of a change.
@@ -319,6 +333,23 @@ impl Onboard {
             .as_ref()
             .filter(|_| self.sensors.is_fresh(Sensor::Attitude, now_s, &self.settings))
             .map(|a| a.value)
+    }
+
+    /// The level hover of a stale-state brake: `Navigator::hover_command` with the fresh
+    /// altitude (downward range) and the vertical velocity that is still known (the EKF's,
+    /// from the IMU and the range, or a fresh autopilot velocity), toward `z_ref_m`.
+    fn stale_hover(&self, now_s: f64, z_ref_m: f64) -> Command {
+        let z_m = self.altitude_m(now_s);
+        let vz_mps = match self.settings.velocity_source {
+            VelocitySource::Ekf => z_m.map(|_| self.navigator.estimator().estimate().model_state()[3]),
+            VelocitySource::Autopilot => self
+                .sensors
+                .velocity
+                .as_ref()
+                .filter(|_| self.sensors.is_fresh(Sensor::Velocity, now_s, &self.settings))
+                .map(|v| v.value.v_mps[2]),
+        };
+        self.navigator.hover_command(z_m, vz_mps, z_ref_m)
     }
 
     /// One control step at `now_s`.
@@ -369,11 +400,12 @@ impl Onboard {
                 hover
             }
         } else if let Some(sensor) = self.stale_state_sensor(now_s) {
-            // no trustworthy state: nothing goes into the NMPC; level hover, yaw held
+            // no trustworthy state: nothing goes into the NMPC; level hover (holding the
+            // altitude when the downward range is fresh), yaw held
             row.fallback = stale_name(sensor);
-            hover
+            self.stale_hover(now_s, mission.references.altitude_m)
         } else {
-            let references = if self.perception_brake() {
+            let references = if self.perception_brake(now_s) {
                 References {
                     vx_mps: 0.0,
                     vy_mps: 0.0,

@@ -391,6 +391,13 @@ impl SensorSet {
         Ok(())
     }
 
+    /// Whether the flow (ekf source) is at most `flow_timeout_s + flow_dead_reckon_s` old:
+    /// the NMPC may still fly on the dead-reckoned velocity.
+    pub fn flow_within_dead_reckoning(&self, now_s: f64, s: &OnboardSettings) -> bool {
+        let limit = s.flow_timeout_s + s.flow_dead_reckon_s;
+        matches!(self.flow.as_ref().map(|x| x.t_s), Some(t) if now_s - t <= limit && now_s - t >= -limit)
+    }
+
     /// Whether `sensor`'s latest sample is younger than its timeout at `now_s`.
     pub fn is_fresh(&self, sensor: Sensor, now_s: f64, s: &OnboardSettings) -> bool {
         let (t, timeout) = match sensor {

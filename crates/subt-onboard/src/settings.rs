@@ -57,6 +57,10 @@ pub struct OnboardSettings {
     pub imu_timeout_s: f64,
     /// The optical flow (ekf source) is stale after this [s].
     pub flow_timeout_s: f64,
+    /// Once the flow is stale (ekf source: a dark floor, a dropout), the NMPC keeps flying on
+    /// the EKF's IMU-propagated velocity with zero velocity references (it brakes under its
+    /// collision constraints) for this long [s]; then the level hover. 0: hover at once.
+    pub flow_dead_reckon_s: f64,
     /// A scan with fewer beams is rejected.
     pub min_scan_beams: usize,
     /// The 3D lidar's point cloud is stale after this [s].
@@ -96,6 +100,7 @@ impl Default for OnboardSettings {
             range_up_timeout_s: 0.5,
             imu_timeout_s: 0.1,
             flow_timeout_s: 0.3,
+            flow_dead_reckon_s: 2.0,
             min_scan_beams: 8,
             cloud_timeout_s: 0.5,
             cloud_max_points: 65536,
@@ -144,6 +149,7 @@ impl OnboardSettings {
         check_positive("onboard.turn_angle_deg", self.turn_angle_deg)?;
         check_positive("onboard.land_descent_rate_mps", self.land_descent_rate_mps)?;
         check_non_negative("onboard.landed_altitude_m", self.landed_altitude_m)?;
+        check_non_negative("onboard.flow_dead_reckon_s", self.flow_dead_reckon_s)?;
         for (field, v) in [
             ("onboard.scan_timeout_s", self.scan_timeout_s),
             ("onboard.attitude_timeout_s", self.attitude_timeout_s),

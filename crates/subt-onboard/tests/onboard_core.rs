@@ -282,3 +282,58 @@ fn malformed_samples_are_rejected_and_counted() {
     assert!(finite(&o));
     assert_eq!(o.brake, None);
 }
+
+#[test]
+fn a_stale_velocity_hover_still_holds_the_altitude() {
+    // only the velocity goes stale (the flow over a dark floor, or the autopilot's): the
+    // downward range is fresh, so the level hover's thrust pulls toward z_r instead of
+    // flying the nominal hover throttle (which, with a thrust mismatch, climbs)
+    for (z_m, above) in [(0.3, false), (3.0, true)] {
+        let mut rig = Rig::new();
+        rig.cruise();
+        let mut last = None;
+        for _ in 0..40 {
+            let t = rig.t_s;
+            rig.core
+                .on_attitude(
+                    Attitude {
+                        roll_rad: 0.0,
+                        pitch_rad: 0.0,
+                        yaw_rad: rig.yaw_rad,
+                        rates_rps: [0.0; 3],
+                    },
+                    t,
+                )
+                .unwrap();
+            rig.core
+                .on_range_down(
+                    RangeReading {
+                        range_m: z_m,
+                        range_min_m: 0.05,
+                        range_max_m: 12.0,
+                    },
+                    t,
+                )
+                .unwrap();
+            last = Some(rig.core.step(t));
+            rig.t_s += PERIOD_S;
+        }
+        let o = last.unwrap();
+        assert_eq!(o.brake, Some(Sensor::Velocity), "z {z_m}");
+        assert_eq!((o.target.roll_rad, o.target.pitch_rad), (0.0, 0.0));
+        assert!(finite(&o));
+        if above {
+            assert!(
+                o.target.thrust < 0.5,
+                "z {z_m} m above z_r: thrust {}",
+                o.target.thrust
+            );
+        } else {
+            assert!(
+                o.target.thrust > 0.5,
+                "z {z_m} m below z_r: thrust {}",
+                o.target.thrust
+            );
+        }
+    }
+}

@@ -4,7 +4,7 @@
 //! mission's references, the yaw rate and the period handed in.
 
 use subt_core::model::N_OBSTACLES;
-use subt_core::navigator::{Command, References, StepOutput};
+use subt_core::navigator::{References, StepOutput};
 
 use super::{Notice, Onboard};
 use crate::mission::MissionOutput;
@@ -40,9 +40,11 @@ impl Onboard {
         self.last_step_s = Some(now_s);
         let notice = self.update_brake(self.stale_sensor(now_s), flying);
         let mut output = match self.brake {
-            Some(sensor) if !matches!(sensor, Sensor::Scan | Sensor::Cloud) => self.hover_output(),
+            Some(_) if !self.perception_brake(now_s) => {
+                self.hover_output(now_s, mission.references.altitude_m)
+            }
             brake => {
-                let references = if self.perception_brake() {
+                let references = if self.perception_brake(now_s) {
                     References {
                         vx_mps: 0.0,
                         vy_mps: 0.0,
@@ -69,16 +71,12 @@ impl Onboard {
         }
     }
 
-    /// A level hover that did not go through the NMPC (the sectors count as free).
-    fn hover_output(&self) -> StepOutput {
+    /// A level hover that did not go through the NMPC (the sectors count as free), holding
+    /// the altitude when the downward range is fresh ([`Onboard::stale_hover`]).
+    fn hover_output(&self, now_s: f64, z_ref_m: f64) -> StepOutput {
         let free_m = self.navigator.settings().navigator.unknown_distance_m;
         StepOutput {
-            command: Command {
-                roll_rad: 0.0,
-                pitch_rad: 0.0,
-                thrust_mps2: self.gravity_mps2,
-                yaw_rate_rps: 0.0,
-            },
+            command: self.stale_hover(now_s, z_ref_m),
             distances_m: [free_m; N_OBSTACLES],
             planes: subt_core::ocp::planes::PlaneRows::new(),
             measured_m: [None; N_OBSTACLES],
