@@ -3,7 +3,8 @@
 //!
 //! The job list is the same on every machine ([`CampaignPlan::jobs`]); `--shard K/N` takes
 //! every N-th job starting at the K-th, so a job array of N machines covers the campaign
-//! once. Each run is deterministic for its seed (sensor noise, gusts). Runs write
+//! once; on a cluster the shard comes from `SLURM_ARRAY_TASK_ID` or `JOB_COMPLETION_INDEX`
+//! instead (`--shard env` or no `--shard`, [`shard_env`]). Each run is deterministic for its seed (sensor noise, gusts). Runs write
 //! `OUT/runs/<scenario>/seed-NNNN/metrics.json` (plus `log.csv` and `world_outline.csv` with
 //! `--log`, for `subt report`; `--figures` also draws them); a run whose `metrics.json`
 //! already exists is skipped unless `--force`, so an interrupted shard can be restarted. At the end the shard is merged into
@@ -31,6 +32,8 @@ use subt_sim::world::{RandomTunnelSettings, TunnelSpec};
 use subt_sim::SensorSuiteSettings;
 
 use crate::sim::load_scenario;
+
+mod shard_env;
 
 /// Scenario whose settings the random tunnels are flown with.
 const RANDOM_TUNNEL_TEMPLATE: &str = "paper_tunnel_6x4";
@@ -63,9 +66,13 @@ pub struct CampaignArgs {
     /// Sensor noise: `on` keeps each scenario's sensors, `off` makes them ideal.
     #[arg(long, value_enum, default_value_t = OnOff::On)]
     pub noise: OnOff,
-    /// This machine's share of the campaign, K/N (1-based).
-    #[arg(long, default_value = "1/1")]
-    pub shard: String,
+    /// This machine's share of the campaign, K/N (1-based); `env` or absent: from a Slurm job
+    /// array or Kubernetes Indexed Job's variables, else 1/1 (see `campaign/shard_env.rs`).
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Number of shards N of a Kubernetes Indexed Job (or `SUBT_CAMPAIGN_SHARDS`).
+    #[arg(long)]
+    pub shards: Option<usize>,
     /// Campaign directory to write.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -225,7 +232,7 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     let Some(out) = &args.out else {
         bail!("--out DIR is required (or use `subt campaign merge`)");
     };
-    let shard: Shard = args.shard.parse()?;
+    let shard: Shard = shard_env::resolve_shard(args.shard.as_deref(), args.shards, |v| std::env::var(v).ok())?;
     let plan = CampaignPlan {
         scenarios: args.scenarios.iter().map(|s| s.trim().to_string()).collect(),
         seeds: args.seeds,

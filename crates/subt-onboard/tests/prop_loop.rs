@@ -1,0 +1,146 @@
+//! The loop under bad input: arbitrary sequences of sensor samples (NaN, inf, huge,
+//! negative, zero ranges, short and malformed scans, out-of-order and NaN stamps) and
+//! mission events into `subt_onboard::Onboard`, with steps in between: no panic, every
+//! setpoint finite, every command inside the OCP's input box; in both velocity sources and
+//! both perception modes. Rejected samples are counted, never used. `PROPTEST_CASES` raises
+//! the case count.
+
+use proptest::prelude::*;
+use subt_core::perception::{PerceptionMode, RangeReading};
+use subt_core::solver::SolverBackend;
+use subt_core::Settings;
+use subt_onboard::{
+    Attitude, Flow, Imu, MissionEvent, Onboard, OnboardSettings, ScanHeader, Sensor, Velocity, VelocitySource,
+};
+
+mod prop_support;
+use prop_support::{check_step, config, stamps, wild};
+
+#[derive(Debug, Clone)]
+enum Sample {
+    Attitude(Attitude),
+    Velocity(Velocity),
+    RangeDown(RangeReading),
+    RangeUp(RangeReading),
+    Imu(Imu),
+    Flow(Flow, f64),
+    Scan(ScanHeader, Vec<f64>),
+    Event(MissionEvent),
+    Step,
+}
+
+fn reading(center: f64) -> impl Strategy<Value = RangeReading> {
+    (wild(0.0, 2.0 * center), wild(0.0, 0.1), wild(2.0, 12.0)).prop_map(|(range_m, range_min_m, range_max_m)| {
+        RangeReading {
+            range_m,
+            range_min_m,
+            range_max_m,
+        }
+    })
+}
+
+fn triple(lo: f64, hi: f64) -> impl Strategy<Value = [f64; 3]> {
+    [wild(lo, hi), wild(lo, hi), wild(lo, hi)]
+}
+
+fn scan() -> impl Strategy<Value = Sample> {
+    let beams = prop_oneof![0usize..6, Just(72usize), Just(360usize), 6usize..800];
+    (
+        wild(-3.2, 0.0),
+        wild(0.005, 0.1),
+        wild(0.0, 0.3),
+        wild(5.0, 30.0),
+        beams.prop_flat_map(|n| prop::collection::vec(wild(0.05, 10.0), n)),
+    )
+        .prop_map(|(angle_min_rad, angle_increment_rad, range_min_m, range_max_m, ranges)| {
+            Sample::Scan(
+                ScanHeader {
+                    angle_min_rad,
+                    angle_increment_rad,
+                    range_min_m,
+                    range_max_m,
+                },
+                ranges,
+            )
+        })
+}
+
+fn event() -> impl Strategy<Value = MissionEvent> {
+    prop_oneof![
+        3 => Just(MissionEvent::Engaged(true)),
+        Just(MissionEvent::Engaged(false)),
+        Just(MissionEvent::Return),
+        Just(MissionEvent::Land),
+        Just(MissionEvent::Hold),
+        Just(MissionEvent::Cruise),
+        Just(MissionEvent::Stop),
+        any::<bool>().prop_map(MissionEvent::OnGround),
+    ]
+}
+
+fn sample() -> impl Strategy<Value = Sample> {
+    prop_oneof![
+        2 => (wild(-0.5, 0.5), wild(-0.5, 0.5), wild(-4.0, 4.0), triple(-2.0, 2.0)).prop_map(
+            |(roll_rad, pitch_rad, yaw_rad, rates_rps)| Sample::Attitude(Attitude { roll_rad, pitch_rad, yaw_rad, rates_rps })
+        ),
+        2 => triple(-1.0, 1.0).prop_map(|v_mps| Sample::Velocity(Velocity { v_mps })),
+        2 => reading(1.0).prop_map(Sample::RangeDown),
+        1 => reading(1.5).prop_map(Sample::RangeUp),
+        2 => (triple(-1.0, 1.0), triple(-2.0, 11.0)).prop_map(|(gyro_rps, accel_mps2)| Sample::Imu(Imu { gyro_rps, accel_mps2 })),
+        1 => ([wild(-1.0, 1.0), wild(-1.0, 1.0)], wild(0.0, 0.3)).prop_map(|(v_body_mps, std)| Sample::Flow(Flow { v_body_mps }, std)),
+        2 => scan(),
+        1 => event().prop_map(Sample::Event),
+        4 => Just(Sample::Step),
+    ]
+}
+
+fn stream() -> impl Strategy<Value = (bool, bool, Vec<(Sample, f64)>)> {
+    (any::<bool>(), any::<bool>(), prop::collection::vec(sample(), 1..120)).prop_flat_map(|(ekf, planes, samples)| {
+        let n = samples.len();
+        (Just(ekf), Just(planes), Just(samples), stamps(n))
+            .prop_map(|(e, p, s, t)| (e, p, s.into_iter().zip(t).collect()))
+    })
+}
+
+proptest! {
+    #![proptest_config(config(48))]
+
+    #[test]
+    fn every_command_is_finite_and_in_the_box((ekf, planes, stream) in stream()) {
+        let mut s = Settings::default();
+        s.solver.backend = SolverBackend::Sqp;
+        if planes {
+            s.perception.mode = PerceptionMode::Planes;
+        }
+        let mut o = OnboardSettings::default();
+        if ekf {
+            o.velocity_source = VelocitySource::Ekf;
+        }
+        let mut core = Onboard::new(&s, &o).unwrap();
+        core.event(MissionEvent::Engaged(true));
+        let mut rejected_scans = 0;
+        for (sample, t) in stream {
+            match sample {
+                Sample::Attitude(a) => { let _ = core.on_attitude(a, t); }
+                Sample::Velocity(v) => { let _ = core.on_velocity(v, t); }
+                Sample::RangeDown(r) => { let _ = core.on_range_down(r, t); }
+                Sample::RangeUp(r) => { let _ = core.on_range_up(r, t); }
+                Sample::Imu(i) => { let _ = core.on_imu(i, t); }
+                Sample::Flow(f, std) => { let _ = core.on_flow_with_std(f, std, t); }
+                Sample::Scan(h, r) => {
+                    if core.on_scan(h, r.into_iter(), t).is_err() {
+                        rejected_scans += 1;
+                    }
+                }
+                Sample::Event(e) => { core.event(e); }
+                Sample::Step => {
+                    let out = core.step(t);
+                    check_step(&out, &s, core.settings())?;
+                }
+            }
+        }
+        let out = core.step(f64::NAN);
+        check_step(&out, &s, core.settings())?;
+        prop_assert_eq!(core.sensors().rejected(Sensor::Scan), rejected_scans);
+    }
+}
