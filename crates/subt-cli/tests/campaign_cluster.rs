@@ -5,7 +5,7 @@
 //! merge` of their directories must give the single-process campaign's table.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command};
+use std::process::{Child, Command, Stdio};
 
 mod support;
 use support::{scratch, subt};
@@ -44,6 +44,7 @@ fn campaign(out: &Path, env: &[(&str, String)]) -> Command {
     for (k, v) in env {
         cmd.env(k, v);
     }
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
     cmd
 }
 
@@ -55,7 +56,7 @@ fn wait_ok(child: Child, what: &str) -> String {
 }
 
 /// `campaign.csv` without the wall-clock columns (solver time, budget misses) and the run
-/// directory (each shard writes its own).
+/// directory (each shard writes its own), its runs sorted.
 fn table(dir: &Path) -> Vec<Vec<String>> {
     let text = std::fs::read_to_string(dir.join("campaign.csv")).expect("campaign.csv");
     let mut lines = text.lines();
@@ -64,9 +65,12 @@ fn table(dir: &Path) -> Vec<Vec<String>> {
         .filter(|i| !["solver_", "budget_misses", "run_dir"].iter().any(|t| header[*i].contains(t)))
         .collect();
     assert!(keep.len() > 3, "columns: {header:?}");
-    std::iter::once(header.iter().map(|s| s.to_string()).collect::<Vec<_>>())
-        .chain(lines.map(|l| l.split(',').map(str::to_string).collect()))
-        .map(|row| keep.iter().map(|i| row.get(*i).cloned().unwrap_or_default()).collect())
+    let pick = |row: Vec<String>| -> Vec<String> { keep.iter().map(|i| row.get(*i).cloned().unwrap_or_default()).collect() };
+    // merge lists the runs shard by shard: the same runs, in another order
+    let mut rows: Vec<Vec<String>> = lines.map(|l| pick(l.split(',').map(str::to_string).collect())).collect();
+    rows.sort();
+    std::iter::once(pick(header.iter().map(|s| s.to_string()).collect()))
+        .chain(rows)
         .collect()
 }
 
