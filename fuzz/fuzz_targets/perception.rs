@@ -15,7 +15,7 @@ fn check_planes(set: &PlaneSet) {
         let n = p.normal;
         let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         assert!((norm - 1.0).abs() < 1e-6, "normal {n:?}");
-        assert!(p.distance_m.is_finite() && p.distance_m >= 0.0, "distance {}", p.distance_m);
+        assert!(p.distance_m.is_finite(), "distance {}", p.distance_m);
     }
 }
 

@@ -14,6 +14,8 @@ fn config(cases: u32) -> ProptestConfig {
     if std::env::var_os("PROPTEST_CASES").is_none() {
         c.cases = cases;
     }
+    // failing inputs are kept as named regression cases in the tests, not in files
+    c.failure_persistence = None;
     c
 }
 

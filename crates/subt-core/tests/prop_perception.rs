@@ -1,6 +1,7 @@
 //! Bad input at scan ingestion and the navigator step: arbitrary scans (NaN, inf, huge,
 //! negative, empty, short, bad headers) and upward readings into `obstacle_distances`,
-//! `planes_from_scan` and `planes_from_cloud` never panic, give sane output when accepted and
+//! `planes_from_scan` and `planes_from_cloud` never panic, give finite output when accepted
+//! (a plane may lie at a negative distance: a return nearer than `planes_margin_m`) and
 //! an error that names the field when not; `Navigator::step` on arbitrary scans, estimates,
 //! references and `dt` always returns a finite command inside the OCP's input box.
 //! `PROPTEST_CASES` raises the case counts.
@@ -19,6 +20,8 @@ fn config(cases: u32) -> ProptestConfig {
     if std::env::var_os("PROPTEST_CASES").is_none() {
         c.cases = cases;
     }
+    // failing inputs are kept as named regression cases in the tests, not in files
+    c.failure_persistence = None;
     c
 }
 
@@ -76,7 +79,7 @@ fn check_planes(set: &PlaneSet) -> Result<(), TestCaseError> {
         let n = p.normal;
         let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         prop_assert!((norm - 1.0).abs() < 1e-6, "normal {:?}", n);
-        prop_assert!(p.distance_m.is_finite() && p.distance_m >= 0.0, "distance {}", p.distance_m);
+        prop_assert!(p.distance_m.is_finite(), "distance {}", p.distance_m);
     }
     Ok(())
 }

@@ -392,8 +392,10 @@ impl Onboard {
         } else {
             0.0
         };
-        if phase.is_flying() {
-            self.yaw_sp_rad = wrap_angle_rad(self.yaw_sp_rad + yaw_rate * dt_s);
+        // an infinite gap since the last step (a bad stamp) turns nothing: 0 * inf is NaN
+        let turn_rad = yaw_rate * dt_s;
+        if phase.is_flying() && turn_rad.is_finite() {
+            self.yaw_sp_rad = wrap_angle_rad(self.yaw_sp_rad + turn_rad);
         }
         let thrust = (command.thrust_mps2 / self.gravity_mps2 * self.settings.hover_throttle).clamp(0.0, 1.0);
         let target = AttitudeTarget {

@@ -68,13 +68,13 @@ fn scan() -> impl Strategy<Value = Sample> {
 fn event() -> impl Strategy<Value = MissionEvent> {
     prop_oneof![
         3 => Just(MissionEvent::Engaged(true)),
-        Just(MissionEvent::Engaged(false)),
-        Just(MissionEvent::Return),
-        Just(MissionEvent::Land),
-        Just(MissionEvent::Hold),
-        Just(MissionEvent::Cruise),
-        Just(MissionEvent::Stop),
-        any::<bool>().prop_map(MissionEvent::OnGround),
+        1 => Just(MissionEvent::Engaged(false)),
+        1 => Just(MissionEvent::Return),
+        1 => Just(MissionEvent::Land),
+        1 => Just(MissionEvent::Hold),
+        1 => Just(MissionEvent::Cruise),
+        1 => Just(MissionEvent::Stop),
+        1 => any::<bool>().prop_map(MissionEvent::OnGround),
     ]
 }
 
@@ -142,5 +142,20 @@ proptest! {
         let out = core.step(f64::NAN);
         check_step(&out, &s, core.settings())?;
         prop_assert_eq!(core.sensors().rejected(Sensor::Scan), rejected_scans);
+    }
+}
+
+/// Found by this property test: a step stamped `+inf` after a finite one made the gap
+/// infinite and the yaw setpoint `0 * inf = NaN` (fixed in `Onboard::step`).
+#[test]
+fn a_step_at_infinity_keeps_the_yaw_setpoint_finite() {
+    let s = Settings::default();
+    let o = OnboardSettings::default();
+    let mut core = Onboard::new(&s, &o).unwrap();
+    core.event(MissionEvent::Engaged(true));
+    for t in [0.0, f64::INFINITY, 0.05, f64::NEG_INFINITY, f64::MAX, -f64::MAX] {
+        let out = core.step(t);
+        assert!(out.target.yaw_rad.is_finite(), "t = {t}: {out:?}");
+        check_step(&out, &s, &o).unwrap();
     }
 }
