@@ -7,7 +7,7 @@
 
 use mavlink::dialects::common::{
     MavDistanceSensor, MavFrame, MavMessage, MavSensorOrientation, ATTITUDE_DATA, DISTANCE_SENSOR_DATA,
-    OBSTACLE_DISTANCE_DATA,
+    LOCAL_POSITION_NED_DATA, OBSTACLE_DISTANCE_DATA,
 };
 use mavlink::{MavlinkVersion, Message};
 use proptest::prelude::*;
@@ -35,7 +35,7 @@ fn frame() -> impl Strategy<Value = MavFrame> {
         MavFrame::MAV_FRAME_BODY_FRD,
         MavFrame::MAV_FRAME_LOCAL_NED,
         MavFrame::MAV_FRAME_GLOBAL,
-        MavFrame::MAV_FRAME_BODY_FLU,
+        MavFrame::MAV_FRAME_BODY_NED,
     ])
 }
 
@@ -100,6 +100,41 @@ fn attitude() -> impl Strategy<Value = MavMessage> {
         })
 }
 
+/// A plausible attitude, NED velocity and downward range (a healthy state, so that the
+/// hostile messages between meet a running NMPC).
+fn healthy(core: &mut Onboard, t_s: f64) {
+    let att = MavMessage::ATTITUDE(ATTITUDE_DATA {
+        roll: 0.02,
+        pitch: -0.03,
+        yaw: 0.3,
+        ..ATTITUDE_DATA::DEFAULT
+    });
+    let vel = MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        vx: 0.4,
+        vy: 0.1,
+        ..LOCAL_POSITION_NED_DATA::DEFAULT
+    });
+    let down = MavMessage::DISTANCE_SENSOR(DISTANCE_SENSOR_DATA {
+        min_distance: 5,
+        max_distance: 1200,
+        current_distance: 100,
+        orientation: MavSensorOrientation::MAV_SENSOR_ROTATION_PITCH_270,
+        ..DISTANCE_SENSOR_DATA::DEFAULT
+    });
+    for m in [att, vel, down] {
+        let _ = codec::feed(core, &m, t_s, 0.3);
+    }
+    // the EKF source's IMU and flow, straight into the core
+    let _ = core.on_imu(
+        subt_onboard::Imu {
+            gyro_rps: [0.0; 3],
+            accel_mps2: [0.0, 0.0, 9.81],
+        },
+        t_s,
+    );
+    let _ = core.on_flow(subt_onboard::Flow { v_body_mps: [0.4, 0.1] }, t_s);
+}
+
 fn message() -> impl Strategy<Value = Option<MavMessage>> {
     prop_oneof![
         4 => raw(),
@@ -116,7 +151,7 @@ proptest! {
     #[test]
     fn every_command_is_finite_and_in_the_box(
         ekf in any::<bool>(),
-        stream in prop::collection::vec((message(), wild32(-3.2, 3.2), 0u8..10), 1..80),
+        stream in prop::collection::vec((message(), wild32(-3.2, 3.2), 0u8..10, any::<bool>()), 1..80),
     ) {
         let mut s = Settings::default();
         s.solver.backend = SolverBackend::Sqp;
@@ -127,8 +162,12 @@ proptest! {
         let mut core = Onboard::new(&s, &o).unwrap();
         core.event(MissionEvent::Engaged(true));
         let mut t_s = 0.0;
-        for (msg, yaw, dt) in &stream {
+        let mut nmpc = 0;
+        for (msg, yaw, dt, fresh) in &stream {
             t_s += 0.01 * f64::from(*dt);
+            if *fresh {
+                healthy(&mut core, t_s);
+            }
             match msg {
                 Some(MavMessage::COMMAND_LONG(c)) => {
                     if let Some(e) = codec::mission_event(c) {
@@ -141,8 +180,12 @@ proptest! {
                 None => {
                     let out = core.step(t_s);
                     check_step(&out, &s, core.settings())?;
+                    nmpc += usize::from(out.row.solver_status != "none");
                 }
             }
+        }
+        if std::env::var_os("PROP_STATS").is_some() {
+            println!("NMPC ran in {nmpc} steps of {}", stream.len());
         }
     }
 }

@@ -5,6 +5,8 @@
 //! both perception modes. Rejected samples are counted, never used. `PROPTEST_CASES` raises
 //! the case count.
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use proptest::prelude::*;
 use subt_core::perception::{PerceptionMode, RangeReading};
 use subt_core::solver::SolverBackend;
@@ -14,6 +16,10 @@ use subt_onboard::{
 };
 
 mod prop_support;
+
+/// Steps that ran the NMPC, of all steps (printed with `--nocapture`: the stream must reach it).
+static NMPC_STEPS: AtomicUsize = AtomicUsize::new(0);
+static ALL_STEPS: AtomicUsize = AtomicUsize::new(0);
 use prop_support::{check_step, config, stamps, wild};
 
 #[derive(Debug, Clone)]
@@ -26,31 +32,50 @@ enum Sample {
     Flow(Flow, f64),
     Scan(ScanHeader, Vec<f64>),
     Event(MissionEvent),
+    /// Plausible attitude, velocity, downward range, IMU and flow at once (a healthy state,
+    /// so that the hostile samples between meet a running NMPC).
+    Healthy(f64),
     Step,
 }
 
-fn reading(center: f64) -> impl Strategy<Value = RangeReading> {
-    (wild(0.0, 2.0 * center), wild(0.0, 0.1), wild(2.0, 12.0)).prop_map(|(range_m, range_min_m, range_max_m)| {
-        RangeReading {
+/// Each sample is plausible most of the time (so that the NMPC runs) and hostile otherwise:
+/// `f(true)` draws every field from [`wild`], `f(false)` from the plausible range only.
+fn either<S: Strategy>(f: impl Fn(bool) -> S) -> impl Strategy<Value = S::Value> {
+    prop_oneof![3 => f(false), 1 => f(true)]
+}
+
+fn num(hostile: bool, lo: f64, hi: f64) -> BoxedStrategy<f64> {
+    if hostile {
+        wild(lo, hi).boxed()
+    } else {
+        (lo..hi).boxed()
+    }
+}
+
+fn reading(hostile: bool, center: f64) -> impl Strategy<Value = RangeReading> {
+    (num(hostile, 0.3 * center, 2.0 * center), num(hostile, 0.0, 0.1), num(hostile, 4.0, 12.0)).prop_map(
+        |(range_m, range_min_m, range_max_m)| RangeReading {
             range_m,
             range_min_m,
             range_max_m,
-        }
-    })
+        },
+    )
 }
 
-fn triple(lo: f64, hi: f64) -> impl Strategy<Value = [f64; 3]> {
-    [wild(lo, hi), wild(lo, hi), wild(lo, hi)]
+fn triple(hostile: bool, lo: f64, hi: f64) -> impl Strategy<Value = [f64; 3]> {
+    [num(hostile, lo, hi), num(hostile, lo, hi), num(hostile, lo, hi)]
 }
 
-fn scan() -> impl Strategy<Value = Sample> {
+fn scan(hostile: bool) -> impl Strategy<Value = Sample> {
     let beams = prop_oneof![0usize..6, Just(72usize), Just(360usize), 6usize..800];
+    let (min, inc) = if hostile { (-3.2, 0.005) } else { (-std::f64::consts::PI, 0.0174) };
     (
-        wild(-3.2, 0.0),
-        wild(0.005, 0.1),
-        wild(0.0, 0.3),
-        wild(5.0, 30.0),
-        beams.prop_flat_map(|n| prop::collection::vec(wild(0.05, 10.0), n)),
+        num(hostile, min, min + 0.01),
+        num(hostile, inc, inc + 0.0001),
+        num(hostile, 0.0, 0.3),
+        num(hostile, 12.0, 30.0),
+        // readings may be anything in a real scan: NaN, inf, 0 and negative are classified
+        beams.prop_flat_map(|n| prop::collection::vec(wild(0.5, 10.0), n)),
     )
         .prop_map(|(angle_min_rad, angle_increment_rad, range_min_m, range_max_m, ranges)| {
             Sample::Scan(
@@ -80,17 +105,21 @@ fn event() -> impl Strategy<Value = MissionEvent> {
 
 fn sample() -> impl Strategy<Value = Sample> {
     prop_oneof![
-        2 => (wild(-0.5, 0.5), wild(-0.5, 0.5), wild(-4.0, 4.0), triple(-2.0, 2.0)).prop_map(
+        3 => either(|h| (num(h, -0.3, 0.3), num(h, -0.3, 0.3), num(h, -3.2, 3.2), triple(h, -1.0, 1.0)).prop_map(
             |(roll_rad, pitch_rad, yaw_rad, rates_rps)| Sample::Attitude(Attitude { roll_rad, pitch_rad, yaw_rad, rates_rps })
-        ),
-        2 => triple(-1.0, 1.0).prop_map(|v_mps| Sample::Velocity(Velocity { v_mps })),
-        2 => reading(1.0).prop_map(Sample::RangeDown),
-        1 => reading(1.5).prop_map(Sample::RangeUp),
-        2 => (triple(-1.0, 1.0), triple(-2.0, 11.0)).prop_map(|(gyro_rps, accel_mps2)| Sample::Imu(Imu { gyro_rps, accel_mps2 })),
-        1 => ([wild(-1.0, 1.0), wild(-1.0, 1.0)], wild(0.0, 0.3)).prop_map(|(v_body_mps, std)| Sample::Flow(Flow { v_body_mps }, std)),
-        2 => scan(),
+        )),
+        3 => either(|h| triple(h, -1.0, 1.0).prop_map(|v_mps| Sample::Velocity(Velocity { v_mps }))),
+        3 => either(|h| reading(h, 1.0).prop_map(Sample::RangeDown)),
+        1 => either(|h| reading(h, 1.5).prop_map(Sample::RangeUp)),
+        3 => either(|h| (triple(h, -1.0, 1.0), triple(h, -1.0, 1.0)).prop_map(|(gyro_rps, mut accel_mps2)| {
+            accel_mps2[2] += 9.81;
+            Sample::Imu(Imu { gyro_rps, accel_mps2 })
+        })),
+        2 => either(|h| ([num(h, -1.0, 1.0), num(h, -1.0, 1.0)], num(h, 0.01, 0.3)).prop_map(|(v_body_mps, std)| Sample::Flow(Flow { v_body_mps }, std))),
+        3 => either(scan),
         1 => event().prop_map(Sample::Event),
-        4 => Just(Sample::Step),
+        3 => (-0.3f64..0.3).prop_map(Sample::Healthy),
+        5 => Just(Sample::Step),
     ]
 }
 
@@ -133,15 +162,28 @@ proptest! {
                     }
                 }
                 Sample::Event(e) => { core.event(e); }
+                Sample::Healthy(x) => {
+                    let a = Attitude { roll_rad: 0.1 * x, pitch_rad: -0.1 * x, yaw_rad: x, rates_rps: [0.0, 0.0, x] };
+                    core.on_attitude(a, t).unwrap_or_else(|e| panic!("{e:?}"));
+                    core.on_velocity(Velocity { v_mps: [0.5 + x, x, 0.0] }, t).unwrap();
+                    core.on_range_down(RangeReading { range_m: 1.0 + x, range_min_m: 0.05, range_max_m: 12.0 }, t).unwrap();
+                    core.on_imu(Imu { gyro_rps: [0.0, 0.0, x], accel_mps2: [0.0, 0.0, 9.81] }, t).unwrap();
+                    core.on_flow(Flow { v_body_mps: [0.5 + x, x] }, t).unwrap();
+                }
                 Sample::Step => {
                     let out = core.step(t);
                     check_step(&out, &s, core.settings())?;
+                    if out.row.solver_status != "none" {
+                        NMPC_STEPS.fetch_add(1, Ordering::Relaxed);
+                    }
+                    ALL_STEPS.fetch_add(1, Ordering::Relaxed);
                 }
             }
         }
         let out = core.step(f64::NAN);
         check_step(&out, &s, core.settings())?;
         prop_assert_eq!(core.sensors().rejected(Sensor::Scan), rejected_scans);
+        println!("NMPC ran in {} of {} steps so far", NMPC_STEPS.load(Ordering::Relaxed), ALL_STEPS.load(Ordering::Relaxed));
     }
 }
 

@@ -98,3 +98,21 @@ proptest! {
         }
     }
 }
+
+/// Found by this property test: a cross-section too small for the roughness, or too large
+/// for the profile spacing, was blamed on `roughness.amplitude_m` or `profile_spacing_m`
+/// alone; the errors now name the cross-section's fields too.
+#[test]
+fn cross_field_limits_name_both_keys() {
+    let full = shipped_scenario("paper_tunnel_6x4").unwrap().to_toml_string().unwrap();
+    let mut table: toml::Table = toml::from_str(&full).unwrap();
+    for (key, v) in [("width_m", 0.06), ("height_m", 0.04), ("height_m", 1e4)] {
+        let mut t = table.clone();
+        set(&mut t, &format!("world.tunnel.cross_section.{key}"), toml::Value::Float(v));
+        let e = parse(&toml::to_string(&t).unwrap()).expect_err("accepted");
+        assert!(e.to_string().contains(key), "{key} = {v}: {e}");
+    }
+    set(&mut table, "world.tunnel.ring_spacing_m", toml::Value::Float(1e-9));
+    let e = parse(&toml::to_string(&table).unwrap()).expect_err("accepted");
+    assert!(e.to_string().contains("ring_spacing_m"), "{e}");
+}

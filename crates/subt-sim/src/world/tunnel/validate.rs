@@ -34,7 +34,7 @@ impl TunnelSpec {
             return Err(SimError::bad(
                 "tunnel.roughness.amplitude_m",
                 format!(
-                    "{} m is too rough for a {} x {} m cross-section (must be < a quarter of the smaller side)",
+                    "{} m is too rough for a {} x {} m cross-section (`cross_section.width_m` x `height_m`; must be < a quarter of the smaller side)",
                     self.roughness.amplitude_m, cs.width_m, cs.height_m
                 ),
             ));
@@ -142,7 +142,9 @@ impl TunnelSpec {
         if rings > MAX_RINGS {
             return Err(SimError::bad(
                 "tunnel.ring_spacing_m",
-                format!("{total_length_m:.0} m of tunnel would need {rings:.0} rings (at most {MAX_RINGS})"),
+                format!(
+                    "{total_length_m:.0} m of tunnel (the `segments`) would need {rings:.0} rings (at most {MAX_RINGS})"
+                ),
             ));
         }
         let perimeter_m = 2.0 * (cs.width_m + cs.height_m);
@@ -150,7 +152,7 @@ impl TunnelSpec {
             return Err(SimError::bad(
                 "tunnel.profile_spacing_m",
                 format!(
-                    "a {perimeter_m:.1} m cross-section would need more than {MAX_PROFILE_POINTS} points"
+                    "a {perimeter_m:.1} m cross-section (`cross_section.width_m`, `height_m`) would need more than {MAX_PROFILE_POINTS} points"
                 ),
             ));
         }
