@@ -35,7 +35,7 @@ fn frame() -> impl Strategy<Value = MavFrame> {
         MavFrame::MAV_FRAME_BODY_FRD,
         MavFrame::MAV_FRAME_LOCAL_NED,
         MavFrame::MAV_FRAME_GLOBAL,
-        MavFrame::MAV_FRAME_BODY_NED,
+        MavFrame::MAV_FRAME_LOCAL_ENU,
     ])
 }
 

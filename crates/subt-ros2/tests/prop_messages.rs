@@ -188,3 +188,36 @@ proptest! {
         let _ = std::fs::remove_file(&path);
     }
 }
+
+/// Found by `corrupted_bags_never_panic_the_reader`: a flipped byte in a compressed chunk
+/// gave a record length of ~6.5e18, which mcap's `MessageStream` tried to allocate (an
+/// abort, not even a panic). `read_scans` now refuses such a file with an error.
+#[test]
+fn a_corrupt_record_length_is_an_error_not_an_abort() {
+    let dir = std::env::temp_dir().join(format!("subt-prop-mcap-len-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bag.mcap");
+    let mut w = BagWriter::create(&path).unwrap();
+    let ch = w.channel::<LaserScan>("/scan", &schemas::laser_scan()).unwrap();
+    let scan = LaserScan {
+        angle_increment: 0.01,
+        range_max: 10.0,
+        ranges: vec![1.0; 360],
+        ..LaserScan::default()
+    };
+    w.write(ch, 0.1, &scan).unwrap();
+    w.finish().unwrap();
+    let good = std::fs::read(&path).unwrap();
+    // every single-byte corruption of the file reads or fails, never aborts
+    let mut errors = 0;
+    for i in 0..good.len() {
+        for x in [0x80u8, 0xff] {
+            let mut bytes = good.clone();
+            bytes[i] ^= x;
+            std::fs::write(&path, &bytes).unwrap();
+            errors += usize::from(read_scans(&path, &ScanTopics::default()).is_err());
+        }
+    }
+    assert!(errors > 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -73,6 +73,26 @@ fn latest<T: Copy>(list: &[(f64, T)], t: f64) -> Option<T> {
     i.checked_sub(1).map(|i| list[i].1)
 }
 
+/// Walks every record of an MCAP file (chunks unpacked) with a record-length limit, so that
+/// a corrupt length or chunk size is an error instead of an allocation of what the field
+/// claims (mcap's `MessageStream` sets no limit: a flipped byte aborted the process). The
+/// limit, 64 times the file but within 16 MiB..1 GiB, is far above any real chunk.
+fn check_record_lengths(bytes: &[u8]) -> anyhow::Result<()> {
+    use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+    let limit = bytes.len().saturating_mul(64).clamp(16 << 20, 1 << 30);
+    let mut reader = LinearReader::new_with_options(LinearReaderOptions::default().with_record_length_limit(limit));
+    let mut rest = bytes;
+    while let Some(event) = reader.next_event() {
+        if let LinearReadEvent::ReadRequest(need) = event? {
+            let n = need.min(rest.len());
+            reader.insert(n).copy_from_slice(&rest[..n]);
+            reader.notify_read(n);
+            rest = &rest[n..];
+        }
+    }
+    Ok(())
+}
+
 /// Reads the scans of `path` (an `.mcap` file, or a rosbag2 directory holding one).
 pub fn read_scans(path: &Path, topics: &ScanTopics) -> anyhow::Result<BagScans> {
     let file = if path.is_dir() {
@@ -93,6 +113,7 @@ pub fn read_scans(path: &Path, topics: &ScanTopics) -> anyhow::Result<BagScans> 
         path.to_path_buf()
     };
     let bytes = std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;
+    check_record_lengths(&bytes).with_context(|| format!("{} is not a readable MCAP file", file.display()))?;
     let stream = mcap::MessageStream::new(&bytes)
         .with_context(|| format!("{} is not an MCAP file", file.display()))?;
 
