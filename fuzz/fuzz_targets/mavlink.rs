@@ -37,7 +37,9 @@ fn handle(core: &mut Onboard, msg: &MavMessage, t_s: f64, yaw: f64) {
 
 fuzz_target!(|data: &[u8]| {
     let mut u = Unstructured::new(data);
-    let Ok((settings, onboard)) = subt_fuzz::settings(&mut u) else { return };
+    let Ok((settings, onboard)) = subt_fuzz::settings(&mut u) else {
+        return;
+    };
     let mut core = Onboard::new(&settings, &onboard).expect("default settings are valid");
     core.event(subt_onboard::MissionEvent::Engaged(true));
     let (mut t_s, mut steps) = (0.0, 0);
@@ -64,7 +66,9 @@ fuzz_target!(|data: &[u8]| {
             None => u.arbitrary::<u32>().unwrap_or(0) & 0x00ff_ffff,
         };
         let len = u.int_in_range(0usize..=255).unwrap_or(0);
-        let Ok(payload) = u.bytes(len.min(u.len())) else { break };
+        let Ok(payload) = u.bytes(len.min(u.len())) else {
+            break;
+        };
         let yaw = subt_fuzz::wild(&mut u, 0.3, 3.2).unwrap_or(f64::NAN);
         t_s += 0.01 * f64::from(u.int_in_range(0u8..=10).unwrap_or(5));
         for version in [MavlinkVersion::V2, MavlinkVersion::V1] {

@@ -6,8 +6,8 @@
 use libfuzzer_sys::arbitrary::Unstructured;
 use libfuzzer_sys::fuzz_target;
 use subt_core::perception::{
-    obstacle_distances, planes_from_cloud, planes_from_scan, CloudScan, Levelling, PerceptionSettings, PlaneSet,
-    PointCloud,
+    obstacle_distances, planes_from_cloud, planes_from_scan, CloudScan, Levelling, PerceptionSettings,
+    PlaneSet, PointCloud,
 };
 
 fn check_planes(set: &PlaneSet) {

@@ -15,7 +15,9 @@ use subt_ros2::node::{command_event, state_engaged};
 
 fuzz_target!(|data: &[u8]| {
     let mut u = Unstructured::new(data);
-    let Ok((settings, onboard)) = subt_fuzz::settings(&mut u) else { return };
+    let Ok((settings, onboard)) = subt_fuzz::settings(&mut u) else {
+        return;
+    };
     let mut core = Onboard::new(&settings, &onboard).expect("default settings are valid");
     let mut engagement = Engagement::new(1.0);
     let modes = ["OFFBOARD".to_string()];
@@ -23,12 +25,18 @@ fuzz_target!(|data: &[u8]| {
     while !u.is_empty() && steps < 64 {
         let Ok(kind) = u.int_in_range(0u8..=7) else { break };
         let len = u.int_in_range(0usize..=4096).unwrap_or(0);
-        let Ok(bytes) = u.bytes(len.min(u.len())) else { break };
+        let Ok(bytes) = u.bytes(len.min(u.len())) else {
+            break;
+        };
         t_s += 0.01 * f64::from(u.int_in_range(0u8..=10).unwrap_or(5));
         match kind {
             0 => {
                 if let Ok(m) = decode::<LaserScan>(bytes) {
-                    let _ = core.on_scan(convert::scan_header(&m), m.ranges.iter().map(|r| f64::from(*r)), t_s);
+                    let _ = core.on_scan(
+                        convert::scan_header(&m),
+                        m.ranges.iter().map(|r| f64::from(*r)),
+                        t_s,
+                    );
                 }
             }
             1 | 2 => {
@@ -61,7 +69,10 @@ fuzz_target!(|data: &[u8]| {
                 }
             }
             5 => {
-                if let Some(e) = decode::<StringMsg>(bytes).ok().and_then(|m| command_event(&m.data)) {
+                if let Some(e) = decode::<StringMsg>(bytes)
+                    .ok()
+                    .and_then(|m| command_event(&m.data))
+                {
                     core.event(e);
                 }
             }

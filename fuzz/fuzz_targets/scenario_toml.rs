@@ -9,7 +9,9 @@ use subt_core::Settings;
 use subt_sim::runner::Scenario;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     let base = Settings::default();
     if let Ok(s) = Scenario::from_toml_str(text, "fuzz", "fuzz.toml", Path::new("/nonexistent"), &base) {
         s.validate("fuzz.toml").expect("an accepted scenario validates");

@@ -7,7 +7,9 @@ use subt_core::navigator::Navigator;
 use subt_core::Settings;
 
 fuzz_target!(|data: &[u8]| {
-    let Ok(text) = std::str::from_utf8(data) else { return };
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
     if let Ok(s) = Settings::from_toml_str(text) {
         Navigator::new(&s).expect("validated settings build a navigator");
         let again = Settings::from_toml_str(&s.to_toml_string()).expect("the printed settings parse");

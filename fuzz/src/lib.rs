@@ -67,7 +67,11 @@ pub fn scan(u: &mut Unstructured<'_>) -> Result<LaserScan> {
 
 /// An arbitrary scan header for `n` beams (mostly a full or half turn).
 pub fn scan_header(u: &mut Unstructured<'_>, n: usize) -> Result<ScanHeader> {
-    let turn = if u.arbitrary()? { std::f64::consts::TAU } else { std::f64::consts::PI };
+    let turn = if u.arbitrary()? {
+        std::f64::consts::TAU
+    } else {
+        std::f64::consts::PI
+    };
     let n = n.max(1) as f64;
     Ok(ScanHeader {
         angle_min_rad: wild(u, -turn / 2.0, 0.5)?,
@@ -109,7 +113,12 @@ pub fn settings(u: &mut Unstructured<'_>) -> Result<(Settings, OnboardSettings)>
 
 /// Drives `core` with samples and steps taken from `u` until it runs dry or `max_steps`
 /// steps were made; every step goes through [`check_step`].
-pub fn drive(u: &mut Unstructured<'_>, core: &mut Onboard, settings: &Settings, max_steps: usize) -> Result<()> {
+pub fn drive(
+    u: &mut Unstructured<'_>,
+    core: &mut Onboard,
+    settings: &Settings,
+    max_steps: usize,
+) -> Result<()> {
     let mut t_s = 0.0;
     let mut steps = 0;
     let mut ranges = Vec::new();

@@ -232,7 +232,8 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     let Some(out) = &args.out else {
         bail!("--out DIR is required (or use `subt campaign merge`)");
     };
-    let shard: Shard = shard_env::resolve_shard(args.shard.as_deref(), args.shards, |v| std::env::var(v).ok())?;
+    let shard: Shard =
+        shard_env::resolve_shard(args.shard.as_deref(), args.shards, |v| std::env::var(v).ok())?;
     let plan = CampaignPlan {
         scenarios: args.scenarios.iter().map(|s| s.trim().to_string()).collect(),
         seeds: args.seeds,

@@ -62,12 +62,22 @@ fn table(dir: &Path) -> Vec<Vec<String>> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
     let keep: Vec<usize> = (0..header.len())
-        .filter(|i| !["solver_", "budget_misses", "run_dir"].iter().any(|t| header[*i].contains(t)))
+        .filter(|i| {
+            !["solver_", "budget_misses", "run_dir"]
+                .iter()
+                .any(|t| header[*i].contains(t))
+        })
         .collect();
     assert!(keep.len() > 3, "columns: {header:?}");
-    let pick = |row: Vec<String>| -> Vec<String> { keep.iter().map(|i| row.get(*i).cloned().unwrap_or_default()).collect() };
+    let pick = |row: Vec<String>| -> Vec<String> {
+        keep.iter()
+            .map(|i| row.get(*i).cloned().unwrap_or_default())
+            .collect()
+    };
     // merge lists the runs shard by shard: the same runs, in another order
-    let mut rows: Vec<Vec<String>> = lines.map(|l| pick(l.split(',').map(str::to_string).collect())).collect();
+    let mut rows: Vec<Vec<String>> = lines
+        .map(|l| pick(l.split(',').map(str::to_string).collect()))
+        .collect();
     rows.sort();
     std::iter::once(pick(header.iter().map(|s| s.to_string()).collect()))
         .chain(rows)
@@ -126,7 +136,11 @@ fn slurm_and_kubernetes_shards_merge_to_the_single_process_table() {
             ("SLURM_ARRAY_TASK_COUNT", "3".into()),
         ]
     });
-    assert_eq!(table(&slurm), expected, "Slurm shards differ from the single process");
+    assert_eq!(
+        table(&slurm),
+        expected,
+        "Slurm shards differ from the single process"
+    );
 
     // completionMode: Indexed, completions: 2 -> JOB_COMPLETION_INDEX 0 and 1
     let k8s = sharded(&root, "k8s", 2, |k| {
@@ -135,7 +149,11 @@ fn slurm_and_kubernetes_shards_merge_to_the_single_process_table() {
             ("SUBT_CAMPAIGN_SHARDS", "2".into()),
         ]
     });
-    assert_eq!(table(&k8s), expected, "Kubernetes shards differ from the single process");
+    assert_eq!(
+        table(&k8s),
+        expected,
+        "Kubernetes shards differ from the single process"
+    );
     let _ = std::fs::remove_dir_all(&root);
 }
 
@@ -143,8 +161,14 @@ fn slurm_and_kubernetes_shards_merge_to_the_single_process_table() {
 fn malformed_cluster_variables_are_named() {
     let root = scratch("campaign-cluster-bad");
     for (env, needle) in [
-        (vec![("SLURM_ARRAY_TASK_ID", "x".to_string())], "SLURM_ARRAY_TASK_ID"),
-        (vec![("JOB_COMPLETION_INDEX", "0".to_string())], "SUBT_CAMPAIGN_SHARDS"),
+        (
+            vec![("SLURM_ARRAY_TASK_ID", "x".to_string())],
+            "SLURM_ARRAY_TASK_ID",
+        ),
+        (
+            vec![("JOB_COMPLETION_INDEX", "0".to_string())],
+            "SUBT_CAMPAIGN_SHARDS",
+        ),
         (
             vec![
                 ("JOB_COMPLETION_INDEX", "2".to_string()),

@@ -22,7 +22,11 @@ fn config(cases: u32) -> ProptestConfig {
 /// Every leaf `(path, value)` of a TOML table, arrays counted as leaves.
 fn leaves(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
     for (k, v) in table {
-        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match v {
             toml::Value::Table(t) => leaves(t, &path, out),
             _ => out.push((path, v.clone())),
@@ -97,7 +101,9 @@ fn one_step(s: &Settings) {
     };
     let c = nav.step(&input, s.ocp.sample_time_s).command;
     assert!(
-        [c.roll_rad, c.pitch_rad, c.thrust_mps2, c.yaw_rate_rps].iter().all(|v| v.is_finite()),
+        [c.roll_rad, c.pitch_rad, c.thrust_mps2, c.yaw_rate_rps]
+            .iter()
+            .all(|v| v.is_finite()),
         "{c:?}"
     );
 }

@@ -30,11 +30,16 @@ fn json_value() -> impl Strategy<Value = Value> {
     prop_oneof![
         Just(Value::Null),
         any::<bool>().prop_map(Value::Bool),
-        any::<f64>().prop_filter("JSON numbers are finite", |f| f.is_finite()).prop_map(|f| json!(f)),
+        any::<f64>()
+            .prop_filter("JSON numbers are finite", |f| f.is_finite())
+            .prop_map(|f| json!(f)),
         any::<i64>().prop_map(|i| json!(i)),
         "\\PC{0,8}".prop_map(Value::String),
-        prop::collection::vec(prop_oneof![(-1e3f64..1e3).prop_map(|f| json!(f)), Just(Value::Null)], 0..14)
-            .prop_map(Value::Array),
+        prop::collection::vec(
+            prop_oneof![(-1e3f64..1e3).prop_map(|f| json!(f)), Just(Value::Null)],
+            0..14
+        )
+        .prop_map(Value::Array),
         Just(json!({"a": 1})),
     ]
 }

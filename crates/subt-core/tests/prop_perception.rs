@@ -48,13 +48,15 @@ fn scan() -> impl Strategy<Value = LaserScan> {
         wild(5.0, 40.0),
         beams.prop_flat_map(|n| prop::collection::vec(wild(0.05, 12.0), n)),
     )
-        .prop_map(|(angle_min_rad, angle_increment_rad, range_min_m, range_max_m, ranges)| LaserScan {
-            angle_min_rad,
-            angle_increment_rad,
-            range_min_m,
-            range_max_m,
-            ranges,
-        })
+        .prop_map(
+            |(angle_min_rad, angle_increment_rad, range_min_m, range_max_m, ranges)| LaserScan {
+                angle_min_rad,
+                angle_increment_rad,
+                range_min_m,
+                range_max_m,
+                ranges,
+            },
+        )
 }
 
 fn reading() -> impl Strategy<Value = RangeReading> {
@@ -68,10 +70,19 @@ fn reading() -> impl Strategy<Value = RangeReading> {
 }
 
 /// Which scan field an error names.
-const SCAN_FIELDS: [&str; 5] = ["beams", "angle_min_rad", "angle_increment_rad", "range_min_m", "range_max_m"];
+const SCAN_FIELDS: [&str; 5] = [
+    "beams",
+    "angle_min_rad",
+    "angle_increment_rad",
+    "range_min_m",
+    "range_max_m",
+];
 
 fn names_a_field(msg: &str) -> bool {
-    SCAN_FIELDS.iter().any(|f| msg.contains(f)) || msg.contains("levelling") || msg.contains("roll") || msg.contains("usable")
+    SCAN_FIELDS.iter().any(|f| msg.contains(f))
+        || msg.contains("levelling")
+        || msg.contains("roll")
+        || msg.contains("usable")
 }
 
 fn check_planes(set: &PlaneSet) -> Result<(), TestCaseError> {

@@ -5,7 +5,9 @@
 //! case counts.
 
 use proptest::prelude::*;
-use subt_logs::{parse_carmen, parse_csv_scans, write_csv_scans, CarmenOptions, LaserScan, LoggedScan, Pose2, RangeReading};
+use subt_logs::{
+    parse_carmen, parse_csv_scans, write_csv_scans, CarmenOptions, LaserScan, LoggedScan, Pose2, RangeReading,
+};
 
 fn config(cases: u32) -> ProptestConfig {
     let mut c = ProptestConfig::default();
@@ -37,15 +39,17 @@ fn token() -> impl Strategy<Value = String> {
 fn flaser_log() -> impl Strategy<Value = Vec<Vec<String>>> {
     prop::collection::vec(
         (1usize..40).prop_flat_map(|n| {
-            (prop::collection::vec(0.1f64..80.0, n), prop::collection::vec(-10.0f64..10.0, 6)).prop_map(
-                move |(ranges, pose)| {
+            (
+                prop::collection::vec(0.1f64..80.0, n),
+                prop::collection::vec(-10.0f64..10.0, 6),
+            )
+                .prop_map(move |(ranges, pose)| {
                     let mut t = vec!["FLASER".to_string(), n.to_string()];
                     t.extend(ranges.iter().map(|r| format!("{r:.2}")));
                     t.extend(pose.iter().map(|p| format!("{p:.3}")));
                     t.extend(["1000.5".into(), "host".into(), "0.25".into()]);
                     t
-                },
-            )
+                })
         }),
         1..6,
     )
@@ -53,7 +57,11 @@ fn flaser_log() -> impl Strategy<Value = Vec<Vec<String>>> {
 
 fn check_scans(scans: &[LoggedScan]) -> Result<(), TestCaseError> {
     for s in scans {
-        prop_assert!(s.scan.validate().is_ok(), "accepted an uninterpretable scan: {:?}", s.scan);
+        prop_assert!(
+            s.scan.validate().is_ok(),
+            "accepted an uninterpretable scan: {:?}",
+            s.scan
+        );
         prop_assert!(s.time_s.is_none_or(f64::is_finite));
         if let Some(p) = s.pose {
             prop_assert!(p.x_m.is_finite() && p.y_m.is_finite() && p.yaw_rad.is_finite());
@@ -64,7 +72,10 @@ fn check_scans(scans: &[LoggedScan]) -> Result<(), TestCaseError> {
 
 fn csv_scan() -> impl Strategy<Value = LoggedScan> {
     (
-        prop::collection::vec(prop_oneof![0.05f64..30.0, Just(f64::INFINITY), Just(f64::NAN), Just(0.0)], 1..30),
+        prop::collection::vec(
+            prop_oneof![0.05f64..30.0, Just(f64::INFINITY), Just(f64::NAN), Just(0.0)],
+            1..30,
+        ),
         proptest::option::of(0.0f64..100.0),
         proptest::option::of((-5.0f64..5.0, -5.0f64..5.0, -3.0f64..3.0)),
         proptest::option::of(-1.0f64..1.0),

@@ -26,7 +26,10 @@ use prop_support::{check_step, config, wild32};
 const IDS: [u32; 11] = [0, 26, 30, 32, 76, 100, 105, 106, 132, 330, 331];
 
 fn raw() -> impl Strategy<Value = Option<MavMessage>> {
-    (prop::sample::select(&IDS[..]), prop::collection::vec(any::<u8>(), 0..260))
+    (
+        prop::sample::select(&IDS[..]),
+        prop::collection::vec(any::<u8>(), 0..260),
+    )
         .prop_map(|(id, payload)| MavMessage::parse(MavlinkVersion::V2, id, &payload).ok())
 }
 
@@ -41,26 +44,40 @@ fn frame() -> impl Strategy<Value = MavFrame> {
 
 fn scan() -> impl Strategy<Value = MavMessage> {
     (
-        prop::collection::vec(prop_oneof![0u16..1500, Just(u16::MAX), Just(0u16), any::<u16>()], 72),
-        (any::<u16>(), any::<u16>(), prop_oneof![Just(10u16), any::<u16>()], prop_oneof![Just(1200u16), any::<u16>()]),
-        (prop_oneof![Just(5u8), any::<u8>()], prop_oneof![Just(0.0f32), wild32(0.1, 10.0)], wild32(-180.0, 180.0)),
+        prop::collection::vec(
+            prop_oneof![0u16..1500, Just(u16::MAX), Just(0u16), any::<u16>()],
+            72,
+        ),
+        (
+            any::<u16>(),
+            any::<u16>(),
+            prop_oneof![Just(10u16), any::<u16>()],
+            prop_oneof![Just(1200u16), any::<u16>()],
+        ),
+        (
+            prop_oneof![Just(5u8), any::<u8>()],
+            prop_oneof![Just(0.0f32), wild32(0.1, 10.0)],
+            wild32(-180.0, 180.0),
+        ),
         frame(),
     )
-        .prop_map(|(d, (_, _, min_distance, max_distance), (increment, increment_f, angle_offset), frame)| {
-            let mut distances = [0u16; 72];
-            distances.copy_from_slice(&d);
-            MavMessage::OBSTACLE_DISTANCE(OBSTACLE_DISTANCE_DATA {
-                time_usec: 0,
-                distances,
-                min_distance,
-                max_distance,
-                sensor_type: MavDistanceSensor::MAV_DISTANCE_SENSOR_LASER,
-                increment,
-                increment_f,
-                angle_offset,
-                frame,
-            })
-        })
+        .prop_map(
+            |(d, (_, _, min_distance, max_distance), (increment, increment_f, angle_offset), frame)| {
+                let mut distances = [0u16; 72];
+                distances.copy_from_slice(&d);
+                MavMessage::OBSTACLE_DISTANCE(OBSTACLE_DISTANCE_DATA {
+                    time_usec: 0,
+                    distances,
+                    min_distance,
+                    max_distance,
+                    sensor_type: MavDistanceSensor::MAV_DISTANCE_SENSOR_LASER,
+                    increment,
+                    increment_f,
+                    angle_offset,
+                    frame,
+                })
+            },
+        )
 }
 
 fn range() -> impl Strategy<Value = MavMessage> {
@@ -86,18 +103,25 @@ fn range() -> impl Strategy<Value = MavMessage> {
 }
 
 fn attitude() -> impl Strategy<Value = MavMessage> {
-    [wild32(-0.5, 0.5), wild32(-0.5, 0.5), wild32(-3.2, 3.2), wild32(-1.0, 1.0), wild32(-1.0, 1.0), wild32(-1.0, 1.0)]
-        .prop_map(|[roll, pitch, yaw, rollspeed, pitchspeed, yawspeed]| {
-            MavMessage::ATTITUDE(ATTITUDE_DATA {
-                time_boot_ms: 0,
-                roll,
-                pitch,
-                yaw,
-                rollspeed,
-                pitchspeed,
-                yawspeed,
-            })
+    [
+        wild32(-0.5, 0.5),
+        wild32(-0.5, 0.5),
+        wild32(-3.2, 3.2),
+        wild32(-1.0, 1.0),
+        wild32(-1.0, 1.0),
+        wild32(-1.0, 1.0),
+    ]
+    .prop_map(|[roll, pitch, yaw, rollspeed, pitchspeed, yawspeed]| {
+        MavMessage::ATTITUDE(ATTITUDE_DATA {
+            time_boot_ms: 0,
+            roll,
+            pitch,
+            yaw,
+            rollspeed,
+            pitchspeed,
+            yawspeed,
         })
+    })
 }
 
 /// A plausible attitude, NED velocity and downward range (a healthy state, so that the
@@ -132,7 +156,12 @@ fn healthy(core: &mut Onboard, t_s: f64) {
         },
         t_s,
     );
-    let _ = core.on_flow(subt_onboard::Flow { v_body_mps: [0.4, 0.1] }, t_s);
+    let _ = core.on_flow(
+        subt_onboard::Flow {
+            v_body_mps: [0.4, 0.1],
+        },
+        t_s,
+    );
 }
 
 fn message() -> impl Strategy<Value = Option<MavMessage>> {

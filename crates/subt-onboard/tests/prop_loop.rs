@@ -53,13 +53,16 @@ fn num(hostile: bool, lo: f64, hi: f64) -> BoxedStrategy<f64> {
 }
 
 fn reading(hostile: bool, center: f64) -> impl Strategy<Value = RangeReading> {
-    (num(hostile, 0.3 * center, 2.0 * center), num(hostile, 0.0, 0.1), num(hostile, 4.0, 12.0)).prop_map(
-        |(range_m, range_min_m, range_max_m)| RangeReading {
+    (
+        num(hostile, 0.3 * center, 2.0 * center),
+        num(hostile, 0.0, 0.1),
+        num(hostile, 4.0, 12.0),
+    )
+        .prop_map(|(range_m, range_min_m, range_max_m)| RangeReading {
             range_m,
             range_min_m,
             range_max_m,
-        },
-    )
+        })
 }
 
 fn triple(hostile: bool, lo: f64, hi: f64) -> impl Strategy<Value = [f64; 3]> {
@@ -68,7 +71,11 @@ fn triple(hostile: bool, lo: f64, hi: f64) -> impl Strategy<Value = [f64; 3]> {
 
 fn scan(hostile: bool) -> impl Strategy<Value = Sample> {
     let beams = prop_oneof![0usize..6, Just(72usize), Just(360usize), 6usize..800];
-    let (min, inc) = if hostile { (-3.2, 0.005) } else { (-std::f64::consts::PI, 0.0174) };
+    let (min, inc) = if hostile {
+        (-3.2, 0.005)
+    } else {
+        (-std::f64::consts::PI, 0.0174)
+    };
     (
         num(hostile, min, min + 0.01),
         num(hostile, inc, inc + 0.0001),
@@ -77,17 +84,19 @@ fn scan(hostile: bool) -> impl Strategy<Value = Sample> {
         // readings may be anything in a real scan: NaN, inf, 0 and negative are classified
         beams.prop_flat_map(|n| prop::collection::vec(wild(0.5, 10.0), n)),
     )
-        .prop_map(|(angle_min_rad, angle_increment_rad, range_min_m, range_max_m, ranges)| {
-            Sample::Scan(
-                ScanHeader {
-                    angle_min_rad,
-                    angle_increment_rad,
-                    range_min_m,
-                    range_max_m,
-                },
-                ranges,
-            )
-        })
+        .prop_map(
+            |(angle_min_rad, angle_increment_rad, range_min_m, range_max_m, ranges)| {
+                Sample::Scan(
+                    ScanHeader {
+                        angle_min_rad,
+                        angle_increment_rad,
+                        range_min_m,
+                        range_max_m,
+                    },
+                    ranges,
+                )
+            },
+        )
 }
 
 fn event() -> impl Strategy<Value = MissionEvent> {
@@ -124,11 +133,16 @@ fn sample() -> impl Strategy<Value = Sample> {
 }
 
 fn stream() -> impl Strategy<Value = (bool, bool, Vec<(Sample, f64)>)> {
-    (any::<bool>(), any::<bool>(), prop::collection::vec(sample(), 1..120)).prop_flat_map(|(ekf, planes, samples)| {
-        let n = samples.len();
-        (Just(ekf), Just(planes), Just(samples), stamps(n))
-            .prop_map(|(e, p, s, t)| (e, p, s.into_iter().zip(t).collect()))
-    })
+    (
+        any::<bool>(),
+        any::<bool>(),
+        prop::collection::vec(sample(), 1..120),
+    )
+        .prop_flat_map(|(ekf, planes, samples)| {
+            let n = samples.len();
+            (Just(ekf), Just(planes), Just(samples), stamps(n))
+                .prop_map(|(e, p, s, t)| (e, p, s.into_iter().zip(t).collect()))
+        })
 }
 
 proptest! {

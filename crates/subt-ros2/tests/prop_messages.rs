@@ -23,19 +23,27 @@ use prop_support::{check_step, config, wild, wild32};
 
 fn scan() -> impl Strategy<Value = LaserScan> {
     (
-        (wild32(-3.2, 0.0), wild32(0.001, 0.1), wild32(0.0, 0.3), wild32(5.0, 30.0)),
-        prop_oneof![0usize..5, Just(360usize), 5usize..800].prop_flat_map(|n| prop::collection::vec(wild32(0.05, 10.0), n)),
+        (
+            wild32(-3.2, 0.0),
+            wild32(0.001, 0.1),
+            wild32(0.0, 0.3),
+            wild32(5.0, 30.0),
+        ),
+        prop_oneof![0usize..5, Just(360usize), 5usize..800]
+            .prop_flat_map(|n| prop::collection::vec(wild32(0.05, 10.0), n)),
     )
-        .prop_map(|((angle_min, angle_increment, range_min, range_max), ranges)| LaserScan {
-            header: Header::new(0.0, "laser"),
-            angle_min,
-            angle_max: angle_min + angle_increment * ranges.len() as f32,
-            angle_increment,
-            range_min,
-            range_max,
-            ranges,
-            ..LaserScan::default()
-        })
+        .prop_map(
+            |((angle_min, angle_increment, range_min, range_max), ranges)| LaserScan {
+                header: Header::new(0.0, "laser"),
+                angle_min,
+                angle_max: angle_min + angle_increment * ranges.len() as f32,
+                angle_increment,
+                range_min,
+                range_max,
+                ranges,
+                ..LaserScan::default()
+            },
+        )
 }
 
 fn vector(lo: f64, hi: f64) -> impl Strategy<Value = Vector3> {
@@ -62,11 +70,13 @@ fn imu() -> impl Strategy<Value = Imu> {
 }
 
 fn range() -> impl Strategy<Value = RangeHumble> {
-    (wild32(0.0, 3.0), wild32(0.0, 0.2), wild32(1.0, 12.0)).prop_map(|(range, min_range, max_range)| RangeHumble {
-        range,
-        min_range,
-        max_range,
-        ..RangeHumble::default()
+    (wild32(0.0, 3.0), wild32(0.0, 0.2), wild32(1.0, 12.0)).prop_map(|(range, min_range, max_range)| {
+        RangeHumble {
+            range,
+            min_range,
+            max_range,
+            ..RangeHumble::default()
+        }
     })
 }
 

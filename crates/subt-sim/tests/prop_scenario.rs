@@ -20,13 +20,23 @@ fn config(cases: u32) -> ProptestConfig {
 }
 
 fn parse(text: &str) -> Result<Scenario, subt_sim::SimError> {
-    Scenario::from_toml_str(text, "prop", "prop.toml", Path::new("/nonexistent"), &Settings::default())
+    Scenario::from_toml_str(
+        text,
+        "prop",
+        "prop.toml",
+        Path::new("/nonexistent"),
+        &Settings::default(),
+    )
 }
 
 /// Every leaf `(path, value)` of a TOML table, arrays (and arrays of tables) as leaves.
 fn leaves(table: &toml::Table, prefix: &str, out: &mut Vec<(String, toml::Value)>) {
     for (k, v) in table {
-        let path = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match v {
             toml::Value::Table(t) => leaves(t, &path, out),
             _ => out.push((path, v.clone())),
@@ -63,7 +73,10 @@ fn value(old: toml::Value) -> impl Strategy<Value = toml::Value> {
 }
 
 fn mutated() -> impl Strategy<Value = (String, String)> {
-    let full = shipped_scenario("paper_tunnel_6x4").expect("shipped").to_toml_string().unwrap();
+    let full = shipped_scenario("paper_tunnel_6x4")
+        .expect("shipped")
+        .to_toml_string()
+        .unwrap();
     let table: toml::Table = toml::from_str(&full).unwrap();
     let mut all = Vec::new();
     leaves(&table, "", &mut all);
@@ -104,15 +117,26 @@ proptest! {
 /// alone; the errors now name the cross-section's fields too.
 #[test]
 fn cross_field_limits_name_both_keys() {
-    let full = shipped_scenario("paper_tunnel_6x4").unwrap().to_toml_string().unwrap();
+    let full = shipped_scenario("paper_tunnel_6x4")
+        .unwrap()
+        .to_toml_string()
+        .unwrap();
     let mut table: toml::Table = toml::from_str(&full).unwrap();
     for (key, v) in [("width_m", 0.06), ("height_m", 0.04), ("height_m", 1e4)] {
         let mut t = table.clone();
-        set(&mut t, &format!("world.tunnel.cross_section.{key}"), toml::Value::Float(v));
+        set(
+            &mut t,
+            &format!("world.tunnel.cross_section.{key}"),
+            toml::Value::Float(v),
+        );
         let e = parse(&toml::to_string(&t).unwrap()).expect_err("accepted");
         assert!(e.to_string().contains(key), "{key} = {v}: {e}");
     }
-    set(&mut table, "world.tunnel.ring_spacing_m", toml::Value::Float(1e-9));
+    set(
+        &mut table,
+        "world.tunnel.ring_spacing_m",
+        toml::Value::Float(1e-9),
+    );
     let e = parse(&toml::to_string(&table).unwrap()).expect_err("accepted");
     assert!(e.to_string().contains("ring_spacing_m"), "{e}");
 }

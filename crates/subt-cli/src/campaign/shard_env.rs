@@ -78,8 +78,9 @@ fn parse_var(name: &str, value: &str) -> anyhow::Result<usize> {
 fn slurm_shard(id: &str, env: &impl Fn(&str) -> Option<String>) -> anyhow::Result<Shard> {
     let id = parse_var("SLURM_ARRAY_TASK_ID", id)?;
     let var = |name: &str| env(name).map(|v| parse_var(name, &v)).transpose();
-    let min = var("SLURM_ARRAY_TASK_MIN")?
-        .context("SLURM_ARRAY_TASK_MIN is not set (Slurm sets it with SLURM_ARRAY_TASK_ID; or use --shard K/N)")?;
+    let min = var("SLURM_ARRAY_TASK_MIN")?.context(
+        "SLURM_ARRAY_TASK_MIN is not set (Slurm sets it with SLURM_ARRAY_TASK_ID; or use --shard K/N)",
+    )?;
     let step = var("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1);
     if step == 0 {
         bail!("SLURM_ARRAY_TASK_STEP: must be >= 1, got 0");
@@ -122,7 +123,11 @@ fn kubernetes_shard(
         ),
     };
     if count == 0 {
-        let source = if shards.is_some() { "--shards" } else { SHARD_COUNT_VAR };
+        let source = if shards.is_some() {
+            "--shards"
+        } else {
+            SHARD_COUNT_VAR
+        };
         bail!("{source}: the number of shards must be >= 1, got 0");
     }
     if index >= count {
@@ -139,7 +144,11 @@ mod tests {
         move |name| vars.iter().find(|(n, _)| *n == name).map(|(_, v)| v.to_string())
     }
 
-    fn shard(flag: Option<&str>, shards: Option<usize>, vars: &[(&str, &str)]) -> anyhow::Result<(usize, usize)> {
+    fn shard(
+        flag: Option<&str>,
+        shards: Option<usize>,
+        vars: &[(&str, &str)],
+    ) -> anyhow::Result<(usize, usize)> {
         resolve_shard(flag, shards, with(vars)).map(|s| (s.index, s.count))
     }
 
@@ -197,7 +206,9 @@ mod tests {
     fn bad_slurm_values_name_the_variable() {
         let mut v = SLURM_1_TO_4;
         v[0].1 = "three";
-        assert!(err(None, None, &v).contains("SLURM_ARRAY_TASK_ID: expected a non-negative integer, got `three`"));
+        assert!(
+            err(None, None, &v).contains("SLURM_ARRAY_TASK_ID: expected a non-negative integer, got `three`")
+        );
         v[0].1 = "9";
         assert!(err(None, None, &v).contains("SLURM_ARRAY_TASK_ID 9 is not in the array"));
         let mut v = SLURM_1_TO_4;
@@ -220,8 +231,11 @@ mod tests {
         assert_eq!(shard(None, None, &k8s).unwrap(), (1, 3));
         assert_eq!(shard(None, Some(3), &k8s[..1]).unwrap(), (1, 3));
         assert!(err(None, None, &k8s[..1]).contains(SHARD_COUNT_VAR));
-        assert!(err(None, Some(3), &[("JOB_COMPLETION_INDEX", "3")]).contains("JOB_COMPLETION_INDEX 3 is not below"));
-        assert!(err(None, Some(3), &[("JOB_COMPLETION_INDEX", "x")]).contains("JOB_COMPLETION_INDEX: expected"));
+        assert!(err(None, Some(3), &[("JOB_COMPLETION_INDEX", "3")])
+            .contains("JOB_COMPLETION_INDEX 3 is not below"));
+        assert!(
+            err(None, Some(3), &[("JOB_COMPLETION_INDEX", "x")]).contains("JOB_COMPLETION_INDEX: expected")
+        );
         let bad_count = [("JOB_COMPLETION_INDEX", "0"), (SHARD_COUNT_VAR, "0")];
         assert!(err(None, None, &bad_count).contains(SHARD_COUNT_VAR));
     }

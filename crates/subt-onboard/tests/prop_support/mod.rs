@@ -91,14 +91,27 @@ pub fn check_step(out: &OnboardStep, s: &Settings, o: &OnboardSettings) -> Resul
     prop_assert!((0.0..=1.0).contains(&t.thrust), "thrust {}", t.thrust);
     let c = &out.row.command;
     let ocp = &s.ocp;
-    prop_assert!((ocp.roll_min_rad..=ocp.roll_max_rad).contains(&c.roll_rad), "roll: {:?}", out);
-    prop_assert!((ocp.pitch_min_rad..=ocp.pitch_max_rad).contains(&c.pitch_rad), "pitch: {:?}", out);
+    prop_assert!(
+        (ocp.roll_min_rad..=ocp.roll_max_rad).contains(&c.roll_rad),
+        "roll: {:?}",
+        out
+    );
+    prop_assert!(
+        (ocp.pitch_min_rad..=ocp.pitch_max_rad).contains(&c.pitch_rad),
+        "pitch: {:?}",
+        out
+    );
     prop_assert!(
         (ocp.thrust_min_mps2..=ocp.thrust_max_mps2).contains(&c.thrust_mps2),
         "thrust: {:?}",
         out
     );
     let yaw_max = s.heading.yaw_rate_max_rps.max(o.turn_rate_rps.abs());
-    prop_assert!(c.yaw_rate_rps.abs() <= yaw_max, "yaw rate beyond {}: {:?}", yaw_max, out);
+    prop_assert!(
+        c.yaw_rate_rps.abs() <= yaw_max,
+        "yaw rate beyond {}: {:?}",
+        yaw_max,
+        out
+    );
     Ok(())
 }

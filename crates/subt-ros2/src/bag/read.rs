@@ -80,7 +80,8 @@ fn latest<T: Copy>(list: &[(f64, T)], t: f64) -> Option<T> {
 fn check_record_lengths(bytes: &[u8]) -> anyhow::Result<()> {
     use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
     let limit = bytes.len().saturating_mul(64).clamp(16 << 20, 1 << 30);
-    let mut reader = LinearReader::new_with_options(LinearReaderOptions::default().with_record_length_limit(limit));
+    let mut reader =
+        LinearReader::new_with_options(LinearReaderOptions::default().with_record_length_limit(limit));
     let mut rest = bytes;
     while let Some(event) = reader.next_event() {
         if let LinearReadEvent::ReadRequest(need) = event? {
@@ -113,7 +114,8 @@ pub fn read_scans(path: &Path, topics: &ScanTopics) -> anyhow::Result<BagScans> 
         path.to_path_buf()
     };
     let bytes = std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;
-    check_record_lengths(&bytes).with_context(|| format!("{} is not a readable MCAP file", file.display()))?;
+    check_record_lengths(&bytes)
+        .with_context(|| format!("{} is not a readable MCAP file", file.display()))?;
     let stream = mcap::MessageStream::new(&bytes)
         .with_context(|| format!("{} is not an MCAP file", file.display()))?;
 
