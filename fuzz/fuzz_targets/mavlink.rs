@@ -61,7 +61,10 @@ fuzz_target!(|data: &[u8]| {
     }
     while !u.is_empty() && steps < 64 {
         let Ok(pick) = u.arbitrary::<u8>() else { break };
-        let id = match IDS.get(usize::from(pick) % 12) {
+        if pick & 0x80 != 0 {
+            subt_fuzz::healthy(&mut core, t_s);
+        }
+        let id = match IDS.get(usize::from(pick & 0x7f) % 12) {
             Some(id) => *id,
             None => u.arbitrary::<u32>().unwrap_or(0) & 0x00ff_ffff,
         };

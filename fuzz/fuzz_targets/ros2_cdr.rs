@@ -23,7 +23,11 @@ fuzz_target!(|data: &[u8]| {
     let modes = ["OFFBOARD".to_string()];
     let (mut t_s, mut steps) = (0.0, 0);
     while !u.is_empty() && steps < 64 {
-        let Ok(kind) = u.int_in_range(0u8..=7) else { break };
+        let Ok(kind) = u.int_in_range(0u8..=8) else { break };
+        if kind == 8 {
+            subt_fuzz::healthy(&mut core, t_s);
+            continue;
+        }
         let len = u.int_in_range(0usize..=4096).unwrap_or(0);
         let Ok(bytes) = u.bytes(len.min(u.len())) else {
             break;

@@ -129,7 +129,8 @@ pub fn drive(
             1 => t_s - 0.05,
             _ => t_s + 0.01 * f64::from(u.int_in_range(0u8..=10)?),
         };
-        match u.int_in_range(0u8..=9)? {
+        match u.int_in_range(0u8..=10)? {
+            10 => healthy(core, t_s),
             0 => {
                 let a = Attitude {
                     roll_rad: wild(u, 0.0, 0.5)?,
@@ -197,6 +198,31 @@ pub fn drive(
         }
     }
     Ok(())
+}
+
+/// A plausible attitude, velocity, downward range, IMU and flow at `t_s` (a healthy state, so
+/// that the hostile samples between meet a running NMPC).
+pub fn healthy(core: &mut Onboard, t_s: f64) {
+    let a = Attitude {
+        roll_rad: 0.02,
+        pitch_rad: -0.02,
+        yaw_rad: 0.3,
+        rates_rps: [0.0; 3],
+    };
+    let _ = core.on_attitude(a, t_s);
+    let _ = core.on_velocity(Velocity { v_mps: [0.4, 0.0, 0.0] }, t_s);
+    let down = RangeReading {
+        range_m: 1.0,
+        range_min_m: 0.05,
+        range_max_m: 12.0,
+    };
+    let _ = core.on_range_down(down, t_s);
+    let imu = Imu {
+        gyro_rps: [0.0; 3],
+        accel_mps2: [0.0, 0.0, 9.81],
+    };
+    let _ = core.on_imu(imu, t_s);
+    let _ = core.on_flow(Flow { v_body_mps: [0.4, 0.0] }, t_s);
 }
 
 /// Panics unless the step's setpoint and command are finite and inside the OCP's input box
