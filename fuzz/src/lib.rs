@@ -210,7 +210,12 @@ pub fn healthy(core: &mut Onboard, t_s: f64) {
         rates_rps: [0.0; 3],
     };
     let _ = core.on_attitude(a, t_s);
-    let _ = core.on_velocity(Velocity { v_mps: [0.4, 0.0, 0.0] }, t_s);
+    let _ = core.on_velocity(
+        Velocity {
+            v_mps: [0.4, 0.0, 0.0],
+        },
+        t_s,
+    );
     let down = RangeReading {
         range_m: 1.0,
         range_min_m: 0.05,
@@ -222,7 +227,12 @@ pub fn healthy(core: &mut Onboard, t_s: f64) {
         accel_mps2: [0.0, 0.0, 9.81],
     };
     let _ = core.on_imu(imu, t_s);
-    let _ = core.on_flow(Flow { v_body_mps: [0.4, 0.0] }, t_s);
+    let _ = core.on_flow(
+        Flow {
+            v_body_mps: [0.4, 0.0],
+        },
+        t_s,
+    );
 }
 
 /// Panics unless the step's setpoint and command are finite and inside the OCP's input box

@@ -85,7 +85,7 @@ enum Msg {
     Scan(LaserScan),
     Up(RangeHumble),
     Down(RangeHumble),
-    Imu(Imu),
+    Imu(Box<Imu>),
     Velocity(Vector3),
     Step,
 }
@@ -95,7 +95,7 @@ fn msg() -> impl Strategy<Value = Msg> {
         2 => scan().prop_map(Msg::Scan),
         1 => range().prop_map(Msg::Up),
         2 => range().prop_map(Msg::Down),
-        2 => imu().prop_map(Msg::Imu),
+        2 => imu().prop_map(|m| Msg::Imu(Box::new(m))),
         2 => vector(-1.0, 1.0).prop_map(Msg::Velocity),
         3 => Just(Msg::Step),
     ]

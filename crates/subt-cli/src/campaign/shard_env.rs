@@ -87,7 +87,7 @@ fn slurm_shard(id: &str, env: &impl Fn(&str) -> Option<String>) -> anyhow::Resul
     }
     let (max, count) = (var("SLURM_ARRAY_TASK_MAX")?, var("SLURM_ARRAY_TASK_COUNT")?);
     let span = |max: usize| -> anyhow::Result<usize> {
-        if max < min || (max - min) % step != 0 {
+        if max < min || !(max - min).is_multiple_of(step) {
             bail!("SLURM_ARRAY_TASK_MAX {max} is not SLURM_ARRAY_TASK_MIN {min} + a multiple of SLURM_ARRAY_TASK_STEP {step}: submit the array as one range, --array=A-B[:S]");
         }
         Ok((max - min) / step + 1)
@@ -103,7 +103,7 @@ fn slurm_shard(id: &str, env: &impl Fn(&str) -> Option<String>) -> anyhow::Resul
         (None, Some(count)) => count,
         (None, None) => bail!("neither SLURM_ARRAY_TASK_COUNT nor SLURM_ARRAY_TASK_MAX is set"),
     };
-    if id < min || (id - min) % step != 0 || (id - min) / step >= count {
+    if id < min || !(id - min).is_multiple_of(step) || (id - min) / step >= count {
         bail!("SLURM_ARRAY_TASK_ID {id} is not in the array {min}..(step {step}, {count} tasks)");
     }
     Shard::new((id - min) / step + 1, count).context("SLURM_ARRAY_TASK_COUNT")
