@@ -90,6 +90,7 @@ fn one_step(s: &Settings) {
     let scan = scan360();
     let input = StepInput {
         scan: Some(&scan),
+        cloud: None,
         range_up: None,
         yaw_rate_rps: 0.0,
         estimate: Some([1.0, 0.3, 0.0, 0.0, 0.0, 0.0]),
@@ -97,6 +98,7 @@ fn one_step(s: &Settings) {
             altitude_m: 1.0,
             vx_mps: 0.5,
             vy_mps: 0.0,
+            direction_hint_rad: None,
         },
     };
     let c = nav.step(&input, s.ocp.sample_time_s).command;

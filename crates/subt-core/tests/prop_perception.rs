@@ -161,10 +161,11 @@ proptest! {
         for (scan, up, yaw_rate, estimate, (z, vx, vy), dt) in &steps {
             let input = StepInput {
                 scan: scan.as_ref(),
+                cloud: None,
                 range_up: *up,
                 yaw_rate_rps: *yaw_rate,
                 estimate: *estimate,
-                references: References { altitude_m: *z, vx_mps: *vx, vy_mps: *vy },
+                references: References { altitude_m: *z, vx_mps: *vx, vy_mps: *vy, direction_hint_rad: None },
             };
             let c = nav.step(&input, *dt).command;
             let o = &s.ocp;
