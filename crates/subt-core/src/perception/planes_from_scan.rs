@@ -261,7 +261,10 @@ pub fn planes_from_scan(
         }
         let (s, c) = scan.beam_angle_rad(i).sin_cos();
         let [x, y, _] = levelling.level([r * c, r * s, 0.0]);
-        if x * x + y * y > 1e-18 {
+        // a return so far that its square overflows would give a zero normal (found by the
+        // `perception` fuzz target: ranges of 1e170 with range_max_m above them)
+        let r2 = x * x + y * y;
+        if r2 > 1e-18 && r2.is_finite() {
             buf[alive] = [x, y];
             alive += 1;
         }
@@ -359,5 +362,31 @@ mod tests {
         let mut c = [[NONE, inf], [2.0, NONE], [NONE, NONE], [NONE, NONE]];
         fill_dropouts(&scan, &mut c);
         assert_eq!(c[0][1], 2.0, "one side only: its range");
+    }
+
+    #[test]
+    fn returns_whose_square_overflows_give_no_zero_normal() {
+        // the `perception` fuzz target's crash: ranges of 5.9e170 under a range_max above them
+        let huge = 5.853637718687906e170;
+        let scan = LaserScan {
+            angle_min_rad: -1.0,
+            angle_increment_rad: 0.5,
+            range_min_m: 0.1,
+            range_max_m: 1e300,
+            ranges: vec![huge; 4],
+        };
+        let mut set = PlaneSet::new();
+        let level = Levelling {
+            roll_rad: huge,
+            pitch_rad: huge,
+        };
+        if planes_from_scan(&scan, &PerceptionSettings::default(), level, &mut set).is_ok() {
+            for p in set.iter() {
+                let n = p.normal;
+                let norm = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+                assert!((norm - 1.0).abs() < 1e-9, "normal {n:?}");
+                assert!(p.distance_m.is_finite());
+            }
+        }
     }
 }
