@@ -394,8 +394,11 @@ impl SensorSet {
     /// Whether the flow (ekf source) is at most `flow_timeout_s + flow_dead_reckon_s` old:
     /// the NMPC may still fly on the dead-reckoned velocity.
     pub fn flow_within_dead_reckoning(&self, now_s: f64, s: &OnboardSettings) -> bool {
-        let limit = s.flow_timeout_s + s.flow_dead_reckon_s;
-        matches!(self.flow.as_ref().map(|x| x.t_s), Some(t) if now_s - t <= limit && now_s - t >= -limit)
+        within(
+            self.flow.as_ref().map(|x| x.t_s),
+            now_s,
+            s.flow_timeout_s + s.flow_dead_reckon_s,
+        )
     }
 
     /// Whether `sensor`'s latest sample is younger than its timeout at `now_s`.
@@ -410,8 +413,13 @@ impl SensorSet {
             Sensor::Flow => (self.flow.as_ref().map(|x| x.t_s), s.flow_timeout_s),
             Sensor::Cloud => (self.cloud.as_ref().map(|x| x.t_s), s.cloud_timeout_s),
         };
-        matches!(t, Some(t) if now_s - t <= timeout && now_s - t >= -timeout)
+        within(t, now_s, timeout)
     }
+}
+
+/// Whether a sample stamped `t_s` is at most `limit_s` away from `now_s` (either side).
+fn within(t_s: Option<f64>, now_s: f64, limit_s: f64) -> bool {
+    matches!(t_s, Some(t) if now_s - t <= limit_s && now_s - t >= -limit_s)
 }
 
 #[cfg(test)]
