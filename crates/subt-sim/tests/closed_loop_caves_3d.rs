@@ -11,7 +11,7 @@ use subt_core::perception::PerceptionMode;
 use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason};
 
 mod support;
-use support::counting_alloc::{counted, counter_is_live};
+use support::{assert_steps_do_not_allocate, fly_steps};
 
 /// The tolerance below `d_s`, m.
 const CLEARANCE_MARGIN_M: f64 = 0.1;
@@ -67,12 +67,7 @@ fn a_control_step_with_the_cloud_does_not_allocate() {
     let mut scenario = shipped_scenario("subt_cave_straight_3d").unwrap();
     scenario.run.duration = 20.0;
     let mut closed_loop = ClosedLoop::new(&scenario).unwrap();
-    for _ in 0..60 {
-        assert!(closed_loop.step());
-    }
-    let (steps, n) = counted(|| (0..40).filter(|_| closed_loop.step()).count());
-    assert_eq!(steps, 40, "the loop ended early");
-    assert!(counter_is_live());
-    assert_eq!(n, 0, "{n} allocations in 40 control steps with the 3D lidar");
+    fly_steps(&mut closed_loop, 60);
+    assert_steps_do_not_allocate(&mut closed_loop, 40, "control steps with the 3D lidar");
     assert!(closed_loop.navigator().clouds_used() >= 49);
 }

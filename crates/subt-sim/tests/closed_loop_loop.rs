@@ -14,7 +14,7 @@ use subt_core::Settings;
 use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, Scenario};
 
 mod support;
-use support::counting_alloc::{counted, counter_is_live};
+use support::{assert_steps_do_not_allocate, fly_steps};
 
 const NAME: &str = "subt_simple_tunnel_loop";
 /// The tolerance below `d_s`, m.
@@ -101,12 +101,7 @@ mode = "planes"
     let mut closed_loop = ClosedLoop::new(&s).unwrap();
     // the stretch covers the whole path: every cruise step carries a hint
     assert!(!closed_loop.world().path_world_m().is_empty(), "no path, no hint");
-    for _ in 0..120 {
-        assert!(closed_loop.step());
-    }
+    fly_steps(&mut closed_loop, 120);
     assert_eq!(closed_loop.rows().last().unwrap().mission_phase, "cruise");
-    let (steps, n) = counted(|| (0..100).filter(|_| closed_loop.step()).count());
-    assert_eq!(steps, 100, "the loop ended early");
-    assert!(counter_is_live());
-    assert_eq!(n, 0, "{n} allocations in 100 control steps");
+    assert_steps_do_not_allocate(&mut closed_loop, 100, "control steps");
 }

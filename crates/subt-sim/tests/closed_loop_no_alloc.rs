@@ -7,7 +7,7 @@ use subt_core::Settings;
 use subt_sim::runner::{ClosedLoop, Scenario};
 
 mod support;
-use support::counting_alloc::{counted, counter_is_live};
+use support::{assert_steps_do_not_allocate, fly_steps};
 
 #[test]
 fn a_control_step_does_not_allocate() {
@@ -26,11 +26,6 @@ backend = "sqp"
     let s = Scenario::from_toml_str(text, "t", "t.toml", Path::new("."), &Settings::default()).unwrap();
     let mut closed_loop = ClosedLoop::new(&s).unwrap();
     // warm up: take-off and the first second of cruise
-    for _ in 0..120 {
-        assert!(closed_loop.step());
-    }
-    let (steps, n) = counted(|| (0..100).filter(|_| closed_loop.step()).count());
-    assert_eq!(steps, 100, "the loop ended early");
-    assert!(counter_is_live());
-    assert_eq!(n, 0, "{n} allocations in 100 control steps");
+    fly_steps(&mut closed_loop, 120);
+    assert_steps_do_not_allocate(&mut closed_loop, 100, "control steps");
 }

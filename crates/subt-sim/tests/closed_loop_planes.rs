@@ -11,7 +11,7 @@ use subt_core::Settings;
 use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, Scenario};
 
 mod support;
-use support::counting_alloc::{counted, counter_is_live};
+use support::{assert_steps_do_not_allocate, fly_steps};
 
 /// Tolerance below `d_s` of the acceptance test, m (as in `closed_loop_paper.rs`).
 const CLEARANCE_MARGIN_M: f64 = 0.15;
@@ -84,11 +84,6 @@ mode = "planes"
     let s = Scenario::from_toml_str(text, "t", "t.toml", Path::new("."), &Settings::default()).unwrap();
     assert_eq!(s.controller.perception.mode, PerceptionMode::Planes);
     let mut closed_loop = ClosedLoop::new(&s).unwrap();
-    for _ in 0..120 {
-        assert!(closed_loop.step());
-    }
-    let (steps, n) = counted(|| (0..100).filter(|_| closed_loop.step()).count());
-    assert_eq!(steps, 100, "the loop ended early");
-    assert!(counter_is_live());
-    assert_eq!(n, 0, "{n} allocations in 100 planes-mode control steps");
+    fly_steps(&mut closed_loop, 120);
+    assert_steps_do_not_allocate(&mut closed_loop, 100, "planes-mode control steps");
 }
