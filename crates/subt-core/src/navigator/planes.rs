@@ -92,6 +92,19 @@ fn dead_reckon(plane: &mut ConstraintPlane, v_mps: [f64; 3], dt_s: f64) {
     plane.distance_m = (plane.distance_m + rate * dt_s).max(0.0);
 }
 
+/// Held wall planes without a new measurement: they age by `dt_s`, dead-reckoned while
+/// `age <= hold_s`, then dropped.
+fn age_walls(walls: &mut PlaneSet, age_s: &mut f64, hold_s: f64, v_mps: [f64; 3], dt_s: f64) {
+    *age_s += dt_s;
+    if *age_s <= hold_s {
+        for plane in walls.as_mut_slice() {
+            dead_reckon(plane, v_mps, dt_s);
+        }
+    } else {
+        walls.clear();
+    }
+}
+
 /// The cloud's roof or floor: the held plane ages (dead-reckoned, dropped after `hold_s`);
 /// a newly `seen` one replaces it when nearer or when none is held. A rock or a rise below
 /// the vehicle leaves the lidar's field of view as the vehicle comes over it (a cone below
@@ -202,14 +215,7 @@ impl PlaneTracker {
             track.used += 1;
             return;
         }
-        track.age_s += dt_s;
-        if track.live(hold_s) {
-            for plane in track.walls.as_mut_slice() {
-                dead_reckon(plane, v_mps, dt_s);
-            }
-        } else {
-            track.walls.clear();
-        }
+        age_walls(&mut track.walls, &mut track.age_s, hold_s, v_mps, dt_s);
     }
 
     /// The rows of this step from the scan, the cloud, the upward reading, the estimate
@@ -247,14 +253,7 @@ impl PlaneTracker {
             self.walls = self.scratch;
             self.walls_age_s = 0.0;
         } else {
-            self.walls_age_s += dt_s;
-            if self.walls_age_s <= hold_s {
-                for plane in self.walls.as_mut_slice() {
-                    dead_reckon(plane, v_mps, dt_s);
-                }
-            } else {
-                self.walls.clear();
-            }
+            age_walls(&mut self.walls, &mut self.walls_age_s, hold_s, v_mps, dt_s);
         }
         let roof = range_up.and_then(|up| roof_from_range(up, levelling, perception).ok().flatten());
         match roof {
