@@ -176,7 +176,9 @@ fn parse_flaser(text: &str, line: usize, options: &CarmenOptions) -> Result<Logg
     }
     let expected = n.saturating_add(2 + TRAILING_FIELDS.len());
     if tokens.len() != expected {
-        let field = if tokens.len() < 2 + n {
+        // saturating: a beam count near usize::MAX must not overflow (found by the `carmen`
+        // fuzz target; with overflow checks off it named the wrong field)
+        let field = if tokens.len() < n.saturating_add(2) {
             format!("r_{}", tokens.len() - 2)
         } else if tokens.len() < expected {
             TRAILING_FIELDS[tokens.len() - 2 - n].to_string()
@@ -301,6 +303,15 @@ mod tests {
         assert_eq!(log.range_max_m, DEFAULT_RANGE_MAX_M);
         assert_eq!(log.range_max_source, RangeMaxSource::Default);
         s.scan.validate().unwrap();
+    }
+
+    #[test]
+    fn a_beam_count_near_usize_max_names_the_first_missing_range() {
+        let line = format!("FLASER {} 15\n", usize::MAX);
+        let err = parse_carmen(&line, &CarmenOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("r_1"), "{err}");
     }
 
     #[test]
