@@ -6,6 +6,7 @@
 #
 #   tools/fuzz_ci.sh                 # every target, 15 s each
 #   FUZZ_SECONDS=600 tools/fuzz_ci.sh loop_step mavlink
+#   FUZZ_SEED=0 tools/fuzz_ci.sh     # libFuzzer's random seed (default 1: CI runs repeat their inputs)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../fuzz"
 export CARGO_TERM_COLOR=never
@@ -42,7 +43,7 @@ for t in "${targets[@]}"; do
   seeds=()
   [ -d "seeds/$t" ] && seeds=("seeds/$t")
   if cargo +nightly fuzz run -s none "$t" "corpus/$t" "${seeds[@]}" -- \
-      -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 -max_len=32768 -print_final_stats=1 \
+      -seed="${FUZZ_SEED:-1}" -max_total_time="$seconds" -rss_limit_mb=2048 -timeout=10 -max_len=32768 -print_final_stats=1 \
       > "/tmp/fuzz_ci_$t.log" 2>&1; then
     runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "/tmp/fuzz_ci_$t.log" | grep -o '[0-9]*$' || echo '?')
     echo "fuzz_ci: $t ok ($runs runs in ${seconds} s)"
