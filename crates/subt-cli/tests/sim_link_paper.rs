@@ -60,7 +60,12 @@ fn in_process(scenario: &str, dir: &Path) -> Value {
 fn over_mavlink(scenario: &str, velocity_mps: f64, autopilot: &str, dir: &Path) -> (Value, Value) {
     let port = free_udp_port();
     let config = dir.join("fly.toml");
-    std::fs::write(&config, "[onboard]\nvelocity_source = \"ekf\"\n").unwrap();
+    // the paper trials pin `paper-axes` in their scenario files: the same navigator on board
+    std::fs::write(
+        &config,
+        "[onboard]\nvelocity_source = \"ekf\"\n[perception]\nmode = \"paper-axes\"\n",
+    )
+    .unwrap();
     let fly_dir = dir.join("fly");
     let sim_dir = dir.join("sim");
     let mut fly = Command::new(subt())

@@ -3,7 +3,7 @@
 
 use subt_core::model::euler_step;
 use subt_core::navigator::{Fallback, Navigator, References, StepInput};
-use subt_core::perception::{LaserScan, RangeReading};
+use subt_core::perception::{LaserScan, PerceptionMode, RangeReading};
 use subt_core::testing::{box_scan, scan360};
 use subt_core::Settings;
 
@@ -12,6 +12,10 @@ use subt_core::Settings;
 /// (`box_scan`). Returns (closest approach, final distance, final vx).
 fn fly_at_wall(safety_distance_m: f64, steps: usize) -> (f64, f64, f64) {
     let mut settings = Settings::default(); // the `sqp` backend
+                                            // the paper's five axes (the K-plane mode's stop: navigator_planes.rs)
+    settings.perception.mode = PerceptionMode::PaperAxes;
+    // geometry, not timing: no wall-clock budget (a loaded CI machine would hit it)
+    settings.solver = settings.solver.without_time_budget();
     settings.navigator.safety_distance_m = safety_distance_m;
     let mut nav = Navigator::new(&settings).unwrap();
     let m = settings.model.clone();

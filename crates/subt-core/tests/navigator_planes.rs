@@ -17,6 +17,8 @@ use subt_core::Settings;
 fn planes_settings() -> Settings {
     let mut settings = Settings::default();
     settings.perception.mode = PerceptionMode::Planes;
+    // geometry, not timing: no wall-clock budget (a loaded CI machine would hit it)
+    settings.solver = settings.solver.without_time_budget();
     settings
 }
 

@@ -3,7 +3,10 @@
 //! `d_s = 1 m` and at a weakened `d_s`. The clearance asserted is `wall_clearance_m` /
 //! `min_wall_clearance_m` (crates/subt-sim/src/runner/metrics.rs: walls and roof, never the
 //! floor below, which the OCP does not constrain). A `d_s` halved inside the navigator fails
-//! both (the stop moves to about `d_s / 2`).
+//! both (the stop moves to about `d_s / 2`). Each is flown in both perception modes: the
+//! paper's five axes and the K-plane `planes` mode (the default), whose wall planes sit
+//! `perception.planes_margin_m` nearer than the return they go through (so the stop is that
+//! much further out).
 //!
 //! * a dead end: flying at 1 m/s into a capped tunnel end, the vehicle stops `d_s` (plus the
 //!   receding horizon's few centimetres) in front of it (x+);
@@ -12,6 +15,7 @@
 
 use std::path::Path;
 
+use subt_core::perception::PerceptionMode;
 use subt_core::Settings;
 use subt_sim::runner::{ClosedLoop, EndReason, RunOutcome, Scenario};
 
@@ -50,11 +54,22 @@ duration = 20.0
 backend = "sqp"
 "#;
 
-fn fly(text: &str, safety_distance_m: f64) -> RunOutcome {
+const MODES: [PerceptionMode; 2] = [PerceptionMode::PaperAxes, PerceptionMode::Planes];
+
+fn fly(text: &str, mode: PerceptionMode, safety_distance_m: f64) -> RunOutcome {
     let mut s = Scenario::from_toml_str(text, "walls", "walls.toml", Path::new("."), &Settings::default())
         .expect("scenario parses");
     s.controller.navigator.safety_distance_m = safety_distance_m;
+    s.controller.perception.mode = mode;
     ClosedLoop::new(&s).expect("scenario builds").finish()
+}
+
+/// How much further out than `d_s` a wall constraint of `mode` holds the vehicle.
+fn wall_margin_m(mode: PerceptionMode) -> f64 {
+    match mode {
+        PerceptionMode::PaperAxes => 0.0,
+        PerceptionMode::Planes => Settings::default().perception.planes_margin_m,
+    }
 }
 
 /// The smallest wall clearance over every step (take-off included: under a roof lower than
@@ -75,47 +90,52 @@ fn wall_clearance(name: &str, outcome: &RunOutcome) -> (f64, f64) {
 
 #[test]
 fn a_dead_end_stops_the_vehicle_at_the_safety_distance() {
-    for ds in [1.0, 0.6] {
-        let outcome = fly(DEAD_END, ds);
+    for (mode, ds) in MODES.into_iter().flat_map(|m| [(m, 1.0), (m, 0.6)]) {
+        let outcome = fly(DEAD_END, mode, ds);
         let (min, last) = wall_clearance("dead end", &outcome);
-        eprintln!("dead end, d_s {ds}: min wall clearance {min:.3} m, at the end {last:.3} m");
+        eprintln!("dead end, {mode:?}, d_s {ds}: min wall clearance {min:.3} m, at the end {last:.3} m");
+        let want = ds + wall_margin_m(mode);
         assert!(
-            min >= ds - 0.1 && min <= ds + 0.1,
-            "d_s {ds}: closest to the end wall {min:.3} m, want d_s +- 0.1"
+            min >= want - 0.1 && min <= want + 0.1,
+            "{mode:?}, d_s {ds}: closest to the end wall {min:.3} m, want {want} +- 0.1"
         );
         assert!(
-            (last - ds).abs() <= 0.1,
-            "d_s {ds}: stopped {last:.3} m from the end wall"
+            (last - want).abs() <= 0.1,
+            "{mode:?}, d_s {ds}: stopped {last:.3} m from the end wall"
         );
         // it is the end wall (the segment ends at x = 12 m), and the floor is not it
         let x = outcome.rows.last().unwrap().position_world_m[0];
         assert!((x + last - 12.0).abs() < 0.1, "d_s {ds}: stopped at x = {x:.3} m");
-        assert!(
-            outcome.metrics.min_clearance_m < min,
-            "the floor is nearer than the wall"
-        );
+        // at d_s = 1 the floor below (flight height 1 m, minus the body) is nearer than the
+        // stop: the headline clearance is the floor's, the wall clearance the constraint's
+        if ds == 1.0 {
+            assert!(
+                outcome.metrics.min_clearance_m < min,
+                "{mode:?}: the floor is nearer than the wall"
+            );
+        }
     }
 }
 
 #[test]
 fn a_low_roof_holds_the_vehicle_the_safety_distance_below_it() {
-    for ds in [1.0, 0.6] {
-        let outcome = fly(LOW_ROOF, ds);
+    for (mode, ds) in MODES.into_iter().flat_map(|m| [(m, 1.0), (m, 0.6)]) {
+        let outcome = fly(LOW_ROOF, mode, ds);
         let (min, last) = wall_clearance("low roof", &outcome);
         let row = outcome.rows.last().unwrap();
         eprintln!(
-            "low roof, d_s {ds}: min wall clearance {min:.3} m, at the end {last:.3} m (z+ {:.3}, z {:.3})",
+            "low roof, {mode:?}, d_s {ds}: min wall clearance {min:.3} m, at the end {last:.3} m (z+ {:.3}, z {:.3})",
             row.true_m[4], row.position_world_m[2]
         );
         // the reference (1.5 m) is 0.7 m under the roof: only the constraint keeps it lower
         let want = ds.max(0.7);
         assert!(
             min >= want - 0.1 && min <= want + 0.1,
-            "d_s {ds}: closest to the roof {min:.3} m, want {want} +- 0.1"
+            "{mode:?}, d_s {ds}: closest to the roof {min:.3} m, want {want} +- 0.1"
         );
         assert!(
             (row.true_m[4] - want).abs() <= 0.1,
-            "d_s {ds}: z+ {:.3} m at the end",
+            "{mode:?}, d_s {ds}: z+ {:.3} m at the end",
             row.true_m[4]
         );
     }

@@ -136,7 +136,9 @@ pub struct PerceptionSettings {
     /// exceed `2 swept_half_width_m` to catch a dropout that blanks the whole strip ahead;
     /// a 10 deg wet patch on a wall 1.2 m away is 0.21 m wide.
     pub dropout_max_gap_m: f64,
-    /// Paper axes or planes. Default `paper-axes` (the paper's form; the navigator uses it).
+    /// Paper axes or planes. Default `planes` (since issue 9: the five axes miss corners,
+    /// junction openings and whatever lies outside the scan plane); `paper-axes` is the
+    /// paper's exact form, kept by its three trials.
     pub mode: PerceptionMode,
     /// Most wall planes from one scan, in `1..=K_MAX - 2` (two slots stay for the roof and
     /// the floor). Default 10. When the scan needs more, the last planes are moved in until
@@ -186,7 +188,7 @@ impl Default for PerceptionSettings {
             dropout_guard_deg: 2.0,
             dropout_guard_range_fraction: 0.5,
             dropout_max_gap_m: 1.5,
-            mode: PerceptionMode::PaperAxes,
+            mode: PerceptionMode::Planes,
             planes_max_walls: MAX_WALL_PLANES,
             planes_margin_m: 0.05,
             planes_min_valid_fraction: 0.25,
@@ -430,9 +432,9 @@ mod tests {
             ReadingMeaning::ReturnAtRangeMin
         );
         assert_eq!(s.perception.projection, SectorProjection::Raw);
-        assert_eq!(PerceptionSettings::default().mode, PerceptionMode::PaperAxes);
-        let p = Settings::from_toml_str("[perception]\nmode = \"planes\"\n").unwrap();
-        assert_eq!(p.perception.mode, PerceptionMode::Planes);
+        assert_eq!(PerceptionSettings::default().mode, PerceptionMode::Planes);
+        let p = Settings::from_toml_str("[perception]\nmode = \"paper-axes\"\n").unwrap();
+        assert_eq!(p.perception.mode, PerceptionMode::PaperAxes);
         let s = Settings::from_toml_str("[perception]\nswept_half_width_m = inf\n").unwrap();
         assert_eq!(s.perception.swept_half_width_m, f64::INFINITY);
         Settings::from_toml_str(&s.to_toml_string()).unwrap();
