@@ -7,6 +7,7 @@
 #   tools/mutants.sh                           # every group below (hours on 2 cores)
 #   tools/mutants.sh navigator heading         # some groups
 #   MUTANTS_TIMEOUT_S=120 MUTANTS_JOBS=2 tools/mutants.sh open
+#   MUTANTS_ARGS=--iterate tools/mutants.sh model   # resume: skip the mutants caught before
 #
 # Groups (the files mutated, and the tests run against each mutant: only the tests that
 # exercise that module, so that a mutant costs one incremental build of subt-core and seconds
@@ -35,6 +36,8 @@ export CARGO_TARGET_DIR="${MUTANTS_TARGET_DIR:-$PWD/target/mutants}"
 timeout_s="${MUTANTS_TIMEOUT_S:-300}"
 jobs="${MUTANTS_JOBS:-1}"
 out_root="${MUTANTS_OUT:-$PWD/target/mutants-out}"
+# extra cargo-mutants arguments, e.g. `--iterate` to resume an interrupted group
+read -r -a extra_args <<<"${MUTANTS_ARGS:-}"
 
 files_of() {
     case "$1" in
@@ -71,7 +74,7 @@ for g in "${groups[@]}"; do
     echo "== $g: $file (timeout ${timeout_s} s, ${jobs} job(s)) -> $out_root/$g/mutants.out" >&2
     # exit status 2 = some mutants missed, 3 = timeouts: reported, not fatal here
     nice cargo mutants --package subt-core --file "$file" --timeout "$timeout_s" --jobs "$jobs" \
-        --output "$out_root/$g" "${test_args[@]}" || true
+        --output "$out_root/$g" "${test_args[@]}" "${extra_args[@]}" || true
     for kind in caught missed timeout unviable; do
         f="$out_root/$g/mutants.out/$kind.txt"
         printf '%s %s: %s\n' "$g" "$kind" "$( [ -f "$f" ] && wc -l <"$f" || echo 0)" >&2

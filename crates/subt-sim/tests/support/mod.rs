@@ -5,11 +5,11 @@
 #[path = "../../../subt-core/tests/support/counting_alloc.rs"]
 pub mod counting_alloc;
 
-use subt_sim::runner::ClosedLoop;
+use subt_sim::runner::{ClosedLoop, Controller};
 
 /// Flies `warm_up` control steps (each must keep the run going).
 #[allow(dead_code)] // not every test binary that has `mod support;` flies a closed loop
-pub fn fly_steps(closed_loop: &mut ClosedLoop, warm_up: usize) {
+pub fn fly_steps<C: Controller>(closed_loop: &mut ClosedLoop<C>, warm_up: usize) {
     for _ in 0..warm_up {
         assert!(closed_loop.step());
     }
@@ -18,7 +18,11 @@ pub fn fly_steps(closed_loop: &mut ClosedLoop, warm_up: usize) {
 /// Counts the allocations of the next `steps` control steps and asserts there are none (and
 /// that the run did not end early); `what` names the flight in the failure message.
 #[allow(dead_code)]
-pub fn assert_steps_do_not_allocate(closed_loop: &mut ClosedLoop, steps: usize, what: &str) {
+pub fn assert_steps_do_not_allocate<C: Controller>(
+    closed_loop: &mut ClosedLoop<C>,
+    steps: usize,
+    what: &str,
+) {
     let (flown, n) = counting_alloc::counted(|| (0..steps).filter(|_| closed_loop.step()).count());
     assert_eq!(flown, steps, "the loop ended early");
     assert!(counting_alloc::counter_is_live());
