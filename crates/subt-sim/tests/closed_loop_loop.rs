@@ -78,6 +78,36 @@ fn the_loop_is_flown_round_in_planes_mode_without_collision() {
     );
 }
 
+/// The same loop (seed 1, same hints) in the paper's form, `paper-axes`: it passes too, nearer
+/// the walls (1.17-1.52 m over 8 seeds against 1.54-1.65 m: README, "All-around planes").
+#[test]
+fn the_loop_is_flown_round_in_paper_axes_mode_too() {
+    let mut scenario = shipped_scenario(NAME).unwrap();
+    scenario.controller.perception.mode = subt_core::perception::PerceptionMode::PaperAxes;
+    let ds = scenario.controller.navigator.safety_distance_m;
+    let outcome = ClosedLoop::new(&scenario).unwrap().finish();
+    let m = &outcome.metrics;
+    assert!(!m.collided, "collided at {:?} s", m.first_collision_s);
+    assert_eq!(
+        outcome.end_reason,
+        EndReason::MissionDone,
+        "ended {:?}",
+        outcome.end_reason
+    );
+    let wall = m.min_wall_clearance_m.expect("a wall");
+    eprintln!(
+        "paper-axes round the loop: nearest wall {wall:.3} m, nearest surface {:.3} m",
+        m.min_clearance_m
+    );
+    assert!(wall >= ds - CLEARANCE_MARGIN_M, "min wall clearance {wall} m");
+    assert!(
+        m.min_clearance_m >= ds - CLEARANCE_MARGIN_M,
+        "min clearance {} m",
+        m.min_clearance_m
+    );
+    assert!(m.path_coverage.expect("a coverage") >= 0.95);
+}
+
 #[test]
 fn a_control_step_with_a_route_hint_does_not_allocate() {
     let text = r#"

@@ -1,4 +1,5 @@
-//! The paper's three field trials flown with `perception.mode = "planes"` (wall planes from
+//! The paper's three field trials and `subt_tile_network` (which pin `paper-axes` in their
+//! scenario files) flown with `perception.mode = "planes"`, the default (wall planes from
 //! the scan, roof, floor; the K-plane OCP of `docs/ocp_planes.md` through `solve_planes`),
 //! everything else as shipped: no collision, the true clearance at or above `d_s - 0.15 m`
 //! in flight (the same bound `closed_loop_paper.rs` holds the paper's five axes to), no
@@ -63,6 +64,11 @@ fn paper_blockage_return_with_planes() {
     let outcome = fly_planes("paper_blockage_return");
     check("paper_blockage_return", &outcome);
     assert_eq!(outcome.metrics.final_phase, "landed");
+}
+
+#[test]
+fn subt_tile_network_with_planes() {
+    check("subt_tile_network", &fly_planes("subt_tile_network"));
 }
 
 #[test]
