@@ -1,6 +1,9 @@
 //! The altitude reference shaping removes the steady altitude offset of a thrust mismatch
 //! (the OCP's hover is `T = g`): with 5 % too much or too little thrust the vehicle still
-//! cruises at the reference, and without the shaping (the paper's loop) it does not.
+//! cruises at the reference, and without the shaping (the paper's loop) it does not. Beyond
+//! a few per cent the thrust-effectiveness estimate (`navigator/thrust_scale.rs`) takes over:
+//! with 30 % too much or too little the cruise is still at the reference; with the estimate
+//! off, 15 % flies the vehicle a metre high (and the integrator's limit cannot bring it down).
 
 mod support;
 use support::{repo_root, scratch, subt};
@@ -55,6 +58,35 @@ fn a_five_percent_thrust_mismatch_leaves_no_altitude_offset() {
             "mismatch {mismatch}: altitude {lo:.3}..{hi:.3} m"
         );
     }
+}
+
+#[test]
+fn a_thirty_percent_thrust_mismatch_is_learned() {
+    for mismatch in [1.3, 0.7] {
+        let (mean, lo, hi) = cruise_altitude(
+            &format!("learn-{mismatch}"),
+            &format!("[plant]\nthrust_mismatch = {mismatch}"),
+        );
+        eprintln!("mismatch {mismatch}: cruise altitude {mean:.3} m ({lo:.3}..{hi:.3})");
+        assert!(
+            (mean - 1.0).abs() < 0.03,
+            "mismatch {mismatch}: cruise altitude {mean:.3} m (ref 1 m)"
+        );
+        assert!(
+            lo > 0.9 && hi < 1.1,
+            "mismatch {mismatch}: altitude {lo:.3}..{hi:.3} m"
+        );
+    }
+}
+
+#[test]
+fn without_the_thrust_estimate_fifteen_percent_flies_high() {
+    let extra = "[plant]\nthrust_mismatch = 1.15\n[controller.navigator]\nthrust_scale_time_constant_s = 0.0";
+    let (mean, _, _) = cruise_altitude("no-estimate", extra);
+    assert!(
+        mean > 1.5,
+        "without the estimate 15 % extra thrust should fly high, flew {mean:.3} m"
+    );
 }
 
 #[test]

@@ -8,6 +8,7 @@
 
 mod planes;
 mod recovery;
+mod thrust_scale;
 
 use serde::{Deserialize, Serialize};
 
@@ -209,6 +210,10 @@ pub struct Navigator {
     good_plan: Vec<f64>,
     /// Steps the good plan may still be flown (`navigator.plan_hold_steps` after a good solve).
     good_plan_steps_left: usize,
+    /// Thrust-effectiveness estimate; the sent thrust is the OCP's divided by its `s`.
+    thrust_scale: thrust_scale::ThrustScale,
+    /// The thrust the last step sent [m/s^2] (`last_command` keeps the OCP's).
+    last_sent_thrust_mps2: f64,
 }
 
 impl Navigator {
@@ -245,6 +250,8 @@ impl Navigator {
             planes: planes::PlaneTracker::new(settings),
             good_plan: u.clone(),
             good_plan_steps_left: 0,
+            thrust_scale: thrust_scale::ThrustScale::new(),
+            last_sent_thrust_mps2: hover[2],
             u,
         })
     }
@@ -270,6 +277,11 @@ impl Navigator {
         self.planes.clouds_rejected()
     }
 
+    /// The thrust-effectiveness estimate `k_hat` (1 = the OCP's model; `navigator/thrust_scale.rs`).
+    pub fn thrust_scale_estimate(&self) -> f64 {
+        self.thrust_scale.estimate()
+    }
+
     /// The last planned input sequence `u_0..u_{N-1}`.
     pub fn plan(&self) -> &[f64] {
         &self.u
@@ -277,6 +289,7 @@ impl Navigator {
 
     /// IMU sample (prediction of the estimator), at the IMU rate.
     pub fn on_imu(&mut self, gyro_rps: [f64; 3], accel_mps2: [f64; 3], dt_s: f64) -> PredictOutcome {
+        self.thrust_scale.on_imu(accel_mps2[2]);
         self.ekf.predict(gyro_rps, accel_mps2, dt_s)
     }
 
@@ -300,6 +313,13 @@ impl Navigator {
         let state = input
             .estimate
             .unwrap_or_else(|| self.ekf.estimate().model_state());
+        self.thrust_scale.update(
+            &self.settings.navigator,
+            state[idx::Z],
+            self.ekf.estimate().accel_bias_z_mps2,
+            self.last_sent_thrust_mps2,
+            dt_s,
+        );
         let perceived = self.perceive(input);
         let distances_m = self.hold_or_age(&perceived.measured_m, &state, dt_s);
         let heading = self.correct_heading(input, dt_s);
@@ -334,6 +354,7 @@ impl Navigator {
         let (command, held_plan) =
             self.command_of(outcome.fallback, &state, &input.references, heading.yaw_rate_rps);
         self.last_command = command;
+        let command = self.sent(command);
         StepOutput {
             command,
             distances_m,
@@ -346,6 +367,18 @@ impl Navigator {
             held_plan,
             scan_rejected,
         }
+    }
+
+    /// The command as sent: the OCP's thrust divided by the thrust-effectiveness divisor
+    /// (1 when the estimate is inside its deadband), kept inside the OCP's thrust box.
+    fn sent(&mut self, mut command: Command) -> Command {
+        let s = self.thrust_scale.divisor(&self.settings.navigator);
+        if s != 1.0 {
+            let ocp = &self.settings.ocp;
+            command.thrust_mps2 = (command.thrust_mps2 / s).clamp(ocp.thrust_min_mps2, ocp.thrust_max_mps2);
+        }
+        self.last_sent_thrust_mps2 = command.thrust_mps2;
+        command
     }
 
     /// The step's command: the plan's first input after a good solve (which becomes the good

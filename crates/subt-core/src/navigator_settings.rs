@@ -49,6 +49,17 @@ pub struct NavigatorSettings {
     /// by one stage per step) is flown for at most this many steps; then the braking fallback
     /// command. 0: brake at once.
     pub plan_hold_steps: usize,
+    /// Thrust-effectiveness estimate (`navigator/thrust_scale.rs`; cf. PX4's hover thrust
+    /// estimator): time constant [s] of its filter; 0 turns it off (the paper's loop).
+    pub thrust_scale_time_constant_s: f64,
+    /// The part of `|k_hat - 1|` left to the altitude integrator (not corrected) [-].
+    pub thrust_scale_deadband: f64,
+    /// Largest correction `|s - 1|` of the sent thrust `T_ocp / s` [-] (issue 11's model
+    /// mismatch goes to 30 %).
+    pub thrust_scale_max_error: f64,
+    /// The estimate learns only above this altitude [m] (on the floor the thrust does not
+    /// accelerate the vehicle).
+    pub thrust_scale_min_altitude_m: f64,
 }
 
 impl Default for NavigatorSettings {
@@ -67,6 +78,10 @@ impl Default for NavigatorSettings {
             recovery_tilt_rad: 0.15,
             recovery_margin_m: 0.05,
             plan_hold_steps: 10,
+            thrust_scale_time_constant_s: 1.0,
+            thrust_scale_deadband: 0.03,
+            thrust_scale_max_error: 0.3,
+            thrust_scale_min_altitude_m: 0.3,
         }
     }
 }
@@ -88,6 +103,10 @@ impl NavigatorSettings {
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
         key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
         key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
+        key("thrust_scale_time_constant_s", "s", NON_NEGATIVE, "Thrust-effectiveness estimate `k_hat` (cf. PX4's hover thrust estimator): filter time constant; the sent thrust is `T_ocp / s`; 0 = off"),
+        key("thrust_scale_deadband", "-", Allowed::closed(0.0, 1.0), "Part of `|k_hat - 1|` left to the altitude integrator: `s = 1 + dead(k_hat - 1)`"),
+        key("thrust_scale_max_error", "-", Allowed::closed(0.0, 1.0), "Largest correction `|s - 1|` of the sent thrust"),
+        key("thrust_scale_min_altitude_m", "m", NON_NEGATIVE, "The thrust estimate learns only above this altitude (on the floor thrust does not accelerate)"),
     ];
 
     /// Checks every field; names the first bad one.
@@ -128,6 +147,22 @@ impl NavigatorSettings {
             ));
         }
         check_non_negative("navigator.recovery_margin_m", self.recovery_margin_m)?;
+        check_non_negative(
+            "navigator.thrust_scale_time_constant_s",
+            self.thrust_scale_time_constant_s,
+        )?;
+        for (field, v) in [
+            ("navigator.thrust_scale_deadband", self.thrust_scale_deadband),
+            ("navigator.thrust_scale_max_error", self.thrust_scale_max_error),
+        ] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err(ConfigError::bad(field, format!("must be in [0, 1], got {v}")));
+            }
+        }
+        check_non_negative(
+            "navigator.thrust_scale_min_altitude_m",
+            self.thrust_scale_min_altitude_m,
+        )?;
         Ok(())
     }
 }
