@@ -3,7 +3,7 @@
 //! does with its `min_height` / `max_height`), and the roof and floor planes from the points
 //! above and below the body footprint.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use super::laser_scan::LaserScan;
 use super::planes::{ConstraintPlane, PlaneSet};
@@ -83,6 +83,45 @@ pub struct CloudScan {
     pub valid_points: usize,
     /// Points inside the band (the scan's returns come from them).
     pub band_points: usize,
+    /// The bins' edges as unit vectors, `bins + 1` of them (edge `k` at `-pi + k 2 pi /
+    /// bins`), for the azimuth test of [`BinEdges::contains`].
+    edges: BinEdges,
+}
+
+/// The edges of the azimuth bins as unit vectors: whether a point lies well inside a given
+/// bin is two cross products, no `atan2` (see [`cloud_to_scan`]).
+#[derive(Debug, Clone, PartialEq)]
+struct BinEdges(Vec<[f64; 2]>);
+
+impl BinEdges {
+    /// Relative distance (as `sin` of the angle) from an edge inside which
+    /// [`BinEdges::contains`] says no: the edges' own rounding and that of the exact
+    /// `atan2` bin are below 1e-15 rad.
+    const TOLERANCE: f64 = 1e-9;
+
+    fn new(bins: usize) -> Self {
+        let inc = TAU / bins as f64;
+        BinEdges(
+            (0..=bins)
+                .map(|k| {
+                    let a = -PI + k as f64 * inc;
+                    [a.cos(), a.sin()]
+                })
+                .collect(),
+        )
+    }
+
+    /// Whether `(x, y)` is in bin `k` by more than [`BinEdges::TOLERANCE`] from both its
+    /// edges (then it is the bin of the exact `atan2`); `false` also when unsure. A bin is
+    /// at most `pi / 4` wide (`cloud_bins >= 8`), so the two signs decide.
+    #[inline]
+    fn contains(&self, k: usize, x: f64, y: f64) -> bool {
+        let (Some(lo), Some(hi)) = (self.0.get(k), self.0.get(k + 1)) else {
+            return false;
+        };
+        let tol = Self::TOLERANCE * (x.abs() + y.abs());
+        lo[0] * y - lo[1] * x > tol && hi[0] * y - hi[1] * x < -tol
+    }
 }
 
 impl CloudScan {
@@ -100,6 +139,7 @@ impl CloudScan {
             floor: None,
             valid_points: 0,
             band_points: 0,
+            edges: BinEdges::new(settings.cloud_bins),
         }
     }
 }
@@ -113,6 +153,69 @@ fn levelling_matrix(l: Levelling) -> [[f64; 3]; 3] {
         [c0[1], c1[1], c2[1]],
         [c0[2], c1[2], c2[2]],
     ]
+}
+
+/// The largest error of [`atan2_fast`] allowed for \[rad\]: 6 times the polynomial's
+/// (1.67e-6 rad, measured on a dense grid by the tests), far below half a bin (8.7e-3 rad at
+/// 360 bins, 7.7e-4 rad at the most, 4096).
+const ATAN2_FAST_ERR_RAD: f64 = 1e-5;
+
+/// `atan2(y, x)` within [`ATAN2_FAST_ERR_RAD`], without a libm call: the octant's ratio
+/// `t = min / max` in `[0, 1]`, `atan(t)` by an odd polynomial of degree 11 (a minimax fit,
+/// max error 1.67e-6 rad), then the octant's symmetries. `(0, 0)` gives 0 (as `atan2`), NaN
+/// gives NaN.
+#[inline]
+fn atan2_fast(y: f64, x: f64) -> f64 {
+    const C: [f64; 6] = [
+        0.999_977_222_068_875_2,
+        -0.332_622_900_428_212_63,
+        0.193_540_852_895_062_65,
+        -0.116_427_731_089_465_36,
+        0.052_648_758_071_853_93,
+        -0.011_719_703_939_281_82,
+    ];
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ay <= ax { (ay, ax) } else { (ax, ay) };
+    let t = if hi == 0.0 { 0.0 } else { lo / hi };
+    let t2 = t * t;
+    let mut a = t * (C[0] + t2 * (C[1] + t2 * (C[2] + t2 * (C[3] + t2 * (C[4] + t2 * C[5])))));
+    if ay > ax {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    a.copysign(y)
+}
+
+/// How near a bin's edge (in bins) the fast azimuth must be for [`azimuth_bin`] to take the
+/// exact `atan2`: the fast angle's error in bins, plus rounding.
+fn bin_margin(per_rad: f64) -> f64 {
+    ATAN2_FAST_ERR_RAD * per_rad + 1e-9
+}
+
+/// The azimuth bin of `(x, y)` among `bins` (`per_rad` of them per radian), bin `k` being
+/// `[-pi + k / per_rad, -pi + (k + 1) / per_rad)`, `pi` itself in the last: **the same bin
+/// as `floor((atan2(y, x) + pi) per_rad)`** for every point. The bin comes from
+/// [`atan2_fast`]; only where that angle is within `margin_bins` (see [`bin_margin`]) of an
+/// edge, where its error could cross the edge (about 0.1 % of the points at 360 bins), is
+/// the exact `atan2` taken.
+#[inline]
+fn azimuth_bin(y: f64, x: f64, per_rad: f64, margin_bins: f64, bins: usize) -> usize {
+    let u = (atan2_fast(y, x) + PI) * per_rad;
+    let k = u as usize; // saturating: a negative u is 0 and falls back below
+    let f = u - k as f64;
+    let k = if f > margin_bins && f < 1.0 - margin_bins {
+        k
+    } else {
+        azimuth_bin_exact(y, x, per_rad)
+    };
+    k.min(bins - 1)
+}
+
+/// The bin from the exact `atan2` (the reference of [`azimuth_bin`], before the clamp).
+fn azimuth_bin_exact(y: f64, x: f64, per_rad: f64) -> usize {
+    ((y.atan2(x) + PI) * per_rad) as usize
 }
 
 /// Reduces `cloud` into `out` (see [`CloudScan`]): each point, offset to the body origin and
@@ -130,6 +233,14 @@ fn levelling_matrix(l: Levelling) -> [[f64; 3]; 3] {
 /// moved sideways by at most `2 h sin(pi / (2 bins))` (half a bin: 8.7 mm per metre at 360
 /// bins); the planes made from the scan keep every band point out of their free region up to
 /// that much. `O(points)`, no allocation when `out` was made with the same `cloud_bins`.
+///
+/// The bins are **exactly** those of `floor((atan2(y, x) + pi) bins / 2 pi)`, without an
+/// `atan2` per point: a ring's points come in azimuth order, so a point is first tested
+/// against the previous point's bin and the next one (two cross products with the bins'
+/// edges, [`BinEdges`], each decided only when clear of the edge by 1e-9 of the range),
+/// then by a polynomial `atan2` ([`azimuth_bin`]), and only within 1e-5 rad of an edge by
+/// the exact one (tests: `cloud_to_scan_equals_the_exact_binning`). In
+/// `examples/bench_cloud.rs` this took the 32 x 1024 cloud from 228 to 141 us (median).
 ///
 /// # Errors
 /// [`CloudError`]: an empty cloud, no valid point, a bad `range_max_m`, offset or levelling.
@@ -163,6 +274,10 @@ pub fn cloud_to_scan(
     out.scan.range_max_m = range_max_m;
     out.scan.ranges.clear();
     out.scan.ranges.resize(bins, f64::INFINITY);
+    if out.edges.0.len() != bins + 1 {
+        out.edges = BinEdges::new(bins); // only when `out` was made for another cloud_bins
+    }
+    let edges = &out.edges;
     let ranges = &mut out.scan.ranges[..];
     let m = levelling_matrix(levelling);
     let [ox, oy, oz] = cloud.sensor_offset_m;
@@ -173,6 +288,8 @@ pub fn cloud_to_scan(
     let (mut roof_m, mut floor_m) = (f64::INFINITY, f64::INFINITY);
     let (mut valid, mut band) = (0, 0);
     let per_rad = 1.0 / inc;
+    let margin_bins = bin_margin(per_rad);
+    let mut last_bin = 0;
     for p in cloud.points_m {
         let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
         let r2 = sx * sx + sy * sy + sz * sz;
@@ -188,8 +305,17 @@ pub fn cloud_to_scan(
         let h2 = x * x + y * y;
         if z >= zlo && z <= zhi {
             band += 1;
-            let k = ((y.atan2(x) + PI) * per_rad) as usize;
-            let bin = &mut ranges[k.min(bins - 1)];
+            // A ring's points come in azimuth order: most fall in the previous point's bin
+            // or the next one; the others take the fast atan2.
+            let k = if edges.contains(last_bin, x, y) {
+                last_bin
+            } else if edges.contains(last_bin + 1, x, y) {
+                last_bin + 1
+            } else {
+                azimuth_bin(y, x, per_rad, margin_bins, bins)
+            };
+            last_bin = k;
+            let bin = &mut ranges[k];
             if h2 < *bin {
                 *bin = h2;
             }
@@ -252,4 +378,143 @@ pub fn planes_from_cloud(
     let roof = reduction.roof.is_some_and(|p| out.push(p));
     let floor = reduction.floor.is_some_and(|p| out.push(p));
     Ok(CloudPlanes { walls, roof, floor })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SimRng;
+
+    /// The polynomial's error, on a dense grid of the octant and on random points of every
+    /// quadrant, is within a sixth of the bound the binning relies on.
+    #[test]
+    fn atan2_fast_error_is_bounded() {
+        let mut worst: f64 = 0.0;
+        for i in 0..=1_000_000 {
+            let t = i as f64 / 1e6;
+            worst = worst.max((atan2_fast(t, 1.0) - t.atan2(1.0)).abs());
+        }
+        let mut rng = SimRng::new(9, 1);
+        for _ in 0..200_000 {
+            let (x, y) = (rng.normal(10.0), rng.normal(10.0));
+            worst = worst.max((atan2_fast(y, x) - y.atan2(x)).abs());
+        }
+        assert!(worst <= ATAN2_FAST_ERR_RAD / 6.0, "worst error {worst} rad");
+        assert_eq!(atan2_fast(0.0, 0.0), 0.0);
+        assert!(atan2_fast(f64::NAN, 1.0).is_nan());
+    }
+
+    /// The fast bin equals the exact one for random points, for points on and next to every
+    /// bin edge (the worst case), on the axes and at signed zeros, for several bin counts.
+    #[test]
+    fn fast_bins_equal_exact_bins() {
+        let mut rng = SimRng::new(10, 2);
+        for bins in [8, 360, 1000, 4096] {
+            let per_rad = bins as f64 / TAU;
+            let margin = bin_margin(per_rad);
+            let exact = |y: f64, x: f64| azimuth_bin_exact(y, x, per_rad).min(bins - 1);
+            let mut check = |y: f64, x: f64| {
+                assert_eq!(azimuth_bin(y, x, per_rad, margin, bins), exact(y, x), "bins {bins} at ({x}, {y})");
+            };
+            for _ in 0..100_000 {
+                let r = 0.2 + 30.0 * rng.uniform();
+                let a = -PI + TAU * rng.uniform();
+                check(r * a.sin(), r * a.cos());
+                check(rng.normal(1.0), rng.normal(1.0));
+            }
+            for k in 0..=bins {
+                let edge = -PI + k as f64 / per_rad;
+                for d in [-1e-5, -1e-9, -1e-12, 0.0, 1e-12, 1e-9, 1e-5] {
+                    let a = edge + d;
+                    check(a.sin(), a.cos());
+                    check(7.0 * a.sin(), 7.0 * a.cos());
+                }
+            }
+            for (y, x) in [(0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 0.0), (-0.0, 0.0)] {
+                check(y, x);
+            }
+        }
+    }
+
+    /// The exact reduction's scan (every band point binned by `atan2`), the reference of
+    /// `cloud_to_scan`'s fast binning: the same arithmetic otherwise.
+    fn exact_ranges(cloud: &PointCloud<'_>, s: &PerceptionSettings, l: Levelling) -> Vec<f64> {
+        let bins = s.cloud_bins;
+        let per_rad = bins as f64 / TAU;
+        let m = levelling_matrix(l);
+        let [ox, oy, oz] = cloud.sensor_offset_m;
+        let mut ranges = vec![f64::INFINITY; bins];
+        for p in cloud.points_m {
+            let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
+            let r2 = sx * sx + sy * sy + sz * sz;
+            if !(r2 >= s.cloud_range_min_m.powi(2) && r2 <= cloud.range_max_m.powi(2)) {
+                continue;
+            }
+            let [bx, by, bz] = [sx + ox, sy + oy, sz + oz];
+            let x = m[0][0] * bx + m[0][1] * by + m[0][2] * bz;
+            let y = m[1][0] * bx + m[1][1] * by + m[1][2] * bz;
+            let z = m[2][0] * bx + m[2][1] * by + m[2][2] * bz;
+            if z >= s.cloud_band_min_z_m && z <= s.cloud_band_max_z_m {
+                let k = azimuth_bin_exact(y, x, per_rad).min(bins - 1);
+                ranges[k] = ranges[k].min(x * x + y * y);
+            }
+        }
+        ranges.iter().map(|r| r.sqrt()).collect()
+    }
+
+    /// On random clouds, organized (rings in azimuth order, clockwise or counter-clockwise,
+    /// points on the bins' edges included) and shuffled, tilted, at several bin counts, the
+    /// fast binning gives exactly the exact scan.
+    #[test]
+    fn cloud_to_scan_equals_the_exact_binning() {
+        let mut rng = SimRng::new(11, 3);
+        for bins in [8, 360, 720, 4096] {
+            let s = PerceptionSettings {
+                cloud_bins: bins,
+                ..PerceptionSettings::default()
+            };
+            let mut out = CloudScan::new(&PerceptionSettings::default()); // re-made for `bins`
+            for trial in 0..20 {
+                let (rings, cols) = (8 + trial % 9, 64 + 97 * trial);
+                let sign = if trial % 2 == 0 { 1.0 } else { -1.0 };
+                let on_edges = trial % 3 == 0;
+                let mut pts = Vec::with_capacity(rings * cols);
+                for ring in 0..rings {
+                    let el = (-0.4 + 0.8 * ring as f64 / rings as f64) + rng.normal(0.01);
+                    for col in 0..cols {
+                        let az = if on_edges {
+                            -PI + (col % bins) as f64 * TAU / bins as f64
+                        } else {
+                            sign * TAU * col as f64 / cols as f64 + rng.normal(0.002)
+                        };
+                        let r = 0.1 + 8.0 * rng.uniform();
+                        if rng.chance(0.03) {
+                            pts.push([f32::NAN; 3]);
+                        } else {
+                            let p = [r * el.cos() * az.cos(), r * el.cos() * az.sin(), r * el.sin()];
+                            pts.push(p.map(|v| v as f32));
+                        }
+                    }
+                }
+                if trial % 4 == 3 {
+                    for i in (1..pts.len()).rev() {
+                        pts.swap(i, (rng.uniform() * (i + 1) as f64) as usize % (i + 1));
+                    }
+                }
+                let l = Levelling {
+                    roll_rad: if on_edges { 0.0 } else { rng.normal(0.1) },
+                    pitch_rad: if on_edges { 0.0 } else { rng.normal(0.1) },
+                };
+                let cloud = PointCloud {
+                    points_m: &pts,
+                    sensor_offset_m: [0.0; 3],
+                    range_max_m: 50.0,
+                };
+                cloud_to_scan(&cloud, &s, l, &mut out).unwrap();
+                let exact = exact_ranges(&cloud, &s, l);
+                assert_eq!(out.scan.ranges, exact, "bins {bins}, trial {trial}");
+                assert!(out.scan.ranges.iter().any(|r| r.is_finite()));
+            }
+        }
+    }
 }
