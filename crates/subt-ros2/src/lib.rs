@@ -8,6 +8,8 @@
 //! setpoint, thrust normalization and the mission are the core's.
 //!
 //! * [`msg`]: the ROS 2 messages as serde structs in `.msg` field order (CDR layout);
+//! * [`cloud`]: `sensor_msgs/PointCloud2` -> the core's point cloud (x, y, z `FLOAT32` at any
+//!   offsets; malformed clouds rejected naming the field);
 //! * [`settings`]: `[ros2]` (domain, distro, topics, QoS, rates);
 //! * [`outputs`]: diagnostics and obstacle markers of a step;
 //! * [`bag`]: rosbag2 MCAP: the scans of a bag for `subt replay --mcap`, a run as a bag for
@@ -15,6 +17,7 @@
 #![deny(missing_docs)]
 
 pub mod bag;
+pub mod cloud;
 pub mod convert;
 pub mod msg;
 pub mod node;

@@ -16,12 +16,14 @@ use std::time::{Duration, Instant};
 use anyhow::Context as _;
 use ros2_client::dds::rustdds;
 use ros2_client::{Context, Name, Node, NodeName, NodeOptions};
+use subt_core::perception::PointCloud;
 use subt_core::Settings;
 use subt_onboard::log::{write_header, write_row};
 use subt_onboard::{Engagement, MissionEvent, Notice, Onboard, OnboardSettings, Sensor};
 
+use crate::cloud::CloudDecoder;
 use crate::convert;
-use crate::msg::{Header, Imu, LaserScan, MarkerArray, MavrosState, StringMsg, TwistStamped};
+use crate::msg::{Header, Imu, LaserScan, MarkerArray, MavrosState, PointCloud2, StringMsg, TwistStamped};
 use crate::outputs::{diagnostics, obstacle_markers, DiagContext};
 use crate::pubsub::{Pubs, Subs};
 use crate::settings::Ros2Settings;
@@ -60,6 +62,11 @@ pub struct NodeSummary {
     pub fallbacks: u64,
     /// Samples rejected by the validity checks, per sensor.
     pub rejected: Vec<(String, u64)>,
+    /// `PointCloud2` messages that did not fit their own layout (`crate::cloud`; not in
+    /// `rejected`, which counts the core's checks).
+    pub cloud_errors: u64,
+    /// The last of those errors (it names the field).
+    pub last_cloud_error: Option<String>,
     /// The last mission phase.
     pub final_phase: String,
 }
@@ -156,7 +163,8 @@ pub fn run(
         domain_id,
         ..NodeSummary::default()
     };
-    let mut received = [0u64; 7];
+    let mut received = [0u64; 8];
+    let mut clouds = CloudDecoder::new(onboard_settings.cloud_max_points);
     let mut stale = Vec::with_capacity(FED.len());
     eprintln!(
         "subt node: {} on domain {domain_id} ({:?}), {} Hz, setpoints on {}",
@@ -188,6 +196,7 @@ pub fn run(
             t,
             &mut received,
             &mut summary,
+            &mut clouds,
         );
         if let Some(e) = engagement.check(t) {
             eprintln!(
@@ -261,6 +270,7 @@ pub fn run(
         "velocity",
         "command",
         "state",
+        "cloud",
     ]
     .iter()
     .zip(received)
@@ -283,14 +293,16 @@ pub fn run(
 }
 
 /// Takes everything that arrived since the last tick and hands it to the core.
+#[allow(clippy::too_many_arguments)]
 fn drain(
     subs: &Subs,
     onboard: &mut Onboard,
     engagement: &mut Engagement,
     ros: &Ros2Settings,
     t: f64,
-    received: &mut [u64; 7],
+    received: &mut [u64; 8],
     summary: &mut NodeSummary,
+    clouds: &mut CloudDecoder,
 ) {
     fn each<M>(
         take: impl Fn() -> ros2_client::ReadResult<Option<(M, ros2_client::MessageInfo)>>,
@@ -321,6 +333,31 @@ fn drain(
                 m.ranges.iter().map(|r| f64::from(*r)),
                 t,
             );
+        },
+    );
+    each(
+        || subs.cloud.take(),
+        &mut received[7],
+        &mut errors,
+        |m: PointCloud2| match clouds.decode(&m) {
+            Ok(_) => {
+                let cloud = PointCloud {
+                    points_m: clouds.points_m(),
+                    sensor_offset_m: ros.cloud_offset_m,
+                    range_max_m: ros.cloud_range_max_m,
+                };
+                let _ = onboard.on_cloud(&cloud, t);
+            }
+            Err(e) => {
+                summary.cloud_errors += 1;
+                if summary.cloud_errors.is_power_of_two() {
+                    eprintln!(
+                        "subt node: point cloud rejected ({} so far): {e}",
+                        summary.cloud_errors
+                    );
+                }
+                summary.last_cloud_error = Some(e.to_string());
+            }
         },
     );
     for (i, sub, up) in [(1, &subs.range_up, true), (2, &subs.range_down, false)] {

@@ -10,8 +10,8 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::msg::{
-    AttitudeTarget, DiagnosticArray, Imu, LaserScan, MarkerArray, MavrosState, RangeHumble, RangeJazzy,
-    RosType, StringMsg, TwistStamped,
+    AttitudeTarget, DiagnosticArray, Imu, LaserScan, MarkerArray, MavrosState, PointCloud2, RangeHumble,
+    RangeJazzy, RosType, StringMsg, TwistStamped,
 };
 use crate::node::topic_name;
 use crate::settings::{Distro, Qos, Ros2Settings};
@@ -96,6 +96,8 @@ impl RangeSub {
 pub struct Subs {
     /// `sensor_msgs/LaserScan`.
     pub scan: Subscription<LaserScan>,
+    /// `sensor_msgs/PointCloud2` (3D lidar).
+    pub cloud: Subscription<PointCloud2>,
     /// Upward `sensor_msgs/Range`.
     pub range_up: RangeSub,
     /// Downward `sensor_msgs/Range`.
@@ -124,6 +126,7 @@ impl Subs {
         let range_down = range("range_down", &t.range_down, q.range_down)?;
         Ok(Subs {
             scan: subscribe(node, "scan", &t.scan, q.scan, d)?,
+            cloud: subscribe(node, "cloud", &t.cloud, q.cloud, d)?,
             range_up,
             range_down,
             imu: subscribe(node, "imu", &t.imu, q.imu, d)?,

@@ -9,6 +9,10 @@
 //! [ros2.qos]
 //! scan = "reliable"           # best-effort | reliable | transient-local
 //! ```
+//!
+//! The 3D lidar's `sensor_msgs/PointCloud2` (`topics.cloud`, default `/ouster/points`) is
+//! taken with its axes as the body's (FLU), its origin at `cloud_offset_m` (default the body
+//! origin), its range up to `cloud_range_max_m` (default 50 m): see `crate::cloud`.
 
 use serde::{Deserialize, Serialize};
 use subt_core::validate::{check_positive, ConfigError};
@@ -44,6 +48,9 @@ pub enum Qos {
 pub struct Topics {
     /// In: `sensor_msgs/LaserScan`.
     pub scan: String,
+    /// In: `sensor_msgs/PointCloud2` of a 3D lidar (`crate::cloud`; default
+    /// `/ouster/points`, the ouster-ros driver's).
+    pub cloud: String,
     /// In: `sensor_msgs/Range`, upward (`z+`).
     pub range_up: String,
     /// In: `sensor_msgs/Range`, downward (altitude).
@@ -68,6 +75,7 @@ impl Default for Topics {
     fn default() -> Self {
         Topics {
             scan: "/scan".into(),
+            cloud: "/ouster/points".into(),
             range_up: "/range/up".into(),
             range_down: "/range/down".into(),
             imu: "/mavros/imu/data".into(),
@@ -83,9 +91,10 @@ impl Default for Topics {
 
 impl Topics {
     /// `(field, name)` of every topic, in declaration order.
-    pub fn all(&self) -> [(&'static str, &str); 10] {
+    pub fn all(&self) -> [(&'static str, &str); 11] {
         [
             ("scan", &self.scan),
+            ("cloud", &self.cloud),
             ("range_up", &self.range_up),
             ("range_down", &self.range_down),
             ("imu", &self.imu),
@@ -106,6 +115,8 @@ pub struct TopicQos {
     /// Scan (lidar drivers publish reliable, MAVROS-style ones best effort: best effort
     /// takes both).
     pub scan: Qos,
+    /// Point cloud (ouster-ros: best effort, SensorDataQoS).
+    pub cloud: Qos,
     /// Upward range.
     pub range_up: Qos,
     /// Downward range.
@@ -130,6 +141,7 @@ impl Default for TopicQos {
     fn default() -> Self {
         TopicQos {
             scan: Qos::BestEffort,
+            cloud: Qos::BestEffort,
             range_up: Qos::BestEffort,
             range_down: Qos::BestEffort,
             imu: Qos::BestEffort,
@@ -174,6 +186,12 @@ pub struct Ros2Settings {
     pub state_timeout_s: f64,
     /// Frame of the markers and the setpoint header.
     pub base_frame: String,
+    /// Where the point cloud's origin is in the body frame [m] (its axes are the body's,
+    /// FLU: `crate::cloud`).
+    pub cloud_offset_m: [f64; 3],
+    /// The 3D lidar's longest range [m]: farther points are ignored, an azimuth without a
+    /// point is free up to there (`PointCloud2` does not carry it).
+    pub cloud_range_max_m: f64,
     /// Topic names.
     pub topics: Topics,
     /// QoS per topic.
@@ -196,6 +214,8 @@ impl Default for Ros2Settings {
             offboard_modes: vec!["OFFBOARD".into(), "GUIDED_NOGPS".into()],
             state_timeout_s: 3.0,
             base_frame: "base_link".into(),
+            cloud_offset_m: [0.0; 3],
+            cloud_range_max_m: 50.0,
             topics: Topics::default(),
             qos: TopicQos::default(),
         }
@@ -242,6 +262,19 @@ impl Ros2Settings {
         check_positive("ros2.diagnostics_rate_hz", self.diagnostics_rate_hz)?;
         check_positive("ros2.obstacles_rate_hz", self.obstacles_rate_hz)?;
         check_positive("ros2.state_timeout_s", self.state_timeout_s)?;
+        check_positive("ros2.cloud_range_max_m", self.cloud_range_max_m)?;
+        if !self.cloud_range_max_m.is_finite() {
+            return Err(ConfigError::bad(
+                "ros2.cloud_range_max_m",
+                format!("must be finite, got {}", self.cloud_range_max_m),
+            ));
+        }
+        if !self.cloud_offset_m.iter().all(|v| v.is_finite()) {
+            return Err(ConfigError::bad(
+                "ros2.cloud_offset_m",
+                format!("must be finite, got {:?}", self.cloud_offset_m),
+            ));
+        }
         if self.history_depth == 0 {
             return Err(ConfigError::bad("ros2.history_depth", "must be >= 1, got 0"));
         }
@@ -306,6 +339,8 @@ mod tests {
         assert_eq!(s.distro, Distro::Humble);
         assert_eq!(s.topics.scan, "/front/scan");
         assert_eq!(s.topics.imu, "/mavros/imu/data");
+        assert_eq!(s.topics.cloud, "/ouster/points");
+        assert_eq!(s.qos.cloud, Qos::BestEffort);
         assert_eq!(s.qos.scan, Qos::Reliable);
         assert_eq!(s.qos.imu, Qos::BestEffort);
         for (text, field) in [
@@ -314,6 +349,10 @@ mod tests {
             ("[topics]\nscan = \"/bad topic\"", "ros2.topics.scan"),
             ("interfaces = [\"lo\"]", "ros2.interfaces"),
             ("diagnostics_rate_hz = 0.0", "ros2.diagnostics_rate_hz"),
+            ("cloud_range_max_m = 0.0", "ros2.cloud_range_max_m"),
+            ("cloud_range_max_m = inf", "ros2.cloud_range_max_m"),
+            ("cloud_offset_m = [0.0, nan, 0.0]", "ros2.cloud_offset_m"),
+            ("[topics]\ncloud = \"bad cloud\"", "ros2.topics.cloud"),
         ] {
             let e = Ros2Settings::from_toml_str(text).unwrap_err().to_string();
             assert!(e.contains(field), "{text}: {e}");

@@ -6,64 +6,18 @@
 //! be near the hover throttle; when the lidar falls silent the node brakes (the core's stale
 //! brake) and says so in its diagnostics. Without Python `cyclonedds` the test skips (fails under CI=true).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use serde_json::Value;
+#[path = "support/dds_peer.rs"]
+mod dds_peer;
+use dds_peer::{cyclone_config, domain_id, python_has_cyclonedds, skip_or_fail};
 use subt_core::Settings;
 use subt_onboard::OnboardSettings;
 use subt_ros2::{Distro, NodeRunOptions, Ros2Settings};
-
-fn python_has_cyclonedds() -> bool {
-    Command::new("python3")
-        .args(["-c", "import cyclonedds.domain"])
-        .output()
-        .is_ok_and(|o| o.status.success())
-}
-
-fn skip_or_fail(why: &str) {
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("{why} (CI=true: run tools/ci_python.sh)");
-    }
-    eprintln!("SKIPPED: {why}");
-}
-
-/// A CycloneDDS configuration bound to the loopback interface, unicast discovery only.
-fn cyclone_config(dir: &Path) -> PathBuf {
-    let p = dir.join("cyclonedds.xml");
-    std::fs::write(
-        &p,
-        r#"<?xml version="1.0" encoding="UTF-8"?>
-<CycloneDDS xmlns="https://cdds.io/config">
-  <Domain Id="any">
-    <General>
-      <Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces>
-      <AllowMulticast>false</AllowMulticast>
-    </General>
-    <Discovery>
-      <ParticipantIndex>auto</ParticipantIndex>
-      <MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
-      <Peers><Peer Address="127.0.0.1"/></Peers>
-    </Discovery>
-  </Domain>
-</CycloneDDS>
-"#,
-    )
-    .unwrap();
-    p
-}
-
-/// A random domain per run (1..=200), the two layouts in disjoint halves.
-fn domain_id(distro: Distro) -> u16 {
-    let t = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap()
-        .subsec_nanos();
-    let half = if distro == Distro::Humble { 100 } else { 0 };
-    1 + half + ((std::process::id() ^ t) % 100) as u16
-}
 
 fn run_case(distro: Distro) -> Option<(Value, subt_ros2::NodeSummary)> {
     if !python_has_cyclonedds() {
@@ -148,7 +102,7 @@ fn mean(xs: &[&Value], key: &str) -> f64 {
 fn check(v: &Value, summary: &subt_ros2::NodeSummary) {
     eprintln!("node summary: {}", serde_json::to_string(summary).unwrap());
     for (topic, n) in &summary.received {
-        if topic != "command" {
+        if topic != "command" && topic != "cloud" {
             assert!(*n > 0, "the node received no {topic}: {summary:?}");
         }
     }

@@ -1,5 +1,6 @@
 //! [`RosType`]: each message's ROS 2 package and type name.
 
+use super::cloud::PointCloud2;
 use super::common::{Odometry, PathMsg, StringMsg, TfMessage, TwistStamped};
 use super::diag::{DiagnosticArray, MarkerArray};
 use super::sensor::{AttitudeTarget, Imu, LaserScan, MavrosState, RangeHumble, RangeJazzy};
@@ -32,6 +33,7 @@ macro_rules! ros_type {
 }
 
 ros_type!(LaserScan, "sensor_msgs", "LaserScan");
+ros_type!(PointCloud2, "sensor_msgs", "PointCloud2");
 ros_type!(RangeHumble, "sensor_msgs", "Range");
 ros_type!(RangeJazzy, "sensor_msgs", "Range");
 ros_type!(Imu, "sensor_msgs", "Imu");

@@ -157,3 +157,26 @@ class DiagnosticStatus(IdlStruct, typename=_n("diagnostic_msgs", "DiagnosticStat
 class DiagnosticArray(IdlStruct, typename=_n("diagnostic_msgs", "DiagnosticArray")):
     header: Header = field(default_factory=Header)
     status: sequence[DiagnosticStatus] = field(default_factory=list)
+
+
+@dataclass
+@annotate.final
+class PointField(IdlStruct, typename=_n("sensor_msgs", "PointField")):
+    name: str = ""
+    offset: uint32 = 0
+    datatype: uint8 = 0
+    count: uint32 = 0
+
+
+@dataclass
+@annotate.final
+class PointCloud2(IdlStruct, typename=_n("sensor_msgs", "PointCloud2")):
+    header: Header = field(default_factory=Header)
+    height: uint32 = 0
+    width: uint32 = 0
+    fields: sequence[PointField] = field(default_factory=list)
+    is_bigendian: bool = False
+    point_step: uint32 = 0
+    row_step: uint32 = 0
+    data: sequence[uint8] = field(default_factory=list)
+    is_dense: bool = False
