@@ -314,6 +314,7 @@ impl Navigator {
                     input.cloud.as_ref(),
                     input.range_up.as_ref(),
                     &state,
+                    input.yaw_rate_rps,
                     input.references.altitude_m,
                     dt_s,
                 );

@@ -6,7 +6,9 @@
 //!
 //! A scan that cannot be used keeps the last wall planes, each dead-reckoned along its normal
 //! with the estimated velocity (`d_r' = -n_r . v`, the planes' form of the paper's
-//! `ddot^a`), for `navigator.unknown_hold_s`; then no wall plane. The roof is held the same
+//! `ddot^a`) and its normal turned against the gyro's yaw rate (`n_r' = -w_z e_z x n_r`: the
+//! body turns under a wall fixed in the world), for `navigator.unknown_hold_s`; then no wall
+//! plane. The roof is held the same
 //! way. Nothing here allocates after [`PlaneTracker::new`].
 //!
 //! With a 3D lidar (`StepInput::cloud`), each sweep goes through `planes_from_cloud`
@@ -92,17 +94,42 @@ fn dead_reckon(plane: &mut ConstraintPlane, v_mps: [f64; 3], dt_s: f64) {
     plane.distance_m = (plane.distance_m + rate * dt_s).max(0.0);
 }
 
+/// A held plane's normal as the body turns under it by the gyro's yaw rate: a wall fixed in
+/// the world turns by `-w_z dt` in the (levelled) body frame; its distance, measured from the
+/// body origin about which the body turns, stays. A vertical normal (roof, floor) does not
+/// change. A non-finite rate or step turns nothing.
+fn turn_with_yaw(plane: &mut ConstraintPlane, yaw_rate_rps: f64, dt_s: f64) {
+    let angle_rad = -yaw_rate_rps * dt_s;
+    if !angle_rad.is_finite() || angle_rad == 0.0 {
+        return;
+    }
+    let (s, c) = angle_rad.sin_cos();
+    let [x, y, z] = plane.normal;
+    plane.normal = [c * x - s * y, s * x + c * y, z];
+}
+
 /// Held wall planes without a new measurement: they age by `dt_s`, dead-reckoned while
-/// `age <= hold_s`, then dropped.
-fn age_walls(walls: &mut PlaneSet, age_s: &mut f64, hold_s: f64, v_mps: [f64; 3], dt_s: f64) {
+/// `age <= hold_s` (the distance with the velocity, then the normal turned with the yaw rate,
+/// [`turn_with_yaw`]), then dropped.
+fn age_walls(walls: &mut PlaneSet, age_s: &mut f64, hold_s: f64, motion: Motion, dt_s: f64) {
     *age_s += dt_s;
     if *age_s <= hold_s {
         for plane in walls.as_mut_slice() {
-            dead_reckon(plane, v_mps, dt_s);
+            dead_reckon(plane, motion.v_mps, dt_s);
+            turn_with_yaw(plane, motion.yaw_rate_rps, dt_s);
         }
     } else {
         walls.clear();
     }
+}
+
+/// The body's motion over a step, for dead-reckoning held planes.
+#[derive(Debug, Clone, Copy)]
+struct Motion {
+    /// Velocity `[vx, vy, vz]` (levelled body frame) [m/s].
+    v_mps: [f64; 3],
+    /// Gyro yaw rate `w_z` (CCW positive) [rad/s].
+    yaw_rate_rps: f64,
 }
 
 /// The cloud's roof or floor: the held plane ages (dead-reckoned, dropped after `hold_s`);
@@ -173,9 +200,10 @@ impl PlaneTracker {
         settings: &Settings,
         cloud: Option<&PointCloud<'_>>,
         levelling: Levelling,
-        v_mps: [f64; 3],
+        motion: Motion,
         dt_s: f64,
     ) {
+        let v_mps = motion.v_mps;
         let track = &mut self.cloud;
         let measured = cloud.and_then(|c| {
             match planes_from_cloud(
@@ -215,11 +243,12 @@ impl PlaneTracker {
             track.used += 1;
             return;
         }
-        age_walls(&mut track.walls, &mut track.age_s, hold_s, v_mps, dt_s);
+        age_walls(&mut track.walls, &mut track.age_s, hold_s, motion, dt_s);
     }
 
     /// The rows of this step from the scan, the cloud, the upward reading, the estimate
-    /// `[z, vx, vy, vz, phi, theta]` and the mission's altitude reference `z_r` [m].
+    /// `[z, vx, vy, vz, phi, theta]`, the gyro's yaw rate [rad/s] (held walls turn with it)
+    /// and the mission's altitude reference `z_r` [m].
     #[allow(clippy::too_many_arguments)]
     pub(super) fn update(
         &mut self,
@@ -228,6 +257,7 @@ impl PlaneTracker {
         cloud: Option<&PointCloud<'_>>,
         range_up: Option<&RangeReading>,
         state: &[f64; 6],
+        yaw_rate_rps: f64,
         z_ref_m: f64,
         dt_s: f64,
     ) -> PlanesStep {
@@ -238,6 +268,7 @@ impl PlaneTracker {
             pitch_rad: state[idx::THETA],
         };
         let v_mps = [state[idx::VX], state[idx::VY], state[idx::VZ]];
+        let motion = Motion { v_mps, yaw_rate_rps };
         let mut scan_rejected = false;
         let measured = match scan {
             Some(scan) => match planes_from_scan(scan, perception, levelling, &mut self.scratch) {
@@ -253,7 +284,7 @@ impl PlaneTracker {
             self.walls = self.scratch;
             self.walls_age_s = 0.0;
         } else {
-            age_walls(&mut self.walls, &mut self.walls_age_s, hold_s, v_mps, dt_s);
+            age_walls(&mut self.walls, &mut self.walls_age_s, hold_s, motion, dt_s);
         }
         let roof = range_up.and_then(|up| roof_from_range(up, levelling, perception).ok().flatten());
         match roof {
@@ -273,7 +304,7 @@ impl PlaneTracker {
             }
         }
         if cloud.is_some() || self.cloud.age_s.is_finite() {
-            self.update_cloud(settings, cloud, levelling, v_mps, dt_s);
+            self.update_cloud(settings, cloud, levelling, motion, dt_s);
         }
         PlanesStep {
             rows: self.rows(settings, state, z_ref_m),
@@ -331,5 +362,68 @@ impl PlaneTracker {
             d_s_floor_m.min(z_m).min(z_ref_m),
         ));
         rows
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    /// A wall 2 m ahead (world x = 2), then no scan for 0.9 s while the vehicle turns left
+    /// by 90 deg and moves at 0.4 m/s along world x (its body velocity turning under it):
+    /// the held wall must be on the right (`(0, -1, 0)` in the body frame) at 2 - 0.36 m,
+    /// as the geometry says, at every step.
+    #[test]
+    fn held_wall_turns_with_the_yaw() {
+        let settings = Settings::default();
+        assert!(settings.navigator.unknown_hold_s >= 0.9);
+        let mut tracker = PlaneTracker::new(&settings);
+        tracker.walls.push(ConstraintPlane {
+            normal: [1.0, 0.0, 0.0],
+            distance_m: 2.0,
+        });
+        tracker.walls_age_s = 0.0;
+        let (dt_s, steps) = (0.02, 45);
+        let yaw_rate_rps = FRAC_PI_2 / (dt_s * steps as f64);
+        let v_world_mps = [0.4, 0.0];
+        for k in 0..steps {
+            let psi = yaw_rate_rps * dt_s * k as f64;
+            let (s, c) = psi.sin_cos();
+            // the world velocity in the body frame at this step
+            let v_body = [c * v_world_mps[0] + s * v_world_mps[1], -s * v_world_mps[0] + c * v_world_mps[1]];
+            let state = [1.5, v_body[0], v_body[1], 0.0, 0.0, 0.0];
+            let step = tracker.update(&settings, None, None, None, &state, yaw_rate_rps, 1.5, dt_s);
+            assert!(!step.scan_rejected);
+            let wall = tracker.walls.as_slice()[0];
+            let psi_next = psi + yaw_rate_rps * dt_s;
+            let expected = [psi_next.cos(), -psi_next.sin(), 0.0];
+            let travelled_m = v_world_mps[0] * dt_s * (k + 1) as f64;
+            for (a, b) in wall.normal.iter().zip(expected) {
+                assert!((a - b).abs() < 1e-9, "step {k}: normal {:?}, expected {expected:?}", wall.normal);
+            }
+            assert!((wall.distance_m - (2.0 - travelled_m)).abs() < 1e-9, "step {k}: {wall:?}");
+        }
+        let wall = tracker.walls.as_slice()[0];
+        assert!((wall.normal[1] + 1.0).abs() < 1e-9 && wall.normal[0].abs() < 1e-9, "{wall:?}");
+        assert!((wall.distance_m - 1.64).abs() < 1e-9, "{wall:?}");
+    }
+
+    /// The roof and the floor (vertical normals) do not turn, and no rate turns nothing.
+    #[test]
+    fn vertical_normals_and_zero_rate_do_not_turn() {
+        let mut roof = ConstraintPlane {
+            normal: [0.0, 0.0, 1.0],
+            distance_m: 1.0,
+        };
+        turn_with_yaw(&mut roof, 2.0, 0.1);
+        assert_eq!(roof.normal, [0.0, 0.0, 1.0]);
+        let mut wall = ConstraintPlane {
+            normal: [0.6, 0.8, 0.0],
+            distance_m: 1.0,
+        };
+        turn_with_yaw(&mut wall, 0.0, 0.1);
+        turn_with_yaw(&mut wall, f64::NAN, 0.1);
+        assert_eq!(wall.normal, [0.6, 0.8, 0.0]);
     }
 }

@@ -413,7 +413,7 @@ mod tests {
             let per_rad = bins as f64 / TAU;
             let margin = bin_margin(per_rad);
             let exact = |y: f64, x: f64| azimuth_bin_exact(y, x, per_rad).min(bins - 1);
-            let mut check = |y: f64, x: f64| {
+            let check = |y: f64, x: f64| {
                 assert_eq!(azimuth_bin(y, x, per_rad, margin, bins), exact(y, x), "bins {bins} at ({x}, {y})");
             };
             for _ in 0..100_000 {
