@@ -72,7 +72,11 @@ fn either_byte_order_and_any_offsets_give_the_points() {
             let msg = make(&pts, 64, offsets, step, pad, big);
             let mut dec = CloudDecoder::new(pts.len());
             let d = dec.decode(&msg).unwrap();
-            assert_eq!(dec.points_m(), &kept[..], "offsets {offsets:?} step {step} big {big}");
+            assert_eq!(
+                dec.points_m(),
+                &kept[..],
+                "offsets {offsets:?} step {step} big {big}"
+            );
             assert_eq!(d.points, kept.len());
             assert_eq!(d.nan_points, pts.len() - kept.len());
             // after a CDR round trip (the bag's encoder)
@@ -155,7 +159,12 @@ fn malformed_clouds_are_rejected_naming_the_field() {
 
 fn any_cloud() -> impl Strategy<Value = PointCloud2> {
     let field = (
-        prop_oneof![Just("x".to_string()), Just("y".to_string()), Just("z".to_string()), Just("i".to_string())],
+        prop_oneof![
+            Just("x".to_string()),
+            Just("y".to_string()),
+            Just("z".to_string()),
+            Just("i".to_string())
+        ],
         prop_oneof![0u32..64, Just(u32::MAX - 2)],
         prop_oneof![Just(7u8), 0u8..10],
         prop_oneof![Just(1u32), 0u32..3],

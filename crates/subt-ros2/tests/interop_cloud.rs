@@ -73,7 +73,12 @@ fn cyclonedds_point_cloud_peer() {
         .arg("60")
         .arg("python3")
         .arg(py.join("ros2_cloud_peer.py"))
-        .args(["--domain", &domain.to_string(), "--duration", &duration_s.to_string()])
+        .args([
+            "--domain",
+            &domain.to_string(),
+            "--duration",
+            &duration_s.to_string(),
+        ])
         .env("CYCLONEDDS_URI", format!("file://{}", cfg.display()))
         .env("PYTHONPATH", &py)
         .output()
@@ -87,8 +92,20 @@ fn cyclonedds_point_cloud_peer() {
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!("node summary: {}", serde_json::to_string(&summary).unwrap());
 
-    let received = |k: &str| summary.received.iter().find(|(n, _)| n == k).map_or(0, |(_, n)| *n);
-    let rejected = |k: &str| summary.rejected.iter().find(|(n, _)| n == k).map_or(0, |(_, n)| *n);
+    let received = |k: &str| {
+        summary
+            .received
+            .iter()
+            .find(|(n, _)| n == k)
+            .map_or(0, |(_, n)| *n)
+    };
+    let rejected = |k: &str| {
+        summary
+            .rejected
+            .iter()
+            .find(|(n, _)| n == k)
+            .map_or(0, |(_, n)| *n)
+    };
     let bad: Vec<&str> = v["bad_sent"]
         .as_array()
         .unwrap()

@@ -391,7 +391,10 @@ mod tests {
             let psi = yaw_rate_rps * dt_s * k as f64;
             let (s, c) = psi.sin_cos();
             // the world velocity in the body frame at this step
-            let v_body = [c * v_world_mps[0] + s * v_world_mps[1], -s * v_world_mps[0] + c * v_world_mps[1]];
+            let v_body = [
+                c * v_world_mps[0] + s * v_world_mps[1],
+                -s * v_world_mps[0] + c * v_world_mps[1],
+            ];
             let state = [1.5, v_body[0], v_body[1], 0.0, 0.0, 0.0];
             let step = tracker.update(&settings, None, None, None, &state, yaw_rate_rps, 1.5, dt_s);
             assert!(!step.scan_rejected);
@@ -400,12 +403,22 @@ mod tests {
             let expected = [psi_next.cos(), -psi_next.sin(), 0.0];
             let travelled_m = v_world_mps[0] * dt_s * (k + 1) as f64;
             for (a, b) in wall.normal.iter().zip(expected) {
-                assert!((a - b).abs() < 1e-9, "step {k}: normal {:?}, expected {expected:?}", wall.normal);
+                assert!(
+                    (a - b).abs() < 1e-9,
+                    "step {k}: normal {:?}, expected {expected:?}",
+                    wall.normal
+                );
             }
-            assert!((wall.distance_m - (2.0 - travelled_m)).abs() < 1e-9, "step {k}: {wall:?}");
+            assert!(
+                (wall.distance_m - (2.0 - travelled_m)).abs() < 1e-9,
+                "step {k}: {wall:?}"
+            );
         }
         let wall = tracker.walls.as_slice()[0];
-        assert!((wall.normal[1] + 1.0).abs() < 1e-9 && wall.normal[0].abs() < 1e-9, "{wall:?}");
+        assert!(
+            (wall.normal[1] + 1.0).abs() < 1e-9 && wall.normal[0].abs() < 1e-9,
+            "{wall:?}"
+        );
         assert!((wall.distance_m - 1.64).abs() < 1e-9, "{wall:?}");
     }
 

@@ -414,7 +414,11 @@ mod tests {
             let margin = bin_margin(per_rad);
             let exact = |y: f64, x: f64| azimuth_bin_exact(y, x, per_rad).min(bins - 1);
             let check = |y: f64, x: f64| {
-                assert_eq!(azimuth_bin(y, x, per_rad, margin, bins), exact(y, x), "bins {bins} at ({x}, {y})");
+                assert_eq!(
+                    azimuth_bin(y, x, per_rad, margin, bins),
+                    exact(y, x),
+                    "bins {bins} at ({x}, {y})"
+                );
             };
             for _ in 0..100_000 {
                 let r = 0.2 + 30.0 * rng.uniform();
@@ -430,7 +434,15 @@ mod tests {
                     check(7.0 * a.sin(), 7.0 * a.cos());
                 }
             }
-            for (y, x) in [(0.0, 1.0), (0.0, -1.0), (-0.0, -1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, 0.0), (-0.0, 0.0)] {
+            for (y, x) in [
+                (0.0, 1.0),
+                (0.0, -1.0),
+                (-0.0, -1.0),
+                (1.0, 0.0),
+                (-1.0, 0.0),
+                (0.0, 0.0),
+                (-0.0, 0.0),
+            ] {
                 check(y, x);
             }
         }
