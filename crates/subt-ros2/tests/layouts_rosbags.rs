@@ -106,6 +106,30 @@ fn every_layout_matches_rosbags_definitions() {
         position: Vector3::from_array([1.0, 2.0, 3.0]),
         ..Pose::default()
     };
+    let cloud = PointCloud2 {
+        header: header(),
+        height: 1,
+        width: 3,
+        fields: vec![
+            PointField {
+                name: "x".into(),
+                offset: 0,
+                datatype: POINT_FIELD_FLOAT32,
+                count: 1,
+            },
+            PointField {
+                name: "ring".into(),
+                offset: 4,
+                datatype: 4,
+                count: 1,
+            },
+        ],
+        is_bigendian: false,
+        point_step: 6,
+        row_step: 18,
+        data: ByteSeq((0..18).collect()),
+        is_dense: true,
+    };
     let mut cases = vec![
         case("humble", &range),
         case("jazzy", &RangeJazzy::from(range.clone())),
@@ -119,6 +143,7 @@ fn every_layout_matches_rosbags_definitions() {
                 },
             ),
             case(store, &scan),
+            case(store, &cloud),
             case(store, &imu),
             case(
                 store,
