@@ -1,7 +1,8 @@
 //! Benchmark of the point-cloud reduction (target <= 1 ms per 32 x 1024 cloud): `cloud_to_scan`
 //! alone and `planes_from_cloud` (reduction + wall planes + roof and floor), each call timed
 //! alone, the median of 7 calls per cloud, then median and p99 over 100 clouds, for OS0-32-like (32 x 1024, +-45 deg) and VLP-16-like (16 x 1800,
-//! +-15 deg) clouds of a tunnel (a cylinder 1.3 m in radius with a flat floor).
+//! +-15 deg) clouds of a tunnel (a cylinder 1.3 m in radius with a flat floor), and the OS0-32
+//! clouds shuffled (an unorganized cloud: the binning's worst case).
 //! `cargo run --release -p subt-core --example bench_cloud`
 use std::f64::consts::TAU;
 use std::hint::black_box;
@@ -105,6 +106,19 @@ fn main() {
     let mut rng = SimRng::new(2020, 32);
     let os0: Vec<Vec<[f32; 3]>> = (0..100).map(|_| cloud(32, 1024, 90.0, &mut rng)).collect();
     bench("OS0-32 (32 x 1024)", &os0, &s);
+    // the same clouds unorganized (points shuffled): no ring order for the previous-bin test,
+    // every band point takes the polynomial atan2
+    let shuffled: Vec<Vec<[f32; 3]>> = os0
+        .iter()
+        .map(|c| {
+            let mut c = c.clone();
+            for i in (1..c.len()).rev() {
+                c.swap(i, (rng.uniform() * (i + 1) as f64) as usize % (i + 1));
+            }
+            c
+        })
+        .collect();
+    bench("OS0-32 shuffled", &shuffled, &s);
     let vlp: Vec<Vec<[f32; 3]>> = (0..100).map(|_| cloud(16, 1800, 30.0, &mut rng)).collect();
     bench("VLP-16 (16 x 1800)", &vlp, &s);
 }

@@ -240,7 +240,9 @@ fn azimuth_bin_exact(y: f64, x: f64, per_rad: f64) -> usize {
 /// edges, [`BinEdges`], each decided only when clear of the edge by 1e-9 of the range),
 /// then by a polynomial `atan2` ([`azimuth_bin`]), and only within 1e-5 rad of an edge by
 /// the exact one (tests: `cloud_to_scan_equals_the_exact_binning`). In
-/// `examples/bench_cloud.rs` this took the 32 x 1024 cloud from 228 to 141 us (median).
+/// `examples/bench_cloud.rs` this took the 32 x 1024 cloud from 228 to 139 us (median), the
+/// 16 x 1800 one from 350 to 145 us, the 32 x 1024 one shuffled (unorganized) from 507 to
+/// 407 us.
 ///
 /// # Errors
 /// [`CloudError`]: an empty cloud, no valid point, a bad `range_max_m`, offset or levelling.
