@@ -10,6 +10,12 @@ use super::planes::{ConstraintPlane, PlaneSet};
 use super::planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes};
 use super::settings::PerceptionSettings;
 
+#[path = "point_cloud_bins.rs"]
+mod bins;
+#[cfg(test)]
+use bins::azimuth_bin_exact;
+use bins::{azimuth_bin, bin_margin, BinEdges};
+
 /// One sweep of a 3D lidar, borrowed (no copy, no allocation per step).
 ///
 /// `points_m` are in the sensor frame, whose axes are the body's (FLU, REP-103) and whose
@@ -83,6 +89,9 @@ pub struct CloudScan {
     pub valid_points: usize,
     /// Points inside the band (the scan's returns come from them).
     pub band_points: usize,
+    /// The bins' edges as unit vectors, `bins + 1` of them (edge `k` at `-pi + k 2 pi /
+    /// bins`), for the azimuth test of [`BinEdges::contains`].
+    edges: BinEdges,
 }
 
 impl CloudScan {
@@ -100,6 +109,7 @@ impl CloudScan {
             floor: None,
             valid_points: 0,
             band_points: 0,
+            edges: BinEdges::new(settings.cloud_bins),
         }
     }
 }
@@ -130,6 +140,16 @@ fn levelling_matrix(l: Levelling) -> [[f64; 3]; 3] {
 /// moved sideways by at most `2 h sin(pi / (2 bins))` (half a bin: 8.7 mm per metre at 360
 /// bins); the planes made from the scan keep every band point out of their free region up to
 /// that much. `O(points)`, no allocation when `out` was made with the same `cloud_bins`.
+///
+/// The bins are **exactly** those of `floor((atan2(y, x) + pi) bins / 2 pi)`, without an
+/// `atan2` per point: a ring's points come in azimuth order, so a point is first tested
+/// against the previous point's bin and the next one (two cross products with the bins'
+/// edges, `point_cloud_bins.rs`, each decided only when clear of the edge by 1e-9 of the range),
+/// then by a polynomial `atan2` (`azimuth_bin`), and only within 1e-5 rad of an edge by
+/// the exact one (tests: `cloud_to_scan_equals_the_exact_binning`). In
+/// `examples/bench_cloud.rs` this took the 32 x 1024 cloud from 228 to 139 us (median), the
+/// 16 x 1800 one from 350 to 145 us, the 32 x 1024 one shuffled (unorganized) from 507 to
+/// 407-459 us.
 ///
 /// # Errors
 /// [`CloudError`]: an empty cloud, no valid point, a bad `range_max_m`, offset or levelling.
@@ -163,6 +183,10 @@ pub fn cloud_to_scan(
     out.scan.range_max_m = range_max_m;
     out.scan.ranges.clear();
     out.scan.ranges.resize(bins, f64::INFINITY);
+    if out.edges.0.len() != bins + 1 {
+        out.edges = BinEdges::new(bins); // only when `out` was made for another cloud_bins
+    }
+    let edges = &out.edges;
     let ranges = &mut out.scan.ranges[..];
     let m = levelling_matrix(levelling);
     let [ox, oy, oz] = cloud.sensor_offset_m;
@@ -173,6 +197,8 @@ pub fn cloud_to_scan(
     let (mut roof_m, mut floor_m) = (f64::INFINITY, f64::INFINITY);
     let (mut valid, mut band) = (0, 0);
     let per_rad = 1.0 / inc;
+    let margin_bins = bin_margin(per_rad);
+    let mut last_bin = 0;
     for p in cloud.points_m {
         let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
         let r2 = sx * sx + sy * sy + sz * sz;
@@ -188,8 +214,17 @@ pub fn cloud_to_scan(
         let h2 = x * x + y * y;
         if z >= zlo && z <= zhi {
             band += 1;
-            let k = ((y.atan2(x) + PI) * per_rad) as usize;
-            let bin = &mut ranges[k.min(bins - 1)];
+            // A ring's points come in azimuth order: most fall in the previous point's bin
+            // or the next one; the others take the fast atan2.
+            let k = if edges.contains(last_bin, x, y) {
+                last_bin
+            } else if edges.contains(last_bin + 1, x, y) {
+                last_bin + 1
+            } else {
+                azimuth_bin(y, x, per_rad, margin_bins, bins)
+            };
+            last_bin = k;
+            let bin = &mut ranges[k];
             if h2 < *bin {
                 *bin = h2;
             }
@@ -252,4 +287,92 @@ pub fn planes_from_cloud(
     let roof = reduction.roof.is_some_and(|p| out.push(p));
     let floor = reduction.floor.is_some_and(|p| out.push(p));
     Ok(CloudPlanes { walls, roof, floor })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::SimRng;
+
+    /// The exact reduction's scan (every band point binned by `atan2`), the reference of
+    /// `cloud_to_scan`'s fast binning: the same arithmetic otherwise.
+    fn exact_ranges(cloud: &PointCloud<'_>, s: &PerceptionSettings, l: Levelling) -> Vec<f64> {
+        let bins = s.cloud_bins;
+        let per_rad = bins as f64 / TAU;
+        let m = levelling_matrix(l);
+        let [ox, oy, oz] = cloud.sensor_offset_m;
+        let mut ranges = vec![f64::INFINITY; bins];
+        for p in cloud.points_m {
+            let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
+            let r2 = sx * sx + sy * sy + sz * sz;
+            if !(r2 >= s.cloud_range_min_m.powi(2) && r2 <= cloud.range_max_m.powi(2)) {
+                continue;
+            }
+            let [bx, by, bz] = [sx + ox, sy + oy, sz + oz];
+            let x = m[0][0] * bx + m[0][1] * by + m[0][2] * bz;
+            let y = m[1][0] * bx + m[1][1] * by + m[1][2] * bz;
+            let z = m[2][0] * bx + m[2][1] * by + m[2][2] * bz;
+            if z >= s.cloud_band_min_z_m && z <= s.cloud_band_max_z_m {
+                let k = azimuth_bin_exact(y, x, per_rad).min(bins - 1);
+                ranges[k] = ranges[k].min(x * x + y * y);
+            }
+        }
+        ranges.iter().map(|r| r.sqrt()).collect()
+    }
+
+    /// On random clouds, organized (rings in azimuth order, clockwise or counter-clockwise,
+    /// points on the bins' edges included) and shuffled, tilted, at several bin counts, the
+    /// fast binning gives exactly the exact scan.
+    #[test]
+    fn cloud_to_scan_equals_the_exact_binning() {
+        let mut rng = SimRng::new(11, 3);
+        for bins in [8, 360, 720, 4096] {
+            let s = PerceptionSettings {
+                cloud_bins: bins,
+                ..PerceptionSettings::default()
+            };
+            let mut out = CloudScan::new(&PerceptionSettings::default()); // re-made for `bins`
+            for trial in 0..20 {
+                let (rings, cols) = (8 + trial % 9, 64 + 97 * trial);
+                let sign = if trial % 2 == 0 { 1.0 } else { -1.0 };
+                let on_edges = trial % 3 == 0;
+                let mut pts = Vec::with_capacity(rings * cols);
+                for ring in 0..rings {
+                    let el = (-0.4 + 0.8 * ring as f64 / rings as f64) + rng.normal(0.01);
+                    for col in 0..cols {
+                        let az = if on_edges {
+                            -PI + (col % bins) as f64 * TAU / bins as f64
+                        } else {
+                            sign * TAU * col as f64 / cols as f64 + rng.normal(0.002)
+                        };
+                        let r = 0.1 + 8.0 * rng.uniform();
+                        if rng.chance(0.03) {
+                            pts.push([f32::NAN; 3]);
+                        } else {
+                            let p = [r * el.cos() * az.cos(), r * el.cos() * az.sin(), r * el.sin()];
+                            pts.push(p.map(|v| v as f32));
+                        }
+                    }
+                }
+                if trial % 4 == 3 {
+                    for i in (1..pts.len()).rev() {
+                        pts.swap(i, (rng.uniform() * (i + 1) as f64) as usize % (i + 1));
+                    }
+                }
+                let l = Levelling {
+                    roll_rad: if on_edges { 0.0 } else { rng.normal(0.1) },
+                    pitch_rad: if on_edges { 0.0 } else { rng.normal(0.1) },
+                };
+                let cloud = PointCloud {
+                    points_m: &pts,
+                    sensor_offset_m: [0.0; 3],
+                    range_max_m: 50.0,
+                };
+                cloud_to_scan(&cloud, &s, l, &mut out).unwrap();
+                let exact = exact_ranges(&cloud, &s, l);
+                assert_eq!(out.scan.ranges, exact, "bins {bins}, trial {trial}");
+                assert!(out.scan.ranges.iter().any(|r| r.is_finite()));
+            }
+        }
+    }
 }
