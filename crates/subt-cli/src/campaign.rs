@@ -18,8 +18,26 @@
 //! `control_effort` (RMS commanded tilt and thrust deviation from hover over the steps).
 //!
 //! Random tunnel `k` (`--random-tunnels K` gives `k = 1..=K`) is
-//! `TunnelSpec::random(k, &RandomTunnelSettings::default())` flown with the controller,
-//! sensors, plant and references of `paper_tunnel_6x4`, to the end of its path.
+//! `TunnelSpec::random(k, &settings)` flown with the controller, sensors, plant and references
+//! of `paper_tunnel_6x4`, to the end of its path; `settings` are `RandomTunnelSettings::default()`
+//! (widths 3.5-6 m, no blockage) unless `--tunnel-widths MIN,MAX`, `--blockage-probability P`
+//! or `--full-blockage-fraction F` change them (`crates/subt-sim/src/world/random_tunnel.rs`).
+//!
+//! **The fault campaign** (issue 11): `--faults random` gives every job a fault mix drawn from
+//! its seed, `--faults issue-mix` the issue's fixed mix, `--faults none` (default) none
+//! ([`fault_mix`] lists the families and ranges). `--perception planes|paper-axes|scenario`
+//! sets `controller.perception.mode` of every job (default `planes`, the navigator users fly;
+//! `scenario` keeps each scenario's own). Every run also writes `scenario.toml`, the effective
+//! scenario with the mix in it (`subt sim --scenario RUN/scenario.toml` flies the run bitwise
+//! again), and `metrics.json` gets `fault_mix` (mode, families, keys), `perception` and, for a
+//! tunnel world, `tunnel` ([`tunnel_info`]: width, narrowest free width, blockage, whether it is
+//! passable with `d_s`). A campaign directory holds one fault mode: fly another mode into
+//! another `--out` and merge the two. The 2000-flight campaign of issue 11:
+//!
+//! ```text
+//! subt campaign --random-tunnels 600 --seeds 3 --tunnel-widths 2.5,6 \
+//!     --blockage-probability 0.3 --full-blockage-fraction 0.2 --faults random --out c_rand
+//! ```
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -29,6 +47,7 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
+use subt_core::perception::PerceptionMode;
 use subt_core::Settings;
 use subt_report::campaign::{merge, CampaignPlan, Job, JobScenario, Manifest, Shard, RANDOM_TUNNEL_SCENARIO};
 use subt_sim::runner::{
@@ -40,7 +59,11 @@ use subt_sim::SensorSuiteSettings;
 
 use crate::sim::load_scenario;
 
+pub mod fault_mix;
 mod shard_env;
+pub mod tunnel_info;
+
+use fault_mix::{FaultMix, FaultMode};
 
 /// Scenario whose settings the random tunnels are flown with.
 const RANDOM_TUNNEL_TEMPLATE: &str = "paper_tunnel_6x4";
@@ -52,6 +75,17 @@ pub enum OnOff {
     On,
     /// Disabled.
     Off,
+}
+
+/// `--perception`: the perception mode every job flies.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PerceptionArg {
+    /// Constraint planes (`controller.perception.mode = "planes"`).
+    Planes,
+    /// The paper's five axis distances.
+    PaperAxes,
+    /// Each scenario's own setting.
+    Scenario,
 }
 
 /// Arguments of `subt campaign`.
@@ -116,6 +150,26 @@ pub struct CampaignArgs {
     /// e.g. `velocity_clamp.cp_dist_m=0.8`; repeatable.
     #[arg(long = "baseline", value_name = "KEY=VALUE")]
     pub baseline_overrides: Vec<String>,
+    /// Fault mix of every job: `none`, `random` (drawn per job from its seed; the families and
+    /// ranges: `crates/subt-cli/src/campaign/fault_mix.rs`) or `issue-mix` (issue 11's: 20 %
+    /// lidar dropouts, 10 % bursts, 0.1 s lidar latency, 30 % flow dropouts, thrust x1.15,
+    /// gusts 0.5 m/s).
+    #[arg(long, value_enum, default_value_t = FaultMode::None)]
+    pub faults: FaultMode,
+    /// Perception mode of every job (`controller.perception.mode`); `scenario` keeps each
+    /// scenario's own.
+    #[arg(long, value_enum, default_value_t = PerceptionArg::Planes)]
+    pub perception: PerceptionArg,
+    /// Width range of the random tunnels, `MIN,MAX` in m (default 3.5,6).
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
+    pub tunnel_widths: Option<Vec<f64>>,
+    /// Probability that a random tunnel gets one blockage (a rock-fall leaving a gap, or a full
+    /// one); default 0.
+    #[arg(long, default_value_t = 0.0)]
+    pub blockage_probability: f64,
+    /// Of the random tunnels' blockages, the fraction that closes the tunnel; default 0.
+    #[arg(long, default_value_t = 0.0)]
+    pub full_blockage_fraction: f64,
 }
 
 /// Subcommands of `subt campaign`.
@@ -179,13 +233,20 @@ fn run_merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
 
 /// The scenario of random tunnel `index`: the template's settings, the tunnel's world and
 /// start, no timed commands, long enough to fly the whole path.
-fn random_tunnel_scenario(template: &Scenario, index: u64) -> anyhow::Result<Scenario> {
-    let tunnel_settings = RandomTunnelSettings::default();
-    let mut spec = TunnelSpec::random(index, &tunnel_settings)?;
+fn random_tunnel_scenario(
+    template: &Scenario,
+    index: u64,
+    tunnel_settings: &RandomTunnelSettings,
+) -> anyhow::Result<Scenario> {
+    let mut spec = TunnelSpec::random(index, tunnel_settings)?;
     spec.name = format!("{RANDOM_TUNNEL_SCENARIO}_{index:03}");
     let mut s = template.clone();
     s.name = RANDOM_TUNNEL_SCENARIO.to_string();
-    s.description = format!("random tunnel {index} (TunnelSpec::random, default settings)");
+    s.description = if *tunnel_settings == RandomTunnelSettings::default() {
+        format!("random tunnel {index} (TunnelSpec::random, default settings)")
+    } else {
+        format!("random tunnel {index} (TunnelSpec::random, campaign settings)")
+    };
     s.world = WorldSource {
         tunnel: Some(spec),
         ..WorldSource::default()
@@ -199,13 +260,38 @@ fn random_tunnel_scenario(template: &Scenario, index: u64) -> anyhow::Result<Sce
     Ok(s)
 }
 
-/// The scenario a job flies (seed, noise and duration applied), validated.
+/// The random tunnels' settings of the campaign (`--tunnel-widths`, `--blockage-*`).
+fn tunnel_settings(args: &CampaignArgs) -> anyhow::Result<RandomTunnelSettings> {
+    let mut t = RandomTunnelSettings::default();
+    if let Some(w) = &args.tunnel_widths {
+        let [lo, hi] = w[..] else {
+            bail!("--tunnel-widths: expected MIN,MAX in m (e.g. 2.5,6), got {w:?}");
+        };
+        t.width_range_m = [lo, hi];
+    }
+    t.blockage_probability = args.blockage_probability;
+    t.full_blockage_fraction = args.full_blockage_fraction;
+    t.validate().map_err(|e| {
+        anyhow::anyhow!("--tunnel-widths / --blockage-probability / --full-blockage-fraction: {e}")
+    })?;
+    Ok(t)
+}
+
+/// What a job flies: the scenario (seed, noise, duration, perception and faults applied,
+/// validated) and its fault mix.
+struct JobSetup {
+    scenario: Scenario,
+    mix: FaultMix,
+}
+
+/// The scenario a job flies (seed, noise, duration, perception and fault mix applied), validated.
 fn job_scenario(
     job: &Job,
     named: &[(String, Scenario)],
     template: Option<&Scenario>,
+    tunnels: &RandomTunnelSettings,
     args: &CampaignArgs,
-) -> anyhow::Result<Scenario> {
+) -> anyhow::Result<JobSetup> {
     let mut s = match &job.scenario {
         JobScenario::Named(name) => named
             .iter()
@@ -213,7 +299,7 @@ fn job_scenario(
             .map(|(_, s)| s.clone())
             .with_context(|| format!("scenario `{name}` was not loaded"))?,
         JobScenario::RandomTunnel { index } => {
-            random_tunnel_scenario(template.context("random-tunnel template not loaded")?, *index)?
+            random_tunnel_scenario(template.context("random-tunnel template not loaded")?, *index, tunnels)?
         }
     };
     s.run.seed = job.seed;
@@ -232,8 +318,21 @@ fn job_scenario(
     if let Some(d) = args.duration {
         s.run.duration = d;
     }
-    s.validate("subt campaign (--duration, seed, noise)")?;
-    Ok(s)
+    match args.perception {
+        PerceptionArg::Planes => s.controller.perception.mode = PerceptionMode::Planes,
+        PerceptionArg::PaperAxes => s.controller.perception.mode = PerceptionMode::PaperAxes,
+        PerceptionArg::Scenario => {}
+    }
+    s.validate("subt campaign (--duration, seed, noise, --perception)")?;
+    let mix = FaultMix::draw(
+        args.faults,
+        &job.scenario_dir_name(),
+        job.seed,
+        s.run.duration,
+        s.controller.ocp.sample_time_s,
+    );
+    mix.apply(&mut s)?;
+    Ok(JobSetup { scenario: s, mix })
 }
 
 /// `--baseline SECTION.KEY=VALUE` arguments as one nested TOML table.
@@ -281,7 +380,9 @@ fn control_effort(rows: &[LogRow], gravity_mps2: f64) -> serde_json::Value {
 }
 
 /// Flies one job and writes its files into a staging folder, then moves them into place.
-fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> anyhow::Result<bool> {
+fn fly(job: &Job, setup: &JobSetup, out: &Path, log: bool, figures: bool) -> anyhow::Result<bool> {
+    let scenario = &setup.scenario;
+    let scenario_toml = scenario.to_toml_string().context("writing the effective scenario")?;
     let dir = job.run_dir(out);
     let mut closed_loop = ClosedLoop::selected(scenario).context("setting up the run")?;
     let outline = log.then(|| {
@@ -297,7 +398,8 @@ fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> 
     let staging = parent.join(format!(".seed-{:04}.partial-{}", job.seed, std::process::id()));
     std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
     let write = || -> anyhow::Result<Vec<&'static str>> {
-        let mut files = vec!["metrics.json"];
+        let mut files = vec!["metrics.json", "scenario.toml"];
+        std::fs::write(staging.join("scenario.toml"), &scenario_toml).context("writing scenario.toml")?;
         let mut metrics = serde_json::to_value(&outcome.metrics).context("serializing metrics")?;
         if let Some(m) = metrics.as_object_mut() {
             m.insert("controller".into(), scenario.run.controller.as_str().into());
@@ -305,6 +407,12 @@ fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> 
                 "control_effort".into(),
                 control_effort(&outcome.rows, scenario.controller.model.gravity_mps2),
             );
+            m.insert("fault_mix".into(), setup.mix.to_json());
+            let mode = serde_json::to_value(scenario.controller.perception.mode).unwrap_or_default();
+            m.insert("perception".into(), mode);
+            if let Some(t) = tunnel_info::of(scenario) {
+                m.insert("tunnel".into(), t);
+            }
         }
         let text = serde_json::to_string_pretty(&metrics).context("serializing metrics")?;
         std::fs::write(staging.join("metrics.json"), text + "\n").context("writing metrics.json")?;
@@ -365,12 +473,13 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     } else {
         None
     };
+    let tunnels = tunnel_settings(args)?;
     let jobs = plan.shard_jobs(shard);
     // Build every job's scenario up front too (validation errors name the job).
-    let work: Vec<(Job, Scenario)> = jobs
+    let work: Vec<(Job, JobSetup)> = jobs
         .into_iter()
         .map(|job| {
-            let s = job_scenario(&job, &named, template.as_ref(), args)
+            let s = job_scenario(&job, &named, template.as_ref(), &tunnels, args)
                 .with_context(|| format!("{} seed {}", job.scenario_dir_name(), job.seed))?;
             Ok((job, s))
         })
@@ -383,7 +492,7 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     }
     .write(out)?;
 
-    let todo: Vec<&(Job, Scenario)> = work
+    let todo: Vec<&(Job, JobSetup)> = work
         .iter()
         .filter(|(job, _)| args.force || !job.run_dir(out).join("metrics.json").is_file())
         .collect();

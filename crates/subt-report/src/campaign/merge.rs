@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 
+use super::faults::{fault_markdown, has_fault_columns, FaultColumns};
+use super::faults_figure::ClearanceHistogram;
 use super::figure::CampaignFigure;
 use super::plan::{Manifest, DEFAULT_CONTROLLER, RANDOM_TUNNEL_SCENARIO};
 use super::summary::{summarize, summarize_by, ScenarioSummary, SUCCESS_COVERAGE};
@@ -69,6 +71,8 @@ pub struct CampaignRow {
     /// RMS of the commanded thrust's deviation from hover `T - g` [m/s^2]
     /// (`control_effort.thrust_dev_rms_mps2`).
     pub thrust_dev_rms_mps2: Option<f64>,
+    /// The fault campaign's columns (`fault_mix`, `tunnel`, wall clearance, step CPU time).
+    pub fault: FaultColumns,
 }
 
 impl CampaignRow {
@@ -122,6 +126,7 @@ impl CampaignRow {
             simulated_s: f.number("simulated_s")?,
             tilt_rms_deg: f.number("control_effort.tilt_rms_deg")?,
             thrust_dev_rms_mps2: f.number("control_effort.thrust_dev_rms_mps2")?,
+            fault: FaultColumns::from_json(root),
         })
     }
 
@@ -267,6 +272,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<MergeOutcome, ReportError> 
     } else {
         written.extend(write_figure(out, &CampaignFigure::new(&rows, &summaries))?);
     }
+    if has_fault_columns(&rows) {
+        written.extend(write_figure(out, &ClearanceHistogram::new(&rows))?);
+    }
     Ok(MergeOutcome {
         rows,
         summaries,
@@ -294,7 +302,8 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
          safety_distance_m,\
          path_coverage,solver_median_us,solver_p99_us,solver_max_us,budget_misses,fallbacks,\
          distance_travelled_m,mean_speed_mps,end_reason,settings_hash,run_dir,controller,simulated_s,\
-         tilt_rms_deg,thrust_dev_rms_mps2\n",
+         tilt_rms_deg,thrust_dev_rms_mps2,fault_mode,fault_families,tunnel_width_m,free_width_m,blockage,\
+         passable,min_wall_clearance_m,solver_cpu_p999_us,solver_cpu_max_us\n",
     );
     for r in rows {
         let noise = match r.noise {
@@ -304,7 +313,7 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
         };
         let _ = writeln!(
             s,
-            "{},{},{},{noise},{},{},{},{:.4},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{noise},{},{},{},{:.4},{},{},{},{:.1},{:.1},{:.1},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             csv_cell(&r.scenario),
             csv_cell(&r.world),
             r.seed,
@@ -329,6 +338,15 @@ pub fn rows_csv(rows: &[CampaignRow]) -> String {
             opt(r.simulated_s, 2),
             opt(r.tilt_rms_deg, 3),
             opt(r.thrust_dev_rms_mps2, 4),
+            r.fault.mode.as_deref().unwrap_or(""),
+            csv_cell(&r.fault.families.join("+")),
+            opt(r.fault.tunnel_width_m, 3),
+            opt(r.fault.free_width_m, 3),
+            r.fault.blockage.as_deref().unwrap_or(""),
+            r.fault.passable.map(|p| p.to_string()).unwrap_or_default(),
+            opt(r.fault.min_wall_clearance_m, 4),
+            opt(r.fault.step_cpu_us.map(|c| c[0]), 1),
+            opt(r.fault.step_cpu_us.map(|c| c[1]), 1),
         );
     }
     s
@@ -429,6 +447,9 @@ pub fn summary_markdown(summaries: &[ScenarioSummary], rows: &[CampaignRow], dup
     }
     for r in failed {
         s.push_str(&run_line(r));
+    }
+    if has_fault_columns(rows) {
+        s.push_str(&fault_markdown(rows));
     }
     let mut closest: Vec<&CampaignRow> = rows.iter().collect();
     closest.sort_by(|a, b| a.min_clearance_m.total_cmp(&b.min_clearance_m));

@@ -10,12 +10,16 @@
 //! least [`SUCCESS_COVERAGE`] (a run without coverage, i.e. a world without a path, fails).
 
 mod compare;
+mod faults;
+mod faults_figure;
 mod figure;
 mod merge;
 mod plan;
 mod summary;
 
 pub use compare::ComparisonFigure;
+pub use faults::{fault_markdown, has_fault_columns, FaultColumns, WALL_TOLERANCE_M};
+pub use faults_figure::ClearanceHistogram;
 pub use figure::CampaignFigure;
 pub use merge::{
     collect_rows, controllers_markdown, merge, rows_csv, summary_markdown, CampaignRow, MergeOutcome,

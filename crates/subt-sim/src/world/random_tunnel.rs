@@ -1,11 +1,23 @@
 //! Random tunnels for campaigns: a seeded [`TunnelSpec`] of straights, bends, S-curves and
 //! junctions whose heading stays within 90 deg of the start heading (so the tunnel never
 //! folds back onto itself).
+//!
+//! **Blockages** (off by default: `blockage_probability = 0` keeps every tunnel of a seed as
+//! it was). With probability `blockage_probability` a tunnel gets one rock-fall on one of its
+//! straight pieces (not the first or the last), drawn on a stream of its own (`"BLOK"`), so
+//! the segments, width and roughness of a seed do not change with it. A partial blockage is a
+//! slab across the tunnel leaving a full-height gap of `blockage_gap_range_m` (clipped to the
+//! width) at a random lateral position within the walls; a fraction `full_blockage_fraction`
+//! of them is full (no gap: the paper's blockage trial turns back at one). [`free_width_m`] is
+//! the narrowest free width of a tunnel (walls less roughness, and every gap), which tells a
+//! passable tunnel (`>= 2 d_s` plus a margin) from one no safe flight can pass.
 
 use serde::{Deserialize, Serialize};
 use subt_core::validate::{check_non_negative, check_positive, check_probability};
 
-use super::tunnel::{CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelSpec};
+use super::tunnel::{
+    Blockage, CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelSpec,
+};
 use crate::error::SimError;
 use crate::rng::SimRng;
 
@@ -37,6 +49,13 @@ pub struct RandomTunnelSettings {
     pub min_radius_m: f64,
     /// Length of junction stubs, m. Default 4.
     pub stub_length_m: f64,
+    /// Probability that the tunnel gets one blockage (module docs). Default 0.
+    pub blockage_probability: f64,
+    /// Of the blockages, the fraction that closes the tunnel fully. Default 0.
+    pub full_blockage_fraction: f64,
+    /// Gap width range of a partial blockage `[min, max]`, m (clipped to the width less
+    /// 0.2 m). Default `[1.8, 4]`.
+    pub blockage_gap_range_m: [f64; 2],
 }
 
 impl Default for RandomTunnelSettings {
@@ -54,6 +73,9 @@ impl Default for RandomTunnelSettings {
             max_turn_deg: 60.0,
             min_radius_m: 6.0,
             stub_length_m: 4.0,
+            blockage_probability: 0.0,
+            full_blockage_fraction: 0.0,
+            blockage_gap_range_m: [1.8, 4.0],
         }
     }
 }
@@ -102,6 +124,9 @@ impl RandomTunnelSettings {
         }
         check_positive("random_tunnel.min_radius_m", self.min_radius_m)?;
         check_positive("random_tunnel.stub_length_m", self.stub_length_m)?;
+        check_probability("random_tunnel.blockage_probability", self.blockage_probability)?;
+        check_probability("random_tunnel.full_blockage_fraction", self.full_blockage_fraction)?;
+        check_range("random_tunnel.blockage_gap_range_m", self.blockage_gap_range_m, true)?;
         Ok(())
     }
 }
@@ -205,6 +230,7 @@ impl TunnelSpec {
         }
         let last = draw(&mut rng, settings.straight_range_m);
         segments.push(Segment::straight(last));
+        let blockages = random_blockages(seed, settings, &segments, width, amplitude);
         let spec = TunnelSpec {
             name: format!("random_{seed}"),
             cross_section: CrossSection {
@@ -218,9 +244,150 @@ impl TunnelSpec {
                 seed,
                 ..Roughness::default()
             },
+            blockages,
             ..TunnelSpec::default()
         };
         spec.validate()?;
         Ok(spec)
+    }
+}
+
+/// Stream of the blockages ("BLOK"), apart from the tunnel's own.
+const BLOCKAGE_STREAM: u64 = 0x424C_4F4B;
+
+/// Distance from a straight piece's ends a blockage keeps, m.
+const BLOCKAGE_END_MARGIN_M: f64 = 3.0;
+
+/// Length of the main path through a segment, m (a junction chamber counts its width).
+fn path_length_m(segment: &Segment, width_m: f64) -> f64 {
+    match *segment {
+        Segment::Straight { length_m } => length_m,
+        Segment::Arc { radius_m, turn_deg } => radius_m * turn_deg.abs().to_radians(),
+        Segment::SCurve { length_m, offset_m } => {
+            let angle = 2.0 * (offset_m.abs() / length_m).atan();
+            if angle < 1e-9 {
+                length_m
+            } else {
+                2.0 * angle * length_m / (2.0 * angle.sin())
+            }
+        }
+        Segment::Junction { .. } => width_m,
+    }
+}
+
+/// At most one blockage (module docs), on a straight piece other than the first and last.
+fn random_blockages(
+    seed: u64,
+    settings: &RandomTunnelSettings,
+    segments: &[Segment],
+    width_m: f64,
+    amplitude_m: f64,
+) -> Vec<Blockage> {
+    let mut rng = SimRng::new(seed, BLOCKAGE_STREAM);
+    if !rng.chance(settings.blockage_probability) {
+        return Vec::new();
+    }
+    let mut along = 0.0;
+    let mut spots: Vec<(f64, f64)> = Vec::new(); // (start, length) of eligible straights
+    for (i, segment) in segments.iter().enumerate() {
+        let len = path_length_m(segment, width_m);
+        if let Segment::Straight { length_m } = *segment {
+            if i > 0 && i + 1 < segments.len() && length_m >= 2.0 * BLOCKAGE_END_MARGIN_M + 2.0 {
+                spots.push((along, length_m));
+            }
+        }
+        along += len;
+    }
+    if spots.is_empty() {
+        return Vec::new();
+    }
+    let (start, len) = spots[((rng.uniform() * spots.len() as f64) as usize).min(spots.len() - 1)];
+    let at_m = start + BLOCKAGE_END_MARGIN_M + (len - 2.0 * BLOCKAGE_END_MARGIN_M) * rng.uniform();
+    if rng.chance(settings.full_blockage_fraction) {
+        return vec![Blockage::full(at_m)];
+    }
+    let gap = draw(&mut rng, settings.blockage_gap_range_m).min(width_m - 0.2);
+    // The gap lies within the walls (their roughness included).
+    let room = (0.5 * (width_m - gap) - amplitude_m).max(0.0);
+    let lateral = (2.0 * rng.uniform() - 1.0) * room;
+    vec![Blockage {
+        at_m,
+        gap_width_m: gap,
+        // A full-height gap: only the width is narrowed.
+        gap_height_m: 4.0 * settings.height_range_m[1],
+        gap_lateral_m: lateral,
+        gap_center_height_m: Some(0.0),
+        ..Blockage::full(at_m)
+    }]
+}
+
+/// The narrowest free width of a tunnel, m: the wall-to-wall width less twice the roughness
+/// amplitude, and every blockage's gap (the part of it within the walls; 0 for a full one).
+pub fn free_width_m(spec: &TunnelSpec) -> f64 {
+    let a = spec.roughness.amplitude_m;
+    let half = 0.5 * spec.cross_section.width_m - a;
+    let mut free = 2.0 * half;
+    for b in &spec.blockages {
+        let gap = if b.gap_width_m <= 0.0 || b.gap_height_m <= 0.0 {
+            0.0
+        } else {
+            let lo = (b.gap_lateral_m - 0.5 * b.gap_width_m).max(-half);
+            let hi = (b.gap_lateral_m + 0.5 * b.gap_width_m).min(half);
+            (hi - lo).max(0.0)
+        };
+        free = free.min(gap);
+    }
+    free.max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn without_blockages_the_tunnels_are_unchanged_by_the_blockage_keys() {
+        let plain = RandomTunnelSettings::default();
+        let keys = RandomTunnelSettings {
+            full_blockage_fraction: 0.5,
+            blockage_gap_range_m: [2.0, 3.0],
+            ..plain.clone()
+        };
+        for seed in 1..20 {
+            assert_eq!(TunnelSpec::random(seed, &plain).unwrap(), TunnelSpec::random(seed, &keys).unwrap());
+        }
+    }
+
+    #[test]
+    fn blockages_keep_the_tunnel_and_leave_a_gap_within_the_walls() {
+        let plain = RandomTunnelSettings {
+            width_range_m: [2.5, 6.0],
+            ..RandomTunnelSettings::default()
+        };
+        let blocked = RandomTunnelSettings {
+            blockage_probability: 1.0,
+            full_blockage_fraction: 0.2,
+            ..plain.clone()
+        };
+        let (mut partial, mut full) = (0, 0);
+        for seed in 1..60 {
+            let a = TunnelSpec::random(seed, &plain).unwrap();
+            let b = TunnelSpec::random(seed, &blocked).unwrap();
+            assert_eq!(a.segments, b.segments);
+            assert_eq!(a.cross_section, b.cross_section);
+            assert!(a.blockages.is_empty());
+            for k in &b.blockages {
+                if k.gap_width_m == 0.0 {
+                    full += 1;
+                    assert_eq!(free_width_m(&b), 0.0);
+                } else {
+                    partial += 1;
+                    let w = free_width_m(&b);
+                    assert!((w - k.gap_width_m).abs() < 1e-9 || w < k.gap_width_m, "{w} {k:?}");
+                    assert!(w > 1.0, "seed {seed}: {w}");
+                }
+            }
+            assert!(free_width_m(&b) <= free_width_m(&a));
+        }
+        assert!(partial > 20 && full > 2, "{partial} partial, {full} full");
     }
 }
