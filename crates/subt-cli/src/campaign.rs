@@ -298,9 +298,11 @@ fn job_scenario(
             .find(|(n, _)| n == name)
             .map(|(_, s)| s.clone())
             .with_context(|| format!("scenario `{name}` was not loaded"))?,
-        JobScenario::RandomTunnel { index } => {
-            random_tunnel_scenario(template.context("random-tunnel template not loaded")?, *index, tunnels)?
-        }
+        JobScenario::RandomTunnel { index } => random_tunnel_scenario(
+            template.context("random-tunnel template not loaded")?,
+            *index,
+            tunnels,
+        )?,
     };
     s.run.seed = job.seed;
     s.run.controller = job.controller.parse::<ControllerKind>()?;
@@ -382,7 +384,9 @@ fn control_effort(rows: &[LogRow], gravity_mps2: f64) -> serde_json::Value {
 /// Flies one job and writes its files into a staging folder, then moves them into place.
 fn fly(job: &Job, setup: &JobSetup, out: &Path, log: bool, figures: bool) -> anyhow::Result<bool> {
     let scenario = &setup.scenario;
-    let scenario_toml = scenario.to_toml_string().context("writing the effective scenario")?;
+    let scenario_toml = scenario
+        .to_toml_string()
+        .context("writing the effective scenario")?;
     let dir = job.run_dir(out);
     let mut closed_loop = ClosedLoop::selected(scenario).context("setting up the run")?;
     let outline = log.then(|| {

@@ -11,7 +11,15 @@ use support::{scratch, subt};
 /// Flies two random tunnels x two seeds for 4 s with `faults` into `out`.
 fn campaign(out: &Path, faults: &str, extra: &[&str]) {
     let result = subt()
-        .args(["campaign", "--random-tunnels", "2", "--seeds", "2", "--duration", "4"])
+        .args([
+            "campaign",
+            "--random-tunnels",
+            "2",
+            "--seeds",
+            "2",
+            "--duration",
+            "4",
+        ])
         .args(["--threads", "2", "--quiet", "--faults", faults])
         .args(extra)
         .arg("--out")
@@ -38,7 +46,13 @@ fn flight(mut v: serde_json::Value, campaign_only: bool) -> serde_json::Value {
         obj.remove(timing);
     }
     if campaign_only {
-        for key in ["controller", "control_effort", "fault_mix", "perception", "tunnel"] {
+        for key in [
+            "controller",
+            "control_effort",
+            "fault_mix",
+            "perception",
+            "tunnel",
+        ] {
             obj.remove(key);
         }
     }
@@ -63,14 +77,21 @@ fn random_mixes_repeat_and_the_scenario_file_flies_the_same() {
     for run in RUNS {
         let ma = read(&a.join(run).join("metrics.json"));
         let mb = read(&b.join(run).join("metrics.json"));
-        assert_eq!(flight(ma.clone(), false), flight(mb, false), "{run} differs between reruns");
+        assert_eq!(
+            flight(ma.clone(), false),
+            flight(mb, false),
+            "{run} differs between reruns"
+        );
         let mix = &ma["fault_mix"];
         assert_eq!(mix["mode"], "random", "{run}: {mix}");
         assert!(!mix["families"].as_array().unwrap().is_empty(), "{run}: {mix}");
         assert_eq!(ma["perception"], "planes", "{run}");
         let tunnel = &ma["tunnel"];
         assert_eq!(tunnel["blockage"], "partial", "{run}: {tunnel}");
-        let (w, free) = (tunnel["width_m"].as_f64().unwrap(), tunnel["free_width_m"].as_f64().unwrap());
+        let (w, free) = (
+            tunnel["width_m"].as_f64().unwrap(),
+            tunnel["free_width_m"].as_f64().unwrap(),
+        );
         assert!((2.5..=6.0).contains(&w) && free < w, "{run}: {tunnel}");
         assert_eq!(
             std::fs::read_to_string(a.join(run).join("scenario.toml")).unwrap(),
@@ -81,7 +102,11 @@ fn random_mixes_repeat_and_the_scenario_file_flies_the_same() {
     // Every job its own mix.
     for i in 0..mixes.len() {
         for j in 0..i {
-            assert_ne!(mixes[i], mixes[j], "{} and {} drew the same mix", RUNS[i], RUNS[j]);
+            assert_ne!(
+                mixes[i], mixes[j],
+                "{} and {} drew the same mix",
+                RUNS[i], RUNS[j]
+            );
         }
     }
     // The written scenario flies the campaign's run again.
@@ -94,10 +119,17 @@ fn random_mixes_repeat_and_the_scenario_file_flies_the_same() {
             .arg(&replay)
             .output()
             .unwrap();
-        assert!(result.status.success(), "subt sim failed: {}", String::from_utf8_lossy(&result.stderr));
+        assert!(
+            result.status.success(),
+            "subt sim failed: {}",
+            String::from_utf8_lossy(&result.stderr)
+        );
         let campaign_run = flight(read(&a.join(run).join("metrics.json")), true);
         let sim_run = flight(read(&replay.join("metrics.json")), true);
-        assert_eq!(campaign_run, sim_run, "{run}: the replay of scenario.toml differs");
+        assert_eq!(
+            campaign_run, sim_run,
+            "{run}: the replay of scenario.toml differs"
+        );
     }
     let _ = std::fs::remove_dir_all(&root);
 }
@@ -113,7 +145,10 @@ fn the_issue_mix_and_no_faults() {
         let keys = &m["fault_mix"]["keys"];
         assert_eq!(keys["plant"]["thrust_mismatch"], 1.15, "{keys}");
         assert_eq!(keys["sensors"]["lidar"]["latency_s"], 0.1, "{keys}");
-        assert!(m["faults"]["faults_injected"].as_u64().unwrap() > 0, "{run}: no fault injected");
+        assert!(
+            m["faults"]["faults_injected"].as_u64().unwrap() > 0,
+            "{run}: no fault injected"
+        );
         let toml = std::fs::read_to_string(issue.join(run).join("scenario.toml")).unwrap();
         assert!(toml.contains("thrust_mismatch = 1.15"), "{toml}");
         let m = read(&none.join(run).join("metrics.json"));
@@ -123,7 +158,10 @@ fn the_issue_mix_and_no_faults() {
         assert_eq!(m["tunnel"]["blockage"], "none");
     }
     let md = std::fs::read_to_string(issue.join("campaign.md")).unwrap();
-    assert!(md.contains("## Fault campaign") && md.contains("4 with the issue's mix"), "{md}");
+    assert!(
+        md.contains("## Fault campaign") && md.contains("4 with the issue's mix"),
+        "{md}"
+    );
     assert!(issue.join("campaign_clearance.png").is_file());
     let _ = std::fs::remove_dir_all(&root);
 }

@@ -190,7 +190,12 @@ impl FaultMix {
     /// into the controller's settings as when a scenario file is read) and validates it.
     pub fn apply(&self, scenario: &mut Scenario) -> anyhow::Result<()> {
         let empty = Table::new();
-        let section = |name: &str| self.overrides.get(name).and_then(Value::as_table).unwrap_or(&empty);
+        let section = |name: &str| {
+            self.overrides
+                .get(name)
+                .and_then(Value::as_table)
+                .unwrap_or(&empty)
+        };
         scenario.sensors = merge_onto(&scenario.sensors, section("sensors"), "sensors", "--faults")?;
         scenario.plant = merge_onto(&scenario.plant, section("plant"), "plant", "--faults")?;
         scenario.faults = merge_onto(&scenario.faults, section("faults"), "faults", "--faults")?;
@@ -223,7 +228,11 @@ fn add_family(t: &mut Table, family: &str, rng: &mut SimRng, duration_s: f64, ts
             set(t, "sensors.lidar.burst_width_deg", r4(u(10.0, 40.0)));
         }
         "wet-patches" => {
-            set(t, "sensors.lidar.wet_patch_count", Value::Integer(u(1.0, 11.0).floor() as i64));
+            set(
+                t,
+                "sensors.lidar.wet_patch_count",
+                Value::Integer(u(1.0, 11.0).floor() as i64),
+            );
             set(t, "sensors.lidar.wet_patch_radius_m", r4(u(0.5, 1.5)));
         }
         "lidar-outage" => {
@@ -241,7 +250,11 @@ fn add_family(t: &mut Table, family: &str, rng: &mut SimRng, duration_s: f64, ts
             let at = u(0.05, 0.6) * duration_s;
             let gyro = [0.0, 0.0, u(-0.02, 0.02)];
             let accel = [u(-0.2, 0.2), u(-0.2, 0.2), 0.0];
-            let step = inline(&[("at_s", r4(at)), ("gyro_rps", triple(gyro)), ("accel_mps2", triple(accel))]);
+            let step = inline(&[
+                ("at_s", r4(at)),
+                ("gyro_rps", triple(gyro)),
+                ("accel_mps2", triple(accel)),
+            ]);
             set(t, "sensors.imu.bias_steps", Value::Array(vec![step]));
         }
         "gyro-spike" => {
@@ -249,12 +262,20 @@ fn add_family(t: &mut Table, family: &str, rng: &mut SimRng, duration_s: f64, ts
             let d = u(0.05, 0.3);
             let sign = if u(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
             let rate = [0.0, 0.0, sign * u(0.2, 1.0)];
-            let spike = inline(&[("at_s", r4(at)), ("duration_s", r4(d)), ("rate_rps", triple(rate))]);
+            let spike = inline(&[
+                ("at_s", r4(at)),
+                ("duration_s", r4(d)),
+                ("rate_rps", triple(rate)),
+            ]);
             set(t, "sensors.imu.gyro_spikes", Value::Array(vec![spike]));
         }
         "flow-dropouts" => set(t, "sensors.flow.dropout_probability", r4(u(0.05, 0.4))),
         "dark-floor" => {
-            set(t, "sensors.flow.dark_floor_patch_count", Value::Integer(u(1.0, 6.0).floor() as i64));
+            set(
+                t,
+                "sensors.flow.dark_floor_patch_count",
+                Value::Integer(u(1.0, 6.0).floor() as i64),
+            );
             set(t, "sensors.flow.dark_floor_patch_radius_m", r4(u(0.5, 2.0)));
         }
         "latency" => {
@@ -266,7 +287,11 @@ fn add_family(t: &mut Table, family: &str, rng: &mut SimRng, duration_s: f64, ts
         "thrust-mismatch" => set(t, "plant.thrust_mismatch", r4(u(0.7, 1.3))),
         "drag-mismatch" => set(t, "plant.drag_mismatch", r4(u(0.7, 1.3))),
         "attitude-mismatch" => set(t, "plant.attitude_time_constant_mismatch", r4(u(0.7, 1.3))),
-        "solver-budget" => set(t, "faults.solver_max_iterations", Value::Integer(u(2.0, 11.0).floor() as i64)),
+        "solver-budget" => set(
+            t,
+            "faults.solver_max_iterations",
+            Value::Integer(u(2.0, 11.0).floor() as i64),
+        ),
         "period-jitter" => {
             let j = (u(0.1, 0.4) * ts_s * 1e5).round() / 1e5;
             set(t, "faults.control_period_jitter_s", Value::Float(j));
@@ -307,6 +332,8 @@ mod tests {
             assert!(!m.overrides.is_empty(), "{:?}", m.families);
         }
         assert_eq!(seen.len(), FAMILIES.len(), "{seen:?}");
-        assert!(FaultMix::draw(FaultMode::None, "x", 1, 100.0, 0.05).overrides.is_empty());
+        assert!(FaultMix::draw(FaultMode::None, "x", 1, 100.0, 0.05)
+            .overrides
+            .is_empty());
     }
 }

@@ -56,7 +56,8 @@ impl FaultColumns {
     pub fn from_json(root: &Value) -> Self {
         let mix = root.get("fault_mix");
         let tunnel = root.get("tunnel");
-        let text = |v: Option<&Value>, k: &str| v.and_then(|v| v.get(k)).and_then(Value::as_str).map(String::from);
+        let text =
+            |v: Option<&Value>, k: &str| v.and_then(|v| v.get(k)).and_then(Value::as_str).map(String::from);
         FaultColumns {
             mode: text(mix, "mode"),
             families: mix
@@ -74,7 +75,9 @@ impl FaultColumns {
             blockage: text(tunnel, "blockage"),
             passable: tunnel.and_then(|t| t.get("passable")).and_then(Value::as_bool),
             min_wall_clearance_m: num(root, &["min_wall_clearance_m"]),
-            step_cpu_us: num(root, &["solver_cpu_us", "p999"]).zip(num(root, &["solver_cpu_us", "max"])).map(|(a, b)| [a, b]),
+            step_cpu_us: num(root, &["solver_cpu_us", "p999"])
+                .zip(num(root, &["solver_cpu_us", "max"]))
+                .map(|(a, b)| [a, b]),
             step_wall_p999_us: num(root, &["solver_us", "p999"]),
         }
     }
@@ -133,7 +136,8 @@ impl CampaignRow {
 
 /// Whether the rows carry the fault campaign's fields.
 pub fn has_fault_columns(rows: &[CampaignRow]) -> bool {
-    rows.iter().any(|r| r.fault.mode.is_some() || r.fault.passable.is_some())
+    rows.iter()
+        .any(|r| r.fault.mode.is_some() || r.fault.passable.is_some())
 }
 
 fn percentiles(v: &[f64]) -> String {
@@ -158,7 +162,10 @@ fn table_line(s: &mut String, name: &str, members: &[&CampaignRow]) {
         .filter(|r| r.fault_failures().iter().any(|w| w.starts_with("wall clearance")))
         .count();
     let undone = members.iter().filter(|r| r.end_reason != "mission_done").count();
-    let walls: Vec<f64> = members.iter().filter_map(|r| r.fault.min_wall_clearance_m).collect();
+    let walls: Vec<f64> = members
+        .iter()
+        .filter_map(|r| r.fault.min_wall_clearance_m)
+        .collect();
     let _ = writeln!(
         s,
         "| {name} | {n} | {clean}/{n} ({:.1}%) | {collisions} | {close} | {undone} | {} |",
@@ -175,10 +182,14 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
     let mut s = String::from("\n## Fault campaign\n\n");
     let count = |m: &str| rows.iter().filter(|r| r.fault.mode.as_deref() == Some(m)).count();
     let d_s = rows.iter().filter_map(|r| r.safety_distance_m).reduce(f64::min);
-    let mut perceptions: Vec<&str> = rows.iter().filter_map(|r| r.fault.perception.as_deref()).collect();
+    let mut perceptions: Vec<&str> = rows
+        .iter()
+        .filter_map(|r| r.fault.perception.as_deref())
+        .collect();
     perceptions.sort_unstable();
     perceptions.dedup();
-    let _ = writeln!(
+    let _ =
+        writeln!(
         s,
         "{} runs: {} with a random fault mix, {} with the issue's mix, {} without faults; perception {}; \
          d_s = {}. Clean = no collision, wall clearance (walls and roof, never the floor) >= d_s - \
@@ -203,7 +214,9 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
     }
     let passable: Vec<&CampaignRow> = rows.iter().filter(|r| r.passable()).collect();
     table_line(&mut s, "**all passable**", &passable);
-    s.push_str("\n### By fault family (passable worlds; a run counts in every family of its mix)\n\n| fault family ");
+    s.push_str(
+        "\n### By fault family (passable worlds; a run counts in every family of its mix)\n\n| fault family ",
+    );
     s.push_str(TABLE_HEAD);
     s.push_str("|---|---:|---:|---:|---:|---:|---:|\n");
     let mut fams: Vec<&str> = passable
@@ -212,7 +225,11 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
         .collect();
     fams.sort_unstable();
     fams.dedup();
-    let none: Vec<&CampaignRow> = passable.iter().copied().filter(|r| r.fault.families.is_empty()).collect();
+    let none: Vec<&CampaignRow> = passable
+        .iter()
+        .copied()
+        .filter(|r| r.fault.families.is_empty())
+        .collect();
     if !none.is_empty() {
         table_line(&mut s, "(no fault)", &none);
     }
@@ -229,7 +246,10 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
     if !cpu.is_empty() {
         let p999: Vec<f64> = cpu.iter().map(|c| c[0]).collect();
         let max = cpu.iter().map(|c| c[1]).fold(f64::NEG_INFINITY, f64::max);
-        let wall_max = rows.iter().map(|r| r.solver_us[2]).fold(f64::NEG_INFINITY, f64::max);
+        let wall_max = rows
+            .iter()
+            .map(|r| r.solver_us[2])
+            .fold(f64::NEG_INFINITY, f64::max);
         let _ = writeln!(
             s,
             "\n### Step time (`Navigator::step`)\n\nThread CPU time: p99.9 median over runs {:.0} us, worst run {:.0} us; \

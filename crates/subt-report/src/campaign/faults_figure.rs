@@ -71,7 +71,12 @@ impl Figure for ClearanceHistogram {
                 self.values.len()
             ),
         )?;
-        let finite: Vec<f64> = self.values.iter().map(|v| v.0).filter(|v| v.is_finite()).collect();
+        let finite: Vec<f64> = self
+            .values
+            .iter()
+            .map(|v| v.0)
+            .filter(|v| v.is_finite())
+            .collect();
         let d = self.d_s.unwrap_or(1.0);
         let vmin = finite.iter().copied().fold(d - 2.0 * WALL_TOLERANCE_M, f64::min);
         let vmax = finite.iter().copied().fold(d + 0.5, f64::max);
@@ -94,20 +99,34 @@ impl Figure for ClearanceHistogram {
             let x1 = x0 + BIN_M * 0.95;
             let (c, b) = (f64::from(clean), f64::from(bad));
             if clean > 0 {
-                chart.draw_series(std::iter::once(Rectangle::new([(x0, 0.0), (x1, c)], MEASURED.mix(0.8).filled())))?;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(x0, 0.0), (x1, c)],
+                    MEASURED.mix(0.8).filled(),
+                )))?;
             }
             if bad > 0 {
-                chart.draw_series(std::iter::once(Rectangle::new([(x0, c), (x1, c + b)], LIMIT.mix(0.9).filled())))?;
+                chart.draw_series(std::iter::once(Rectangle::new(
+                    [(x0, c), (x1, c + b)],
+                    LIMIT.mix(0.9).filled(),
+                )))?;
             }
         }
         if let Some(d) = self.d_s {
             chart
-                .draw_series(std::iter::once(PathElement::new(vec![(d, 0.0), (d, top * 1.1)], LIMIT.stroke_width(2))))?
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(d, 0.0), (d, top * 1.1)],
+                    LIMIT.stroke_width(2),
+                )))?
                 .label(format!("d_s = {d:.2} m"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], LIMIT.stroke_width(2)));
             let t = d - WALL_TOLERANCE_M;
             chart
-                .draw_series(DashedLineSeries::new([(t, 0.0), (t, top * 1.1)], 6, 4, LIMIT.stroke_width(1)))?
+                .draw_series(DashedLineSeries::new(
+                    [(t, 0.0), (t, top * 1.1)],
+                    6,
+                    4,
+                    LIMIT.stroke_width(1),
+                ))?
                 .label(format!("d_s \u{2212} {WALL_TOLERANCE_M} m"))
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], LIMIT.stroke_width(1)));
         }

@@ -125,8 +125,15 @@ impl RandomTunnelSettings {
         check_positive("random_tunnel.min_radius_m", self.min_radius_m)?;
         check_positive("random_tunnel.stub_length_m", self.stub_length_m)?;
         check_probability("random_tunnel.blockage_probability", self.blockage_probability)?;
-        check_probability("random_tunnel.full_blockage_fraction", self.full_blockage_fraction)?;
-        check_range("random_tunnel.blockage_gap_range_m", self.blockage_gap_range_m, true)?;
+        check_probability(
+            "random_tunnel.full_blockage_fraction",
+            self.full_blockage_fraction,
+        )?;
+        check_range(
+            "random_tunnel.blockage_gap_range_m",
+            self.blockage_gap_range_m,
+            true,
+        )?;
         Ok(())
     }
 }
@@ -353,7 +360,10 @@ mod tests {
             ..plain.clone()
         };
         for seed in 1..20 {
-            assert_eq!(TunnelSpec::random(seed, &plain).unwrap(), TunnelSpec::random(seed, &keys).unwrap());
+            assert_eq!(
+                TunnelSpec::random(seed, &plain).unwrap(),
+                TunnelSpec::random(seed, &keys).unwrap()
+            );
         }
     }
 
