@@ -22,6 +22,8 @@
 //! of `paper_tunnel_6x4`, to the end of its path; `settings` are `RandomTunnelSettings::default()`
 //! (widths 3.5-6 m, no blockage) unless `--tunnel-widths MIN,MAX`, `--blockage-probability P`
 //! or `--full-blockage-fraction F` change them (`crates/subt-sim/src/world/random_tunnel.rs`).
+//! Its duration is `1.6 length_m / v + 30 s` without faults and, with `--faults random` or
+//! `issue-mix`, `2 L / v + 60 s` with `L` the tunnel's main path (faults slow a flight down).
 //!
 //! **The fault campaign** (issue 11): `--faults random` gives every job a fault mix drawn from
 //! its seed, `--faults issue-mix` the issue's fixed mix, `--faults none` (default) none
@@ -54,7 +56,7 @@ use subt_sim::runner::{
     merge_onto, world_outline, write_log_csv, write_outline_csv, ClosedLoop, ControllerKind, LogRow,
     Scenario, StartSpec, WorldSource, MAX_DURATION_S,
 };
-use subt_sim::world::{RandomTunnelSettings, TunnelSpec};
+use subt_sim::world::{main_path_length_m, RandomTunnelSettings, TunnelSpec};
 use subt_sim::SensorSuiteSettings;
 
 use crate::sim::load_scenario;
@@ -237,6 +239,7 @@ fn random_tunnel_scenario(
     template: &Scenario,
     index: u64,
     tunnel_settings: &RandomTunnelSettings,
+    faults: bool,
 ) -> anyhow::Result<Scenario> {
     let mut spec = TunnelSpec::random(index, tunnel_settings)?;
     spec.name = format!("{RANDOM_TUNNEL_SCENARIO}_{index:03}");
@@ -247,6 +250,7 @@ fn random_tunnel_scenario(
     } else {
         format!("random tunnel {index} (TunnelSpec::random, campaign settings)")
     };
+    let path_m = main_path_length_m(&spec);
     s.world = WorldSource {
         tunnel: Some(spec),
         ..WorldSource::default()
@@ -255,8 +259,14 @@ fn random_tunnel_scenario(
     s.commands.clear();
     s.mission.target_along_m = None;
     let speed = s.reference.velocity[0].hypot(s.reference.velocity[1]).max(0.1);
-    // The path is at least `length_m`; bends add some. Take-off and margin on top.
-    s.run.duration = (1.6 * tunnel_settings.length_m / speed + 30.0).min(MAX_DURATION_S);
+    s.run.duration = if faults {
+        // Faults slow the flight down (braking for phantom obstacles, held plans): twice the
+        // time of the main path at the reference speed, plus take-off and margin.
+        (2.0 * path_m / speed + 60.0).min(MAX_DURATION_S)
+    } else {
+        // The path is at least `length_m`; bends add some. Take-off and margin on top.
+        (1.6 * tunnel_settings.length_m / speed + 30.0).min(MAX_DURATION_S)
+    };
     Ok(s)
 }
 
@@ -302,6 +312,7 @@ fn job_scenario(
             template.context("random-tunnel template not loaded")?,
             *index,
             tunnels,
+            args.faults != FaultMode::None,
         )?,
     };
     s.run.seed = job.seed;

@@ -11,7 +11,7 @@ mod world_mesh;
 pub use builtin::BUILTIN_WORLD_NAMES;
 pub use mesh::TriangleMesh;
 pub use obj::{parse_obj, read_obj};
-pub use random_tunnel::{free_width_m, RandomTunnelSettings};
+pub use random_tunnel::{free_width_m, main_path_length_m, RandomTunnelSettings};
 pub use stl::{
     parse_stl, parse_stl_ascii, parse_stl_binary, read_stl, stl_ascii_string, stl_binary_bytes,
     write_stl_ascii, write_stl_binary,

@@ -328,6 +328,15 @@ fn random_blockages(
     }]
 }
 
+/// Length of the tunnel's main path from its start to its end, m (bends and S-curves along
+/// their arcs, a junction chamber by its width; stubs excluded).
+pub fn main_path_length_m(spec: &TunnelSpec) -> f64 {
+    spec.segments
+        .iter()
+        .map(|s| path_length_m(s, spec.cross_section.width_m))
+        .sum()
+}
+
 /// The narrowest free width of a tunnel, m: the wall-to-wall width less twice the roughness
 /// amplitude, and every blockage's gap (the part of it within the walls; 0 for a full one).
 pub fn free_width_m(spec: &TunnelSpec) -> f64 {
