@@ -18,11 +18,17 @@ set -euo pipefail
 OUT=${SUBT_CAMPAIGN_DIR:-$PWD/campaign}
 SUBT=${SUBT:-subt}
 
+# More flags in SUBT_CAMPAIGN_ARGS (split at spaces), e.g. issue 11's fault campaign:
+#   SUBT_SCENARIOS=subt_simple_tunnel_loop SUBT_RANDOM_TUNNELS=600 SUBT_SEEDS=3 \
+#   SUBT_CAMPAIGN_ARGS="--faults random --tunnel-widths 2.5,6 --floor-start \
+#     --blockage-probability 0.3 --full-blockage-fraction 0.2" deploy/slurm/submit.sh
 # An interrupted or requeued task skips the runs it already finished (metrics.json).
+# shellcheck disable=SC2086 # SUBT_CAMPAIGN_ARGS is a list of flags
 "$SUBT" campaign \
   --seeds "${SUBT_SEEDS:-100}" \
   --scenarios "${SUBT_SCENARIOS:-paper_tunnel_6x4,paper_s_tunnel_3p5x3,paper_blockage_return}" \
   --random-tunnels "${SUBT_RANDOM_TUNNELS:-0}" \
+  ${SUBT_CAMPAIGN_ARGS:-} \
   --threads "${SLURM_CPUS_PER_TASK:-1}" \
   --quiet \
   --out "$OUT/shard-$SLURM_ARRAY_TASK_ID"

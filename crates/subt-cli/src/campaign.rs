@@ -22,7 +22,11 @@
 //! of `paper_tunnel_6x4`, to the end of its path; `settings` are `RandomTunnelSettings::default()`
 //! (widths 3.5-6 m, no blockage) unless `--tunnel-widths MIN,MAX`, `--blockage-probability P`
 //! or `--full-blockage-fraction F` change them (`crates/subt-sim/src/world/random_tunnel.rs`).
-//! Its duration is `1.6 length_m / v + 30 s` without faults and, with `--faults random` or
+//! `--floor-start` makes them take off from the floor at their start with the path at the
+//! reference altitude, as the paper's trials do (without it they start hovering at half the
+//! tunnel height, 0.5-1 m above the reference: with a thrust mismatch above 1 and no integral
+//! action the vehicle then never comes down to within `mission.takeoff_tolerance_m` of it and
+//! the take-off never ends). Its duration is `1.6 length_m / v + 30 s` without faults and, with `--faults random` or
 //! `issue-mix`, `2 L / v + 60 s` with `L` the tunnel's main path (faults slow a flight down).
 //!
 //! **The fault campaign** (issue 11): `--faults random` gives every job a fault mix drawn from
@@ -37,7 +41,7 @@
 //! another `--out` and merge the two. The 2000-flight campaign of issue 11:
 //!
 //! ```text
-//! subt campaign --random-tunnels 600 --seeds 3 --tunnel-widths 2.5,6 \
+//! subt campaign --random-tunnels 600 --seeds 3 --tunnel-widths 2.5,6 --floor-start \
 //!     --blockage-probability 0.3 --full-blockage-fraction 0.2 --faults random --out c_rand
 //! ```
 
@@ -172,6 +176,11 @@ pub struct CampaignArgs {
     /// Of the random tunnels' blockages, the fraction that closes the tunnel; default 0.
     #[arg(long, default_value_t = 0.0)]
     pub full_blockage_fraction: f64,
+    /// Random tunnels take off from the floor at their start, with the path at the reference
+    /// altitude (as the paper's trials); without it they start hovering at half the tunnel
+    /// height, above the 1 m reference (the original random tunnels).
+    #[arg(long)]
+    pub floor_start: bool,
 }
 
 /// Subcommands of `subt campaign`.
@@ -238,10 +247,13 @@ fn run_merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
 fn random_tunnel_scenario(
     template: &Scenario,
     index: u64,
-    tunnel_settings: &RandomTunnelSettings,
-    faults: bool,
+    tunnels: &RandomTunnels,
 ) -> anyhow::Result<Scenario> {
+    let tunnel_settings = &tunnels.settings;
     let mut spec = TunnelSpec::random(index, tunnel_settings)?;
+    if tunnels.floor_start {
+        spec.flight_height_m = Some(template.reference.altitude);
+    }
     spec.name = format!("{RANDOM_TUNNEL_SCENARIO}_{index:03}");
     let mut s = template.clone();
     s.name = RANDOM_TUNNEL_SCENARIO.to_string();
@@ -255,11 +267,19 @@ fn random_tunnel_scenario(
         tunnel: Some(spec),
         ..WorldSource::default()
     };
-    s.start = StartSpec::default();
+    s.start = if tunnels.floor_start {
+        // On the floor at the tunnel's start pose (2 m in, on the centreline, heading +x).
+        StartSpec {
+            position: Some([spec_start_x_m(&s), 0.0, 0.0]),
+            yaw: Some(0.0),
+        }
+    } else {
+        StartSpec::default()
+    };
     s.commands.clear();
     s.mission.target_along_m = None;
     let speed = s.reference.velocity[0].hypot(s.reference.velocity[1]).max(0.1);
-    s.run.duration = if faults {
+    s.run.duration = if tunnels.faults {
         // Faults slow the flight down (braking for phantom obstacles, held plans): twice the
         // time of the main path at the reference speed, plus take-off and margin.
         (2.0 * path_m / speed + 60.0).min(MAX_DURATION_S)
@@ -268,6 +288,24 @@ fn random_tunnel_scenario(
         (1.6 * tunnel_settings.length_m / speed + 30.0).min(MAX_DURATION_S)
     };
     Ok(s)
+}
+
+/// How the campaign builds its random tunnels.
+struct RandomTunnels {
+    /// `--tunnel-widths`, `--blockage-probability`, `--full-blockage-fraction`.
+    settings: RandomTunnelSettings,
+    /// A fault campaign (longer duration).
+    faults: bool,
+    /// `--floor-start`.
+    floor_start: bool,
+}
+
+/// Distance of a random tunnel's start pose from its origin along +x, m.
+fn spec_start_x_m(s: &Scenario) -> f64 {
+    s.world
+        .tunnel
+        .as_ref()
+        .map_or(2.0, |t| t.origin_world_m[0] + t.start_offset_m)
 }
 
 /// The random tunnels' settings of the campaign (`--tunnel-widths`, `--blockage-*`).
@@ -299,7 +337,7 @@ fn job_scenario(
     job: &Job,
     named: &[(String, Scenario)],
     template: Option<&Scenario>,
-    tunnels: &RandomTunnelSettings,
+    tunnels: &RandomTunnels,
     args: &CampaignArgs,
 ) -> anyhow::Result<JobSetup> {
     let mut s = match &job.scenario {
@@ -312,7 +350,6 @@ fn job_scenario(
             template.context("random-tunnel template not loaded")?,
             *index,
             tunnels,
-            args.faults != FaultMode::None,
         )?,
     };
     s.run.seed = job.seed;
@@ -488,7 +525,11 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     } else {
         None
     };
-    let tunnels = tunnel_settings(args)?;
+    let tunnels = RandomTunnels {
+        settings: tunnel_settings(args)?,
+        faults: args.faults != FaultMode::None,
+        floor_start: args.floor_start,
+    };
     let jobs = plan.shard_jobs(shard);
     // Build every job's scenario up front too (validation errors name the job).
     let work: Vec<(Job, JobSetup)> = jobs

@@ -138,7 +138,7 @@ fn random_mixes_repeat_and_the_scenario_file_flies_the_same() {
 fn the_issue_mix_and_no_faults() {
     let root = scratch("campaign-issue-mix");
     let (issue, none) = (root.join("issue"), root.join("none"));
-    campaign(&issue, "issue-mix", &[]);
+    campaign(&issue, "issue-mix", &["--floor-start"]);
     campaign(&none, "none", &["--perception", "paper-axes"]);
     for run in RUNS {
         let m = read(&issue.join(run).join("metrics.json"));
@@ -151,6 +151,10 @@ fn the_issue_mix_and_no_faults() {
         );
         let toml = std::fs::read_to_string(issue.join(run).join("scenario.toml")).unwrap();
         assert!(toml.contains("thrust_mismatch = 1.15"), "{toml}");
+        // --floor-start: the path at the 1 m reference, the take-off from the floor.
+        assert!(toml.contains("flight_height_m = 1.0"), "{toml}");
+        let start: toml::Table = toml.parse().unwrap();
+        assert_eq!(start["start"]["position"][2].as_float(), Some(0.0), "{toml}");
         let m = read(&none.join(run).join("metrics.json"));
         assert_eq!(m["fault_mix"]["mode"], "none");
         assert_eq!(m["perception"], "paper-axes");
