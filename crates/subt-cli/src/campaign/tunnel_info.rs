@@ -15,9 +15,10 @@ use subt_sim::world::free_width_m;
 /// off the width).
 pub const PASSABLE_MARGIN_M: f64 = 0.2;
 
-/// `{ width_m, height_m, roughness_m, free_width_m, required_width_m, blockage, passable }`
-/// of the scenario's tunnel (`blockage`: `none`, `partial` or `full`), `None` for a world that
-/// is not a generated tunnel.
+/// `{ width_m, height_m, roughness_m, free_width_m, required_width_m, blockage, passable,
+/// narrowest_at_m }` of the scenario's tunnel (`blockage`: `none`, `partial` or `full`;
+/// `narrowest_at_m`: the blockage's distance along the path when it is the narrowest spot,
+/// `null` when the walls are), `None` for a world that is not a generated tunnel.
 pub fn of(scenario: &Scenario) -> Option<serde_json::Value> {
     let spec = scenario.world.tunnel.as_ref()?;
     let free = free_width_m(spec);
@@ -33,6 +34,15 @@ pub fn of(scenario: &Scenario) -> Option<serde_json::Value> {
     } else {
         "partial"
     };
+    // Where the narrowest spot is: a blockage's place along the path, or `null` when it is
+    // the tunnel's own width (everywhere).
+    let wall_free = free_width_m(&subt_sim::world::TunnelSpec {
+        blockages: Vec::new(),
+        ..spec.clone()
+    });
+    let narrowest_at_m = (free < wall_free)
+        .then(|| spec.blockages.iter().map(|b| b.at_m).reduce(f64::min))
+        .flatten();
     Some(serde_json::json!({
         "width_m": spec.cross_section.width_m,
         "height_m": spec.cross_section.height_m,
@@ -41,5 +51,6 @@ pub fn of(scenario: &Scenario) -> Option<serde_json::Value> {
         "required_width_m": required,
         "blockage": blockage,
         "passable": free >= required,
+        "narrowest_at_m": narrowest_at_m,
     }))
 }

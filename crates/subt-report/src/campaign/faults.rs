@@ -8,7 +8,9 @@
 //! failure and is listed with its fault mix and directory (replay: `subt sim --scenario
 //! RUN/scenario.toml`). Runs in tunnels that are not passable with `d_s` (`tunnel.passable`
 //! false: the narrowest free width is below `2 d_s + 0.2 m`, a full blockage included) are
-//! counted apart: they cannot be flown with `d_s` kept, so their failures are that limit.
+//! counted apart: they cannot be flown with `d_s` kept, so their failures are that limit
+//! (unless the run ended well before the blockage that makes them impassable: those count
+//! with the passable ones, as `random, impassable, failed before the narrowing`).
 
 use std::fmt::Write as _;
 
@@ -16,6 +18,9 @@ use serde_json::Value;
 
 use super::merge::CampaignRow;
 use super::summary::quantile;
+
+/// A run that got no closer than this to an impassable blockage did not fail at it, m.
+pub const APPROACH_M: f64 = 6.0;
 
 /// How far under `d_s` the wall clearance may go in a clean run, m (issue 11).
 pub const WALL_TOLERANCE_M: f64 = 0.1;
@@ -39,6 +44,10 @@ pub struct FaultColumns {
     pub blockage: Option<String>,
     /// `tunnel.passable`: passable with `d_s`.
     pub passable: Option<bool>,
+    /// `tunnel.narrowest_at_m`: where along the path the narrowest spot (a blockage) is.
+    pub narrowest_at_m: Option<f64>,
+    /// `coverage.path_length_m`.
+    pub path_length_m: Option<f64>,
     /// `min_wall_clearance_m`.
     pub min_wall_clearance_m: Option<f64>,
     /// `solver_cpu_us.p999` and `.max` (thread CPU time of a step), us.
@@ -74,6 +83,8 @@ impl FaultColumns {
             free_width_m: num(root, &["tunnel", "free_width_m"]),
             blockage: text(tunnel, "blockage"),
             passable: tunnel.and_then(|t| t.get("passable")).and_then(Value::as_bool),
+            narrowest_at_m: num(root, &["tunnel", "narrowest_at_m"]),
+            path_length_m: num(root, &["coverage", "path_length_m"]),
             min_wall_clearance_m: num(root, &["min_wall_clearance_m"]),
             step_cpu_us: num(root, &["solver_cpu_us", "p999"])
                 .zip(num(root, &["solver_cpu_us", "max"]))
@@ -108,10 +119,22 @@ impl CampaignRow {
         why
     }
 
-    /// Whether the world is passable with `d_s` (a world without `tunnel`, e.g. a mesh, is
-    /// taken as passable).
+    /// Whether the world is passable with `d_s` as far as the run got (a world without
+    /// `tunnel`, e.g. a mesh, is taken as passable): a tunnel whose narrowest spot is a
+    /// blockage counts as passable for a run that ended more than [`APPROACH_M`] before it
+    /// (path coverage x path length), since its failure cannot be that blockage.
     pub fn passable(&self) -> bool {
-        self.fault.passable != Some(false)
+        if self.fault.passable != Some(false) {
+            return true;
+        }
+        match (
+            self.fault.narrowest_at_m,
+            self.path_coverage,
+            self.fault.path_length_m,
+        ) {
+            (Some(at), Some(c), Some(len)) => c * len < at - APPROACH_M,
+            _ => false,
+        }
     }
 
     /// The tunnel family of the fault tables.
@@ -122,6 +145,9 @@ impl CampaignRow {
             } else {
                 "random, narrower than 2 d_s + 0.2 m (impassable)".into()
             };
+        }
+        if self.fault.passable == Some(false) {
+            return "random, impassable, failed before the narrowing".into();
         }
         if self.fault.blockage.as_deref() == Some("partial") {
             return "random, partial blockage".into();
