@@ -11,6 +11,14 @@
 //! counted apart: they cannot be flown with `d_s` kept, so their failures are that limit
 //! (unless the run ended well before the blockage that makes them impassable: those count
 //! with the passable ones, as `random, impassable, failed before the narrowing`).
+//!
+//! **Suspects**: the failure list names, per failure, the faults of its mix that the
+//! 340-flight trial (issue 11) traced failures to: a thrust mismatch of 8 % or more (no
+//! integral action: the vehicle stays on the floor, hovers off its altitude or climbs into the
+//! roof), a solver capped at 3 iterations or fewer (not-converged answers that drift into a
+//! wall), a dark floor (no velocity source: the stale brake hovers, unseen drift) and wet
+//! patches (a wet wall returns `+inf`, read as free space). A failure in a passable world
+//! with no suspect is new and is listed first.
 
 use std::fmt::Write as _;
 
@@ -18,6 +26,12 @@ use serde_json::Value;
 
 use super::merge::CampaignRow;
 use super::summary::quantile;
+
+/// A thrust mismatch at least this far from 1 is a suspect (module docs).
+pub const SUSPECT_THRUST_MISMATCH: f64 = 0.08;
+
+/// A solver capped at this many iterations or fewer is a suspect (module docs).
+pub const SUSPECT_SOLVER_ITERATIONS: u64 = 3;
 
 /// A run that got no closer than this to an impassable blockage did not fail at it, m.
 pub const APPROACH_M: f64 = 6.0;
@@ -34,6 +48,10 @@ pub struct FaultColumns {
     pub families: Vec<String>,
     /// `fault_mix.keys`, compact JSON (the scenario keys of the mix).
     pub keys: String,
+    /// `fault_mix.keys.plant.thrust_mismatch` (1 when absent).
+    pub thrust_mismatch: f64,
+    /// `fault_mix.keys.faults.solver_max_iterations` (0 = no cap).
+    pub solver_max_iterations: u64,
     /// `perception` (`planes` or `paper-axes`).
     pub perception: Option<String>,
     /// `tunnel.width_m`.
@@ -78,6 +96,11 @@ impl FaultColumns {
                 .and_then(|m| m.get("keys"))
                 .map(|k| k.to_string())
                 .unwrap_or_default(),
+            thrust_mismatch: num(root, &["fault_mix", "keys", "plant", "thrust_mismatch"]).unwrap_or(1.0),
+            solver_max_iterations: mix
+                .and_then(|m| m.pointer("/keys/faults/solver_max_iterations"))
+                .and_then(Value::as_u64)
+                .unwrap_or(0),
             perception: root.get("perception").and_then(Value::as_str).map(String::from),
             tunnel_width_m: num(root, &["tunnel", "width_m"]),
             free_width_m: num(root, &["tunnel", "free_width_m"]),
@@ -117,6 +140,28 @@ impl CampaignRow {
             why.push(format!("mission not done (ended `{}`{cov})", self.end_reason));
         }
         why
+    }
+
+    /// The faults of the run's mix that the 340-flight trial found to cause failures
+    /// (module docs, "Suspects"); empty when none is in the mix.
+    pub fn suspects(&self) -> Vec<String> {
+        let f = &self.fault;
+        let mut s = Vec::new();
+        if (f.thrust_mismatch - 1.0).abs() >= SUSPECT_THRUST_MISMATCH {
+            s.push(format!("thrust x{:.2}", f.thrust_mismatch));
+        }
+        if f.solver_max_iterations > 0 && f.solver_max_iterations <= SUSPECT_SOLVER_ITERATIONS {
+            s.push(format!("solver {} iterations", f.solver_max_iterations));
+        }
+        for family in ["dark-floor", "wet-patches"] {
+            if f.families.iter().any(|g| g == family) {
+                s.push(family.to_string());
+            }
+        }
+        if f.mode.as_deref() == Some("issue-mix") {
+            s.push("thrust x1.15 (issue mix)".into());
+        }
+        s
     }
 
     /// Whether the world is passable with `d_s` as far as the run got (a world without
@@ -240,6 +285,12 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
     }
     let passable: Vec<&CampaignRow> = rows.iter().filter(|r| r.passable()).collect();
     table_line(&mut s, "**all passable**", &passable);
+    let unsuspected: Vec<&CampaignRow> = passable
+        .iter()
+        .copied()
+        .filter(|r| r.suspects().is_empty())
+        .collect();
+    table_line(&mut s, "all passable, no suspect fault in the mix", &unsuspected);
     s.push_str(
         "\n### By fault family (passable worlds; a run counts in every family of its mix)\n\n| fault family ",
     );
@@ -290,15 +341,20 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
     let failed: Vec<&CampaignRow> = rows.iter().filter(|r| !r.fault_failures().is_empty()).collect();
     let _ = writeln!(
         s,
-        "\n### Every failure ({}: {} in passable worlds)\n\nReplay one: `subt sim --scenario RUN/scenario.toml --out DIR`.\n",
+        "\n### Every failure ({}: {} in passable worlds, {} of them with no suspect fault, listed first)\n\n\
+         Suspects: thrust mismatch >= {:.0} %, solver <= {SUSPECT_SOLVER_ITERATIONS} iterations, dark floor, wet patches \
+         (the failure modes the trial traced; `crates/subt-report/src/campaign/faults.rs`). \
+         Replay one: `subt sim --scenario RUN/scenario.toml --out DIR`.\n",
         failed.len(),
-        failed.iter().filter(|r| r.passable()).count()
+        failed.iter().filter(|r| r.passable()).count(),
+        failed.iter().filter(|r| r.passable() && r.suspects().is_empty()).count(),
+        100.0 * SUSPECT_THRUST_MISMATCH,
     );
     if failed.is_empty() {
         s.push_str("None.\n");
     }
     let mut sorted = failed;
-    sorted.sort_by_key(|r| (!r.passable(), r.run_dir.clone()));
+    sorted.sort_by_key(|r| (!r.passable(), !r.suspects().is_empty(), r.run_dir.clone()));
     for r in sorted {
         let tunnel = match (r.fault.tunnel_width_m, r.fault.free_width_m) {
             (Some(w), Some(f)) => format!(
@@ -313,9 +369,15 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
         } else {
             format!("{} `{}`", r.fault.families.join(", "), r.fault.keys)
         };
+        let suspects = r.suspects();
+        let suspects = if suspects.is_empty() {
+            "**no suspect**".to_string()
+        } else {
+            format!("suspect: {}", suspects.join(", "))
+        };
         let _ = writeln!(
             s,
-            "- `{}` ({}, seed {}): {}{tunnel}; faults: {faults}",
+            "- `{}` ({}, seed {}): {}{tunnel}; {suspects}; faults: {faults}",
             r.run_dir.display(),
             r.world,
             r.seed,
@@ -323,4 +385,67 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
         );
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn row(extra: serde_json::Value) -> CampaignRow {
+        let mut v = serde_json::json!({
+            "scenario": "random_tunnel", "world": "random_tunnel_001", "seed": 1,
+            "collided": false, "min_clearance_m": 0.9, "min_wall_clearance_m": 0.95,
+            "safety_distance_m": 1.0, "path_coverage": 0.99, "end_reason": "mission_done",
+            "solver_us": { "median": 100.0, "p99": 200.0, "p999": 300.0, "max": 400.0 },
+            "solver_cpu_us": { "median": 90.0, "p99": 190.0, "p999": 290.0, "max": 390.0 },
+            "budget_misses": 0, "coverage": { "path_length_m": 100.0 },
+            "fault_mix": { "mode": "random", "families": ["gusts"], "keys": { "plant": { "wind": { "gust_std_mps": 0.3 } } } },
+            "tunnel": { "width_m": 3.0, "free_width_m": 2.8, "blockage": "none", "passable": true, "narrowest_at_m": null },
+        });
+        for (k, x) in extra.as_object().unwrap() {
+            v[k] = x.clone();
+        }
+        CampaignRow::from_json(Path::new("runs/x/metrics.json"), &v, Some(true)).unwrap()
+    }
+
+    #[test]
+    fn clean_runs_failures_and_suspects() {
+        let clean = row(serde_json::json!({}));
+        assert!(clean.fault_failures().is_empty());
+        assert!(clean.suspects().is_empty());
+        assert_eq!(clean.fault.step_cpu_us, Some([290.0, 390.0]));
+        assert_eq!(clean.tunnel_family(), "random, 2.5-3.5 m wide");
+        let close = row(serde_json::json!({ "min_wall_clearance_m": 0.85 }));
+        assert_eq!(close.fault_failures().len(), 1, "{:?}", close.fault_failures());
+        let thrust = row(serde_json::json!({
+            "end_reason": "duration",
+            "fault_mix": { "mode": "random", "families": ["thrust-mismatch", "solver-budget"],
+                "keys": { "plant": { "thrust_mismatch": 0.85 }, "faults": { "solver_max_iterations": 2 } } },
+        }));
+        assert_eq!(thrust.suspects(), vec!["thrust x0.85", "solver 2 iterations"]);
+        assert!(thrust.fault_failures()[0].contains("mission not done"));
+    }
+
+    #[test]
+    fn an_impassable_tunnel_counts_only_for_runs_that_reached_its_narrowing() {
+        let blocked = |coverage: f64| {
+            row(serde_json::json!({
+                "path_coverage": coverage, "end_reason": "duration",
+                "tunnel": { "width_m": 4.0, "free_width_m": 0.0, "blockage": "full", "passable": false, "narrowest_at_m": 60.0 },
+            }))
+        };
+        assert!(!blocked(0.57).passable());
+        assert_eq!(
+            blocked(0.57).tunnel_family(),
+            "random, full blockage (impassable)"
+        );
+        assert!(blocked(0.2).passable());
+        assert_eq!(
+            blocked(0.2).tunnel_family(),
+            "random, impassable, failed before the narrowing"
+        );
+        let md = fault_markdown(&[blocked(0.57), row(serde_json::json!({}))]);
+        assert!(md.contains("| **all passable** | 1 | 1/1 (100.0%)"), "{md}");
+    }
 }
