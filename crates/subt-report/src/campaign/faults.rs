@@ -13,7 +13,7 @@
 //! with the passable ones, as `random, impassable, failed before the narrowing`).
 //!
 //! **Suspects**: the failure list names, per failure, the faults of its mix that the
-//! 340-flight trial (issue 11) traced failures to: a thrust mismatch of 8 % or more (no
+//! 344-flight trial (issue 11) traced failures to: a thrust mismatch of 8 % or more (no
 //! integral action: the vehicle stays on the floor, hovers off its altitude or climbs into the
 //! roof), a solver capped at 3 iterations or fewer (not-converged answers that drift into a
 //! wall), a dark floor (no velocity source: the stale brake hovers, unseen drift) and wet
@@ -142,7 +142,7 @@ impl CampaignRow {
         why
     }
 
-    /// The faults of the run's mix that the 340-flight trial found to cause failures
+    /// The faults of the run's mix that the 344-flight trial found to cause failures
     /// (module docs, "Suspects"); empty when none is in the mix.
     pub fn suspects(&self) -> Vec<String> {
         let f = &self.fault;
