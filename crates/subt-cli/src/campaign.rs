@@ -18,8 +18,32 @@
 //! `control_effort` (RMS commanded tilt and thrust deviation from hover over the steps).
 //!
 //! Random tunnel `k` (`--random-tunnels K` gives `k = 1..=K`) is
-//! `TunnelSpec::random(k, &RandomTunnelSettings::default())` flown with the controller,
-//! sensors, plant and references of `paper_tunnel_6x4`, to the end of its path.
+//! `TunnelSpec::random(k, &settings)` flown with the controller, sensors, plant and references
+//! of `paper_tunnel_6x4`, to the end of its path; `settings` are `RandomTunnelSettings::default()`
+//! (widths 3.5-6 m, no blockage) unless `--tunnel-widths MIN,MAX`, `--blockage-probability P`
+//! or `--full-blockage-fraction F` change them (`crates/subt-sim/src/world/random_tunnel.rs`).
+//! `--floor-start` makes them take off from the floor at their start with the path at the
+//! reference altitude, as the paper's trials do (without it they start hovering at half the
+//! tunnel height, 0.5-1 m above the reference: with a thrust mismatch above 1 and no integral
+//! action the vehicle then never comes down to within `mission.takeoff_tolerance_m` of it and
+//! the take-off never ends). Its duration is `1.6 length_m / v + 30 s` without faults and, with `--faults random` or
+//! `issue-mix`, `2 L / v + 60 s` with `L` the tunnel's main path (faults slow a flight down).
+//!
+//! **The fault campaign** (issue 11): `--faults random` gives every job a fault mix drawn from
+//! its seed, `--faults issue-mix` the issue's fixed mix, `--faults none` (default) none
+//! ([`fault_mix`] lists the families and ranges). `--perception planes|paper-axes|scenario`
+//! sets `controller.perception.mode` of every job (default `planes`, the navigator users fly;
+//! `scenario` keeps each scenario's own). Every run also writes `scenario.toml`, the effective
+//! scenario with the mix in it (`subt sim --scenario RUN/scenario.toml` flies the run bitwise
+//! again), and `metrics.json` gets `fault_mix` (mode, families, keys), `perception` and, for a
+//! tunnel world, `tunnel` ([`tunnel_info`]: width, narrowest free width, blockage, whether it is
+//! passable with `d_s`). A campaign directory holds one fault mode: fly another mode into
+//! another `--out` and merge the two. The 2000-flight campaign of issue 11:
+//!
+//! ```text
+//! subt campaign --random-tunnels 600 --seeds 3 --tunnel-widths 2.5,6 --floor-start \
+//!     --blockage-probability 0.3 --full-blockage-fraction 0.2 --faults random --out c_rand
+//! ```
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -30,17 +54,20 @@ use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use subt_core::Settings;
-use subt_report::campaign::{merge, CampaignPlan, Job, JobScenario, Manifest, Shard, RANDOM_TUNNEL_SCENARIO};
+use subt_report::campaign::{merge, CampaignPlan, Job, Manifest, Shard};
 use subt_sim::runner::{
-    merge_onto, world_outline, write_log_csv, write_outline_csv, ClosedLoop, ControllerKind, LogRow,
-    Scenario, StartSpec, WorldSource, MAX_DURATION_S,
+    world_outline, write_log_csv, write_outline_csv, ClosedLoop, ControllerKind, LogRow, Scenario,
 };
-use subt_sim::world::{RandomTunnelSettings, TunnelSpec};
-use subt_sim::SensorSuiteSettings;
 
 use crate::sim::load_scenario;
 
+pub mod fault_mix;
+mod jobs;
 mod shard_env;
+pub mod tunnel_info;
+
+use fault_mix::FaultMode;
+use jobs::{job_scenario, tunnel_settings, JobSetup, RandomTunnels};
 
 /// Scenario whose settings the random tunnels are flown with.
 const RANDOM_TUNNEL_TEMPLATE: &str = "paper_tunnel_6x4";
@@ -52,6 +79,17 @@ pub enum OnOff {
     On,
     /// Disabled.
     Off,
+}
+
+/// `--perception`: the perception mode every job flies.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PerceptionArg {
+    /// Constraint planes (`controller.perception.mode = "planes"`).
+    Planes,
+    /// The paper's five axis distances.
+    PaperAxes,
+    /// Each scenario's own setting.
+    Scenario,
 }
 
 /// Arguments of `subt campaign`.
@@ -116,6 +154,31 @@ pub struct CampaignArgs {
     /// e.g. `velocity_clamp.cp_dist_m=0.8`; repeatable.
     #[arg(long = "baseline", value_name = "KEY=VALUE")]
     pub baseline_overrides: Vec<String>,
+    /// Fault mix of every job: `none`, `random` (drawn per job from its seed; the families and
+    /// ranges: `crates/subt-cli/src/campaign/fault_mix.rs`) or `issue-mix` (issue 11's: 20 %
+    /// lidar dropouts, 10 % bursts, 0.1 s lidar latency, 30 % flow dropouts, thrust x1.15,
+    /// gusts 0.5 m/s).
+    #[arg(long, value_enum, default_value_t = FaultMode::None)]
+    pub faults: FaultMode,
+    /// Perception mode of every job (`controller.perception.mode`); `scenario` keeps each
+    /// scenario's own.
+    #[arg(long, value_enum, default_value_t = PerceptionArg::Planes)]
+    pub perception: PerceptionArg,
+    /// Width range of the random tunnels, `MIN,MAX` in m (default 3.5,6).
+    #[arg(long, value_delimiter = ',', value_name = "MIN,MAX")]
+    pub tunnel_widths: Option<Vec<f64>>,
+    /// Probability that a random tunnel gets one blockage (a rock-fall leaving a gap, or a full
+    /// one); default 0.
+    #[arg(long, default_value_t = 0.0)]
+    pub blockage_probability: f64,
+    /// Of the random tunnels' blockages, the fraction that closes the tunnel; default 0.
+    #[arg(long, default_value_t = 0.0)]
+    pub full_blockage_fraction: f64,
+    /// Random tunnels take off from the floor at their start, with the path at the reference
+    /// altitude (as the paper's trials); without it they start hovering at half the tunnel
+    /// height, above the 1 m reference (the original random tunnels).
+    #[arg(long)]
+    pub floor_start: bool,
 }
 
 /// Subcommands of `subt campaign`.
@@ -177,91 +240,6 @@ fn run_merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The scenario of random tunnel `index`: the template's settings, the tunnel's world and
-/// start, no timed commands, long enough to fly the whole path.
-fn random_tunnel_scenario(template: &Scenario, index: u64) -> anyhow::Result<Scenario> {
-    let tunnel_settings = RandomTunnelSettings::default();
-    let mut spec = TunnelSpec::random(index, &tunnel_settings)?;
-    spec.name = format!("{RANDOM_TUNNEL_SCENARIO}_{index:03}");
-    let mut s = template.clone();
-    s.name = RANDOM_TUNNEL_SCENARIO.to_string();
-    s.description = format!("random tunnel {index} (TunnelSpec::random, default settings)");
-    s.world = WorldSource {
-        tunnel: Some(spec),
-        ..WorldSource::default()
-    };
-    s.start = StartSpec::default();
-    s.commands.clear();
-    s.mission.target_along_m = None;
-    let speed = s.reference.velocity[0].hypot(s.reference.velocity[1]).max(0.1);
-    // The path is at least `length_m`; bends add some. Take-off and margin on top.
-    s.run.duration = (1.6 * tunnel_settings.length_m / speed + 30.0).min(MAX_DURATION_S);
-    Ok(s)
-}
-
-/// The scenario a job flies (seed, noise and duration applied), validated.
-fn job_scenario(
-    job: &Job,
-    named: &[(String, Scenario)],
-    template: Option<&Scenario>,
-    args: &CampaignArgs,
-) -> anyhow::Result<Scenario> {
-    let mut s = match &job.scenario {
-        JobScenario::Named(name) => named
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, s)| s.clone())
-            .with_context(|| format!("scenario `{name}` was not loaded"))?,
-        JobScenario::RandomTunnel { index } => {
-            random_tunnel_scenario(template.context("random-tunnel template not loaded")?, *index)?
-        }
-    };
-    s.run.seed = job.seed;
-    s.run.controller = job.controller.parse::<ControllerKind>()?;
-    if !args.baseline_overrides.is_empty() {
-        s.baseline = merge_onto(
-            &s.baseline,
-            &baseline_overrides(&args.baseline_overrides)?,
-            "baseline",
-            "--baseline",
-        )?;
-    }
-    if args.noise == OnOff::Off {
-        s.sensors = SensorSuiteSettings::ideal();
-    }
-    if let Some(d) = args.duration {
-        s.run.duration = d;
-    }
-    s.validate("subt campaign (--duration, seed, noise)")?;
-    Ok(s)
-}
-
-/// `--baseline SECTION.KEY=VALUE` arguments as one nested TOML table.
-fn baseline_overrides(args: &[String]) -> anyhow::Result<toml::Table> {
-    let mut root = toml::Table::new();
-    for a in args {
-        let (path, value) = a
-            .split_once('=')
-            .with_context(|| format!("--baseline `{a}`: expected SECTION.KEY=VALUE"))?;
-        let value: toml::Value = format!("v = {}", value.trim())
-            .parse::<toml::Table>()
-            .ok()
-            .and_then(|mut t| t.remove("v"))
-            .with_context(|| format!("--baseline `{a}`: `{value}` is not a TOML value"))?;
-        let parts: Vec<&str> = path.trim().split('.').collect();
-        let mut table = &mut root;
-        for part in &parts[..parts.len() - 1] {
-            table = table
-                .entry(part.to_string())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-                .as_table_mut()
-                .with_context(|| format!("--baseline `{a}`: `{part}` is not a section"))?;
-        }
-        table.insert(parts[parts.len() - 1].to_string(), value);
-    }
-    Ok(root)
-}
-
 /// The control effort of a run: RMS commanded tilt `sqrt(phi_d^2 + theta_d^2)` [deg] and RMS
 /// thrust deviation from hover `T - g` [m/s^2] over its steps.
 fn control_effort(rows: &[LogRow], gravity_mps2: f64) -> serde_json::Value {
@@ -281,7 +259,11 @@ fn control_effort(rows: &[LogRow], gravity_mps2: f64) -> serde_json::Value {
 }
 
 /// Flies one job and writes its files into a staging folder, then moves them into place.
-fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> anyhow::Result<bool> {
+fn fly(job: &Job, setup: &JobSetup, out: &Path, log: bool, figures: bool) -> anyhow::Result<bool> {
+    let scenario = &setup.scenario;
+    let scenario_toml = scenario
+        .to_toml_string()
+        .context("writing the effective scenario")?;
     let dir = job.run_dir(out);
     let mut closed_loop = ClosedLoop::selected(scenario).context("setting up the run")?;
     let outline = log.then(|| {
@@ -297,7 +279,8 @@ fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> 
     let staging = parent.join(format!(".seed-{:04}.partial-{}", job.seed, std::process::id()));
     std::fs::create_dir_all(&staging).with_context(|| format!("creating {}", staging.display()))?;
     let write = || -> anyhow::Result<Vec<&'static str>> {
-        let mut files = vec!["metrics.json"];
+        let mut files = vec!["metrics.json", "scenario.toml"];
+        std::fs::write(staging.join("scenario.toml"), &scenario_toml).context("writing scenario.toml")?;
         let mut metrics = serde_json::to_value(&outcome.metrics).context("serializing metrics")?;
         if let Some(m) = metrics.as_object_mut() {
             m.insert("controller".into(), scenario.run.controller.as_str().into());
@@ -305,6 +288,12 @@ fn fly(job: &Job, scenario: &Scenario, out: &Path, log: bool, figures: bool) -> 
                 "control_effort".into(),
                 control_effort(&outcome.rows, scenario.controller.model.gravity_mps2),
             );
+            m.insert("fault_mix".into(), setup.mix.to_json());
+            let mode = serde_json::to_value(scenario.controller.perception.mode).unwrap_or_default();
+            m.insert("perception".into(), mode);
+            if let Some(t) = tunnel_info::of(scenario) {
+                m.insert("tunnel".into(), t);
+            }
         }
         let text = serde_json::to_string_pretty(&metrics).context("serializing metrics")?;
         std::fs::write(staging.join("metrics.json"), text + "\n").context("writing metrics.json")?;
@@ -365,12 +354,17 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     } else {
         None
     };
+    let tunnels = RandomTunnels {
+        settings: tunnel_settings(args)?,
+        faults: args.faults != FaultMode::None,
+        floor_start: args.floor_start,
+    };
     let jobs = plan.shard_jobs(shard);
     // Build every job's scenario up front too (validation errors name the job).
-    let work: Vec<(Job, Scenario)> = jobs
+    let work: Vec<(Job, JobSetup)> = jobs
         .into_iter()
         .map(|job| {
-            let s = job_scenario(&job, &named, template.as_ref(), args)
+            let s = job_scenario(&job, &named, template.as_ref(), &tunnels, args)
                 .with_context(|| format!("{} seed {}", job.scenario_dir_name(), job.seed))?;
             Ok((job, s))
         })
@@ -383,7 +377,7 @@ fn run_campaign(args: &CampaignArgs, settings: &Settings) -> anyhow::Result<()> 
     }
     .write(out)?;
 
-    let todo: Vec<&(Job, Scenario)> = work
+    let todo: Vec<&(Job, JobSetup)> = work
         .iter()
         .filter(|(job, _)| args.force || !job.run_dir(out).join("metrics.json").is_file())
         .collect();
