@@ -98,6 +98,10 @@ pub enum Fallback {
     NonFiniteEstimate,
     /// The solver spent its time budget (`SolveStatus::OutOfTime`) before its answer was ready.
     OutOfTime,
+    /// The solver spent its iteration budget (`SolveStatus::NotConverged`) on an answer that
+    /// still violates the constraints by more than `navigator.max_unconverged_violation_m`
+    /// (a not-converged but feasible answer is flown).
+    NotConverged,
 }
 
 impl Fallback {
@@ -108,6 +112,7 @@ impl Fallback {
             Fallback::NonFiniteSolution => "non_finite_solution",
             Fallback::NonFiniteEstimate => "non_finite_estimate",
             Fallback::OutOfTime => "out_of_time",
+            Fallback::NotConverged => "not_converged",
         }
     }
 
@@ -118,6 +123,7 @@ impl Fallback {
             Fallback::NonFiniteSolution => "held_plan:non_finite_solution",
             Fallback::NonFiniteEstimate => "held_plan:non_finite_estimate",
             Fallback::OutOfTime => "held_plan:out_of_time",
+            Fallback::NotConverged => "held_plan:not_converged",
         }
     }
 }
@@ -563,13 +569,20 @@ impl Navigator {
                 Ok(report) if report.status == SolveStatus::OutOfTime => {
                     (Some(report), Some(Fallback::OutOfTime))
                 }
+                Ok(report)
+                    if report.status == SolveStatus::NotConverged
+                        && !(report.max_violation_m
+                            <= self.settings.navigator.max_unconverged_violation_m) =>
+                {
+                    (Some(report), Some(Fallback::NotConverged))
+                }
                 Ok(report) => (Some(report), None),
                 Err(_) => (None, Some(Fallback::SolverError)),
             }
         };
-        // a failed solve starts the next one cold; a late one keeps its finite iterate as
-        // the warm start (a cold start would be later still)
-        if fallback.is_some() && fallback != Some(Fallback::OutOfTime) {
+        // a failed solve starts the next one cold; a late or unconverged one keeps its finite
+        // iterate as the warm start (a cold start would need more iterations still)
+        if fallback.is_some() && !matches!(fallback, Some(Fallback::OutOfTime | Fallback::NotConverged)) {
             self.reset_plan();
         }
         SolveOutcome { report, fallback }

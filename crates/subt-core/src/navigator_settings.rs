@@ -49,6 +49,10 @@ pub struct NavigatorSettings {
     /// by one stage per step) is flown for at most this many steps; then the braking fallback
     /// command. 0: brake at once.
     pub plan_hold_steps: usize,
+    /// A solve that spends its iteration budget (`not_converged`) with a constraint violation
+    /// above this [m] counts as failed: the held plan, then the brake. A feasible
+    /// not-converged answer is flown.
+    pub max_unconverged_violation_m: f64,
     /// Thrust-effectiveness estimate (`navigator/thrust_scale.rs`; cf. PX4's hover thrust
     /// estimator): time constant [s] of its filter; 0 turns it off (the paper's loop).
     pub thrust_scale_time_constant_s: f64,
@@ -78,6 +82,7 @@ impl Default for NavigatorSettings {
             recovery_tilt_rad: 0.15,
             recovery_margin_m: 0.05,
             plan_hold_steps: 10,
+            max_unconverged_violation_m: 0.01,
             thrust_scale_time_constant_s: 1.0,
             thrust_scale_deadband: 0.03,
             thrust_scale_max_error: 0.3,
@@ -103,6 +108,7 @@ impl NavigatorSettings {
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
         key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
         key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
+        key("max_unconverged_violation_m", "m", NON_NEGATIVE, "A solve out of iterations whose answer violates the constraints by more than this counts as failed (held plan, then brake)"),
         key("thrust_scale_time_constant_s", "s", NON_NEGATIVE, "Thrust-effectiveness estimate `k_hat` (cf. PX4's hover thrust estimator): filter time constant; the sent thrust is `T_ocp / s`; 0 = off"),
         key("thrust_scale_deadband", "-", Allowed::closed(0.0, 1.0), "Part of `|k_hat - 1|` left to the altitude integrator: `s = 1 + dead(k_hat - 1)`"),
         key("thrust_scale_max_error", "-", Allowed::closed(0.0, 1.0), "Largest correction `|s - 1|` of the sent thrust"),
@@ -147,6 +153,10 @@ impl NavigatorSettings {
             ));
         }
         check_non_negative("navigator.recovery_margin_m", self.recovery_margin_m)?;
+        check_non_negative(
+            "navigator.max_unconverged_violation_m",
+            self.max_unconverged_violation_m,
+        )?;
         check_non_negative(
             "navigator.thrust_scale_time_constant_s",
             self.thrust_scale_time_constant_s,

@@ -18,6 +18,8 @@ const OK: u8 = 0;
 const ERROR: u8 = 1;
 const LATE: u8 = 2;
 const NAN: u8 = 3;
+const UNCONVERGED: u8 = 4;
+const UNCONVERGED_FEASIBLE: u8 = 5;
 
 /// The settings' own backend, failing as `mode` says.
 struct Flaky {
@@ -34,6 +36,17 @@ impl Flaky {
             }),
             LATE => r.map(|rep| SolveReport {
                 status: SolveStatus::OutOfTime,
+                ..rep
+            }),
+            // the iteration budget spent, the answer 0.3 m inside a constraint
+            UNCONVERGED => r.map(|rep| SolveReport {
+                status: SolveStatus::NotConverged,
+                max_violation_m: 0.3,
+                ..rep
+            }),
+            UNCONVERGED_FEASIBLE => r.map(|rep| SolveReport {
+                status: SolveStatus::NotConverged,
+                max_violation_m: 0.0,
                 ..rep
             }),
             _ => r,
@@ -160,6 +173,25 @@ fn a_failed_solve_flies_the_shifted_good_plan_then_brakes() {
 #[test]
 fn a_late_solve_flies_the_shifted_good_plan_then_brakes() {
     check_hold_then_brake(LATE, Fallback::OutOfTime);
+}
+
+#[test]
+fn an_unconverged_infeasible_answer_flies_the_shifted_good_plan_then_brakes() {
+    check_hold_then_brake(UNCONVERGED, Fallback::NotConverged);
+}
+
+#[test]
+fn an_unconverged_feasible_answer_is_flown() {
+    let settings = Settings::default();
+    let (mut nav, mode) = navigator(&settings);
+    step(&mut nav);
+    mode.store(UNCONVERGED_FEASIBLE, Ordering::Relaxed);
+    for _ in 0..3 * settings.navigator.plan_hold_steps {
+        let o = step(&mut nav);
+        assert_eq!((o.fallback, o.held_plan), (None, false));
+        assert_eq!(o.command.roll_rad, nav.plan()[0]);
+        in_box(&settings, &o);
+    }
 }
 
 #[test]
