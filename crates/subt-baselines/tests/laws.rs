@@ -144,6 +144,7 @@ fn both_baselines_give_finite_commands_inside_the_box_for_any_scan() {
             });
             let estimate = (k % 7 == 3).then_some([f64::NAN, 0.1, 0.0, 0.0, 0.0, 0.0]);
             let input = StepInput {
+                ages: Default::default(),
                 scan: (k % 3 != 0).then_some(&s),
                 cloud: None,
                 range_up: None,

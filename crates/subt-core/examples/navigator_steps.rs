@@ -49,6 +49,7 @@ fn main() {
         }
         let _ = navigator.on_range_down(1.0);
         let input = StepInput {
+            ages: Default::default(),
             scan: Some(&scan),
             cloud: None,
             range_up: Some(range_up),

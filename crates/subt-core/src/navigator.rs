@@ -6,6 +6,7 @@
 //! `Ts`. The estimator runs inside it at the IMU rate ([`Navigator::on_imu`], ...), the step
 //! reads the latest estimate. Nothing here allocates after [`Navigator::new`].
 
+pub mod latency;
 mod planes;
 mod recovery;
 
@@ -24,6 +25,7 @@ use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 use crate::validate::ConfigError;
 
 pub use crate::navigator_settings::NavigatorSettings;
+pub use latency::InputAges;
 
 /// References of one step, set by the mission layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -61,6 +63,9 @@ pub struct StepInput<'a> {
     pub estimate: Option<[f64; 6]>,
     /// References.
     pub references: References,
+    /// How old each input is [s] (latency compensation, `navigator/latency.rs`); all 0 by
+    /// default: used as if measured now.
+    pub ages: InputAges,
 }
 
 /// The command to the attitude controller.
@@ -170,6 +175,15 @@ struct Perceived {
     scan_rejected: bool,
 }
 
+/// The ages one step compensates ([`latency::compensated_age_s`]; `None`: not at all).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CompensatedAges {
+    scan_s: Option<f64>,
+    cloud_s: Option<f64>,
+    range_up_s: Option<f64>,
+    estimate_s: Option<f64>,
+}
+
 /// The heading correction of one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct HeadingCommand {
@@ -209,6 +223,12 @@ pub struct Navigator {
     good_plan: Vec<f64>,
     /// Steps the good plan may still be flown (`navigator.plan_hold_steps` after a good solve).
     good_plan_steps_left: usize,
+    /// The commands flown over the last steps (the latency compensation's prediction).
+    commands: latency::CommandRing,
+    /// Largest input age compensated so far [s] (0: none).
+    compensated_age_max_s: f64,
+    /// Steps that compensated at least one input's age.
+    compensated_steps: u64,
 }
 
 impl Navigator {
@@ -245,6 +265,9 @@ impl Navigator {
             planes: planes::PlaneTracker::new(settings),
             good_plan: u.clone(),
             good_plan_steps_left: 0,
+            commands: latency::CommandRing::default(),
+            compensated_age_max_s: 0.0,
+            compensated_steps: 0,
             u,
         })
     }
@@ -268,6 +291,16 @@ impl Navigator {
     /// Point clouds a step could not reduce to planes (no valid point, bad geometry).
     pub fn clouds_rejected(&self) -> u64 {
         self.planes.clouds_rejected()
+    }
+
+    /// Largest input age [s] a step predicted over so far (latency compensation; 0: none).
+    pub fn compensated_age_max_s(&self) -> f64 {
+        self.compensated_age_max_s
+    }
+
+    /// Steps that predicted at least one input to now (latency compensation).
+    pub fn compensated_steps(&self) -> u64 {
+        self.compensated_steps
     }
 
     /// The last planned input sequence `u_0..u_{N-1}`.
@@ -297,11 +330,24 @@ impl Navigator {
         } else {
             self.settings.ocp.sample_time_s
         };
+        let c = &self.last_command;
+        self.commands
+            .push([c.roll_rad, c.pitch_rad, c.thrust_mps2], dt_s);
+        let ages = self.compensated_ages(&input.ages);
         let state = input
             .estimate
             .unwrap_or_else(|| self.ekf.estimate().model_state());
+        let state = match ages.estimate_s {
+            Some(age_s) => {
+                let hover = hover_input(&self.settings.model);
+                self.commands.predict(&self.settings.model, &state, age_s, hover)
+            }
+            None => state,
+        };
         let perceived = self.perceive(input);
-        let distances_m = self.hold_or_age(&perceived.measured_m, &state, dt_s);
+        let mut measured_now = perceived.measured_m;
+        latency::compensate_distances(&mut measured_now, &state, ages.scan_s, ages.range_up_s);
+        let distances_m = self.hold_or_age(&measured_now, &state, dt_s);
         let heading = self.correct_heading(input, dt_s);
         let references = self.shape_references(&state, &input.references, dt_s);
         let params = self.ocp_params(&state, &distances_m, &references);
@@ -315,6 +361,7 @@ impl Navigator {
                     input.range_up.as_ref(),
                     &state,
                     input.references.altitude_m,
+                    [ages.scan_s, ages.cloud_s, ages.range_up_s],
                     dt_s,
                 );
                 let mut rows = step.rows;
@@ -380,6 +427,26 @@ impl Navigator {
                 (self.fallback_command(state, r, yaw_rate_rps), false)
             }
         }
+    }
+
+    /// The ages this step compensates (`None`: not at all), and the counts of them.
+    fn compensated_ages(&mut self, ages: &InputAges) -> CompensatedAges {
+        let max_s = self.settings.navigator.max_compensated_age_s;
+        let out = CompensatedAges {
+            scan_s: latency::compensated_age_s(ages.scan_s, max_s),
+            cloud_s: latency::compensated_age_s(ages.cloud_s, max_s),
+            range_up_s: latency::compensated_age_s(ages.range_up_s, max_s),
+            estimate_s: latency::compensated_age_s(ages.estimate_s, max_s),
+        };
+        let largest = [out.scan_s, out.cloud_s, out.range_up_s, out.estimate_s]
+            .into_iter()
+            .flatten()
+            .fold(0.0, f64::max);
+        if largest > 0.0 {
+            self.compensated_steps += 1;
+            self.compensated_age_max_s = self.compensated_age_max_s.max(largest);
+        }
+        out
     }
 
     /// Perception: the five distances measured now (paper Section 4); without a scan only

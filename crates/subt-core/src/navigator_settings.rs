@@ -49,6 +49,10 @@ pub struct NavigatorSettings {
     /// by one stage per step) is flown for at most this many steps; then the braking fallback
     /// command. 0: brake at once.
     pub plan_hold_steps: usize,
+    /// Latency compensation (`navigator/latency.rs`): an input older than this [s] is
+    /// predicted to now over this age only (its staleness is the host's to judge, as
+    /// before); 0 turns the compensation off.
+    pub max_compensated_age_s: f64,
 }
 
 impl Default for NavigatorSettings {
@@ -67,6 +71,7 @@ impl Default for NavigatorSettings {
             recovery_tilt_rad: 0.15,
             recovery_margin_m: 0.05,
             plan_hold_steps: 10,
+            max_compensated_age_s: 0.3,
         }
     }
 }
@@ -88,6 +93,7 @@ impl NavigatorSettings {
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
         key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
         key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
+        key("max_compensated_age_s", "s", NON_NEGATIVE, "Latency compensation: inputs are predicted to now (state with the model and the commands flown since, distances with the velocity) over at most this age; 0 = off"),
     ];
 
     /// Checks every field; names the first bad one.
@@ -128,6 +134,7 @@ impl NavigatorSettings {
             ));
         }
         check_non_negative("navigator.recovery_margin_m", self.recovery_margin_m)?;
+        check_non_negative("navigator.max_compensated_age_s", self.max_compensated_age_s)?;
         Ok(())
     }
 }

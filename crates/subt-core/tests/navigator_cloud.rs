@@ -46,6 +46,7 @@ fn rock_cloud(range_m: f64, elevation_deg: f64) -> Vec<[f32; 3]> {
 
 fn step(nav: &mut Navigator, scan: &LaserScan, cloud: Option<&[[f32; 3]]>) -> StepOutput {
     let input = StepInput {
+        ages: Default::default(),
         scan: Some(scan),
         cloud: cloud.map(|points_m| PointCloud {
             points_m,

@@ -80,6 +80,7 @@ fn step(nav: &mut Navigator) -> StepOutput {
     let mut scan = scan360();
     box_scan([20.0, 20.0, 1.2, 1.8], &mut scan);
     let input = StepInput {
+        ages: Default::default(),
         scan: Some(&scan),
         cloud: None,
         range_up: None,

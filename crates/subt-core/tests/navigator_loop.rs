@@ -23,6 +23,7 @@ fn fly_at_wall(safety_distance_m: f64, steps: usize) -> (f64, f64, f64) {
     for _ in 0..steps {
         box_scan([x[6], x[7], x[8], x[9]], &mut scan);
         let input = StepInput {
+            ages: Default::default(),
             scan: Some(&scan),
             cloud: None,
             range_up: Some(RangeReading {
@@ -75,6 +76,7 @@ fn bad_input_gives_a_finite_fallback_with_a_reason() {
     box_scan([3.0, 3.0, 2.0, 2.0], &mut scan);
     scan.ranges[10] = f64::NAN;
     let input = StepInput {
+        ages: Default::default(),
         scan: Some(&scan),
         cloud: None,
         range_up: None,
@@ -102,6 +104,7 @@ fn bad_input_gives_a_finite_fallback_with_a_reason() {
         ..scan360()
     };
     let input = StepInput {
+        ages: Default::default(),
         scan: Some(&bad),
         estimate: Some([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
         ..input

@@ -22,6 +22,7 @@ fn planes_settings() -> Settings {
 
 fn input<'a>(scan: Option<&'a subt_core::perception::LaserScan>, x: &[f64; NX]) -> StepInput<'a> {
     StepInput {
+        ages: Default::default(),
         scan,
         cloud: None,
         range_up: Some(RangeReading {

@@ -50,6 +50,7 @@ fn walls(d: [f64; 4]) -> LaserScan {
 
 fn step(nav: &mut Navigator, scan: Option<&LaserScan>, estimate: [f64; 6], dt_s: f64) -> StepOutput {
     let input = StepInput {
+        ages: Default::default(),
         scan,
         cloud: None,
         range_up: Some(up(2.0)),
@@ -224,6 +225,7 @@ fn the_fallback_brakes_holds_altitude_and_resets_the_plan() {
 
     let (z, vx, vy, vz) = (0.8, 0.5, -0.2, 0.1);
     let input = StepInput {
+        ages: Default::default(),
         scan: Some(&scan),
         cloud: None,
         range_up: None,
@@ -253,6 +255,7 @@ fn the_fallback_brakes_holds_altitude_and_resets_the_plan() {
 
     // Fast and high: clamped to the box. Unknown altitude: no altitude term.
     let input = StepInput {
+        ages: Default::default(),
         estimate: Some([f64::NAN, 5.0, -5.0, 0.0, 0.0, 0.0]),
         yaw_rate_rps: f64::NAN,
         ..input
@@ -350,6 +353,7 @@ fn the_ocp_flies_the_shaped_altitude_reference() {
         s.navigator.altitude_integral_gain_per_s = gain;
         let mut nav = Navigator::new(&s).unwrap();
         let input = StepInput {
+            ages: Default::default(),
             scan: Some(&scan),
             cloud: None,
             range_up: Some(up(2.0)),

@@ -89,6 +89,7 @@ fn one_step(s: &Settings) {
     let mut nav = Navigator::new(s).expect("validated settings build a navigator");
     let scan = scan360();
     let input = StepInput {
+        ages: Default::default(),
         scan: Some(&scan),
         cloud: None,
         range_up: None,

@@ -160,6 +160,7 @@ proptest! {
         let mut nav = Navigator::new(&s).unwrap();
         for (scan, up, yaw_rate, estimate, (z, vx, vy), dt) in &steps {
             let input = StepInput {
+                ages: Default::default(),
                 scan: scan.as_ref(),
                 cloud: None,
                 range_up: *up,

@@ -11,7 +11,7 @@
 
 use std::f64::consts::PI;
 
-use subt_core::navigator::{Command, Navigator, References, StepInput, StepOutput};
+use subt_core::navigator::{Command, InputAges, Navigator, References, StepInput, StepOutput};
 use subt_core::perception::{wrap_angle_rad, PointCloud, RangeReading};
 use subt_core::{ConfigError, Settings};
 
@@ -89,6 +89,8 @@ pub struct Onboard {
     brake: Option<Sensor>,
     last_phase: MissionPhase,
     attitude_required: bool,
+    /// Input ages a host knows better than `now - stamp` ([`Onboard::set_input_ages`]).
+    host_ages: Option<InputAges>,
 }
 
 impl Onboard {
@@ -109,6 +111,7 @@ impl Onboard {
             brake: None,
             last_phase: MissionPhase::Idle,
             attitude_required: true,
+            host_ages: None,
         })
     }
 
@@ -118,6 +121,32 @@ impl Onboard {
     /// the yaw rate) turns it off; a stale IMU, flow or downward range still brakes.
     pub fn set_attitude_required(&mut self, required: bool) {
         self.attitude_required = required;
+    }
+
+    /// The input ages handed to the navigator's latency compensation: `None` (default) =
+    /// `now - stamp` of each sample ([`SensorSet::age_s`]; the estimate's is the IMU's with
+    /// the `ekf` velocity source, the velocity's with `autopilot`); `Some` = these, for a
+    /// host whose stamps are not the measurement times but that knows its sensors'
+    /// latencies (the simulator: `crates/subt-sim/src/runner/closed_loop.rs`).
+    pub fn set_input_ages(&mut self, ages: Option<InputAges>) {
+        self.host_ages = ages;
+    }
+
+    /// The input ages of a step at `now_s` (see [`Onboard::set_input_ages`]).
+    fn input_ages(&self, now_s: f64) -> InputAges {
+        if let Some(ages) = self.host_ages {
+            return ages;
+        }
+        let estimate = match self.settings.velocity_source {
+            VelocitySource::Ekf => Sensor::Imu,
+            VelocitySource::Autopilot => Sensor::Velocity,
+        };
+        InputAges {
+            scan_s: self.sensors.age_s(Sensor::Scan, now_s),
+            cloud_s: self.sensors.age_s(Sensor::Cloud, now_s),
+            range_up_s: self.sensors.age_s(Sensor::RangeUp, now_s),
+            estimate_s: self.sensors.age_s(estimate, now_s),
+        }
     }
 
     /// The navigator (read-only).
@@ -509,6 +538,7 @@ impl Onboard {
             yaw_rate_rps: gyro_z,
             estimate,
             references,
+            ages: self.input_ages(now_s),
         };
         self.navigator.step(&input, dt_s)
     }

@@ -415,6 +415,29 @@ impl SensorSet {
         };
         within(t, now_s, timeout)
     }
+
+    /// The stamp of the latest sample of `sensor` [s], if any.
+    pub fn stamp_s(&self, sensor: Sensor) -> Option<f64> {
+        match sensor {
+            Sensor::Scan => self.scan.as_ref().map(|x| x.t_s),
+            Sensor::Attitude => self.attitude.as_ref().map(|x| x.t_s),
+            Sensor::Velocity => self.velocity.as_ref().map(|x| x.t_s),
+            Sensor::RangeDown => self.range_down.as_ref().map(|x| x.t_s),
+            Sensor::RangeUp => self.range_up.as_ref().map(|x| x.t_s),
+            Sensor::Imu => self.imu.as_ref().map(|x| x.t_s),
+            Sensor::Flow => self.flow.as_ref().map(|x| x.t_s),
+            Sensor::Cloud => self.cloud.as_ref().map(|x| x.t_s),
+        }
+    }
+
+    /// How old the latest sample of `sensor` is at `now_s` [s]: `now - stamp`, 0 without a
+    /// sample or for a stamp not in the past (the latency compensation's input age).
+    pub fn age_s(&self, sensor: Sensor, now_s: f64) -> f64 {
+        match self.stamp_s(sensor) {
+            Some(t_s) if (now_s - t_s).is_finite() && now_s > t_s => now_s - t_s,
+            _ => 0.0,
+        }
+    }
 }
 
 /// Whether a sample stamped `t_s` is at most `limit_s` away from `now_s` (either side).

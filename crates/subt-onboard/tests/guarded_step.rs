@@ -116,6 +116,7 @@ fn fresh_data_is_a_plain_navigator_step_and_a_stale_scan_brakes() {
         feed(&mut o, &mut nav, t, k % 2 == 0, &scan);
         let g = o.guarded_step(t, TS_S, 0.01, &CRUISE, true);
         let input = StepInput {
+            ages: Default::default(),
             scan: (k % 2 == 0).then_some(&scan),
             cloud: None,
             range_up: Some(DOWN),

@@ -174,6 +174,7 @@ impl PlaneTracker {
         cloud: Option<&PointCloud<'_>>,
         levelling: Levelling,
         v_mps: [f64; 3],
+        age_s: Option<f64>,
         dt_s: f64,
     ) {
         let track = &mut self.cloud;
@@ -193,10 +194,15 @@ impl PlaneTracker {
             }
         });
         let hold_s = settings.navigator.unknown_hold_s;
-        let (roof, floor) = match measured {
+        let (mut roof, mut floor) = match measured {
             Some(_) => (track.reduction.roof, track.reduction.floor),
             None => (None, None),
         };
+        if let Some(age_s) = age_s {
+            for plane in roof.iter_mut().chain(floor.iter_mut()) {
+                dead_reckon(plane, v_mps, age_s);
+            }
+        }
         hold_nearer(&mut track.roof, &mut track.roof_age_s, roof, hold_s, v_mps, dt_s);
         hold_nearer(
             &mut track.floor,
@@ -209,7 +215,11 @@ impl PlaneTracker {
         if let Some(p) = measured {
             track.walls.clear();
             for wall in &self.scratch.as_slice()[..p.walls.walls] {
-                track.walls.push(*wall);
+                let mut wall = *wall;
+                if let Some(age_s) = age_s {
+                    dead_reckon(&mut wall, v_mps, age_s);
+                }
+                track.walls.push(wall);
             }
             track.age_s = 0.0;
             track.used += 1;
@@ -219,7 +229,10 @@ impl PlaneTracker {
     }
 
     /// The rows of this step from the scan, the cloud, the upward reading, the estimate
-    /// `[z, vx, vy, vz, phi, theta]` and the mission's altitude reference `z_r` [m].
+    /// `[z, vx, vy, vz, phi, theta]` and the mission's altitude reference `z_r` [m]; the
+    /// scan's, the cloud's and the upward reading's planes are first moved over their
+    /// compensated `ages` (`[scan, cloud, range_up]`, `navigator/latency.rs`) by
+    /// `-(n . v) age`.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn update(
         &mut self,
@@ -229,8 +242,10 @@ impl PlaneTracker {
         range_up: Option<&RangeReading>,
         state: &[f64; 6],
         z_ref_m: f64,
+        ages: [Option<f64>; 3],
         dt_s: f64,
     ) -> PlanesStep {
+        let [scan_age_s, cloud_age_s, range_up_age_s] = ages;
         let perception = &settings.perception;
         let hold_s = settings.navigator.unknown_hold_s;
         let levelling = Levelling {
@@ -251,13 +266,21 @@ impl PlaneTracker {
         };
         if measured {
             self.walls = self.scratch;
+            if let Some(age_s) = scan_age_s {
+                for plane in self.walls.as_mut_slice() {
+                    dead_reckon(plane, v_mps, age_s);
+                }
+            }
             self.walls_age_s = 0.0;
         } else {
             age_walls(&mut self.walls, &mut self.walls_age_s, hold_s, v_mps, dt_s);
         }
         let roof = range_up.and_then(|up| roof_from_range(up, levelling, perception).ok().flatten());
         match roof {
-            Some(plane) if plane.distance_m.is_finite() => {
+            Some(mut plane) if plane.distance_m.is_finite() => {
+                if let Some(age_s) = range_up_age_s {
+                    dead_reckon(&mut plane, v_mps, age_s);
+                }
                 self.roof = Some(plane);
                 self.roof_age_s = 0.0;
             }
@@ -273,7 +296,7 @@ impl PlaneTracker {
             }
         }
         if cloud.is_some() || self.cloud.age_s.is_finite() {
-            self.update_cloud(settings, cloud, levelling, v_mps, dt_s);
+            self.update_cloud(settings, cloud, levelling, v_mps, cloud_age_s, dt_s);
         }
         PlanesStep {
             rows: self.rows(settings, state, z_ref_m),

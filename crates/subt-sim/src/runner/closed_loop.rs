@@ -26,7 +26,7 @@ use std::time::Instant;
 
 use super::cpu_time::thread_cpu_time_s;
 
-use subt_core::navigator::{Command, StepInput};
+use subt_core::navigator::{Command, InputAges, StepInput};
 use subt_core::perception::{LaserScan, RangeReading};
 
 use super::controller::{ControlContext, Controller, InProcess};
@@ -114,6 +114,9 @@ pub struct ClosedLoop<C: Controller = InProcess> {
     metrics: MetricsAccumulator,
     first_collision_s: Option<f64>,
     end: Option<EndReason>,
+    /// The inputs' ages the navigator compensates: each sensor's latency (the EKF's estimate
+    /// is as old as its newest IMU sample); all 0 without latency (the paper's trials).
+    input_ages: InputAges,
 }
 
 fn attitude_command(c: &Command) -> AttitudeCommand {
@@ -192,6 +195,13 @@ impl<C: Controller> ClosedLoop<C> {
             coverage,
         );
         let scan = sensors.lidar.last_delivered().scan.clone();
+        let latency = &scenario.sensors;
+        let input_ages = InputAges {
+            scan_s: latency.lidar.latency_s,
+            cloud_s: latency.lidar3d.latency_s,
+            range_up_s: latency.range_up.latency_s,
+            estimate_s: latency.imu.latency_s,
+        };
         sensors.update(0.0, &plant, &world);
         let mut closed_loop = ClosedLoop {
             rows: Vec::with_capacity(step_count as usize + 1),
@@ -218,6 +228,7 @@ impl<C: Controller> ClosedLoop<C> {
             metrics,
             first_collision_s: None,
             end: None,
+            input_ages,
         };
         closed_loop.deliver_sensors(0.0);
         Ok(closed_loop)
@@ -317,6 +328,7 @@ impl<C: Controller> ClosedLoop<C> {
             yaw_rate_rps: gyro_z_rps,
             estimate: None,
             references: mission.references,
+            ages: self.input_ages,
         };
         let started = Instant::now();
         let cpu_started_s = thread_cpu_time_s();

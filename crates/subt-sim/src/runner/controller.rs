@@ -204,6 +204,7 @@ impl Controller for InProcess {
             yaw_rate_override_rps: ctx.yaw_rate_override_rps,
         };
         let flying = ctx.phase.is_flying();
+        self.onboard.set_input_ages(Some(input.ages));
         let step = self
             .onboard
             .guarded_step(ctx.t_s, ctx.ts_s, input.yaw_rate_rps, &mission, flying);
