@@ -20,6 +20,7 @@ use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{
     obstacle_distances, upward_distance, LaserScan, PerceptionMode, PointCloud, RangeReading,
+    RangeSpikeGate, SpikeFilter,
 };
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 use crate::validate::ConfigError;
@@ -173,6 +174,10 @@ struct Perceived {
     measured_m: [Option<f64>; N_OBSTACLES],
     /// The scan could not be interpreted ([`crate::perception::ScanError`]).
     scan_rejected: bool,
+    /// Sectors whose usable beams were all no-returns (nothing came back at all).
+    no_return_only: [bool; N_OBSTACLES],
+    /// A return nearer than this is *near* (`dropout_guard_range_fraction * range_max`) [m].
+    near_m: f64,
 }
 
 /// The ages one step compensates ([`latency::compensated_age_s`]; `None`: not at all).
@@ -229,6 +234,13 @@ pub struct Navigator {
     compensated_age_max_s: f64,
     /// Steps that compensated at least one input's age.
     compensated_steps: u64,
+    /// Range-spike rejection (`perception.spike_filter`): the scan's, and the upward range's.
+    spikes: SpikeFilter,
+    range_up_gate: RangeSpikeGate,
+    /// The filtered scan (made once with room for `MAX_SCAN_BEAMS` beams).
+    scan_buffer: LaserScan,
+    /// Sector-steps held as dropped out (a wet wall) instead of read as free.
+    vanished_sector_steps: u64,
 }
 
 impl Navigator {
@@ -268,6 +280,10 @@ impl Navigator {
             commands: latency::CommandRing::default(),
             compensated_age_max_s: 0.0,
             compensated_steps: 0,
+            spikes: SpikeFilter::new(),
+            range_up_gate: RangeSpikeGate::default(),
+            scan_buffer: SpikeFilter::buffer(),
+            vanished_sector_steps: 0,
             u,
         })
     }
@@ -303,6 +319,16 @@ impl Navigator {
         self.compensated_steps
     }
 
+    /// Scan beams rejected as range spikes so far (`perception.spike_filter`).
+    pub fn scan_spikes_rejected(&self) -> u64 {
+        self.spikes.rejected()
+    }
+
+    /// Upward range readings rejected as spikes so far (`perception.spike_filter`).
+    pub fn range_spikes_rejected(&self) -> u64 {
+        self.range_up_gate.rejected()
+    }
+
     /// The last planned input sequence `u_0..u_{N-1}`.
     pub fn plan(&self) -> &[f64] {
         &self.u
@@ -325,6 +351,34 @@ impl Navigator {
 
     /// One control step, every `Ts` (`dt_s` is the time since the previous step).
     pub fn step(&mut self, input: &StepInput<'_>, dt_s: f64) -> StepOutput {
+        if !self.settings.perception.spike_filter {
+            return self.step_filtered(input, dt_s);
+        }
+        let mut input = *input;
+        let perception = &self.settings.perception;
+        if let Some(up) = &input.range_up {
+            if !self.range_up_gate.accept(up, perception) {
+                input.range_up = None;
+            }
+        }
+        let Some(scan) = input.scan else {
+            return self.step_filtered(&input, dt_s);
+        };
+        let mut buffer = std::mem::take(&mut self.scan_buffer);
+        self.spikes.filter(scan, perception, &mut buffer);
+        let out = self.step_filtered(
+            &StepInput {
+                scan: Some(&buffer),
+                ..input
+            },
+            dt_s,
+        );
+        self.scan_buffer = buffer;
+        out
+    }
+
+    /// [`Navigator::step`] after the spike rejection.
+    fn step_filtered(&mut self, input: &StepInput<'_>, dt_s: f64) -> StepOutput {
         let dt_s = if dt_s.is_finite() && dt_s > 0.0 {
             dt_s
         } else {
@@ -347,6 +401,7 @@ impl Navigator {
         let perceived = self.perceive(input);
         let mut measured_now = perceived.measured_m;
         latency::compensate_distances(&mut measured_now, &state, ages.scan_s, ages.range_up_s);
+        self.hold_vanished_sectors(&mut measured_now, &perceived);
         let distances_m = self.hold_or_age(&measured_now, &state, dt_s);
         let heading = self.correct_heading(input, dt_s);
         let references = self.shape_references(&state, &input.references, dt_s);
@@ -461,18 +516,50 @@ impl Navigator {
             return Perceived {
                 measured_m,
                 scan_rejected: false,
+                no_return_only: [false; N_OBSTACLES],
+                near_m: 0.0,
             };
         };
+        let near_m = settings.dropout_guard_range_fraction * scan.range_max_m;
         match obstacle_distances(scan, input.range_up.as_ref(), settings) {
             Ok(d) => Perceived {
                 measured_m: d.distances_m,
                 scan_rejected: false,
+                no_return_only: d.beams.map(|b| b.returns == 0 && b.no_returns > 0),
+                near_m,
             },
             Err(_) => Perceived {
                 measured_m: [None; N_OBSTACLES],
                 scan_rejected: true,
+                no_return_only: [false; N_OBSTACLES],
+                near_m,
             },
         }
+    }
+
+    /// Wet walls (`navigator.hold_vanished_sectors`): a horizontal sector that saw a near
+    /// return (held, `held_age <= unknown_hold_s`, dead-reckoned nearer than `near_m`) and
+    /// now sees nothing at all (every usable beam a no-return) has dropped out: it is
+    /// measured `None` (held and dead-reckoned like an unknown sector), not free space. Once
+    /// the hold is over, or the vehicle has moved away past `near_m`, the no-returns count
+    /// as free again.
+    fn hold_vanished_sectors(&mut self, measured: &mut [Option<f64>; N_OBSTACLES], p: &Perceived) {
+        let nav = &self.settings.navigator;
+        if !nav.hold_vanished_sectors {
+            return;
+        }
+        for a in 0..N_OBSTACLES - 1 {
+            let was_near = self.held_age_s[a] <= nav.unknown_hold_s && self.held_m[a] < p.near_m;
+            if p.no_return_only[a] && measured[a].is_some() && was_near {
+                measured[a] = None;
+                self.vanished_sector_steps += 1;
+            }
+        }
+    }
+
+    /// Sector-steps held as dropped out instead of free (`navigator.hold_vanished_sectors`).
+    pub fn vanished_sector_steps(&self) -> u64 {
+        self.vanished_sector_steps
     }
 
     /// A sector without a measurement keeps its last distance, dead-reckoned with the

@@ -53,6 +53,10 @@ pub struct NavigatorSettings {
     /// predicted to now over this age only (its staleness is the host's to judge, as
     /// before); 0 turns the compensation off.
     pub max_compensated_age_s: f64,
+    /// Wet walls: a sector that saw a near return and now sees no return at all (every
+    /// beam a no-return) is held and dead-reckoned like an unknown sector (for
+    /// `unknown_hold_s`) instead of read as free space (paper-axes mode).
+    pub hold_vanished_sectors: bool,
 }
 
 impl Default for NavigatorSettings {
@@ -72,6 +76,7 @@ impl Default for NavigatorSettings {
             recovery_margin_m: 0.05,
             plan_hold_steps: 10,
             max_compensated_age_s: 0.3,
+            hold_vanished_sectors: true,
         }
     }
 }
@@ -93,6 +98,7 @@ impl NavigatorSettings {
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
         key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
         key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
+        key("hold_vanished_sectors", "-", Allowed::Bool, "Wet walls: a sector whose near return turns into no return at all is held (dead-reckoned) like an unknown one, not read as free"),
         key("max_compensated_age_s", "s", NON_NEGATIVE, "Latency compensation: inputs are predicted to now (state with the model and the commands flown since, distances with the velocity) over at most this age; 0 = off"),
     ];
 

@@ -169,6 +169,18 @@ pub struct PerceptionSettings {
     /// Cloud points nearer the sensor than this are the vehicle itself (or the sensor's
     /// "no return" zeros) and are ignored \[m\], >= 0. Default 0.2.
     pub cloud_range_min_m: f64,
+    /// Range-spike rejection (`perception/spikes.rs`): a beam (or a range finder's reading)
+    /// that jumps from its neighbours (from the previous reading) and is not confirmed by
+    /// the previous scan is no reading. Default true (see `crates/subt-sim/README.md`
+    /// "Faults" for the numbers behind it).
+    pub spike_filter: bool,
+    /// A spike differs from both neighbours (a reading from the last one taken) by more
+    /// than this \[m\], > 0. Default 0.5.
+    pub spike_min_jump_m: f64,
+    /// A reading of the previous scan (beams `i-1..=i+1`) within this \[m\] of a beam
+    /// confirms it (a real thin obstacle), >= 0. Default 0.3 (1.2 m/s over a 0.1 s scan
+    /// period plus noise).
+    pub spike_confirm_tolerance_m: f64,
 }
 
 impl Default for PerceptionSettings {
@@ -196,6 +208,9 @@ impl Default for PerceptionSettings {
             cloud_band_max_z_m: 0.3,
             cloud_footprint_radius_m: 0.5,
             cloud_range_min_m: 0.2,
+            spike_filter: true,
+            spike_min_jump_m: 0.5,
+            spike_confirm_tolerance_m: 0.3,
         }
     }
 }
@@ -245,6 +260,9 @@ impl PerceptionSettings {
         key("cloud_band_max_z_m", "m", Allowed::left_open(0.0, 10.0), "Top of the vertical band: cloud points above are roof"),
         key("cloud_footprint_radius_m", "m", POSITIVE, "Horizontal radius of the footprint for the roof and floor points"),
         key("cloud_range_min_m", "m", NON_NEGATIVE, "Cloud points nearer than this are the vehicle itself or no-return zeros: ignored"),
+        key("spike_filter", "-", Allowed::Bool, "Range-spike rejection: an isolated beam (range reading) not confirmed by the previous scan (reading) is no reading"),
+        key("spike_min_jump_m", "m", POSITIVE, "A spike differs from both neighbours (from the last reading taken) by more than this"),
+        key("spike_confirm_tolerance_m", "m", NON_NEGATIVE, "A previous-scan reading this close to a beam confirms it (a real thin obstacle)"),
     ];
 
     /// Checks every field; names the first bad one.
@@ -307,6 +325,11 @@ impl PerceptionSettings {
                 format!("must be finite and >= 0, got {gap}"),
             ));
         }
+        check_positive("perception.spike_min_jump_m", self.spike_min_jump_m)?;
+        check_non_negative(
+            "perception.spike_confirm_tolerance_m",
+            self.spike_confirm_tolerance_m,
+        )?;
         self.validate_planes()
     }
 
