@@ -483,6 +483,7 @@ impl<C: Controller> ClosedLoop<C> {
             self.plant.rejected_commands(),
         );
         metrics.faults = FaultMetrics::new(self.sensors.fault_counts(), self.clock.counts());
+        metrics.inputs = self.controller.input_metrics();
         RunOutcome {
             rows: self.rows,
             metrics,

@@ -65,6 +65,11 @@ pub trait Controller {
     fn estimate(&self) -> [f64; 6];
     /// One control step: the output whose `command` (always finite) the plant flies for `Ts`.
     fn step(&mut self, input: &StepInput<'_>, ctx: &ControlContext<'_>) -> StepOutput;
+    /// The navigator's counts against late, spiky and vanished inputs (`metrics.json`
+    /// `inputs`; none without the navigator).
+    fn input_metrics(&self) -> super::metrics::InputMetrics {
+        super::metrics::InputMetrics::default()
+    }
 }
 
 /// The navigator in process (the simulator's default): `subt_onboard::Onboard` around
@@ -210,6 +215,10 @@ impl Controller for InProcess {
             .guarded_step(ctx.t_s, ctx.ts_s, input.yaw_rate_rps, &mission, flying);
         self.brake = step.brake;
         step.output
+    }
+
+    fn input_metrics(&self) -> super::metrics::InputMetrics {
+        super::metrics::InputMetrics::of(self.navigator())
     }
 }
 

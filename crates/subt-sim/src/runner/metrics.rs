@@ -230,6 +230,38 @@ pub struct RunMetrics {
     pub rejected_commands: u64,
     /// What the faults did (`runner/faults.rs`; all 0 without faults).
     pub faults: FaultMetrics,
+    /// What the navigator did against late, spiky and vanished inputs.
+    pub inputs: InputMetrics,
+}
+
+/// What the navigator did against late, spiky and vanished inputs (issue 11; all 0 for a
+/// controller without the navigator, and without latency, spikes or wet walls).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct InputMetrics {
+    /// Steps that predicted an input to now (latency compensation).
+    pub compensated_steps: u64,
+    /// Largest age compensated [s].
+    pub compensated_age_max_s: f64,
+    /// Scan beams rejected as range spikes (`perception.spike_filter`).
+    pub spikes_rejected: u64,
+    /// Upward range readings rejected as spikes.
+    pub range_spikes_rejected: u64,
+    /// Sector-steps held as dropped out (a wet wall) instead of free
+    /// (`navigator.hold_vanished_sectors`).
+    pub vanished_sector_steps: u64,
+}
+
+impl InputMetrics {
+    /// The navigator's counts.
+    pub fn of(navigator: &subt_core::navigator::Navigator) -> Self {
+        InputMetrics {
+            compensated_steps: navigator.compensated_steps(),
+            compensated_age_max_s: navigator.compensated_age_max_s(),
+            spikes_rejected: navigator.scan_spikes_rejected(),
+            range_spikes_rejected: navigator.range_spikes_rejected(),
+            vanished_sector_steps: navigator.vanished_sector_steps(),
+        }
+    }
 }
 
 /// Running minima and sums, updated per log row; no allocation after set-up.
@@ -483,6 +515,7 @@ impl MetricsAccumulator {
             },
             rejected_commands,
             faults: FaultMetrics::new(Default::default(), ControlPeriodCounts::nominal(self.dt_s)),
+            inputs: InputMetrics::default(),
         }
     }
 }

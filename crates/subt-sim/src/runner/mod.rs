@@ -33,7 +33,7 @@ pub use faults::{
     MAX_SOLVER_ITERATIONS, MIN_PERIOD_FRACTION,
 };
 pub use log::{write_log_csv, LogRow, LOG_COLUMNS};
-pub use metrics::{
+pub use metrics::{InputMetrics, 
     AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, RunMetrics, SolverTimes, StatusCounts,
     AXIS_NAMES,
 };

@@ -1,0 +1,141 @@
+//! Issue 11's input rules in the navigator, `paper-axes` mode set explicitly: late inputs are
+//! predicted to now (`StepInput::ages`), a range spike is no reading while a thin obstacle
+//! seen twice is kept (`perception.spike_filter`), and a sector whose near wall stops
+//! returning (a wet wall) is held, not read as free (`navigator.hold_vanished_sectors`).
+
+use subt_core::model::obstacle::{X_PLUS, Y_PLUS};
+use subt_core::navigator::{InputAges, Navigator, References, StepInput, StepOutput};
+use subt_core::perception::{LaserScan, PerceptionMode, RangeReading};
+use subt_core::testing::{box_scan, scan360};
+use subt_core::Settings;
+
+fn settings() -> Settings {
+    let mut s = Settings::default();
+    s.perception.mode = PerceptionMode::PaperAxes;
+    s
+}
+
+fn step(nav: &mut Navigator, scan: &LaserScan, vx_mps: f64, ages: InputAges) -> StepOutput {
+    let input = StepInput {
+        scan: Some(scan),
+        cloud: None,
+        range_up: Some(RangeReading {
+            range_m: 2.0,
+            range_min_m: 0.1,
+            range_max_m: 10.0,
+        }),
+        yaw_rate_rps: 0.0,
+        estimate: Some([1.0, vx_mps, 0.0, 0.0, 0.0, 0.0]),
+        references: References {
+            altitude_m: 1.0,
+            vx_mps: 0.0,
+            vy_mps: 0.0,
+            direction_hint_rad: None,
+        },
+        ages,
+    };
+    nav.step(&input, 0.05)
+}
+
+/// A corridor: 6 m ahead, 8 behind, the left wall at 1.2 m, the right at 1.5 m.
+fn corridor() -> LaserScan {
+    let mut scan = scan360();
+    box_scan([6.0, 8.0, 1.2, 1.5], &mut scan);
+    scan
+}
+
+#[test]
+fn a_late_scan_is_moved_by_the_velocity_over_its_age() {
+    let scan = corridor();
+    let mut nav = Navigator::new(&settings()).unwrap();
+    let now = step(&mut nav, &scan, 1.0, InputAges::default());
+    assert!((now.distances_m[X_PLUS] - 6.0).abs() < 1e-6);
+    let late = InputAges {
+        scan_s: 0.2,
+        ..InputAges::default()
+    };
+    let out = step(&mut nav, &scan, 1.0, late);
+    assert!((out.distances_m[X_PLUS] - 5.8).abs() < 1e-6, "{:?}", out.distances_m);
+    assert_eq!(out.measured_m[X_PLUS], now.measured_m[X_PLUS], "the log keeps what was measured");
+    // older than navigator.max_compensated_age_s: compensated over that age only
+    let old = InputAges {
+        scan_s: 2.0,
+        ..InputAges::default()
+    };
+    let out = step(&mut nav, &scan, 1.0, old);
+    assert!((out.distances_m[X_PLUS] - 5.7).abs() < 1e-6, "{:?}", out.distances_m);
+    assert_eq!(nav.compensated_age_max_s(), 0.3);
+    // switched off: used as if measured now
+    let mut s = settings();
+    s.navigator.max_compensated_age_s = 0.0;
+    let mut nav = Navigator::new(&s).unwrap();
+    let out = step(&mut nav, &scan, 1.0, late);
+    assert!((out.distances_m[X_PLUS] - 6.0).abs() < 1e-6);
+    assert_eq!(nav.compensated_steps(), 0);
+}
+
+#[test]
+fn a_spike_is_no_reading_and_a_thin_obstacle_seen_twice_is_kept() {
+    let mut nav = Navigator::new(&settings()).unwrap();
+    assert!(nav.settings().perception.spike_filter, "the default");
+    let clean = corridor();
+    step(&mut nav, &clean, 0.0, InputAges::default());
+    // one beam at +90 deg (index 270) reads 0.3 m: a phantom obstacle beside the vehicle
+    let mut spiked = corridor();
+    spiked.ranges[270] = 0.3;
+    let out = step(&mut nav, &spiked, 0.0, InputAges::default());
+    assert!((out.distances_m[Y_PLUS] - 1.2).abs() < 1e-6, "{:?}", out.distances_m);
+    assert_eq!(nav.scan_spikes_rejected(), 1);
+    // a thin pole at 0.6 m on the left, in two consecutive scans: rejected once, then kept
+    let mut pole = corridor();
+    pole.ranges[275] = 0.6;
+    step(&mut nav, &pole, 0.0, InputAges::default());
+    let out = step(&mut nav, &pole, 0.0, InputAges::default());
+    let expected = 0.6 * 5f64.to_radians().cos();
+    assert!((out.distances_m[Y_PLUS] - expected).abs() < 1e-6, "{:?}", out.distances_m);
+    // without the filter the spike is an obstacle at once
+    let mut s = settings();
+    s.perception.spike_filter = false;
+    let mut nav = Navigator::new(&s).unwrap();
+    step(&mut nav, &clean, 0.0, InputAges::default());
+    let out = step(&mut nav, &spiked, 0.0, InputAges::default());
+    assert!((out.distances_m[Y_PLUS] - 0.3).abs() < 1e-6, "{:?}", out.distances_m);
+}
+
+/// The left wall returning nothing over 40 deg either side of +y: 2 m of wall, wider than
+/// the dropout guard's `dropout_max_gap_m` (1.5 m), so perception reads the sector free.
+fn wet_left(scan: &mut LaserScan) {
+    for r in &mut scan.ranges[230..=310] {
+        *r = f64::INFINITY;
+    }
+}
+
+#[test]
+fn a_wall_that_stops_returning_is_held_not_free() {
+    for hold in [true, false] {
+        let mut s = settings();
+        s.navigator.hold_vanished_sectors = hold;
+        let mut nav = Navigator::new(&s).unwrap();
+        let clean = corridor();
+        for _ in 0..5 {
+            step(&mut nav, &clean, 0.0, InputAges::default());
+        }
+        let mut wet = corridor();
+        wet_left(&mut wet);
+        let out = step(&mut nav, &wet, 0.0, InputAges::default());
+        assert!(out.measured_m[Y_PLUS].is_some_and(|d| d > 5.0), "perception reads it free");
+        if hold {
+            assert!((out.distances_m[Y_PLUS] - 1.2).abs() < 1e-6, "{:?}", out.distances_m);
+            assert_eq!(nav.vanished_sector_steps(), 1);
+            // held for unknown_hold_s (1 s = 20 steps), then free
+            for _ in 0..25 {
+                step(&mut nav, &wet, 0.0, InputAges::default());
+            }
+            let out = step(&mut nav, &wet, 0.0, InputAges::default());
+            assert!(out.distances_m[Y_PLUS] > 5.0, "{:?}", out.distances_m);
+        } else {
+            assert!(out.distances_m[Y_PLUS] > 5.0, "{:?}", out.distances_m);
+            assert_eq!(nav.vanished_sector_steps(), 0);
+        }
+    }
+}
