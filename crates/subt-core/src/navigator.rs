@@ -19,8 +19,8 @@ use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACL
 use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{
-    obstacle_distances, upward_distance, LaserScan, PerceptionMode, PointCloud, RangeReading,
-    RangeSpikeGate, SpikeFilter,
+    obstacle_distances, upward_distance, LaserScan, PerceptionMode, PointCloud, RangeReading, RangeSpikeGate,
+    SpikeFilter,
 };
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 use crate::validate::ConfigError;
@@ -174,7 +174,8 @@ struct Perceived {
     measured_m: [Option<f64>; N_OBSTACLES],
     /// The scan could not be interpreted ([`crate::perception::ScanError`]).
     scan_rejected: bool,
-    /// Sectors whose usable beams were all no-returns (nothing came back at all).
+    /// Sectors read far (at least `near_m`) with no-return beams among their usable ones:
+    /// free as far as a beam that saw nothing says.
     no_return_only: [bool; N_OBSTACLES],
     /// A return nearer than this is *near* (`dropout_guard_range_fraction * range_max`) [m].
     near_m: f64,
@@ -241,6 +242,8 @@ pub struct Navigator {
     scan_buffer: LaserScan,
     /// Sector-steps held as dropped out (a wet wall) instead of read as free.
     vanished_sector_steps: u64,
+    /// The sectors held as dropped out in this step.
+    vanished: [bool; N_OBSTACLES],
 }
 
 impl Navigator {
@@ -284,6 +287,7 @@ impl Navigator {
             range_up_gate: RangeSpikeGate::default(),
             scan_buffer: SpikeFilter::buffer(),
             vanished_sector_steps: 0,
+            vanished: [false; N_OBSTACLES],
             u,
         })
     }
@@ -385,8 +389,7 @@ impl Navigator {
             self.settings.ocp.sample_time_s
         };
         let c = &self.last_command;
-        self.commands
-            .push([c.roll_rad, c.pitch_rad, c.thrust_mps2], dt_s);
+        self.commands.push([c.roll_rad, c.pitch_rad, c.thrust_mps2], dt_s);
         let ages = self.compensated_ages(&input.ages);
         let state = input
             .estimate
@@ -525,7 +528,9 @@ impl Navigator {
             Ok(d) => Perceived {
                 measured_m: d.distances_m,
                 scan_rejected: false,
-                no_return_only: d.beams.map(|b| b.returns == 0 && b.no_returns > 0),
+                no_return_only: std::array::from_fn(|a| {
+                    d.beams[a].no_returns > 0 && d.distances_m[a].is_some_and(|m| m >= near_m)
+                }),
                 near_m,
             },
             Err(_) => Perceived {
@@ -537,27 +542,32 @@ impl Navigator {
         }
     }
 
-    /// Wet walls (`navigator.hold_vanished_sectors`): a horizontal sector that saw a near
-    /// return (held, `held_age <= unknown_hold_s`, dead-reckoned nearer than `near_m`) and
-    /// now sees nothing at all (every usable beam a no-return) has dropped out: it is
-    /// measured `None` (held and dead-reckoned like an unknown sector), not free space. Once
-    /// the hold is over, or the vehicle has moved away past `near_m`, the no-returns count
-    /// as free again.
+    /// Wet walls (`navigator.vanished_hold_s`): a horizontal sector that saw a near return
+    /// (held, dead-reckoned nearer than `near_m`) and now reads far on the word of beams
+    /// that saw nothing (no-returns; at least `near_m`) has dropped out: it is measured `None` and held, dead-reckoned with
+    /// the velocity like an unknown sector, not read as free space; for `vanished_hold_s`
+    /// (instead of `unknown_hold_s`) while it keeps seeing nothing: a vehicle that braked in
+    /// front of a wet wall must not fly into it once `unknown_hold_s` is over. Once the hold
+    /// is over, or the vehicle has moved away past `near_m`, the no-returns count as free
+    /// again; any return ends it.
     fn hold_vanished_sectors(&mut self, measured: &mut [Option<f64>; N_OBSTACLES], p: &Perceived) {
         let nav = &self.settings.navigator;
-        if !nav.hold_vanished_sectors {
-            return;
-        }
-        for a in 0..N_OBSTACLES - 1 {
-            let was_near = self.held_age_s[a] <= nav.unknown_hold_s && self.held_m[a] < p.near_m;
-            if p.no_return_only[a] && measured[a].is_some() && was_near {
-                measured[a] = None;
+        for (a, m) in measured.iter_mut().enumerate().take(N_OBSTACLES - 1) {
+            let limit_s = if self.vanished[a] {
+                nav.vanished_hold_s.max(nav.unknown_hold_s)
+            } else {
+                nav.unknown_hold_s
+            };
+            let was_near = self.held_age_s[a] <= limit_s && self.held_m[a] < p.near_m;
+            self.vanished[a] = nav.vanished_hold_s > 0.0 && p.no_return_only[a] && m.is_some() && was_near;
+            if self.vanished[a] {
+                *m = None;
                 self.vanished_sector_steps += 1;
             }
         }
     }
 
-    /// Sector-steps held as dropped out instead of free (`navigator.hold_vanished_sectors`).
+    /// Sector-steps held as dropped out instead of free (`navigator.vanished_hold_s`).
     pub fn vanished_sector_steps(&self) -> u64 {
         self.vanished_sector_steps
     }
@@ -580,7 +590,12 @@ impl Navigator {
                 }
                 _ => {
                     self.held_age_s[a] += dt_s;
-                    if self.held_age_s[a] <= nav.unknown_hold_s {
+                    let hold_s = if self.vanished[a] {
+                        nav.vanished_hold_s.max(nav.unknown_hold_s)
+                    } else {
+                        nav.unknown_hold_s
+                    };
+                    if self.held_age_s[a] <= hold_s {
                         let rate = if rates[a].is_finite() { rates[a] } else { 0.0 };
                         self.held_m[a] = (self.held_m[a] + rate * dt_s).max(0.0);
                     } else {

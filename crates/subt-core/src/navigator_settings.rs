@@ -54,9 +54,10 @@ pub struct NavigatorSettings {
     /// before); 0 turns the compensation off.
     pub max_compensated_age_s: f64,
     /// Wet walls: a sector that saw a near return and now sees no return at all (every
-    /// beam a no-return) is held and dead-reckoned like an unknown sector (for
-    /// `unknown_hold_s`) instead of read as free space (paper-axes mode).
-    pub hold_vanished_sectors: bool,
+    /// beam a no-return) is held and dead-reckoned like an unknown sector, for this long
+    /// [s] (at least `unknown_hold_s`) while it sees nothing, instead of read as free space
+    /// (paper-axes mode); 0 turns it off.
+    pub vanished_hold_s: f64,
 }
 
 impl Default for NavigatorSettings {
@@ -76,7 +77,7 @@ impl Default for NavigatorSettings {
             recovery_margin_m: 0.05,
             plan_hold_steps: 10,
             max_compensated_age_s: 0.3,
-            hold_vanished_sectors: true,
+            vanished_hold_s: 5.0,
         }
     }
 }
@@ -98,7 +99,7 @@ impl NavigatorSettings {
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
         key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
         key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
-        key("hold_vanished_sectors", "-", Allowed::Bool, "Wet walls: a sector whose near return turns into no return at all is held (dead-reckoned) like an unknown one, not read as free"),
+        key("vanished_hold_s", "s", NON_NEGATIVE, "Wet walls: a sector whose near return turns into no return at all is held (dead-reckoned) this long while it sees nothing, not read as free; 0 = off"),
         key("max_compensated_age_s", "s", NON_NEGATIVE, "Latency compensation: inputs are predicted to now (state with the model and the commands flown since, distances with the velocity) over at most this age; 0 = off"),
     ];
 
@@ -141,6 +142,7 @@ impl NavigatorSettings {
         }
         check_non_negative("navigator.recovery_margin_m", self.recovery_margin_m)?;
         check_non_negative("navigator.max_compensated_age_s", self.max_compensated_age_s)?;
+        check_non_negative("navigator.vanished_hold_s", self.vanished_hold_s)?;
         Ok(())
     }
 }

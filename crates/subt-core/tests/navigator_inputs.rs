@@ -1,7 +1,7 @@
 //! Issue 11's input rules in the navigator, `paper-axes` mode set explicitly: late inputs are
 //! predicted to now (`StepInput::ages`), a range spike is no reading while a thin obstacle
 //! seen twice is kept (`perception.spike_filter`), and a sector whose near wall stops
-//! returning (a wet wall) is held, not read as free (`navigator.hold_vanished_sectors`).
+//! returning (a wet wall) is held, not read as free (`navigator.vanished_hold_s`).
 
 use subt_core::model::obstacle::{X_PLUS, Y_PLUS};
 use subt_core::navigator::{InputAges, Navigator, References, StepInput, StepOutput};
@@ -55,15 +55,26 @@ fn a_late_scan_is_moved_by_the_velocity_over_its_age() {
         ..InputAges::default()
     };
     let out = step(&mut nav, &scan, 1.0, late);
-    assert!((out.distances_m[X_PLUS] - 5.8).abs() < 1e-6, "{:?}", out.distances_m);
-    assert_eq!(out.measured_m[X_PLUS], now.measured_m[X_PLUS], "the log keeps what was measured");
+    assert!(
+        (out.distances_m[X_PLUS] - 5.8).abs() < 1e-6,
+        "{:?}",
+        out.distances_m
+    );
+    assert_eq!(
+        out.measured_m[X_PLUS], now.measured_m[X_PLUS],
+        "the log keeps what was measured"
+    );
     // older than navigator.max_compensated_age_s: compensated over that age only
     let old = InputAges {
         scan_s: 2.0,
         ..InputAges::default()
     };
     let out = step(&mut nav, &scan, 1.0, old);
-    assert!((out.distances_m[X_PLUS] - 5.7).abs() < 1e-6, "{:?}", out.distances_m);
+    assert!(
+        (out.distances_m[X_PLUS] - 5.7).abs() < 1e-6,
+        "{:?}",
+        out.distances_m
+    );
     assert_eq!(nav.compensated_age_max_s(), 0.3);
     // switched off: used as if measured now
     let mut s = settings();
@@ -84,7 +95,11 @@ fn a_spike_is_no_reading_and_a_thin_obstacle_seen_twice_is_kept() {
     let mut spiked = corridor();
     spiked.ranges[270] = 0.3;
     let out = step(&mut nav, &spiked, 0.0, InputAges::default());
-    assert!((out.distances_m[Y_PLUS] - 1.2).abs() < 1e-6, "{:?}", out.distances_m);
+    assert!(
+        (out.distances_m[Y_PLUS] - 1.2).abs() < 1e-6,
+        "{:?}",
+        out.distances_m
+    );
     assert_eq!(nav.scan_spikes_rejected(), 1);
     // a thin pole at 0.6 m on the left, in two consecutive scans: rejected once, then kept
     let mut pole = corridor();
@@ -92,14 +107,22 @@ fn a_spike_is_no_reading_and_a_thin_obstacle_seen_twice_is_kept() {
     step(&mut nav, &pole, 0.0, InputAges::default());
     let out = step(&mut nav, &pole, 0.0, InputAges::default());
     let expected = 0.6 * 5f64.to_radians().cos();
-    assert!((out.distances_m[Y_PLUS] - expected).abs() < 1e-6, "{:?}", out.distances_m);
+    assert!(
+        (out.distances_m[Y_PLUS] - expected).abs() < 1e-6,
+        "{:?}",
+        out.distances_m
+    );
     // without the filter the spike is an obstacle at once
     let mut s = settings();
     s.perception.spike_filter = false;
     let mut nav = Navigator::new(&s).unwrap();
     step(&mut nav, &clean, 0.0, InputAges::default());
     let out = step(&mut nav, &spiked, 0.0, InputAges::default());
-    assert!((out.distances_m[Y_PLUS] - 0.3).abs() < 1e-6, "{:?}", out.distances_m);
+    assert!(
+        (out.distances_m[Y_PLUS] - 0.3).abs() < 1e-6,
+        "{:?}",
+        out.distances_m
+    );
 }
 
 /// The left wall returning nothing over 40 deg either side of +y: 2 m of wall, wider than
@@ -114,7 +137,9 @@ fn wet_left(scan: &mut LaserScan) {
 fn a_wall_that_stops_returning_is_held_not_free() {
     for hold in [true, false] {
         let mut s = settings();
-        s.navigator.hold_vanished_sectors = hold;
+        if !hold {
+            s.navigator.vanished_hold_s = 0.0;
+        }
         let mut nav = Navigator::new(&s).unwrap();
         let clean = corridor();
         for _ in 0..5 {
@@ -123,12 +148,28 @@ fn a_wall_that_stops_returning_is_held_not_free() {
         let mut wet = corridor();
         wet_left(&mut wet);
         let out = step(&mut nav, &wet, 0.0, InputAges::default());
-        assert!(out.measured_m[Y_PLUS].is_some_and(|d| d > 5.0), "perception reads it free");
+        assert!(
+            out.measured_m[Y_PLUS].is_some_and(|d| d > 5.0),
+            "perception reads it free"
+        );
         if hold {
-            assert!((out.distances_m[Y_PLUS] - 1.2).abs() < 1e-6, "{:?}", out.distances_m);
+            assert!(
+                (out.distances_m[Y_PLUS] - 1.2).abs() < 1e-6,
+                "{:?}",
+                out.distances_m
+            );
             assert_eq!(nav.vanished_sector_steps(), 1);
-            // held for unknown_hold_s (1 s = 20 steps), then free
-            for _ in 0..25 {
+            // held past unknown_hold_s (1 s) for vanished_hold_s (5 s = 100 steps), then free
+            for _ in 0..30 {
+                step(&mut nav, &wet, 0.0, InputAges::default());
+            }
+            let out = step(&mut nav, &wet, 0.0, InputAges::default());
+            assert!(
+                (out.distances_m[Y_PLUS] - 1.2).abs() < 1e-6,
+                "{:?}",
+                out.distances_m
+            );
+            for _ in 0..75 {
                 step(&mut nav, &wet, 0.0, InputAges::default());
             }
             let out = step(&mut nav, &wet, 0.0, InputAges::default());

@@ -14,7 +14,8 @@ fn fly(extra: &str, seed: u64) -> RunOutcome {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let base = std::fs::read_to_string(dir.join("paper_s_tunnel_3p5x3.toml")).unwrap();
     let text = format!("{base}\n{extra}");
-    let mut scenario = Scenario::from_toml_str(&text, "test", "test.toml", &dir, &Settings::default()).unwrap();
+    let mut scenario =
+        Scenario::from_toml_str(&text, "test", "test.toml", &dir, &Settings::default()).unwrap();
     scenario.run.seed = seed;
     ClosedLoop::new(&scenario).unwrap().finish()
 }
@@ -42,8 +43,16 @@ fn latency_compensation_keeps_the_walls_that_late_inputs_lose() {
         );
         let d_s = on.metrics.safety_distance_m;
         assert!(!on.metrics.collided, "seed {seed}: compensated run collided");
-        assert!(wall_m(&on) >= d_s - 0.1, "seed {seed}: compensated wall {}", wall_m(&on));
-        assert!(wall_m(&off) < d_s - 0.1, "seed {seed}: uncompensated wall {}", wall_m(&off));
+        assert!(
+            wall_m(&on) >= d_s - 0.1,
+            "seed {seed}: compensated wall {}",
+            wall_m(&on)
+        );
+        assert!(
+            wall_m(&off) < d_s - 0.1,
+            "seed {seed}: uncompensated wall {}",
+            wall_m(&off)
+        );
         assert_eq!(on.metrics.inputs.compensated_age_max_s, 0.3);
         assert!(on.metrics.inputs.compensated_steps > 0);
         assert_eq!(off.metrics.inputs.compensated_steps, 0);
@@ -54,11 +63,17 @@ fn latency_compensation_keeps_the_walls_that_late_inputs_lose() {
 fn spike_filter_keeps_the_walls_that_range_spikes_lose() {
     for mode in ["paper-axes", "planes"] {
         for seed in [2, 3] {
-            let spikes = format!("[sensors.lidar]\nspike_probability = 0.01\n[controller.perception]\nmode = \"{mode}\"\n");
+            let spikes = format!(
+                "[sensors.lidar]\nspike_probability = 0.01\n[controller.perception]\nmode = \"{mode}\"\n"
+            );
             let on = fly(&format!("{spikes}spike_filter = true\n"), seed);
             let off = fly(&format!("{spikes}spike_filter = false\n"), seed);
             let d_s = on.metrics.safety_distance_m;
-            assert!(wall_m(&on) >= d_s - 0.1, "{mode} seed {seed}: filtered wall {}", wall_m(&on));
+            assert!(
+                wall_m(&on) >= d_s - 0.1,
+                "{mode} seed {seed}: filtered wall {}",
+                wall_m(&on)
+            );
             assert!(on.metrics.inputs.spikes_rejected > 0);
             assert_eq!(off.metrics.inputs.spikes_rejected, 0);
             // without the filter the phantom obstacles push the vehicle off its path: the
@@ -70,7 +85,11 @@ fn spike_filter_keeps_the_walls_that_range_spikes_lose() {
                 on.metrics.min_clearance_m
             );
             if mode == "paper-axes" {
-                assert!(wall_m(&off) < d_s - 0.1, "seed {seed}: unfiltered wall {}", wall_m(&off));
+                assert!(
+                    wall_m(&off) < d_s - 0.1,
+                    "seed {seed}: unfiltered wall {}",
+                    wall_m(&off)
+                );
             }
         }
     }

@@ -185,7 +185,10 @@ mod tests {
         let old = ring.predict(&model, &state, 0.0, hover);
         assert_eq!(old, state);
         let p = ring.predict(&model, &state, 0.1, hover);
-        assert!(p[0] > 1.0 + 0.09 && p[0] < 1.0 + 0.11, "z moved with vz = 0? {p:?}");
+        assert!(
+            p[0] > 1.0 + 0.09 && p[0] < 1.0 + 0.11,
+            "z moved with vz = 0? {p:?}"
+        );
         assert!(p[5] > 0.0, "pitch follows the command: {p:?}");
         // a longer age also flies the hover part first, where the drag slows vx
         let q = ring.predict(&model, &state, 0.3, hover);

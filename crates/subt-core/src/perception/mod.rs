@@ -61,5 +61,5 @@ pub use planes::{ConstraintPlane, PlaneSet, K_MAX, RESERVED_VERTICAL_SLOTS};
 pub use planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes, MAX_SCAN_BEAMS};
 pub use point_cloud::{cloud_to_scan, planes_from_cloud, CloudError, CloudPlanes, CloudScan, PointCloud};
 pub use range_planes::{floor_from_range, roof_from_range, MIN_COS_TILT};
-pub use spikes::{RangeSpikeGate, SpikeFilter, SPIKE_READING_M};
 pub use settings::{PerceptionMode, PerceptionSettings, ReadingMeaning, SectorProjection, MAX_WALL_PLANES};
+pub use spikes::{RangeSpikeGate, SpikeFilter, SPIKE_READING_M};

@@ -79,7 +79,8 @@ impl SpikeFilter {
     /// Whether beam `i` of `scan` is a spike (see the module doc).
     fn is_spike(&self, scan: &LaserScan, i: usize, settings: &PerceptionSettings) -> bool {
         let n = scan.ranges.len();
-        let BeamClass::Return(r) = classify_reading(scan.ranges[i], scan.range_min_m, scan.range_max_m, settings)
+        let BeamClass::Return(r) =
+            classify_reading(scan.ranges[i], scan.range_min_m, scan.range_max_m, settings)
         else {
             return false;
         };
@@ -91,8 +92,10 @@ impl SpikeFilter {
             _ => ((i + n - 1) % n, (i + 1) % n),
         };
         let jump = settings.spike_min_jump_m;
-        let (Some(a), Some(b)) = (usable_range_m(scan, left, settings), usable_range_m(scan, right, settings))
-        else {
+        let (Some(a), Some(b)) = (
+            usable_range_m(scan, left, settings),
+            usable_range_m(scan, right, settings),
+        ) else {
             return false;
         };
         let isolated = (r + jump < a && r + jump < b) || (r - jump > a && r - jump > b);
@@ -157,7 +160,12 @@ impl RangeSpikeGate {
 
     /// Whether `reading` may be used (`false`: a spike, skip it); remembers it.
     pub fn accept(&mut self, reading: &RangeReading, settings: &PerceptionSettings) -> bool {
-        let now_m = match classify_reading(reading.range_m, reading.range_min_m, reading.range_max_m, settings) {
+        let now_m = match classify_reading(
+            reading.range_m,
+            reading.range_min_m,
+            reading.range_max_m,
+            settings,
+        ) {
             BeamClass::Return(r) => r,
             BeamClass::NoReturn => reading.range_max_m,
             BeamClass::Invalid | BeamClass::Dropout => return true,

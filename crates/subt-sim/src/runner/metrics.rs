@@ -247,7 +247,7 @@ pub struct InputMetrics {
     /// Upward range readings rejected as spikes.
     pub range_spikes_rejected: u64,
     /// Sector-steps held as dropped out (a wet wall) instead of free
-    /// (`navigator.hold_vanished_sectors`).
+    /// (`navigator.vanished_hold_s`).
     pub vanished_sector_steps: u64,
 }
 

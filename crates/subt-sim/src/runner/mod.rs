@@ -33,9 +33,9 @@ pub use faults::{
     MAX_SOLVER_ITERATIONS, MIN_PERIOD_FRACTION,
 };
 pub use log::{write_log_csv, LogRow, LOG_COLUMNS};
-pub use metrics::{InputMetrics, 
-    AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, RunMetrics, SolverTimes, StatusCounts,
-    AXIS_NAMES,
+pub use metrics::{
+    AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, InputMetrics, RunMetrics, SolverTimes,
+    StatusCounts, AXIS_NAMES,
 };
 pub use mission::{
     Mission, MissionAction, MissionCommand, MissionInput, MissionOutput, MissionPhase, MissionSettings,
