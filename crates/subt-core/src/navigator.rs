@@ -179,6 +179,8 @@ struct Perceived {
     no_return_only: [bool; N_OBSTACLES],
     /// A return nearer than this is *near* (`dropout_guard_range_fraction * range_max`) [m].
     near_m: f64,
+    /// A scan came (and could be read): the sectors' evidence is new.
+    scanned: bool,
 }
 
 /// The ages one step compensates ([`latency::compensated_age_s`]; `None`: not at all).
@@ -521,6 +523,7 @@ impl Navigator {
                 scan_rejected: false,
                 no_return_only: [false; N_OBSTACLES],
                 near_m: 0.0,
+                scanned: false,
             };
         };
         let near_m = settings.dropout_guard_range_fraction * scan.range_max_m;
@@ -532,12 +535,14 @@ impl Navigator {
                     d.beams[a].no_returns > 0 && d.distances_m[a].is_some_and(|m| m >= near_m)
                 }),
                 near_m,
+                scanned: true,
             },
             Err(_) => Perceived {
                 measured_m: [None; N_OBSTACLES],
                 scan_rejected: true,
                 no_return_only: [false; N_OBSTACLES],
                 near_m,
+                scanned: false,
             },
         }
     }
@@ -552,6 +557,10 @@ impl Navigator {
     /// again; any return ends it.
     fn hold_vanished_sectors(&mut self, measured: &mut [Option<f64>; N_OBSTACLES], p: &Perceived) {
         let nav = &self.settings.navigator;
+        if !p.scanned {
+            // between scans a held sector stays as it is (vanished or not)
+            return;
+        }
         for (a, m) in measured.iter_mut().enumerate().take(N_OBSTACLES - 1) {
             let limit_s = if self.vanished[a] {
                 nav.vanished_hold_s.max(nav.unknown_hold_s)

@@ -37,6 +37,25 @@ fn step(nav: &mut Navigator, scan: &LaserScan, vx_mps: f64, ages: InputAges) -> 
     nav.step(&input, 0.05)
 }
 
+/// A step between scans.
+fn step_without_scan(nav: &mut Navigator) -> StepOutput {
+    let input = StepInput {
+        scan: None,
+        cloud: None,
+        range_up: None,
+        yaw_rate_rps: 0.0,
+        estimate: Some([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        references: References {
+            altitude_m: 1.0,
+            vx_mps: 0.0,
+            vy_mps: 0.0,
+            direction_hint_rad: None,
+        },
+        ages: InputAges::default(),
+    };
+    nav.step(&input, 0.05)
+}
+
 /// A corridor: 6 m ahead, 8 behind, the left wall at 1.2 m, the right at 1.5 m.
 fn corridor() -> LaserScan {
     let mut scan = scan360();
@@ -160,7 +179,9 @@ fn a_wall_that_stops_returning_is_held_not_free() {
             );
             assert_eq!(nav.vanished_sector_steps(), 1);
             // held past unknown_hold_s (1 s) for vanished_hold_s (5 s = 100 steps), then free
-            for _ in 0..30 {
+            // a 10 Hz lidar at the 20 Hz control rate: every other step has no scan
+            for _ in 0..15 {
+                step_without_scan(&mut nav);
                 step(&mut nav, &wet, 0.0, InputAges::default());
             }
             let out = step(&mut nav, &wet, 0.0, InputAges::default());
@@ -169,7 +190,7 @@ fn a_wall_that_stops_returning_is_held_not_free() {
                 "{:?}",
                 out.distances_m
             );
-            for _ in 0..75 {
+            for _ in 0..72 {
                 step(&mut nav, &wet, 0.0, InputAges::default());
             }
             let out = step(&mut nav, &wet, 0.0, InputAges::default());
