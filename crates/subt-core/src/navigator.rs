@@ -28,6 +28,10 @@ use crate::validate::ConfigError;
 pub use crate::navigator_settings::NavigatorSettings;
 pub use latency::InputAges;
 
+/// A vanished sector is held only while the vehicle does not move away from it faster than
+/// this [m/s] (`navigator.vanished_hold_s`): noise around a hover, not a flight away.
+pub const VANISH_MAX_RECEDE_MPS: f64 = 0.1;
+
 /// References of one step, set by the mission layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct References {
@@ -406,7 +410,7 @@ impl Navigator {
         let perceived = self.perceive(input);
         let mut measured_now = perceived.measured_m;
         latency::compensate_distances(&mut measured_now, &state, ages.scan_s, ages.range_up_s);
-        self.hold_vanished_sectors(&mut measured_now, &perceived);
+        self.hold_vanished_sectors(&mut measured_now, &perceived, &state);
         let distances_m = self.hold_or_age(&measured_now, &state, dt_s);
         let heading = self.correct_heading(input, dt_s);
         let references = self.shape_references(&state, &input.references, dt_s);
@@ -553,10 +557,17 @@ impl Navigator {
     /// the velocity like an unknown sector, not read as free space; for `vanished_hold_s`
     /// (instead of `unknown_hold_s`) while it keeps seeing nothing: a vehicle that braked in
     /// front of a wet wall must not fly into it once `unknown_hold_s` is over. Once the hold
-    /// is over, or the vehicle has moved away past `near_m`, the no-returns count as free
-    /// again; any return ends it.
-    fn hold_vanished_sectors(&mut self, measured: &mut [Option<f64>; N_OBSTACLES], p: &Perceived) {
+    /// is over, or the vehicle moves away from it (faster than [`VANISH_MAX_RECEDE_MPS`]: the
+    /// wall behind a vehicle flying on leaves the lidar's range), the no-returns count as
+    /// free again; any return ends it.
+    fn hold_vanished_sectors(
+        &mut self,
+        measured: &mut [Option<f64>; N_OBSTACLES],
+        p: &Perceived,
+        state: &[f64; 6],
+    ) {
         let nav = &self.settings.navigator;
+        let rates = obstacle_rates(state);
         if !p.scanned {
             // between scans a held sector stays as it is (vanished or not)
             return;
@@ -567,7 +578,9 @@ impl Navigator {
             } else {
                 nav.unknown_hold_s
             };
-            let was_near = self.held_age_s[a] <= limit_s && self.held_m[a] < p.near_m;
+            // the vehicle has not moved away from it (`ddot^a` below VANISH_MAX_RECEDE_MPS)
+            let not_receding = rates[a] < VANISH_MAX_RECEDE_MPS;
+            let was_near = self.held_age_s[a] <= limit_s && self.held_m[a] < p.near_m && not_receding;
             self.vanished[a] = nav.vanished_hold_s > 0.0 && p.no_return_only[a] && m.is_some() && was_near;
             if self.vanished[a] {
                 *m = None;

@@ -56,7 +56,10 @@ pub struct NavigatorSettings {
     /// Wet walls: a sector that saw a near return and now sees no return at all (every
     /// beam a no-return) is held and dead-reckoned like an unknown sector, for this long
     /// [s] (at least `unknown_hold_s`) while it sees nothing, instead of read as free space
-    /// (paper-axes mode); 0 turns it off.
+    /// (paper-axes mode); 0 turns it off. Default 0: it does not stop the measured wet-wall
+    /// collisions (the heading correction turns toward the blank) and it also holds a
+    /// sector that turns from a near wall into a long straight beyond the lidar's range in
+    /// a bend (`crates/subt-sim/README.md`, "Faults"); 5 s is the value measured.
     pub vanished_hold_s: f64,
 }
 
@@ -77,7 +80,7 @@ impl Default for NavigatorSettings {
             recovery_margin_m: 0.05,
             plan_hold_steps: 10,
             max_compensated_age_s: 0.3,
-            vanished_hold_s: 5.0,
+            vanished_hold_s: 0.0,
         }
     }
 }
@@ -99,7 +102,7 @@ impl NavigatorSettings {
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
         key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
         key("recovery_margin_m", "m", NON_NEGATIVE, "Gentle recovery: how far the safety ramp stays below that manoeuvre's distance"),
-        key("vanished_hold_s", "s", NON_NEGATIVE, "Wet walls: a sector whose near return turns into no return at all is held (dead-reckoned) this long while it sees nothing, not read as free; 0 = off"),
+        key("vanished_hold_s", "s", NON_NEGATIVE, "Wet walls: a sector whose near return turns into no return at all is held (dead-reckoned) this long while it sees nothing, not read as free; 0 = off (default)"),
         key("max_compensated_age_s", "s", NON_NEGATIVE, "Latency compensation: inputs are predicted to now (state with the model and the commands flown since, distances with the velocity) over at most this age; 0 = off"),
     ];
 

@@ -156,9 +156,7 @@ fn wet_left(scan: &mut LaserScan) {
 fn a_wall_that_stops_returning_is_held_not_free() {
     for hold in [true, false] {
         let mut s = settings();
-        if !hold {
-            s.navigator.vanished_hold_s = 0.0;
-        }
+        s.navigator.vanished_hold_s = if hold { 5.0 } else { 0.0 };
         let mut nav = Navigator::new(&s).unwrap();
         let clean = corridor();
         for _ in 0..5 {
