@@ -181,15 +181,12 @@ mod tests {
         ring.push([0.0, 0.2, g], 0.05);
         let state = [1.0, 1.0, 0.0, 0.0, 0.0, 0.0];
         let hover = [0.0, 0.0, g];
-        // over the hover part only the drag acts: vx falls
         let old = ring.predict(&model, &state, 0.0, hover);
         assert_eq!(old, state);
         let p = ring.predict(&model, &state, 0.1, hover);
-        assert!(
-            p[0] > 1.0 + 0.09 && p[0] < 1.0 + 0.11,
-            "z moved with vz = 0? {p:?}"
-        );
+        assert!((p[0] - 1.0).abs() < 1e-3, "z stays with vz = 0: {p:?}");
         assert!(p[5] > 0.0, "pitch follows the command: {p:?}");
+        assert!(p[1] > state[1], "the pitched thrust beats the drag: {p:?}");
         // a longer age also flies the hover part first, where the drag slows vx
         let q = ring.predict(&model, &state, 0.3, hover);
         assert!(q[1] < p[1], "{q:?} vs {p:?}");
