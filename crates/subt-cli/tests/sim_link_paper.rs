@@ -60,10 +60,11 @@ fn in_process(scenario: &str, dir: &Path) -> Value {
 fn over_mavlink(scenario: &str, velocity_mps: f64, autopilot: &str, dir: &Path) -> (Value, Value) {
     let port = free_udp_port();
     let config = dir.join("fly.toml");
-    // the paper trials pin `paper-axes` in their scenario files: the same navigator on board
+    // the paper trials pin `paper-axes` and no spike filter in their scenario files: the same
+    // navigator on board
     std::fs::write(
         &config,
-        "[onboard]\nvelocity_source = \"ekf\"\n[perception]\nmode = \"paper-axes\"\n",
+        "[onboard]\nvelocity_source = \"ekf\"\n[perception]\nmode = \"paper-axes\"\nspike_filter = false\n",
     )
     .unwrap();
     let fly_dir = dir.join("fly");

@@ -6,6 +6,7 @@
 //! `Ts`. The estimator runs inside it at the IMU rate ([`Navigator::on_imu`], ...), the step
 //! reads the latest estimate. Nothing here allocates after [`Navigator::new`].
 
+pub mod latency;
 mod planes;
 mod recovery;
 mod thrust_scale;
@@ -19,12 +20,18 @@ use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACL
 use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
 use crate::perception::{
-    obstacle_distances, upward_distance, LaserScan, PerceptionMode, PointCloud, RangeReading,
+    obstacle_distances, upward_distance, LaserScan, PerceptionMode, PointCloud, RangeReading, RangeSpikeGate,
+    SpikeFilter,
 };
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 use crate::validate::ConfigError;
 
 pub use crate::navigator_settings::NavigatorSettings;
+pub use latency::InputAges;
+
+/// A vanished sector is held only while the vehicle does not move away from it faster than
+/// this [m/s] (`navigator.vanished_hold_s`): noise around a hover, not a flight away.
+pub const VANISH_MAX_RECEDE_MPS: f64 = 0.1;
 
 /// References of one step, set by the mission layer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -62,6 +69,9 @@ pub struct StepInput<'a> {
     pub estimate: Option<[f64; 6]>,
     /// References.
     pub references: References,
+    /// How old each input is [s] (latency compensation, `navigator/latency.rs`); all 0 by
+    /// default: used as if measured now.
+    pub ages: InputAges,
 }
 
 /// The command to the attitude controller.
@@ -175,6 +185,22 @@ struct Perceived {
     measured_m: [Option<f64>; N_OBSTACLES],
     /// The scan could not be interpreted ([`crate::perception::ScanError`]).
     scan_rejected: bool,
+    /// Sectors read far (at least `near_m`) with no-return beams among their usable ones:
+    /// free as far as a beam that saw nothing says.
+    no_return_only: [bool; N_OBSTACLES],
+    /// A return nearer than this is *near* (`dropout_guard_range_fraction * range_max`) [m].
+    near_m: f64,
+    /// A scan came (and could be read): the sectors' evidence is new.
+    scanned: bool,
+}
+
+/// The ages one step compensates ([`latency::compensated_age_s`]; `None`: not at all).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct CompensatedAges {
+    scan_s: Option<f64>,
+    cloud_s: Option<f64>,
+    range_up_s: Option<f64>,
+    estimate_s: Option<f64>,
 }
 
 /// The heading correction of one step.
@@ -220,6 +246,21 @@ pub struct Navigator {
     thrust_scale: thrust_scale::ThrustScale,
     /// The thrust the last step sent [m/s^2] (`last_command` keeps the OCP's).
     last_sent_thrust_mps2: f64,
+    /// The commands flown over the last steps (the latency compensation's prediction).
+    commands: latency::CommandRing,
+    /// Largest input age compensated so far [s] (0: none).
+    compensated_age_max_s: f64,
+    /// Steps that compensated at least one input's age.
+    compensated_steps: u64,
+    /// Range-spike rejection (`perception.spike_filter`): the scan's, and the upward range's.
+    spikes: SpikeFilter,
+    range_up_gate: RangeSpikeGate,
+    /// The filtered scan (made once with room for `MAX_SCAN_BEAMS` beams).
+    scan_buffer: LaserScan,
+    /// Sector-steps held as dropped out (a wet wall) instead of read as free.
+    vanished_sector_steps: u64,
+    /// The sectors held as dropped out in this step.
+    vanished: [bool; N_OBSTACLES],
 }
 
 impl Navigator {
@@ -258,6 +299,14 @@ impl Navigator {
             good_plan_steps_left: 0,
             thrust_scale: thrust_scale::ThrustScale::new(),
             last_sent_thrust_mps2: hover[2],
+            commands: latency::CommandRing::default(),
+            compensated_age_max_s: 0.0,
+            compensated_steps: 0,
+            spikes: SpikeFilter::new(),
+            range_up_gate: RangeSpikeGate::default(),
+            scan_buffer: SpikeFilter::buffer(),
+            vanished_sector_steps: 0,
+            vanished: [false; N_OBSTACLES],
             u,
         })
     }
@@ -288,6 +337,26 @@ impl Navigator {
         self.thrust_scale.estimate()
     }
 
+    /// Largest input age [s] a step predicted over so far (latency compensation; 0: none).
+    pub fn compensated_age_max_s(&self) -> f64 {
+        self.compensated_age_max_s
+    }
+
+    /// Steps that predicted at least one input to now (latency compensation).
+    pub fn compensated_steps(&self) -> u64 {
+        self.compensated_steps
+    }
+
+    /// Scan beams rejected as range spikes so far (`perception.spike_filter`).
+    pub fn scan_spikes_rejected(&self) -> u64 {
+        self.spikes.rejected()
+    }
+
+    /// Upward range readings rejected as spikes so far (`perception.spike_filter`).
+    pub fn range_spikes_rejected(&self) -> u64 {
+        self.range_up_gate.rejected()
+    }
+
     /// The last planned input sequence `u_0..u_{N-1}`.
     pub fn plan(&self) -> &[f64] {
         &self.u
@@ -311,11 +380,42 @@ impl Navigator {
 
     /// One control step, every `Ts` (`dt_s` is the time since the previous step).
     pub fn step(&mut self, input: &StepInput<'_>, dt_s: f64) -> StepOutput {
+        if !self.settings.perception.spike_filter {
+            return self.step_filtered(input, dt_s);
+        }
+        let mut input = *input;
+        let perception = &self.settings.perception;
+        if let Some(up) = &input.range_up {
+            if !self.range_up_gate.accept(up, perception) {
+                input.range_up = None;
+            }
+        }
+        let Some(scan) = input.scan else {
+            return self.step_filtered(&input, dt_s);
+        };
+        let mut buffer = std::mem::take(&mut self.scan_buffer);
+        self.spikes.filter(scan, perception, &mut buffer);
+        let out = self.step_filtered(
+            &StepInput {
+                scan: Some(&buffer),
+                ..input
+            },
+            dt_s,
+        );
+        self.scan_buffer = buffer;
+        out
+    }
+
+    /// [`Navigator::step`] after the spike rejection.
+    fn step_filtered(&mut self, input: &StepInput<'_>, dt_s: f64) -> StepOutput {
         let dt_s = if dt_s.is_finite() && dt_s > 0.0 {
             dt_s
         } else {
             self.settings.ocp.sample_time_s
         };
+        let c = &self.last_command;
+        self.commands.push([c.roll_rad, c.pitch_rad, c.thrust_mps2], dt_s);
+        let ages = self.compensated_ages(&input.ages);
         let state = input
             .estimate
             .unwrap_or_else(|| self.ekf.estimate().model_state());
@@ -326,8 +426,18 @@ impl Navigator {
             self.last_sent_thrust_mps2,
             dt_s,
         );
+        let state = match ages.estimate_s {
+            Some(age_s) => {
+                let hover = hover_input(&self.settings.model);
+                self.commands.predict(&self.settings.model, &state, age_s, hover)
+            }
+            None => state,
+        };
         let perceived = self.perceive(input);
-        let distances_m = self.hold_or_age(&perceived.measured_m, &state, dt_s);
+        let mut measured_now = perceived.measured_m;
+        latency::compensate_distances(&mut measured_now, &state, ages.scan_s, ages.range_up_s);
+        self.hold_vanished_sectors(&mut measured_now, &perceived, &state);
+        let distances_m = self.hold_or_age(&measured_now, &state, dt_s);
         let heading = self.correct_heading(input, dt_s);
         let references = self.shape_references(&state, &input.references, dt_s);
         let params = self.ocp_params(&state, &distances_m, &references);
@@ -342,6 +452,7 @@ impl Navigator {
                     &state,
                     input.yaw_rate_rps,
                     input.references.altitude_m,
+                    [ages.scan_s, ages.cloud_s, ages.range_up_s],
                     dt_s,
                 );
                 let mut rows = step.rows;
@@ -422,6 +533,26 @@ impl Navigator {
         }
     }
 
+    /// The ages this step compensates (`None`: not at all), and the counts of them.
+    fn compensated_ages(&mut self, ages: &InputAges) -> CompensatedAges {
+        let max_s = self.settings.navigator.max_compensated_age_s;
+        let out = CompensatedAges {
+            scan_s: latency::compensated_age_s(ages.scan_s, max_s),
+            cloud_s: latency::compensated_age_s(ages.cloud_s, max_s),
+            range_up_s: latency::compensated_age_s(ages.range_up_s, max_s),
+            estimate_s: latency::compensated_age_s(ages.estimate_s, max_s),
+        };
+        let largest = [out.scan_s, out.cloud_s, out.range_up_s, out.estimate_s]
+            .into_iter()
+            .flatten()
+            .fold(0.0, f64::max);
+        if largest > 0.0 {
+            self.compensated_steps += 1;
+            self.compensated_age_max_s = self.compensated_age_max_s.max(largest);
+        }
+        out
+    }
+
     /// Perception: the five distances measured now (paper Section 4); without a scan only
     /// `z+`, from the upward reading.
     fn perceive(&self, input: &StepInput<'_>) -> Perceived {
@@ -434,18 +565,73 @@ impl Navigator {
             return Perceived {
                 measured_m,
                 scan_rejected: false,
+                no_return_only: [false; N_OBSTACLES],
+                near_m: 0.0,
+                scanned: false,
             };
         };
+        let near_m = settings.dropout_guard_range_fraction * scan.range_max_m;
         match obstacle_distances(scan, input.range_up.as_ref(), settings) {
             Ok(d) => Perceived {
                 measured_m: d.distances_m,
                 scan_rejected: false,
+                no_return_only: std::array::from_fn(|a| {
+                    d.beams[a].no_returns > 0 && d.distances_m[a].is_some_and(|m| m >= near_m)
+                }),
+                near_m,
+                scanned: true,
             },
             Err(_) => Perceived {
                 measured_m: [None; N_OBSTACLES],
                 scan_rejected: true,
+                no_return_only: [false; N_OBSTACLES],
+                near_m,
+                scanned: false,
             },
         }
+    }
+
+    /// Wet walls (`navigator.vanished_hold_s`): a horizontal sector that saw a near return
+    /// (held, dead-reckoned nearer than `near_m`) and now reads far on the word of beams
+    /// that saw nothing (no-returns; at least `near_m`) has dropped out: it is measured `None` and held, dead-reckoned with
+    /// the velocity like an unknown sector, not read as free space; for `vanished_hold_s`
+    /// (instead of `unknown_hold_s`) while it keeps seeing nothing: a vehicle that braked in
+    /// front of a wet wall must not fly into it once `unknown_hold_s` is over. Once the hold
+    /// is over, or the vehicle moves away from it (faster than [`VANISH_MAX_RECEDE_MPS`]: the
+    /// wall behind a vehicle flying on leaves the lidar's range), the no-returns count as
+    /// free again; any return ends it.
+    fn hold_vanished_sectors(
+        &mut self,
+        measured: &mut [Option<f64>; N_OBSTACLES],
+        p: &Perceived,
+        state: &[f64; 6],
+    ) {
+        let nav = &self.settings.navigator;
+        let rates = obstacle_rates(state);
+        if !p.scanned {
+            // between scans a held sector stays as it is (vanished or not)
+            return;
+        }
+        for (a, m) in measured.iter_mut().enumerate().take(N_OBSTACLES - 1) {
+            let limit_s = if self.vanished[a] {
+                nav.vanished_hold_s.max(nav.unknown_hold_s)
+            } else {
+                nav.unknown_hold_s
+            };
+            // the vehicle has not moved away from it (`ddot^a` below VANISH_MAX_RECEDE_MPS)
+            let not_receding = rates[a] < VANISH_MAX_RECEDE_MPS;
+            let was_near = self.held_age_s[a] <= limit_s && self.held_m[a] < p.near_m && not_receding;
+            self.vanished[a] = nav.vanished_hold_s > 0.0 && p.no_return_only[a] && m.is_some() && was_near;
+            if self.vanished[a] {
+                *m = None;
+                self.vanished_sector_steps += 1;
+            }
+        }
+    }
+
+    /// Sector-steps held as dropped out instead of free (`navigator.vanished_hold_s`).
+    pub fn vanished_sector_steps(&self) -> u64 {
+        self.vanished_sector_steps
     }
 
     /// A sector without a measurement keeps its last distance, dead-reckoned with the
@@ -466,7 +652,12 @@ impl Navigator {
                 }
                 _ => {
                     self.held_age_s[a] += dt_s;
-                    if self.held_age_s[a] <= nav.unknown_hold_s {
+                    let hold_s = if self.vanished[a] {
+                        nav.vanished_hold_s.max(nav.unknown_hold_s)
+                    } else {
+                        nav.unknown_hold_s
+                    };
+                    if self.held_age_s[a] <= hold_s {
                         let rate = if rates[a].is_finite() { rates[a] } else { 0.0 };
                         self.held_m[a] = (self.held_m[a] + rate * dt_s).max(0.0);
                     } else {

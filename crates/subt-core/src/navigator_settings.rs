@@ -64,6 +64,18 @@ pub struct NavigatorSettings {
     /// The estimate learns only above this altitude [m] (on the floor the thrust does not
     /// accelerate the vehicle).
     pub thrust_scale_min_altitude_m: f64,
+    /// Latency compensation (`navigator/latency.rs`): an input older than this [s] is
+    /// predicted to now over this age only (its staleness is the host's to judge, as
+    /// before); 0 turns the compensation off.
+    pub max_compensated_age_s: f64,
+    /// Wet walls: a sector that saw a near return and now sees no return at all (every
+    /// beam a no-return) is held and dead-reckoned like an unknown sector, for this long
+    /// [s] (at least `unknown_hold_s`) while it sees nothing, instead of read as free space
+    /// (paper-axes mode); 0 turns it off. Default 0: it does not stop the measured wet-wall
+    /// collisions (the heading correction turns toward the blank) and it also holds a
+    /// sector that turns from a near wall into a long straight beyond the lidar's range in
+    /// a bend (`crates/subt-sim/README.md`, "Faults"); 5 s is the value measured.
+    pub vanished_hold_s: f64,
 }
 
 impl Default for NavigatorSettings {
@@ -87,6 +99,8 @@ impl Default for NavigatorSettings {
             thrust_scale_deadband: 0.03,
             thrust_scale_max_error: 0.3,
             thrust_scale_min_altitude_m: 0.3,
+            max_compensated_age_s: 0.3,
+            vanished_hold_s: 0.0,
         }
     }
 }
@@ -113,6 +127,8 @@ impl NavigatorSettings {
         key("thrust_scale_deadband", "-", Allowed::closed(0.0, 1.0), "Part of `|k_hat - 1|` left to the altitude integrator: `s = 1 + dead(k_hat - 1)`"),
         key("thrust_scale_max_error", "-", Allowed::closed(0.0, 1.0), "Largest correction `|s - 1|` of the sent thrust"),
         key("thrust_scale_min_altitude_m", "m", NON_NEGATIVE, "The thrust estimate learns only above this altitude (on the floor thrust does not accelerate)"),
+        key("vanished_hold_s", "s", NON_NEGATIVE, "Wet walls: a sector whose near return turns into no return at all is held (dead-reckoned) this long while it sees nothing, not read as free; 0 = off (default)"),
+        key("max_compensated_age_s", "s", NON_NEGATIVE, "Latency compensation: inputs are predicted to now (state with the model and the commands flown since, distances with the velocity) over at most this age; 0 = off"),
     ];
 
     /// Checks every field; names the first bad one.
@@ -173,6 +189,8 @@ impl NavigatorSettings {
             "navigator.thrust_scale_min_altitude_m",
             self.thrust_scale_min_altitude_m,
         )?;
+        check_non_negative("navigator.max_compensated_age_s", self.max_compensated_age_s)?;
+        check_non_negative("navigator.vanished_hold_s", self.vanished_hold_s)?;
         Ok(())
     }
 }

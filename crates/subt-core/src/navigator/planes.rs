@@ -201,6 +201,7 @@ impl PlaneTracker {
         cloud: Option<&PointCloud<'_>>,
         levelling: Levelling,
         motion: Motion,
+        age_s: Option<f64>,
         dt_s: f64,
     ) {
         let v_mps = motion.v_mps;
@@ -221,10 +222,15 @@ impl PlaneTracker {
             }
         });
         let hold_s = settings.navigator.unknown_hold_s;
-        let (roof, floor) = match measured {
+        let (mut roof, mut floor) = match measured {
             Some(_) => (track.reduction.roof, track.reduction.floor),
             None => (None, None),
         };
+        if let Some(age_s) = age_s {
+            for plane in roof.iter_mut().chain(floor.iter_mut()) {
+                dead_reckon(plane, v_mps, age_s);
+            }
+        }
         hold_nearer(&mut track.roof, &mut track.roof_age_s, roof, hold_s, v_mps, dt_s);
         hold_nearer(
             &mut track.floor,
@@ -237,7 +243,11 @@ impl PlaneTracker {
         if let Some(p) = measured {
             track.walls.clear();
             for wall in &self.scratch.as_slice()[..p.walls.walls] {
-                track.walls.push(*wall);
+                let mut wall = *wall;
+                if let Some(age_s) = age_s {
+                    dead_reckon(&mut wall, v_mps, age_s);
+                }
+                track.walls.push(wall);
             }
             track.age_s = 0.0;
             track.used += 1;
@@ -248,7 +258,9 @@ impl PlaneTracker {
 
     /// The rows of this step from the scan, the cloud, the upward reading, the estimate
     /// `[z, vx, vy, vz, phi, theta]`, the gyro's yaw rate [rad/s] (held walls turn with it)
-    /// and the mission's altitude reference `z_r` [m].
+    /// and the mission's altitude reference `z_r` [m]; the scan's, the cloud's and the
+    /// upward reading's planes are first moved over their compensated `ages` (`[scan, cloud,
+    /// range_up]`, `navigator/latency.rs`) by `-(n . v) age`.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn update(
         &mut self,
@@ -259,8 +271,10 @@ impl PlaneTracker {
         state: &[f64; 6],
         yaw_rate_rps: f64,
         z_ref_m: f64,
+        ages: [Option<f64>; 3],
         dt_s: f64,
     ) -> PlanesStep {
+        let [scan_age_s, cloud_age_s, range_up_age_s] = ages;
         let perception = &settings.perception;
         let hold_s = settings.navigator.unknown_hold_s;
         let levelling = Levelling {
@@ -282,13 +296,21 @@ impl PlaneTracker {
         };
         if measured {
             self.walls = self.scratch;
+            if let Some(age_s) = scan_age_s {
+                for plane in self.walls.as_mut_slice() {
+                    dead_reckon(plane, v_mps, age_s);
+                }
+            }
             self.walls_age_s = 0.0;
         } else {
             age_walls(&mut self.walls, &mut self.walls_age_s, hold_s, motion, dt_s);
         }
         let roof = range_up.and_then(|up| roof_from_range(up, levelling, perception).ok().flatten());
         match roof {
-            Some(plane) if plane.distance_m.is_finite() => {
+            Some(mut plane) if plane.distance_m.is_finite() => {
+                if let Some(age_s) = range_up_age_s {
+                    dead_reckon(&mut plane, v_mps, age_s);
+                }
                 self.roof = Some(plane);
                 self.roof_age_s = 0.0;
             }
@@ -304,7 +326,7 @@ impl PlaneTracker {
             }
         }
         if cloud.is_some() || self.cloud.age_s.is_finite() {
-            self.update_cloud(settings, cloud, levelling, motion, dt_s);
+            self.update_cloud(settings, cloud, levelling, motion, cloud_age_s, dt_s);
         }
         PlanesStep {
             rows: self.rows(settings, state, z_ref_m),

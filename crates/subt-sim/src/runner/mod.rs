@@ -34,8 +34,8 @@ pub use faults::{
 };
 pub use log::{write_log_csv, LogRow, LOG_COLUMNS};
 pub use metrics::{
-    AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, RunMetrics, SolverTimes, StatusCounts,
-    AXIS_NAMES,
+    AxesMetrics, AxisMetrics, CoverageMetrics, EstimatorMetrics, InputMetrics, RunMetrics, SolverTimes,
+    StatusCounts, AXIS_NAMES,
 };
 pub use mission::{
     Mission, MissionAction, MissionCommand, MissionInput, MissionOutput, MissionPhase, MissionSettings,
