@@ -762,8 +762,10 @@ impl Navigator {
                 }
                 Ok(report)
                     if report.status == SolveStatus::NotConverged
-                        && !(report.max_violation_m
-                            <= self.settings.navigator.max_unconverged_violation_m) =>
+                        && Self::violates(
+                            report.max_violation_m,
+                            self.settings.navigator.max_unconverged_violation_m,
+                        ) =>
                 {
                     (Some(report), Some(Fallback::NotConverged))
                 }
@@ -777,6 +779,11 @@ impl Navigator {
             self.reset_plan();
         }
         SolveOutcome { report, fallback }
+    }
+
+    /// Whether a violation `v_m` exceeds `limit_m` (a NaN violation does).
+    fn violates(v_m: f64, limit_m: f64) -> bool {
+        v_m.is_nan() || v_m > limit_m
     }
 
     /// Back to the hover plan (the next solve starts cold).

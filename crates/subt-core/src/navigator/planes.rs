@@ -418,7 +418,17 @@ mod tests {
                 -s * v_world_mps[0] + c * v_world_mps[1],
             ];
             let state = [1.5, v_body[0], v_body[1], 0.0, 0.0, 0.0];
-            let step = tracker.update(&settings, None, None, None, &state, yaw_rate_rps, 1.5, dt_s);
+            let step = tracker.update(
+                &settings,
+                None,
+                None,
+                None,
+                &state,
+                yaw_rate_rps,
+                1.5,
+                [None; 3],
+                dt_s,
+            );
             assert!(!step.scan_rejected);
             let wall = tracker.walls.as_slice()[0];
             let psi_next = psi + yaw_rate_rps * dt_s;
