@@ -21,7 +21,7 @@ use super::controller::{ControlContext, Controller, InProcess};
 use super::scenario::Scenario;
 use crate::error::SimError;
 use crate::plant::Plant;
-use crate::sensors::{FlowSample, ImuSample, LidarScanSample, RangeSample};
+use crate::sensors::{FlowSample, ImuSample, Lidar3dSample, LidarScanSample, RangeSample};
 
 /// A reactive baseline as the closed loop's controller.
 pub struct Baseline {
@@ -145,6 +145,13 @@ impl Controller for Selected {
         }
     }
     #[inline]
+    fn on_cloud(&mut self, cloud: &Lidar3dSample) {
+        match self {
+            Selected::Nmpc(c) => c.on_cloud(cloud),
+            Selected::Baseline(c) => c.on_cloud(cloud),
+        }
+    }
+    #[inline]
     fn on_substep(&mut self, t_s: f64, plant: &Plant) {
         match self {
             Selected::Nmpc(c) => c.on_substep(t_s, plant),
@@ -165,6 +172,12 @@ impl Controller for Selected {
             Selected::Baseline(c) => c.step(input, ctx),
         }
     }
+    fn input_metrics(&self) -> super::metrics::InputMetrics {
+        match self {
+            Selected::Nmpc(c) => c.input_metrics(),
+            Selected::Baseline(c) => c.input_metrics(),
+        }
+    }
 }
 
 impl ClosedLoop<Selected> {
@@ -183,14 +196,20 @@ mod tests {
 
     #[test]
     fn selected_nmpc_flies_the_in_process_run_exactly() {
-        let mut scenario = shipped_scenario("paper_tunnel_6x4").unwrap();
-        scenario.run.duration = 3.0;
-        let a = ClosedLoop::new(&scenario).unwrap().finish();
-        let b = ClosedLoop::selected(&scenario).unwrap().finish();
-        assert_eq!(a.rows.len(), b.rows.len());
-        for (x, y) in a.rows.iter().zip(&b.rows) {
-            assert_eq!(x.command, y.command, "at t = {} s", x.t_s);
-            assert_eq!(x.position_world_m, y.position_world_m);
+        // a 2D scan with sensor latency (its compensation is counted), and a 3D lidar's cloud
+        // (every sample the in-process navigator takes must reach it through the seam)
+        for name in ["paper_tunnel_6x4", "subt_cave_straight_3d"] {
+            let mut scenario = shipped_scenario(name).unwrap();
+            scenario.run.duration = 3.0;
+            scenario.sensors.lidar.latency_s = 0.05;
+            let a = ClosedLoop::new(&scenario).unwrap().finish();
+            let b = ClosedLoop::selected(&scenario).unwrap().finish();
+            assert_eq!(a.rows.len(), b.rows.len(), "{name}");
+            for (x, y) in a.rows.iter().zip(&b.rows) {
+                assert_eq!(x.command, y.command, "{name} at t = {} s", x.t_s);
+                assert_eq!(x.position_world_m, y.position_world_m, "{name}");
+            }
+            assert_eq!(a.metrics.inputs, b.metrics.inputs, "{name}: input metrics differ");
         }
     }
 }
