@@ -12,13 +12,15 @@
 //! (unless the run ended well before the blockage that makes them impassable: those count
 //! with the passable ones, as `random, impassable, failed before the narrowing`).
 //!
-//! **Suspects**: the failure list names, per failure, the faults of its mix that the
-//! 344-flight trial (issue 11) traced failures to: a thrust mismatch of 8 % or more (no
-//! integral action: the vehicle stays on the floor, hovers off its altitude or climbs into the
-//! roof), a solver capped at 3 iterations or fewer (not-converged answers that drift into a
-//! wall), a dark floor (no velocity source: the stale brake hovers, unseen drift) and wet
-//! patches (a wet wall returns `+inf`, read as free space). A failure in a passable world
-//! with no suspect is new and is listed first.
+//! **Suspects**: the failure list names, per failure, the faults of its mix that are
+//! documented limits of the navigator (README, "Fault campaign"): a dark floor (no velocity
+//! source: the stale brake hovers, drift goes unseen), wet patches (a wet wall returns
+//! nothing, which a 2D lidar cannot tell from an opening) and a solver capped at 3 iterations
+//! or fewer (its answers violate the constraints: the held plan, then the brake; the mission
+//! is not done). The 344-flight trial also traced failures to a thrust mismatch of 8 % or
+//! more and to not-converged answers flown into a wall; the thrust-effectiveness estimate and
+//! the not-converged guard of `subt-core` answer those, so they are no suspects: a failure in
+//! a passable world with no suspect is a bug to look at, and is listed first.
 
 use std::fmt::Write as _;
 
@@ -26,9 +28,6 @@ use serde_json::Value;
 
 use super::merge::CampaignRow;
 use super::summary::quantile;
-
-/// A thrust mismatch at least this far from 1 is a suspect (module docs).
-pub const SUSPECT_THRUST_MISMATCH: f64 = 0.08;
 
 /// A solver capped at this many iterations or fewer is a suspect (module docs).
 pub const SUSPECT_SOLVER_ITERATIONS: u64 = 3;
@@ -142,14 +141,11 @@ impl CampaignRow {
         why
     }
 
-    /// The faults of the run's mix that the 344-flight trial found to cause failures
-    /// (module docs, "Suspects"); empty when none is in the mix.
+    /// The faults of the run's mix that are documented limits (module docs, "Suspects");
+    /// empty when none is in the mix.
     pub fn suspects(&self) -> Vec<String> {
         let f = &self.fault;
         let mut s = Vec::new();
-        if (f.thrust_mismatch - 1.0).abs() >= SUSPECT_THRUST_MISMATCH {
-            s.push(format!("thrust x{:.2}", f.thrust_mismatch));
-        }
         if f.solver_max_iterations > 0 && f.solver_max_iterations <= SUSPECT_SOLVER_ITERATIONS {
             s.push(format!("solver {} iterations", f.solver_max_iterations));
         }
@@ -157,9 +153,6 @@ impl CampaignRow {
             if f.families.iter().any(|g| g == family) {
                 s.push(family.to_string());
             }
-        }
-        if f.mode.as_deref() == Some("issue-mix") {
-            s.push("thrust x1.15 (issue mix)".into());
         }
         s
     }
@@ -342,13 +335,12 @@ pub fn fault_markdown(rows: &[CampaignRow]) -> String {
     let _ = writeln!(
         s,
         "\n### Every failure ({}: {} in passable worlds, {} of them with no suspect fault, listed first)\n\n\
-         Suspects: thrust mismatch >= {:.0} %, solver <= {SUSPECT_SOLVER_ITERATIONS} iterations, dark floor, wet patches \
-         (the failure modes the trial traced; `crates/subt-report/src/campaign/faults.rs`). \
+         Suspects (documented limits): solver <= {SUSPECT_SOLVER_ITERATIONS} iterations, dark floor, wet patches \
+         (`crates/subt-report/src/campaign/faults.rs`). \
          Replay one: `subt sim --scenario RUN/scenario.toml --out DIR`.\n",
         failed.len(),
         failed.iter().filter(|r| r.passable()).count(),
         failed.iter().filter(|r| r.passable() && r.suspects().is_empty()).count(),
-        100.0 * SUSPECT_THRUST_MISMATCH,
     );
     if failed.is_empty() {
         s.push_str("None.\n");
@@ -423,7 +415,8 @@ mod tests {
             "fault_mix": { "mode": "random", "families": ["thrust-mismatch", "solver-budget"],
                 "keys": { "plant": { "thrust_mismatch": 0.85 }, "faults": { "solver_max_iterations": 2 } } },
         }));
-        assert_eq!(thrust.suspects(), vec!["thrust x0.85", "solver 2 iterations"]);
+        // the thrust estimate answers a mismatch: only the capped solver is a documented limit
+        assert_eq!(thrust.suspects(), vec!["solver 2 iterations"]);
         assert!(thrust.fault_failures()[0].contains("mission not done"));
     }
 
