@@ -226,8 +226,9 @@ fn every_shipped_scenario_parses_and_round_trips() {
         // the paper's controller otherwise
         let mut paper = subt_core::Settings::default();
         paper.solver.backend = s.controller.solver.backend;
-        paper.perception.mode = s.controller.perception.mode; // the loop flies `planes`
-        // the paper trials and the tile network pin the paper's form: no spike filter
+        // the loop flies `planes`; the paper trials and the tile network pin the paper's form
+        // (`paper-axes`, no spike filter)
+        paper.perception.mode = s.controller.perception.mode;
         paper.perception.spike_filter = s.controller.perception.spike_filter;
         if name.ends_with("_3d") {
             // the 3D lidar's scenarios (tests/closed_loop_caves_3d.rs): planes mode, the
