@@ -13,6 +13,16 @@ use subt_sim::runner::{ClosedLoop, RunOutcome, Scenario};
 fn fly(extra: &str, seed: u64) -> RunOutcome {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let base = std::fs::read_to_string(dir.join("paper_s_tunnel_3p5x3.toml")).unwrap();
+    // without the file's own `[controller.perception]` pin (paper-axes, no spike filter):
+    // each test names the perception it flies
+    let pin = base
+        .find("[controller.perception]")
+        .expect("the trial pins its perception");
+    let (base, pinned) = base.split_at(pin);
+    assert!(
+        !pinned.trim_start_matches("[controller.perception]").contains('['),
+        "the pin is the file's last section"
+    );
     let text = format!("{base}\n{extra}");
     let mut scenario =
         Scenario::from_toml_str(&text, "test", "test.toml", &dir, &Settings::default()).unwrap();
