@@ -144,7 +144,7 @@ impl BaselineNavigator {
         self.scan_age_s += dt_s;
         self.up_age_s += dt_s;
         if let Some(scan) = input.scan {
-            copy_scan(&mut self.scan, scan);
+            self.scan.clone_from(scan);
             self.scan_age_s = 0.0;
             self.bins = ObstacleBins::from_scan(scan, perception);
             match obstacle_distances(scan, input.range_up.as_ref(), perception) {
@@ -207,15 +207,4 @@ impl BaselineNavigator {
             scan_rejected,
         }
     }
-}
-
-/// `*dst = src.clone()` in `dst`'s own buffer: `LaserScan`'s derived `clone_from` allocates a
-/// new `ranges` vector (a derived `Clone` does not forward `clone_from` to the fields), which
-/// the hot loop must not (found by `crates/subt-sim/tests/baselines_no_alloc.rs`).
-fn copy_scan(dst: &mut LaserScan, src: &LaserScan) {
-    dst.angle_min_rad = src.angle_min_rad;
-    dst.angle_increment_rad = src.angle_increment_rad;
-    dst.range_min_m = src.range_min_m;
-    dst.range_max_m = src.range_max_m;
-    dst.ranges.clone_from(&src.ranges);
 }

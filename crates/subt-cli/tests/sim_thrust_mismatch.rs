@@ -42,29 +42,11 @@ fn cruise_altitude(tag: &str, extra: &str) -> (f64, f64, f64) {
     (mean, lo, hi)
 }
 
-#[test]
-fn a_five_percent_thrust_mismatch_leaves_no_altitude_offset() {
-    for mismatch in [1.05, 0.95] {
+/// Each mismatch cruises at the 1 m reference: mean within 3 cm, extremes within 10 cm.
+fn assert_cruises_at_the_reference(tag: &str, mismatches: [f64; 2]) {
+    for mismatch in mismatches {
         let (mean, lo, hi) = cruise_altitude(
-            &format!("{mismatch}"),
-            &format!("[plant]\nthrust_mismatch = {mismatch}"),
-        );
-        assert!(
-            (mean - 1.0).abs() < 0.03,
-            "mismatch {mismatch}: cruise altitude {mean:.3} m (ref 1 m)"
-        );
-        assert!(
-            lo > 0.9 && hi < 1.1,
-            "mismatch {mismatch}: altitude {lo:.3}..{hi:.3} m"
-        );
-    }
-}
-
-#[test]
-fn a_thirty_percent_thrust_mismatch_is_learned() {
-    for mismatch in [1.3, 0.7] {
-        let (mean, lo, hi) = cruise_altitude(
-            &format!("learn-{mismatch}"),
+            &format!("{tag}{mismatch}"),
             &format!("[plant]\nthrust_mismatch = {mismatch}"),
         );
         eprintln!("mismatch {mismatch}: cruise altitude {mean:.3} m ({lo:.3}..{hi:.3})");
@@ -77,6 +59,16 @@ fn a_thirty_percent_thrust_mismatch_is_learned() {
             "mismatch {mismatch}: altitude {lo:.3}..{hi:.3} m"
         );
     }
+}
+
+#[test]
+fn a_five_percent_thrust_mismatch_leaves_no_altitude_offset() {
+    assert_cruises_at_the_reference("", [1.05, 0.95]);
+}
+
+#[test]
+fn a_thirty_percent_thrust_mismatch_is_learned() {
+    assert_cruises_at_the_reference("learn-", [1.3, 0.7]);
 }
 
 #[test]

@@ -9,8 +9,10 @@ use std::f64::consts::{PI, TAU};
 /// x forward, y left, z up; angles counter-clockwise positive, 0 = body x axis). ROS's
 /// `angle_max` is implied (`angle_min + (n - 1) * increment`), so it can never disagree
 /// with the number of beams. The angles need not lie in `[-pi, pi)`: they are wrapped.
-/// Ranges are `f64` (ROS uses `f32`; converting from it is lossless).
-#[derive(Debug, Clone, PartialEq, Default)]
+/// Ranges are `f64` (ROS uses `f32`; converting from it is lossless). `clone_from` reuses the
+/// destination's `ranges` buffer (a derived `Clone` would allocate a new one), so holding the
+/// latest scan in a preallocated one allocates nothing in the hot loop.
+#[derive(Debug, PartialEq, Default)]
 pub struct LaserScan {
     /// Angle of beam 0 \[rad\], counter-clockwise from body x.
     pub angle_min_rad: f64,
@@ -24,6 +26,26 @@ pub struct LaserScan {
     pub range_max_m: f64,
     /// One reading per beam \[m\]; may hold `inf`, `NaN`, 0, ... (see the settings).
     pub ranges: Vec<f64>,
+}
+
+impl Clone for LaserScan {
+    fn clone(&self) -> Self {
+        LaserScan {
+            angle_min_rad: self.angle_min_rad,
+            angle_increment_rad: self.angle_increment_rad,
+            range_min_m: self.range_min_m,
+            range_max_m: self.range_max_m,
+            ranges: self.ranges.clone(),
+        }
+    }
+
+    fn clone_from(&mut self, source: &Self) {
+        self.angle_min_rad = source.angle_min_rad;
+        self.angle_increment_rad = source.angle_increment_rad;
+        self.range_min_m = source.range_min_m;
+        self.range_max_m = source.range_max_m;
+        self.ranges.clone_from(&source.ranges);
+    }
 }
 
 /// A single range reading (the upward range finder for `z+`), in the shape of ROS
