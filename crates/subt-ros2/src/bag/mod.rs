@@ -4,6 +4,7 @@
 //! carry the `ros2msg` schema of their type ([`schemas`]), as `ros2 bag record` writes them.
 
 pub mod cdr;
+mod chunks;
 pub mod read;
 pub mod schemas;
 pub mod write;

@@ -76,7 +76,8 @@ fn latest<T: Copy>(list: &[(f64, T)], t: f64) -> Option<T> {
 /// Walks every record of an MCAP file (chunks unpacked) with a record-length limit, so that
 /// a corrupt length or chunk size is an error instead of an allocation of what the field
 /// claims (mcap's `MessageStream` sets no limit: a flipped byte aborted the process). The
-/// limit, 64 times the file but within 16 MiB..1 GiB, is far above any real chunk.
+/// limit, 64 times the file but within 16 MiB..1 GiB, is far above any real chunk. Run after
+/// `chunks::check_uncompressed_chunks` (the reader's own gap).
 fn check_record_lengths(bytes: &[u8]) -> anyhow::Result<()> {
     use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
     let limit = bytes.len().saturating_mul(64).clamp(16 << 20, 1 << 30);
@@ -114,7 +115,8 @@ pub fn read_scans(path: &Path, topics: &ScanTopics) -> anyhow::Result<BagScans> 
         path.to_path_buf()
     };
     let bytes = std::fs::read(&file).with_context(|| format!("reading {}", file.display()))?;
-    check_record_lengths(&bytes)
+    super::chunks::check_uncompressed_chunks(&bytes)
+        .and_then(|()| check_record_lengths(&bytes))
         .with_context(|| format!("{} is not a readable MCAP file", file.display()))?;
     let stream = mcap::MessageStream::new(&bytes)
         .with_context(|| format!("{} is not an MCAP file", file.display()))?;
