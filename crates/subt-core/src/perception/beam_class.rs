@@ -259,6 +259,14 @@ mod tests {
     }
 
     #[test]
+    fn returns_and_no_returns_are_usable_invalid_and_dropouts_are_not() {
+        assert!(BeamClass::Return(1.0).is_usable());
+        assert!(BeamClass::NoReturn.is_usable());
+        assert!(!BeamClass::Invalid.is_usable());
+        assert!(!BeamClass::Dropout.is_usable());
+    }
+
+    #[test]
     fn reading_rules_by_default() {
         let c = |r| classify_reading(r, 0.2, 30.0, &s());
         assert_eq!(c(f64::NAN), BeamClass::Invalid);
@@ -362,6 +370,31 @@ mod tests {
         half.ranges[3] = f64::INFINITY;
         half.ranges[4] = f64::INFINITY;
         assert_eq!(classify_beam(&half, 0, &s()), BeamClass::NoReturn);
+    }
+
+    /// The other way round the turn: the last beam's forward neighbours are beams 0 and 1.
+    #[test]
+    fn dropout_guard_wraps_forward_past_the_last_beam() {
+        let mut ranges = vec![15.0; 360];
+        ranges[357..].fill(f64::INFINITY);
+        ranges[0] = 1.0;
+        let full = LaserScan {
+            angle_min_rad: -PI,
+            ..scan(ranges, 1.0)
+        };
+        assert_eq!(
+            classify_beam(&full, 359, &s()),
+            BeamClass::Dropout,
+            "beam 0 is a near return"
+        );
+        assert_eq!(
+            classify_beam(&full, 357, &s()),
+            BeamClass::NoReturn,
+            "beam 0 is 3 beams away"
+        );
+        let classes: Vec<_> = beam_classes(&full, &s()).map(|(_, c)| c).collect();
+        assert_eq!(classes[359], BeamClass::Dropout);
+        assert_eq!(classes[357], BeamClass::NoReturn);
     }
 
     #[test]
