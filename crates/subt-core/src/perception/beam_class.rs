@@ -397,6 +397,24 @@ mod tests {
         assert_eq!(classes[357], BeamClass::NoReturn);
     }
 
+    /// The run's last index (the walker's cache) stops at the end of the array, also when
+    /// the run wraps round a full turn.
+    #[test]
+    fn a_no_return_run_ends_at_its_last_beam_before_the_array_ends() {
+        let mut ranges = vec![5.0; 360];
+        ranges[100..110].fill(f64::INFINITY);
+        ranges[355..].fill(f64::INFINITY);
+        ranges[..4].fill(f64::INFINITY);
+        let full = LaserScan {
+            angle_min_rad: -PI,
+            ..scan(ranges, 1.0)
+        };
+        assert_eq!(no_return_run(&full, 100, &s()).0, 109);
+        assert_eq!(no_return_run(&full, 105, &s()).0, 109);
+        assert_eq!(no_return_run(&full, 356, &s()).0, 359);
+        assert_eq!(no_return_run(&full, 1, &s()).0, 3);
+    }
+
     #[test]
     fn gaps_between_near_returns_are_bridged() {
         let inf = f64::INFINITY;
