@@ -442,6 +442,15 @@ mod tests {
         assert_eq!(classify_beam(&sc, 21, &s()), BeamClass::Dropout);
         assert_eq!(classify_beam(&sc, 22, &s()), BeamClass::NoReturn);
         assert_eq!(classify_beam(&sc, 50, &s()), BeamClass::NoReturn);
+        // Between walls at 3 m the gap is the chord 2 r sin(angle / 2) of the run and its two
+        // bounds: 30 deg (28 beams) is 1.553 m, above dropout_max_gap_m = 1.5 (an opening);
+        // 27 deg (25 beams) is 1.401 m, bridged.
+        for (run, want) in [(28, BeamClass::NoReturn), (25, BeamClass::Dropout)] {
+            let mut ranges = vec![3.0; 60];
+            ranges[15..15 + run].fill(inf);
+            let sc = scan(ranges, 1.0);
+            assert_eq!(classify_beam(&sc, 15 + run / 2, &s()), want, "run of {run} beams");
+        }
         // Far bounds (beyond half of range_max) do not bridge.
         let mut ranges = vec![12.0; 40];
         for r in &mut ranges[15..17] {
