@@ -183,6 +183,21 @@ mod tests {
     }
 
     #[test]
+    fn clone_and_clone_from_copy_every_field_and_clone_from_keeps_the_buffer() {
+        let mut source = scan(360);
+        source.angle_min_rad = -PI;
+        source.range_min_m = 0.2;
+        source.range_max_m = 12.0;
+        source.ranges[7] = f64::INFINITY;
+        assert_eq!(source.clone(), source);
+        let mut held = scan(360);
+        let buffer = held.ranges.as_ptr();
+        held.clone_from(&source);
+        assert_eq!(held, source);
+        assert_eq!(held.ranges.as_ptr(), buffer, "same length: the buffer is reused");
+    }
+
+    #[test]
     fn malformed_scans_are_errors() {
         assert_eq!(scan(0).validate(), Err(ScanError::NoBeams));
         let mut s = scan(10);
