@@ -97,6 +97,20 @@ impl Sensor {
         }
     }
 
+    /// The log's `fallback` of a step held in the stale-sensor brake by this sensor.
+    pub fn brake_str(&self) -> &'static str {
+        match self {
+            Sensor::Scan => "brake:stale_scan",
+            Sensor::Attitude => "brake:stale_attitude",
+            Sensor::Velocity => "brake:stale_velocity",
+            Sensor::RangeDown => "brake:stale_range_down",
+            Sensor::RangeUp => "brake:stale_range_up",
+            Sensor::Imu => "brake:stale_imu",
+            Sensor::Flow => "brake:stale_flow",
+            Sensor::Cloud => "brake:stale_cloud",
+        }
+    }
+
     /// Every sensor, in the order of the counters.
     pub const ALL: [Sensor; 8] = [
         Sensor::Scan,

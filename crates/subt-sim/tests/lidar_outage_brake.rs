@@ -112,13 +112,27 @@ fn a_lidar_outage_brakes_within_one_period_and_resumes() {
     assert!(rows
         .iter()
         .all(|r| r.command.pitch_rad.is_finite() && r.command.thrust_mps2.is_finite()));
-    assert!(!closed_loop.finish().metrics.collided);
+    // the log names each braked step, and the metrics count them as fallbacks
+    let logged: Vec<f64> = rows
+        .iter()
+        .filter(|r| r.fallback == "brake:stale_scan")
+        .map(|r| r.t_s)
+        .collect();
+    assert_eq!(logged, braked, "the log's brake steps");
+    assert!(rows
+        .iter()
+        .all(|r| r.fallback.is_empty() || r.fallback == "brake:stale_scan"));
+    let metrics = closed_loop.finish().metrics;
+    assert_eq!(metrics.fallbacks, braked.len() as u64);
+    assert_eq!(metrics.held_plans, 0);
+    assert!(!metrics.collided);
 }
 
 #[test]
 fn without_the_outage_nothing_brakes() {
     let (brakes, closed_loop) = fly(TUNNEL);
     assert!(brakes.iter().all(|(_, b)| b.is_none()));
+    assert!(closed_loop.rows().iter().all(|r| r.fallback.is_empty()));
     assert_eq!(closed_loop.controller().onboard().counters().stale_events, 0);
 }
 

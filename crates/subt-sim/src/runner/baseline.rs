@@ -178,6 +178,12 @@ impl Controller for Selected {
             Selected::Baseline(c) => c.input_metrics(),
         }
     }
+    fn brake_name(&self) -> Option<&'static str> {
+        match self {
+            Selected::Nmpc(c) => c.brake_name(),
+            Selected::Baseline(c) => c.brake_name(),
+        }
+    }
 }
 
 impl ClosedLoop<Selected> {

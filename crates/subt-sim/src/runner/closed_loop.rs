@@ -370,7 +370,11 @@ impl<C: Controller> ClosedLoop<C> {
             heading_rad: out.heading_rad,
             solve_us,
             solver_status: out.report.map_or("none", |r| r.status.as_str()),
-            fallback: out.fallback_name(),
+            // a step held in the stale-sensor brake did not fly the NMPC's answer either
+            fallback: match (out.fallback, self.controller.brake_name()) {
+                (None, Some(brake)) => brake,
+                _ => out.fallback_name(),
+            },
             mission_phase: self.mission.phase().as_str(),
             solve_cpu_us,
             wall_clearance_m: wall_clearance_m(&self.world, state.position_world_m, TRUE_DISTANCE_RANGE_M),

@@ -70,6 +70,11 @@ pub trait Controller {
     fn input_metrics(&self) -> super::metrics::InputMetrics {
         super::metrics::InputMetrics::default()
     }
+    /// The log's `fallback` when the last step was held in a stale-sensor brake rather than
+    /// flying the NMPC's answer (`brake:stale_<sensor>`), if it was.
+    fn brake_name(&self) -> Option<&'static str> {
+        None
+    }
 }
 
 /// The navigator in process (the simulator's default): `subt_onboard::Onboard` around
@@ -219,6 +224,10 @@ impl Controller for InProcess {
 
     fn input_metrics(&self) -> super::metrics::InputMetrics {
         super::metrics::InputMetrics::of(self.navigator())
+    }
+
+    fn brake_name(&self) -> Option<&'static str> {
+        self.brake.map(|s| s.brake_str())
     }
 }
 
