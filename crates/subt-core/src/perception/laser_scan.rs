@@ -198,6 +198,14 @@ mod tests {
     }
 
     #[test]
+    fn len_and_is_empty_count_the_beams() {
+        assert!(scan(0).is_empty());
+        assert_eq!(scan(0).len(), 0);
+        assert!(!scan(3).is_empty());
+        assert_eq!(scan(3).len(), 3);
+    }
+
+    #[test]
     fn malformed_scans_are_errors() {
         assert_eq!(scan(0).validate(), Err(ScanError::NoBeams));
         let mut s = scan(10);
