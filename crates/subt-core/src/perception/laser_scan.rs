@@ -238,5 +238,13 @@ mod tests {
         assert!(s.is_full_turn());
         s.ranges.truncate(180);
         assert!(!s.is_full_turn());
+        // one beam short of the turn is not one; within half an increment of it is
+        let mut s = scan(359);
+        assert!(!s.is_full_turn(), "359 x 1 deg");
+        s.ranges.push(1.0);
+        s.angle_increment_rad = (359.6f64 / 360.0).to_radians();
+        assert!(s.is_full_turn(), "360 beams spanning 359.6 deg");
+        s.angle_increment_rad = -s.angle_increment_rad;
+        assert!(s.is_full_turn(), "clockwise");
     }
 }
