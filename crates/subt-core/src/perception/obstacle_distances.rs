@@ -221,6 +221,18 @@ mod tests {
     use super::*;
 
     #[test]
+    fn sector_beam_counts_add_up() {
+        let b = SectorBeams {
+            returns: 1,
+            no_returns: 2,
+            invalid: 3,
+            dropouts: 5,
+        };
+        assert_eq!(b.valid(), 3);
+        assert_eq!(b.skipped(), 8);
+    }
+
+    #[test]
     fn upward_reading_gives_its_range_the_free_limit_or_nothing() {
         let s = PerceptionSettings::default();
         let up = |range_m, range_max_m| RangeReading {
