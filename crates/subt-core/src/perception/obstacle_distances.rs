@@ -250,4 +250,35 @@ mod tests {
         );
         assert_eq!(upward_distance(&up(f64::NAN, 8.0), &s).distance_m, None);
     }
+
+    #[test]
+    fn the_upward_reading_is_counted_in_the_z_plus_beams() {
+        let s = PerceptionSettings::default();
+        let scan = LaserScan {
+            angle_min_rad: -PI,
+            angle_increment_rad: PI / 180.0,
+            range_min_m: 0.1,
+            range_max_m: 30.0,
+            ranges: vec![2.0; 360],
+        };
+        let count = |range_m| {
+            let up = RangeReading {
+                range_m,
+                range_min_m: 0.1,
+                range_max_m: 8.0,
+            };
+            obstacle_distances(&scan, Some(&up), &s).unwrap().beams[Z_PLUS]
+        };
+        let one = |returns, no_returns, invalid| SectorBeams {
+            returns,
+            no_returns,
+            invalid,
+            dropouts: 0,
+        };
+        assert_eq!(count(1.8), one(1, 0, 0));
+        assert_eq!(count(f64::INFINITY), one(0, 1, 0));
+        assert_eq!(count(f64::NAN), one(0, 0, 1));
+        let none = obstacle_distances(&scan, None, &s).unwrap().beams[Z_PLUS];
+        assert_eq!(none, SectorBeams::default());
+    }
 }
