@@ -144,13 +144,17 @@ mod tests {
     #[test]
     fn push_until_full_then_refuse() {
         let mut set = PlaneSet::new();
-        assert!(set.is_empty());
+        assert!(set.is_empty() && !set.is_full());
         for k in 0..K_MAX {
             let p = ConstraintPlane {
                 normal: [1.0, 0.0, 0.0],
                 distance_m: k as f64,
             };
             assert!(set.push(p));
+            assert!(!set.is_empty());
+            assert_eq!(set.is_full(), k + 1 == K_MAX, "{} planes", k + 1);
+            assert_eq!((&set).into_iter().count(), k + 1);
+            assert_eq!((&set).into_iter().last(), Some(&p));
         }
         assert!(set.is_full());
         assert!(!set.push(ConstraintPlane::INACTIVE));
