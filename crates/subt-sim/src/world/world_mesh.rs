@@ -9,6 +9,7 @@ use parry3d::shape::TriMesh;
 use serde::{Deserialize, Serialize};
 
 use super::mesh::TriangleMesh;
+use super::ray_grid::{choose_cell_m, GridCast, RayGrid};
 use super::{obj, stl};
 use crate::error::SimError;
 
@@ -45,6 +46,9 @@ pub struct World {
     path_world_m: Vec<[f64; 3]>,
     path_cumulative_m: Vec<f64>,
     bvh_build_s: f64,
+    /// The ray-cast accelerator [`World::cast_ray`] uses (same answers as the BVH).
+    grid: RayGrid,
+    grid_build_s: f64,
 }
 
 impl std::fmt::Debug for World {
@@ -93,6 +97,9 @@ impl World {
             reason: format!("parry3d TriMesh: {e}"),
         })?;
         let bvh_build_s = started.elapsed().as_secs_f64();
+        let started = Instant::now();
+        let grid = RayGrid::build(&mesh, choose_cell_m(&mesh));
+        let grid_build_s = started.elapsed().as_secs_f64();
         let mut path_cumulative_m = Vec::with_capacity(path_world_m.len());
         let mut total = 0.0;
         for (i, p) in path_world_m.iter().enumerate() {
@@ -111,6 +118,8 @@ impl World {
             path_world_m,
             path_cumulative_m,
             bvh_build_s,
+            grid,
+            grid_build_s,
         })
     }
 
@@ -166,15 +175,77 @@ impl World {
         self.bvh_build_s
     }
 
+    /// Wall-clock seconds the ray grid took to build.
+    pub fn ray_grid_build_s(&self) -> f64 {
+        self.grid_build_s
+    }
+
+    /// The ray grid's cell edge (m), cells along x, y, z, and heap bytes (for benchmarks).
+    pub fn ray_grid_shape(&self) -> (f64, [usize; 3], usize) {
+        (self.grid.cell_m(), self.grid.dims(), self.grid.heap_bytes())
+    }
+
+    /// Replaces the ray grid by one with cells of edge `cell_m` (for benchmarks of the cell
+    /// size; [`World::from_mesh`] chooses one from the mesh). Errors unless `cell_m` is
+    /// positive and finite and the grid has at most 2^26 cells.
+    pub fn rebuild_ray_grid(&mut self, cell_m: f64) -> Result<(), SimError> {
+        let (lo, hi) = (self.bounds_min_world_m, self.bounds_max_world_m);
+        let cells = (0..3)
+            .map(|k| ((hi[k] - lo[k]) / cell_m).ceil().max(1.0) + 2.0)
+            .product::<f64>();
+        if !(cell_m > 0.0 && cell_m.is_finite() && cells <= (1u64 << 26) as f64) {
+            return Err(SimError::bad(
+                "cell_m",
+                format!("must be positive, finite and give at most 2^26 cells, got {cell_m}"),
+            ));
+        }
+        self.grid = RayGrid::build(&self.mesh, cell_m);
+        Ok(())
+    }
+
     /// Distance along `dir_world` (need not be unit) from `origin_world_m` to the first
     /// triangle, metres, or `None` if nothing is hit within `max_range_m` (or `dir` is zero).
+    /// Answered by the ray grid, bit for bit what [`World::cast_ray_bvh`] returns (the grid
+    /// defers to the BVH on the rare rays where only its traversal order decides).
     pub fn cast_ray(&self, origin_world_m: [f64; 3], dir_world: [f64; 3], max_range_m: f64) -> Option<f64> {
-        let norm = (dir_world[0].powi(2) + dir_world[1].powi(2) + dir_world[2].powi(2)).sqrt();
-        let usable = norm > 0.0 && norm.is_finite() && max_range_m > 0.0;
-        if !usable {
+        let (dir, usable) = unit_dir(dir_world);
+        if !(usable && max_range_m > 0.0) {
             return None;
         }
-        let dir = [dir_world[0] / norm, dir_world[1] / norm, dir_world[2] / norm];
+        match self.grid.cast(origin_world_m, dir, max_range_m) {
+            GridCast::Hit(t) => Some(t),
+            GridCast::Miss => None,
+            GridCast::Undecided => self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m),
+        }
+    }
+
+    /// [`World::cast_ray`] through parry's BVH alone: the reference the ray grid reproduces.
+    pub fn cast_ray_bvh(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+    ) -> Option<f64> {
+        let (dir, usable) = unit_dir(dir_world);
+        if !(usable && max_range_m > 0.0) {
+            return None;
+        }
+        self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m)
+    }
+
+    /// Whether the grid leaves this ray to the BVH (for tests and benchmarks of the fallback
+    /// rate).
+    pub fn ray_grid_undecided(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+    ) -> bool {
+        let (dir, usable) = unit_dir(dir_world);
+        usable && max_range_m > 0.0 && self.grid.cast(origin_world_m, dir, max_range_m) == GridCast::Undecided
+    }
+
+    fn cast_unit_ray_bvh(&self, origin_world_m: [f64; 3], dir: [f64; 3], max_range_m: f64) -> Option<f64> {
         let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
         // The BVH (f32) finds the candidates; each triangle is tested in f64 with a tiny
         // barycentric tolerance, so a ray through the shared edge of two triangles cannot leak
@@ -285,6 +356,13 @@ pub fn read_mesh_file(path: &Path) -> Result<TriangleMesh, SimError> {
     }
 }
 
+/// `dir` scaled to unit length, and whether it was usable (non-zero, finite).
+fn unit_dir(dir: [f64; 3]) -> ([f64; 3], bool) {
+    let norm = (dir[0].powi(2) + dir[1].powi(2) + dir[2].powi(2)).sqrt();
+    let usable = norm > 0.0 && norm.is_finite();
+    ([dir[0] / norm, dir[1] / norm, dir[2] / norm], usable)
+}
+
 pub(crate) fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
@@ -294,7 +372,7 @@ const BARYCENTRIC_TOLERANCE: f64 = 1e-9;
 
 /// Two-sided Moller-Trumbore ray-triangle test in f64: the distance along the unit `dir` from
 /// `origin` to triangle `abc`, if within `[0, max_m]`.
-fn ray_triangle_m(
+pub(super) fn ray_triangle_m(
     origin: [f64; 3],
     dir: [f64; 3],
     a: [f64; 3],

@@ -1,0 +1,518 @@
+//! [`RayGrid`]: a uniform grid over a world's triangles that answers ray casts with exactly the
+//! result of the BVH path (`World::cast_ray_bvh`), bit for bit, an order of magnitude faster.
+//!
+//! Each cell lists the triangles whose padded bounding box touches it and whose plane passes
+//! through it; each empty cell stores its Chebyshev distance (in cells) to the nearest non-empty
+//! one, so a 3D DDA (Amanatides-Woo) leaps over empty space a cube at a time. In non-empty cells
+//! the triangles are tested with the same f64 [`ray_triangle_m`] the BVH path uses.
+//!
+//! Why the result is the BVH's: parry's best-first traversal keeps the triangle of least f32
+//! distance `key = t as f32` (strictly less than the best so far, starting from the f32 range),
+//! among the triangles whose f32 box the f32 ray enters (parry's slab test, replicated in
+//! [`parry_box_entry`]). The grid finds every triangle hit within range, keeps only those the
+//! slab test passes, and takes the least key. That winner is also the BVH's for any traversal
+//! order when (a) no other such triangle has the same key and a different f64 distance and (b)
+//! the winner's box entry is below its key (so no pruning by a tied best can skip it). When
+//! either fails (rays through shared edges, faces flush with their boxes), the cast reports
+//! [`GridCast::Undecided`] and the caller asks the BVH: exact by construction, rare in practice.
+
+use super::mesh::TriangleMesh;
+
+/// Most cells a grid may have (the cell grows until the grid fits): 4 Mi cells are 16 MiB of
+/// offsets plus 4 MiB of skip distances.
+const MAX_CELLS: usize = 1 << 22;
+
+/// Finest and coarsest cell edge chosen from the mesh, m.
+const CELL_MIN_M: f64 = 0.25;
+const CELL_MAX_M: f64 = 0.5;
+
+/// Outcome of [`RayGrid::cast`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum GridCast {
+    /// The BVH path returns `Some(t)`, m.
+    Hit(f64),
+    /// The BVH path returns `None`.
+    Miss,
+    /// Tie or box-flush winner: only the BVH traversal itself knows; ask it.
+    Undecided,
+}
+
+/// A uniform grid over a mesh's triangles with empty-space skip distances (see module doc).
+pub(crate) struct RayGrid {
+    /// Lower corner of cell (0, 0, 0), world frame, m.
+    origin_m: [f64; 3],
+    /// Upper corner of the last cell, m.
+    end_m: [f64; 3],
+    cell_m: f64,
+    inv_cell_m: f64,
+    dims: [i64; 3],
+    /// CSR offsets into `cell_triangles`, one per cell plus one.
+    cell_start: Vec<u32>,
+    cell_triangles: Vec<u32>,
+    /// 0 for a non-empty cell, else the Chebyshev distance in cells to the nearest non-empty
+    /// cell (capped at 255): the cube of radius `skip - 1` around the cell is empty.
+    skip: Vec<u8>,
+    /// Triangle corners in f64, exactly as `TriangleMesh::triangle_corners_m` gives them.
+    corners_m: Vec<[[f64; 3]; 3]>,
+    /// Each triangle's box as parry builds it: min and max of its corners rounded to f32.
+    boxes_f32: Vec<[[f32; 3]; 2]>,
+}
+
+impl std::fmt::Debug for RayGrid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RayGrid")
+            .field("cell_m", &self.cell_m)
+            .field("dims", &self.dims)
+            .field("entries", &self.cell_triangles.len())
+            .finish()
+    }
+}
+
+/// The cell edge for `mesh`: the median of the triangles' largest box extents, clamped to
+/// [`CELL_MIN_M`, `CELL_MAX_M`], grown until the grid has at most [`MAX_CELLS`] cells.
+pub(crate) fn choose_cell_m(mesh: &TriangleMesh) -> f64 {
+    let mut extents: Vec<f64> = (0..mesh.triangle_count())
+        .map(|i| {
+            let [a, b, c] = mesh.triangle_corners_m(i);
+            (0..3)
+                .map(|k| a[k].max(b[k]).max(c[k]) - a[k].min(b[k]).min(c[k]))
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    extents.sort_by(f64::total_cmp);
+    let median = extents.get(extents.len() / 2).copied().unwrap_or(CELL_MIN_M);
+    let mut cell_m = median.clamp(CELL_MIN_M, CELL_MAX_M);
+    let (lo, hi) = mesh.bounds_m().unwrap_or(([0.0; 3], [0.0; 3]));
+    let cells = |c: f64| {
+        (0..3)
+            .map(|k| ((hi[k] - lo[k]) / c).ceil().max(1.0) + 2.0)
+            .product::<f64>()
+    };
+    while cells(cell_m) > MAX_CELLS as f64 {
+        cell_m *= 1.25;
+    }
+    cell_m
+}
+
+impl RayGrid {
+    /// Bins the triangles of `mesh` (non-empty, finite, degenerate triangles removed) into
+    /// cells of edge `cell_m` (> 0; the caller keeps the cell count sane, see
+    /// [`choose_cell_m`]) and computes the skip distances.
+    pub(crate) fn build(mesh: &TriangleMesh, cell_m: f64) -> Self {
+        let (lo, hi) = mesh.bounds_m().unwrap_or(([0.0; 3], [0.0; 3]));
+        let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+        let scale = (0..3)
+            .map(|k| lo[k].abs().max(hi[k].abs()))
+            .fold(extent, f64::max);
+        // Binning pad: covers the barycentric tolerance of the hit test and rounding in the
+        // DDA (both far below a micrometre at these scales).
+        let pad_m = 1e-5 + 1e-9 * scale;
+        let origin_m = [lo[0] - cell_m, lo[1] - cell_m, lo[2] - cell_m];
+        let dims = [0, 1, 2].map(|k| (((hi[k] - lo[k]) / cell_m).ceil() as i64).max(1) + 2);
+        let end_m = [0, 1, 2].map(|k| origin_m[k] + dims[k] as f64 * cell_m);
+        let n_cells = (dims[0] * dims[1] * dims[2]) as usize;
+        let corners_m: Vec<[[f64; 3]; 3]> = (0..mesh.triangle_count())
+            .map(|i| mesh.triangle_corners_m(i))
+            .collect();
+        let boxes_f32 = corners_m
+            .iter()
+            .map(|tri| {
+                let f = tri.map(|p| p.map(|x| x as f32));
+                let min = [0, 1, 2].map(|k| f[0][k].min(f[1][k]).min(f[2][k]));
+                let max = [0, 1, 2].map(|k| f[0][k].max(f[1][k]).max(f[2][k]));
+                [min, max]
+            })
+            .collect();
+        let mut grid = RayGrid {
+            origin_m,
+            end_m,
+            cell_m,
+            inv_cell_m: 1.0 / cell_m,
+            dims,
+            cell_start: vec![0; n_cells + 1],
+            cell_triangles: Vec::new(),
+            skip: Vec::new(),
+            corners_m,
+            boxes_f32,
+        };
+        // Two passes: count per cell, then fill (CSR).
+        let mut counts = vec![0u32; n_cells];
+        for tri in 0..grid.corners_m.len() {
+            grid.for_each_cell_of(tri, pad_m, |cell| counts[cell] += 1);
+        }
+        let mut total = 0u32;
+        for (start, count) in grid.cell_start.iter_mut().zip(&counts) {
+            *start = total;
+            total += count;
+        }
+        grid.cell_start[n_cells] = total;
+        grid.cell_triangles = vec![0; total as usize];
+        let mut fill: Vec<u32> = grid.cell_start[..n_cells].to_vec();
+        for tri in 0..grid.corners_m.len() {
+            let mut entries = std::mem::take(&mut grid.cell_triangles);
+            grid.for_each_cell_of(tri, pad_m, |cell| {
+                entries[fill[cell] as usize] = tri as u32;
+                fill[cell] += 1;
+            });
+            grid.cell_triangles = entries;
+        }
+        grid.skip = chebyshev_skip(&counts, dims);
+        grid
+    }
+
+    /// Calls `f` with each cell that the box of triangle `tri` padded by `pad_m` touches and
+    /// that the triangle's plane passes through (the cell padded by `pad_m`).
+    fn for_each_cell_of(&self, tri: usize, pad_m: f64, mut f: impl FnMut(usize)) {
+        let [a, b, c] = self.corners_m[tri];
+        let cell_of = |x: f64, k: usize| {
+            (((x - self.origin_m[k]) * self.inv_cell_m).floor() as i64).clamp(0, self.dims[k] - 1)
+        };
+        let lo = [0, 1, 2].map(|k| cell_of(a[k].min(b[k]).min(c[k]) - pad_m, k));
+        let hi = [0, 1, 2].map(|k| cell_of(a[k].max(b[k]).max(c[k]) + pad_m, k));
+        let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let n = [
+            e1[1] * e2[2] - e1[2] * e2[1],
+            e1[2] * e2[0] - e1[0] * e2[2],
+            e1[0] * e2[1] - e1[1] * e2[0],
+        ];
+        let radius = (0.5 * self.cell_m + pad_m) * (n[0].abs() + n[1].abs() + n[2].abs());
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let centre = [x, y, z].map(|i| i as f64 + 0.5);
+                    let d: f64 = (0..3)
+                        .map(|k| n[k] * (self.origin_m[k] + centre[k] * self.cell_m - a[k]))
+                        .sum();
+                    // Slack for the rounding of `d` itself: keeps the test conservative.
+                    if d.abs() <= radius * (1.0 + 1e-9) {
+                        f(self.index([x, y, z]));
+                    }
+                }
+            }
+        }
+    }
+
+    fn index(&self, c: [i64; 3]) -> usize {
+        ((c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]) as usize
+    }
+
+    /// Cell edge, m.
+    pub(crate) fn cell_m(&self) -> f64 {
+        self.cell_m
+    }
+
+    /// Cells along x, y, z.
+    pub(crate) fn dims(&self) -> [usize; 3] {
+        self.dims.map(|d| d as usize)
+    }
+
+    /// Heap bytes of the grid.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.cell_start.len() * 4
+            + self.cell_triangles.len() * 4
+            + self.skip.len()
+            + self.corners_m.len() * std::mem::size_of::<[[f64; 3]; 3]>()
+            + self.boxes_f32.len() * std::mem::size_of::<[[f32; 3]; 2]>()
+    }
+
+    /// The BVH path's answer for the unit `dir` from `origin_m` within `max_range_m` (> 0),
+    /// or [`GridCast::Undecided`] (see the module doc). Does not allocate.
+    pub(crate) fn cast(&self, origin_m: [f64; 3], dir: [f64; 3], max_range_m: f64) -> GridCast {
+        if !origin_m.iter().all(|x| x.is_finite()) {
+            return GridCast::Undecided;
+        }
+        let max_key = max_range_m as f32;
+        let o32 = origin_m.map(|x| x as f32);
+        let inv32 = dir.map(|x| parry_inv_dir(x as f32));
+        let inv = dir.map(|x| 1.0 / x);
+        // Clip the ray to the grid (every triangle lies inside it with a cell to spare).
+        let (mut t0, mut t1) = (0.0f64, max_range_m);
+        for k in 0..3 {
+            if dir[k] == 0.0 {
+                if origin_m[k] < self.origin_m[k] || origin_m[k] > self.end_m[k] {
+                    return GridCast::Miss;
+                }
+                continue;
+            }
+            let a = (self.origin_m[k] - origin_m[k]) * inv[k];
+            let b = (self.end_m[k] - origin_m[k]) * inv[k];
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+        if t0 > t1 {
+            return GridCast::Miss;
+        }
+        let mut cell = [0i64; 3];
+        let mut step = [0i64; 3];
+        let mut t_next = [f64::INFINITY; 3];
+        let mut t_delta = [f64::INFINITY; 3];
+        for k in 0..3 {
+            let p = origin_m[k] + t0 * dir[k];
+            cell[k] = (((p - self.origin_m[k]) * self.inv_cell_m).floor() as i64).clamp(0, self.dims[k] - 1);
+            if dir[k] != 0.0 {
+                step[k] = if dir[k] > 0.0 { 1 } else { -1 };
+                t_delta[k] = self.cell_m * inv[k].abs();
+            }
+        }
+        self.reset_t_next(origin_m, inv, cell, step, &mut t_next);
+
+        let mut best_t = f64::INFINITY;
+        let mut best_key = f32::INFINITY;
+        let mut best_tri = u32::MAX;
+        // Another slab-passing triangle has the best key but a different f64 distance.
+        let mut tie_differs = false;
+        // Least box entry over the triangles with the best key and distance.
+        let mut group_entry = f32::MAX;
+        // Least key over the slab-passing triangles outside that group.
+        let mut second_key = f32::INFINITY;
+        let mut t_limit = t1;
+        let mut guard = 4 * (self.dims[0] + self.dims[1] + self.dims[2]) + 64;
+        loop {
+            guard -= 1;
+            if guard < 0 {
+                return GridCast::Undecided;
+            }
+            let idx = self.index(cell);
+            let skip = self.skip[idx];
+            if skip == 0 {
+                let (s, e) = (self.cell_start[idx] as usize, self.cell_start[idx + 1] as usize);
+                for &tri in &self.cell_triangles[s..e] {
+                    let [a, b, c] = self.corners_m[tri as usize];
+                    let Some(t) = super::world_mesh::ray_triangle_m(origin_m, dir, a, b, c, max_range_m)
+                    else {
+                        continue;
+                    };
+                    let key = t as f32;
+                    if !(key < max_key && key < second_key) || tri == best_tri {
+                        continue;
+                    }
+                    let entry = parry_box_entry(o32, inv32, &self.boxes_f32[tri as usize]);
+                    if entry == f32::MAX {
+                        continue; // the BVH never tests it
+                    }
+                    if key < best_key {
+                        second_key = best_key;
+                        best_key = key;
+                        best_t = t;
+                        best_tri = tri;
+                        tie_differs = false;
+                        group_entry = entry;
+                        t_limit = t1.min(best_t * (1.0 + 1e-6) + 1e-9);
+                    } else if key > best_key {
+                        second_key = key;
+                    } else if t != best_t {
+                        tie_differs = true;
+                    } else {
+                        group_entry = group_entry.min(entry);
+                    }
+                }
+            } else if skip >= 2 {
+                // Leap out of the empty cube of radius r around the cell.
+                let r = i64::from(skip) - 1;
+                let mut t_exit = f64::INFINITY;
+                let mut axis = 0;
+                let mut far = [0i64; 3];
+                for k in 0..3 {
+                    if step[k] == 0 {
+                        continue;
+                    }
+                    far[k] = if step[k] > 0 {
+                        (cell[k] + r).min(self.dims[k] - 1) + 1
+                    } else {
+                        (cell[k] - r).max(0)
+                    };
+                    let t = (self.origin_m[k] + far[k] as f64 * self.cell_m - origin_m[k]) * inv[k];
+                    if t < t_exit {
+                        t_exit = t;
+                        axis = k;
+                    }
+                }
+                if t_exit > t_limit {
+                    break;
+                }
+                for k in 0..3 {
+                    if k == axis {
+                        cell[k] = if step[k] > 0 { far[k] } else { far[k] - 1 };
+                    } else if step[k] != 0 {
+                        let p = origin_m[k] + t_exit * dir[k];
+                        let c = ((p - self.origin_m[k]) * self.inv_cell_m).floor() as i64;
+                        cell[k] = c.clamp((cell[k] - r).max(0), (cell[k] + r).min(self.dims[k] - 1));
+                    }
+                }
+                if cell[axis] < 0 || cell[axis] >= self.dims[axis] {
+                    break;
+                }
+                self.reset_t_next(origin_m, inv, cell, step, &mut t_next);
+                continue;
+            }
+            // One DDA step to the next cell.
+            let axis = if t_next[0] < t_next[1] {
+                if t_next[0] < t_next[2] {
+                    0
+                } else {
+                    2
+                }
+            } else if t_next[1] < t_next[2] {
+                1
+            } else {
+                2
+            };
+            if t_next[axis] > t_limit {
+                break;
+            }
+            cell[axis] += step[axis];
+            if cell[axis] < 0 || cell[axis] >= self.dims[axis] {
+                break;
+            }
+            t_next[axis] += t_delta[axis];
+        }
+        if best_tri == u32::MAX {
+            GridCast::Miss
+        } else if tie_differs || group_entry >= second_key.min(t_limit as f32) {
+            // Unfound triangles lie beyond `t_limit`, so their keys are at least its f32.
+            GridCast::Undecided
+        } else {
+            GridCast::Hit(best_t)
+        }
+    }
+
+    /// The ray distance at which it leaves `cell` along each axis (infinite along an axis the
+    /// ray does not move on).
+    fn reset_t_next(
+        &self,
+        origin_m: [f64; 3],
+        inv: [f64; 3],
+        cell: [i64; 3],
+        step: [i64; 3],
+        t_next: &mut [f64; 3],
+    ) {
+        for k in 0..3 {
+            if step[k] != 0 {
+                let boundary = cell[k] + i64::from(step[k] > 0);
+                t_next[k] = (self.origin_m[k] + boundary as f64 * self.cell_m - origin_m[k]) * inv[k];
+            }
+        }
+    }
+}
+
+/// parry's inverse ray direction for its SIMD slab test (`SimdInvRay::from`).
+fn parry_inv_dir(d: f32) -> f32 {
+    if d.abs() < f32::EPSILON {
+        d.signum() / f32::EPSILON
+    } else {
+        1.0 / d
+    }
+}
+
+/// parry's f32 slab test of a BVH leaf (`BvhNode::cast_inv_ray_simd`): the ray's entry
+/// distance into `aabb`, or `f32::MAX` when it misses. All inputs are finite, so no NaN arises
+/// and SSE min/max agree with these comparisons.
+fn parry_box_entry(o: [f32; 3], inv: [f32; 3], aabb: &[[f32; 3]; 2]) -> f32 {
+    let mut t_in = f32::NEG_INFINITY;
+    let mut t_out = f32::INFINITY;
+    for k in 0..3 {
+        let t1 = (aabb[0][k] - o[k]) * inv[k];
+        let t2 = (aabb[1][k] - o[k]) * inv[k];
+        let (lo, hi) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+        t_in = t_in.max(lo);
+        t_out = t_out.min(hi);
+    }
+    if t_out >= t_in && t_out >= 0.0 {
+        t_in
+    } else {
+        f32::MAX
+    }
+}
+
+/// Chebyshev distance (cells, capped at 255) from each cell to the nearest cell with a
+/// non-zero count: the two-pass chamfer with unit weights over the 26 neighbours, which is
+/// exact for the chessboard metric. A grid without triangles gets 255 everywhere.
+fn chebyshev_skip(counts: &[u32], dims: [i64; 3]) -> Vec<u8> {
+    let [nx, ny, nz] = dims;
+    let mut d: Vec<u8> = counts.iter().map(|&c| if c > 0 { 0 } else { 255 }).collect();
+    let at = |x: i64, y: i64, z: i64| ((z * ny + y) * nx + x) as usize;
+    let mut pass = |xs: &mut dyn Iterator<Item = (i64, i64, i64)>, sign: i64| {
+        for (x, y, z) in xs {
+            let i = at(x, y, z);
+            let mut best = d[i];
+            if best == 0 {
+                continue;
+            }
+            // The 13 neighbours already visited in this pass's order.
+            for dz in -1..=0i64 {
+                for dy in -1..=1i64 {
+                    for dx in -1..=1i64 {
+                        let before = dz < 0 || (dz == 0 && (dy < 0 || (dy == 0 && dx < 0)));
+                        if !before {
+                            continue;
+                        }
+                        let (qx, qy, qz) = (x + sign * dx, y + sign * dy, z + sign * dz);
+                        if qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz {
+                            continue;
+                        }
+                        best = best.min(d[at(qx, qy, qz)].saturating_add(1));
+                    }
+                }
+            }
+            d[i] = best;
+        }
+    };
+    let forward = (0..nz).flat_map(|z| (0..ny).flat_map(move |y| (0..nx).map(move |x| (x, y, z))));
+    pass(&mut forward.into_iter(), 1);
+    let backward = (0..nz).rev().flat_map(|z| {
+        (0..ny)
+            .rev()
+            .flat_map(move |y| (0..nx).rev().map(move |x| (x, y, z)))
+    });
+    pass(&mut backward.into_iter(), -1);
+    d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The chamfer distance equals the brute-force Chebyshev distance on a random grid.
+    #[test]
+    fn chebyshev_skip_matches_brute_force() {
+        let dims = [9i64, 7, 6];
+        let n = (dims[0] * dims[1] * dims[2]) as usize;
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let counts: Vec<u32> = (0..n)
+            .map(|_| {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                u32::from((state >> 33) % 23 == 0)
+            })
+            .collect();
+        assert!(counts.iter().any(|&c| c > 0));
+        let d = chebyshev_skip(&counts, dims);
+        let coords = |i: usize| {
+            let i = i as i64;
+            [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])]
+        };
+        for i in 0..n {
+            let p = coords(i);
+            let brute = (0..n)
+                .filter(|&j| counts[j] > 0)
+                .map(|j| {
+                    let q = coords(j);
+                    (0..3).map(|k| (p[k] - q[k]).abs()).max().unwrap()
+                })
+                .min()
+                .unwrap();
+            assert_eq!(i64::from(d[i]), brute, "cell {p:?}");
+        }
+    }
+
+    /// parry's slab test as replicated: a ray along x enters a unit box at x = 5.
+    #[test]
+    fn box_entry_matches_parry_example() {
+        let inv = [1.0f32, 0.0, 0.0].map(parry_inv_dir);
+        let aabb = [[5.0, -1.0, -1.0], [6.0, 1.0, 1.0]];
+        assert_eq!(parry_box_entry([0.0; 3], inv, &aabb), 5.0);
+        assert_eq!(parry_box_entry([0.0, 2.0, 0.0], inv, &aabb), f32::MAX);
+    }
+}
