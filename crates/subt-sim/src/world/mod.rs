@@ -4,7 +4,7 @@ mod builtin;
 mod mesh;
 mod obj;
 mod random_tunnel;
-mod ray_grid;
+pub mod ray_grid;
 mod stl;
 mod tunnel;
 mod world_mesh;

@@ -17,14 +17,18 @@
 //! [`GridCast::Undecided`] and the caller asks the BVH: exact by construction, rare in practice.
 
 use super::mesh::TriangleMesh;
+use super::world_mesh::BARYCENTRIC_TOLERANCE;
 
 /// Most cells a grid may have (the cell grows until the grid fits): 4 Mi cells are 16 MiB of
 /// offsets plus 4 MiB of skip distances.
 const MAX_CELLS: usize = 1 << 22;
 
 /// Finest and coarsest cell edge chosen from the mesh, m.
-const CELL_MIN_M: f64 = 0.25;
-const CELL_MAX_M: f64 = 0.5;
+const CELL_MIN_M: f64 = 0.2;
+const CELL_MAX_M: f64 = 0.3;
+
+/// Least skip distance at which the DDA leaps instead of stepping (a leap costs a few steps).
+const LEAP_MIN_SKIP: u8 = 3;
 
 /// Outcome of [`RayGrid::cast`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,6 +41,14 @@ pub(crate) enum GridCast {
     Undecided,
 }
 
+/// One triangle of a cell: its first corner and its two edges from it (for [`may_hit`]) and
+/// its index in the mesh.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    edges_m: [[f64; 3]; 3],
+    triangle: u32,
+}
+
 /// A uniform grid over a mesh's triangles with empty-space skip distances (see module doc).
 pub(crate) struct RayGrid {
     /// Lower corner of cell (0, 0, 0), world frame, m.
@@ -46,9 +58,11 @@ pub(crate) struct RayGrid {
     cell_m: f64,
     inv_cell_m: f64,
     dims: [i64; 3],
-    /// CSR offsets into `cell_triangles`, one per cell plus one.
+    /// CSR offsets into `entries`, one per cell plus one.
     cell_start: Vec<u32>,
-    cell_triangles: Vec<u32>,
+    /// The triangles of each cell in turn, with their pre-test data inline (cells are read
+    /// front to back, so a cell's triangles sit in a few cache lines).
+    entries: Vec<Entry>,
     /// 0 for a non-empty cell, else the Chebyshev distance in cells to the nearest non-empty
     /// cell (capped at 255): the cube of radius `skip - 1` around the cell is empty.
     skip: Vec<u8>,
@@ -63,7 +77,7 @@ impl std::fmt::Debug for RayGrid {
         f.debug_struct("RayGrid")
             .field("cell_m", &self.cell_m)
             .field("dims", &self.dims)
-            .field("entries", &self.cell_triangles.len())
+            .field("entries", &self.entries.len())
             .finish()
     }
 }
@@ -130,7 +144,7 @@ impl RayGrid {
             inv_cell_m: 1.0 / cell_m,
             dims,
             cell_start: vec![0; n_cells + 1],
-            cell_triangles: Vec::new(),
+            entries: Vec::new(),
             skip: Vec::new(),
             corners_m,
             boxes_f32,
@@ -146,16 +160,26 @@ impl RayGrid {
             total += count;
         }
         grid.cell_start[n_cells] = total;
-        grid.cell_triangles = vec![0; total as usize];
+        let mut entries = vec![
+            Entry {
+                edges_m: [[0.0; 3]; 3],
+                triangle: 0
+            };
+            total as usize
+        ];
         let mut fill: Vec<u32> = grid.cell_start[..n_cells].to_vec();
         for tri in 0..grid.corners_m.len() {
-            let mut entries = std::mem::take(&mut grid.cell_triangles);
+            let [a, b, c] = grid.corners_m[tri];
+            let entry = Entry {
+                edges_m: [a, [0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k])],
+                triangle: tri as u32,
+            };
             grid.for_each_cell_of(tri, pad_m, |cell| {
-                entries[fill[cell] as usize] = tri as u32;
+                entries[fill[cell] as usize] = entry;
                 fill[cell] += 1;
             });
-            grid.cell_triangles = entries;
         }
+        grid.entries = entries;
         grid.skip = chebyshev_skip(&counts, dims);
         grid
     }
@@ -164,9 +188,8 @@ impl RayGrid {
     /// that the triangle's plane passes through (the cell padded by `pad_m`).
     fn for_each_cell_of(&self, tri: usize, pad_m: f64, mut f: impl FnMut(usize)) {
         let [a, b, c] = self.corners_m[tri];
-        let cell_of = |x: f64, k: usize| {
-            (((x - self.origin_m[k]) * self.inv_cell_m).floor() as i64).clamp(0, self.dims[k] - 1)
-        };
+        let cell_of =
+            |x: f64, k: usize| (((x - self.origin_m[k]) * self.inv_cell_m) as i64).clamp(0, self.dims[k] - 1);
         let lo = [0, 1, 2].map(|k| cell_of(a[k].min(b[k]).min(c[k]) - pad_m, k));
         let hi = [0, 1, 2].map(|k| cell_of(a[k].max(b[k]).max(c[k]) + pad_m, k));
         let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
@@ -176,16 +199,23 @@ impl RayGrid {
             e1[2] * e2[0] - e1[0] * e2[2],
             e1[0] * e2[1] - e1[1] * e2[0],
         ];
-        let radius = (0.5 * self.cell_m + pad_m) * (n[0].abs() + n[1].abs() + n[2].abs());
+        let half_m = 0.5 * self.cell_m + pad_m;
+        let radius = half_m * (n[0].abs() + n[1].abs() + n[2].abs());
+        let edges = [
+            e1,
+            [c[0] - b[0], c[1] - b[1], c[2] - b[2]],
+            [a[0] - c[0], a[1] - c[1], a[2] - c[2]],
+        ];
         for z in lo[2]..=hi[2] {
             for y in lo[1]..=hi[1] {
                 for x in lo[0]..=hi[0] {
                     let centre = [x, y, z].map(|i| i as f64 + 0.5);
-                    let d: f64 = (0..3)
-                        .map(|k| n[k] * (self.origin_m[k] + centre[k] * self.cell_m - a[k]))
-                        .sum();
+                    let centre = [0, 1, 2].map(|k| self.origin_m[k] + centre[k] * self.cell_m);
+                    let d: f64 = (0..3).map(|k| n[k] * (centre[k] - a[k])).sum();
                     // Slack for the rounding of `d` itself: keeps the test conservative.
-                    if d.abs() <= radius * (1.0 + 1e-9) {
+                    if d.abs() <= radius * (1.0 + 1e-9)
+                        && edge_axes_overlap([a, b, c], centre, half_m, &edges)
+                    {
                         f(self.index([x, y, z]));
                     }
                 }
@@ -210,7 +240,7 @@ impl RayGrid {
     /// Heap bytes of the grid.
     pub(crate) fn heap_bytes(&self) -> usize {
         self.cell_start.len() * 4
-            + self.cell_triangles.len() * 4
+            + self.entries.len() * std::mem::size_of::<Entry>()
             + self.skip.len()
             + self.corners_m.len() * std::mem::size_of::<[[f64; 3]; 3]>()
             + self.boxes_f32.len() * std::mem::size_of::<[[f32; 3]; 2]>()
@@ -249,7 +279,7 @@ impl RayGrid {
         let mut t_delta = [f64::INFINITY; 3];
         for k in 0..3 {
             let p = origin_m[k] + t0 * dir[k];
-            cell[k] = (((p - self.origin_m[k]) * self.inv_cell_m).floor() as i64).clamp(0, self.dims[k] - 1);
+            cell[k] = (((p - self.origin_m[k]) * self.inv_cell_m) as i64).clamp(0, self.dims[k] - 1);
             if dir[k] != 0.0 {
                 step[k] = if dir[k] > 0.0 { 1 } else { -1 };
                 t_delta[k] = self.cell_m * inv[k].abs();
@@ -277,7 +307,11 @@ impl RayGrid {
             let skip = self.skip[idx];
             if skip == 0 {
                 let (s, e) = (self.cell_start[idx] as usize, self.cell_start[idx + 1] as usize);
-                for &tri in &self.cell_triangles[s..e] {
+                for entry in &self.entries[s..e] {
+                    if !may_hit(origin_m, dir, &entry.edges_m, t_limit) {
+                        continue;
+                    }
+                    let tri = entry.triangle;
                     let [a, b, c] = self.corners_m[tri as usize];
                     let Some(t) = super::world_mesh::ray_triangle_m(origin_m, dir, a, b, c, max_range_m)
                     else {
@@ -307,7 +341,7 @@ impl RayGrid {
                         group_entry = group_entry.min(entry);
                     }
                 }
-            } else if skip >= 2 {
+            } else if skip >= LEAP_MIN_SKIP {
                 // Leap out of the empty cube of radius r around the cell.
                 let r = i64::from(skip) - 1;
                 let mut t_exit = f64::INFINITY;
@@ -336,7 +370,7 @@ impl RayGrid {
                         cell[k] = if step[k] > 0 { far[k] } else { far[k] - 1 };
                     } else if step[k] != 0 {
                         let p = origin_m[k] + t_exit * dir[k];
-                        let c = ((p - self.origin_m[k]) * self.inv_cell_m).floor() as i64;
+                        let c = ((p - self.origin_m[k]) * self.inv_cell_m) as i64;
                         cell[k] = c.clamp((cell[k] - r).max(0), (cell[k] + r).min(self.dims[k] - 1));
                     }
                 }
@@ -394,6 +428,66 @@ impl RayGrid {
             }
         }
     }
+}
+
+/// The nine edge-cross-axis tests of the separating-axis theorem for triangle `tri` and the
+/// cube of half-edge `half_m` around `centre` (Akenine-Moller): `false` when one of them
+/// separates the two. The cube is already padded, which covers the rounding here.
+fn edge_axes_overlap(tri: [[f64; 3]; 3], centre: [f64; 3], half_m: f64, edges: &[[f64; 3]; 3]) -> bool {
+    let v = tri.map(|p| [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]]);
+    let dot = |p: [f64; 3], q: [f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
+    for f in edges {
+        // Unit axis e_k cross the edge f.
+        for axis in [[0.0, -f[2], f[1]], [f[2], 0.0, -f[0]], [-f[1], f[0], 0.0]] {
+            let p = v.map(|q| dot(axis, q));
+            let r = half_m * (axis[0].abs() + axis[1].abs() + axis[2].abs()) * (1.0 + 1e-9);
+            if p[0].min(p[1]).min(p[2]) > r || p[0].max(p[1]).max(p[2]) < -r {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Margin of [`may_hit`] on the barycentric coordinates: far above the rounding of the
+/// divisions it skips (relative 1e-16), far below anything that matters.
+const MAY_HIT_MARGIN: f64 = 1e-6;
+
+/// A division-free, branch-free pre-test: `false` only when `ray_triangle_m` surely returns `None` or a
+/// distance beyond `t_max_m` for the triangle `[a, b - a, c - a]`. It compares the numerators
+/// of Moller-Trumbore's `u`, `v` and `t` with the determinant, widened by
+/// [`MAY_HIT_MARGIN`]; survivors take the exact test.
+#[inline(always)]
+fn may_hit(origin: [f64; 3], dir: [f64; 3], tri: &[[f64; 3]; 3], t_max_m: f64) -> bool {
+    let [a, e1, e2] = *tri;
+    let pvec = [
+        dir[1] * e2[2] - dir[2] * e2[1],
+        dir[2] * e2[0] - dir[0] * e2[2],
+        dir[0] * e2[1] - dir[1] * e2[0],
+    ];
+    let det = e1[0] * pvec[0] + e1[1] * pvec[1] + e1[2] * pvec[2];
+    let (sign, abs_det) = if det < 0.0 { (-1.0, -det) } else { (1.0, det) };
+    let lo = -(BARYCENTRIC_TOLERANCE + MAY_HIT_MARGIN) * abs_det;
+    let hi = (1.0 + BARYCENTRIC_TOLERANCE + MAY_HIT_MARGIN) * abs_det;
+    let tvec = [origin[0] - a[0], origin[1] - a[1], origin[2] - a[2]];
+    let u = sign * (tvec[0] * pvec[0] + tvec[1] * pvec[1] + tvec[2] * pvec[2]);
+    let qvec = [
+        tvec[1] * e1[2] - tvec[2] * e1[1],
+        tvec[2] * e1[0] - tvec[0] * e1[2],
+        tvec[0] * e1[1] - tvec[1] * e1[0],
+    ];
+    let v = sign * (dir[0] * qvec[0] + dir[1] * qvec[1] + dir[2] * qvec[2]);
+    let t = sign * (e2[0] * qvec[0] + e2[1] * qvec[1] + e2[2] * qvec[2]);
+    // One comparison of the least slack (a tree of `minsd`, no branches): the six tests'
+    // outcomes are random, the combined one is nearly always `false`, so it predicts well.
+    // (`fmin` drops `f64::min`'s NaN handling; finite inputs give no NaN.)
+    let fmin = |x: f64, y: f64| if x < y { x } else { y };
+    let barycentric = fmin(fmin(u - lo, hi - u), fmin(v - lo, hi - (u + v)));
+    let range = fmin(
+        t + MAY_HIT_MARGIN * abs_det,
+        t_max_m * (1.0 + MAY_HIT_MARGIN) * abs_det - t,
+    );
+    fmin(barycentric, range) >= 0.0
 }
 
 /// parry's inverse ray direction for its SIMD slab test (`SimdInvRay::from`).

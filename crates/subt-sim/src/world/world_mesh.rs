@@ -368,7 +368,7 @@ pub(crate) fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 /// Barycentric tolerance of [`ray_triangle_m`]: rays through an edge hit both triangles.
-const BARYCENTRIC_TOLERANCE: f64 = 1e-9;
+pub(super) const BARYCENTRIC_TOLERANCE: f64 = 1e-9;
 
 /// Two-sided Moller-Trumbore ray-triangle test in f64: the distance along the unit `dir` from
 /// `origin` to triangle `abc`, if within `[0, max_m]`.

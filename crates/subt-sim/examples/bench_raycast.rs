@@ -1,0 +1,210 @@
+//! Ray-cast cost, BVH path (`World::cast_ray_bvh`) against the ray grid (`World::cast_ray`),
+//! on the same rays in one process, for every built-in mesh:
+//! `cargo run --release -p subt-sim --example bench_raycast [--cell=M] [NAME ...]`.
+//!
+//! The rays are lidar sweeps: an OS0-32-like head (32 rings over +-45 deg, 1024 columns,
+//! 35 m) and a VLP-16 (16 rings over +-15 deg, 1800 columns, 100 m) at poses along the world's
+//! path, tilted by a few degrees. Each ring (one batch of rays) is timed on each path; the
+//! table gives the median and p99 over the batches of the time per ray, and the ratio of the
+//! medians. Every answer is compared bit for bit; `--cell=M` rebuilds the grid with cells of
+//! edge M metres instead of the one chosen from the mesh.
+
+use std::time::Instant;
+
+use subt_sim::world::BUILTIN_WORLD_NAMES;
+use subt_sim::World;
+
+/// One lidar head: rings, their elevation span (deg), columns, range (m).
+struct Head {
+    name: &'static str,
+    rings: usize,
+    fov_deg: (f64, f64),
+    columns: usize,
+    range_m: f64,
+}
+
+const HEADS: [Head; 2] = [
+    Head {
+        name: "os0-32",
+        rings: 32,
+        fov_deg: (-45.0, 45.0),
+        columns: 1024,
+        range_m: 35.0,
+    },
+    Head {
+        name: "vlp16",
+        rings: 16,
+        fov_deg: (-15.0, 15.0),
+        columns: 1800,
+        range_m: 100.0,
+    },
+];
+
+/// Poses per world.
+const POSES: usize = 40;
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Ring `ring` of `head` at pose `pose` (position, yaw, small roll and pitch): origin and
+/// world-frame directions.
+fn ring_rays(world: &World, head: &Head, pose: usize, ring: usize, dirs: &mut Vec<[f64; 3]>) -> [f64; 3] {
+    let path = world.path_world_m();
+    let (lo, hi) = world.bounds_world_m();
+    let f = (pose as f64 + 0.5) / POSES as f64;
+    let origin = if path.len() >= 2 {
+        let x = f * (path.len() - 1) as f64;
+        let i = (x as usize).min(path.len() - 2);
+        let g = x - i as f64;
+        [0, 1, 2].map(|k| path[i][k] + g * (path[i + 1][k] - path[i][k]))
+    } else {
+        [0, 1, 2].map(|k| lo[k] + (0.3 + 0.4 * f) * (hi[k] - lo[k]))
+    };
+    let yaw = pose as f64 * 0.7;
+    let (roll, pitch) = (0.05 * (pose as f64).sin(), 0.05 * (pose as f64 * 1.3).cos());
+    let el = (head.fov_deg.0 + (head.fov_deg.1 - head.fov_deg.0) * ring as f64 / (head.rings - 1) as f64)
+        .to_radians();
+    let (se, ce) = el.sin_cos();
+    dirs.clear();
+    for col in 0..head.columns {
+        let az = yaw + col as f64 * std::f64::consts::TAU / head.columns as f64;
+        let d = [ce * az.cos(), ce * az.sin(), se];
+        // Roll about x, then pitch about y: a slightly tilted head.
+        let (sr, cr) = roll.sin_cos();
+        let d = [d[0], cr * d[1] - sr * d[2], sr * d[1] + cr * d[2]];
+        let (sp, cp) = pitch.sin_cos();
+        dirs.push([cp * d[0] + sp * d[2], d[1], -sp * d[0] + cp * d[2]]);
+    }
+    origin
+}
+
+fn main() -> Result<(), subt_sim::SimError> {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut cell_m = None;
+    if let Some(i) = args.iter().position(|a| a.starts_with("--cell=")) {
+        let v = args.remove(i);
+        cell_m = Some(
+            v["--cell=".len()..]
+                .parse::<f64>()
+                .map_err(|e| subt_sim::SimError::bad("--cell", e.to_string()))?,
+        );
+    }
+    if let Some(i) = args.iter().position(|a| a == "--tight") {
+        args.remove(i);
+        let mut world = World::builtin(&args[0])?;
+        if let Some(c) = cell_m {
+            world.rebuild_ray_grid(c)?;
+        }
+        let mut all = Vec::new();
+        let mut dirs = Vec::new();
+        for pose in 0..POSES {
+            for ring in 0..32 {
+                let o = ring_rays(&world, &HEADS[0], pose, ring, &mut dirs);
+                for d in &dirs {
+                    all.push((o, *d));
+                }
+            }
+        }
+        let only = std::env::var("ONLY").unwrap_or_default();
+        for _ in 0..3 {
+            let t = subt_sim::runner::thread_cpu_time_s();
+            let mut n = 0usize;
+            if only != "grid" {
+                for (o, d) in &all {
+                    n += usize::from(world.cast_ray_bvh(*o, *d, 35.0).is_some());
+                }
+            }
+            let b = (subt_sim::runner::thread_cpu_time_s() - t) * 1e9 / all.len() as f64;
+            let t = subt_sim::runner::thread_cpu_time_s();
+            let range: f64 = std::env::var("RANGE")
+                .ok()
+                .and_then(|r| r.parse().ok())
+                .unwrap_or(35.0);
+            if only != "bvh" {
+                for (o, d) in &all {
+                    n += usize::from(world.cast_ray(*o, *d, range).is_some());
+                }
+            }
+            let g = (subt_sim::runner::thread_cpu_time_s() - t) * 1e9 / all.len() as f64;
+
+            println!("tight: bvh {b:.0} ns/ray, grid {g:.0} ns/ray ({n})");
+        }
+        return Ok(());
+    }
+    let names: Vec<String> = if args.is_empty() {
+        BUILTIN_WORLD_NAMES.iter().map(|s| s.to_string()).collect()
+    } else {
+        args
+    };
+    println!("| world | head | triangles | cell m | grid cells | grid MiB | grid build ms | BVH ns/ray median / p99 | grid ns/ray median / p99 | ratio (median) | hits | left to BVH | mismatches |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    let mut dirs = Vec::new();
+    for name in &names {
+        let mut world = World::builtin(name)?;
+        let mut build_ms = world.ray_grid_build_s() * 1e3;
+        if let Some(c) = cell_m {
+            let started = Instant::now();
+            world.rebuild_ray_grid(c)?;
+            build_ms = started.elapsed().as_secs_f64() * 1e3;
+        }
+        let (cell, dims, bytes) = world.ray_grid_shape();
+        for head in &HEADS {
+            let (mut bvh_ns, mut grid_ns) = (Vec::new(), Vec::new());
+            let (mut rays, mut hits, mut undecided, mut mismatches) = (0usize, 0usize, 0usize, 0usize);
+            let mut bvh_out = vec![None; head.columns];
+            let mut grid_out = vec![None; head.columns];
+            for pose in 0..POSES {
+                for ring in 0..head.rings {
+                    let origin = ring_rays(&world, head, pose, ring, &mut dirs);
+                    // Alternate which path goes first, so cache warmth favours neither.
+                    for pass in 0..2 {
+                        let bvh_first = (pose + ring + pass) % 2 == 0;
+                        let started = Instant::now();
+                        if bvh_first {
+                            for (out, d) in bvh_out.iter_mut().zip(&dirs) {
+                                *out = world.cast_ray_bvh(origin, *d, head.range_m);
+                            }
+                            bvh_ns.push(started.elapsed().as_secs_f64() * 1e9 / head.columns as f64);
+                        } else {
+                            for (out, d) in grid_out.iter_mut().zip(&dirs) {
+                                *out = world.cast_ray(origin, *d, head.range_m);
+                            }
+                            grid_ns.push(started.elapsed().as_secs_f64() * 1e9 / head.columns as f64);
+                        }
+                    }
+                    for ((b, g), d) in bvh_out.iter().zip(&grid_out).zip(&dirs) {
+                        rays += 1;
+                        hits += usize::from(b.is_some());
+                        mismatches += usize::from(b.map(f64::to_bits) != g.map(f64::to_bits));
+                        undecided += usize::from(world.ray_grid_undecided(origin, *d, head.range_m));
+                    }
+                }
+            }
+            bvh_ns.sort_by(f64::total_cmp);
+            grid_ns.sort_by(f64::total_cmp);
+            let (bm, gm) = (quantile(&bvh_ns, 0.5), quantile(&grid_ns, 0.5));
+            println!(
+                "| {} | {} | {} | {:.3} | {}x{}x{} | {:.1} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.1}x | {:.3} | {:.5} | {} |",
+                name,
+                head.name,
+                world.triangle_count(),
+                cell,
+                dims[0],
+                dims[1],
+                dims[2],
+                bytes as f64 / (1 << 20) as f64,
+                build_ms,
+                bm,
+                quantile(&bvh_ns, 0.99),
+                gm,
+                quantile(&grid_ns, 0.99),
+                bm / gm,
+                hits as f64 / rays as f64,
+                undecided as f64 / rays as f64,
+                mismatches
+            );
+        }
+    }
+    Ok(())
+}
