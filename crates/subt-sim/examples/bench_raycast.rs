@@ -1,13 +1,14 @@
-//! Ray-cast cost, BVH path (`World::cast_ray_bvh`) against the ray grid (`World::cast_ray`),
+//! Ray-cast cost, BVH path (`World::cast_ray`) against the ray grid (`World::cast_ray_grid`),
 //! on the same rays in one process, for every built-in mesh:
-//! `cargo run --release -p subt-sim --example bench_raycast [--cell=M] [NAME ...]`.
+//! `cargo run --release -p subt-sim --example bench_raycast [--cell=M] [--tight] [NAME ...]`.
 //!
 //! The rays are lidar sweeps: an OS0-32-like head (32 rings over +-45 deg, 1024 columns,
 //! 35 m) and a VLP-16 (16 rings over +-15 deg, 1800 columns, 100 m) at poses along the world's
 //! path, tilted by a few degrees. Each ring (one batch of rays) is timed on each path; the
 //! table gives the median and p99 over the batches of the time per ray, and the ratio of the
 //! medians. Every answer is compared bit for bit; `--cell=M` rebuilds the grid with cells of
-//! edge M metres instead of the one chosen from the mesh.
+//! edge M metres instead of the one chosen from the mesh. `--tight NAME` casts all OS0-32 rays
+//! of one world in one loop per path instead (three rounds, thread CPU time per ray).
 
 use std::time::Instant;
 
@@ -92,45 +93,11 @@ fn main() -> Result<(), subt_sim::SimError> {
     }
     if let Some(i) = args.iter().position(|a| a == "--tight") {
         args.remove(i);
-        let mut world = World::builtin(&args[0])?;
-        if let Some(c) = cell_m {
-            world.rebuild_ray_grid(c)?;
-        }
-        let mut all = Vec::new();
-        let mut dirs = Vec::new();
-        for pose in 0..POSES {
-            for ring in 0..32 {
-                let o = ring_rays(&world, &HEADS[0], pose, ring, &mut dirs);
-                for d in &dirs {
-                    all.push((o, *d));
-                }
-            }
-        }
-        let only = std::env::var("ONLY").unwrap_or_default();
-        for _ in 0..3 {
-            let t = subt_sim::runner::thread_cpu_time_s();
-            let mut n = 0usize;
-            if only != "grid" {
-                for (o, d) in &all {
-                    n += usize::from(world.cast_ray_bvh(*o, *d, 35.0).is_some());
-                }
-            }
-            let b = (subt_sim::runner::thread_cpu_time_s() - t) * 1e9 / all.len() as f64;
-            let t = subt_sim::runner::thread_cpu_time_s();
-            let range: f64 = std::env::var("RANGE")
-                .ok()
-                .and_then(|r| r.parse().ok())
-                .unwrap_or(35.0);
-            if only != "bvh" {
-                for (o, d) in &all {
-                    n += usize::from(world.cast_ray(*o, *d, range).is_some());
-                }
-            }
-            let g = (subt_sim::runner::thread_cpu_time_s() - t) * 1e9 / all.len() as f64;
-
-            println!("tight: bvh {b:.0} ns/ray, grid {g:.0} ns/ray ({n})");
-        }
-        return Ok(());
+        let name = args
+            .first()
+            .map(String::as_str)
+            .unwrap_or("subt_cave_straight_80m");
+        return tight(name, cell_m);
     }
     let names: Vec<String> = if args.is_empty() {
         BUILTIN_WORLD_NAMES.iter().map(|s| s.to_string()).collect()
@@ -142,7 +109,7 @@ fn main() -> Result<(), subt_sim::SimError> {
     let mut dirs = Vec::new();
     for name in &names {
         let mut world = World::builtin(name)?;
-        let mut build_ms = world.ray_grid_build_s() * 1e3;
+        let mut build_ms = world.build_ray_grid() * 1e3;
         if let Some(c) = cell_m {
             let started = Instant::now();
             world.rebuild_ray_grid(c)?;
@@ -163,12 +130,12 @@ fn main() -> Result<(), subt_sim::SimError> {
                         let started = Instant::now();
                         if bvh_first {
                             for (out, d) in bvh_out.iter_mut().zip(&dirs) {
-                                *out = world.cast_ray_bvh(origin, *d, head.range_m);
+                                *out = world.cast_ray(origin, *d, head.range_m);
                             }
                             bvh_ns.push(started.elapsed().as_secs_f64() * 1e9 / head.columns as f64);
                         } else {
                             for (out, d) in grid_out.iter_mut().zip(&dirs) {
-                                *out = world.cast_ray(origin, *d, head.range_m);
+                                *out = world.cast_ray_grid(origin, *d, head.range_m);
                             }
                             grid_ns.push(started.elapsed().as_secs_f64() * 1e9 / head.columns as f64);
                         }
@@ -205,6 +172,47 @@ fn main() -> Result<(), subt_sim::SimError> {
                 mismatches
             );
         }
+    }
+    Ok(())
+}
+
+/// `--tight`: every OS0-32 ray of `name` in one loop per path, three alternating rounds,
+/// thread CPU time per ray (no per-batch timer in the loop).
+fn tight(name: &str, cell_m: Option<f64>) -> Result<(), subt_sim::SimError> {
+    let mut world = World::builtin(name)?;
+    match cell_m {
+        Some(c) => world.rebuild_ray_grid(c)?,
+        None => {
+            world.build_ray_grid();
+        }
+    }
+    let head = &HEADS[0];
+    let mut rays = Vec::new();
+    let mut dirs = Vec::new();
+    for pose in 0..POSES {
+        for ring in 0..head.rings {
+            let origin = ring_rays(&world, head, pose, ring, &mut dirs);
+            rays.extend(dirs.iter().map(|d| (origin, *d)));
+        }
+    }
+    let cpu = subt_sim::runner::thread_cpu_time_s;
+    for round in 0..3 {
+        let (mut bvh_hits, mut grid_hits) = (0usize, 0usize);
+        let started = cpu();
+        for (o, d) in &rays {
+            bvh_hits += usize::from(world.cast_ray(*o, *d, head.range_m).is_some());
+        }
+        let bvh_ns = (cpu() - started) * 1e9 / rays.len() as f64;
+        let started = cpu();
+        for (o, d) in &rays {
+            grid_hits += usize::from(world.cast_ray_grid(*o, *d, head.range_m).is_some());
+        }
+        let grid_ns = (cpu() - started) * 1e9 / rays.len() as f64;
+        println!(
+            "{name} round {round}: {} rays, BVH {bvh_ns:.0} ns/ray, grid {grid_ns:.0} ns/ray, ratio {:.2}x, hits {bvh_hits} / {grid_hits}",
+            rays.len(),
+            bvh_ns / grid_ns
+        );
     }
     Ok(())
 }

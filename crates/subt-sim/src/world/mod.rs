@@ -4,7 +4,7 @@ mod builtin;
 mod mesh;
 mod obj;
 mod random_tunnel;
-pub mod ray_grid;
+mod ray_grid;
 mod stl;
 mod tunnel;
 mod world_mesh;

@@ -20,15 +20,15 @@ use super::mesh::TriangleMesh;
 use super::world_mesh::BARYCENTRIC_TOLERANCE;
 
 /// Most cells a grid may have (the cell grows until the grid fits): 4 Mi cells are 16 MiB of
-/// offsets plus 4 MiB of skip distances.
+/// offsets plus 32 MiB of skip distances.
 const MAX_CELLS: usize = 1 << 22;
 
 /// Finest and coarsest cell edge chosen from the mesh, m.
 const CELL_MIN_M: f64 = 0.2;
 const CELL_MAX_M: f64 = 0.3;
 
-/// Least skip distance at which the DDA leaps instead of stepping (a leap costs a few steps).
-const LEAP_MIN_SKIP: u8 = 3;
+/// Least skip distance at which the DDA leaps instead of stepping.
+const LEAP_MIN_SKIP: u8 = 2;
 
 /// Outcome of [`RayGrid::cast`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,9 +63,11 @@ pub(crate) struct RayGrid {
     /// The triangles of each cell in turn, with their pre-test data inline (cells are read
     /// front to back, so a cell's triangles sit in a few cache lines).
     entries: Vec<Entry>,
-    /// 0 for a non-empty cell, else the Chebyshev distance in cells to the nearest non-empty
-    /// cell (capped at 255): the cube of radius `skip - 1` around the cell is empty.
-    skip: Vec<u8>,
+    /// Per cell and per octant of the ray direction (bit k set when the ray moves towards -k):
+    /// 0 for a non-empty cell, else the edge in cells (capped at 255) of the largest empty
+    /// cube with this cell at its corner and extending along the octant. A ray leaps across
+    /// the cube in one go: along a tunnel, the floor below does not stop a level ray.
+    skip: Vec<[u8; 8]>,
     /// Triangle corners in f64, exactly as `TriangleMesh::triangle_corners_m` gives them.
     corners_m: Vec<[[f64; 3]; 3]>,
     /// Each triangle's box as parry builds it: min and max of its corners rounded to f32.
@@ -180,7 +182,7 @@ impl RayGrid {
             });
         }
         grid.entries = entries;
-        grid.skip = chebyshev_skip(&counts, dims);
+        grid.skip = octant_skip(&counts, dims);
         grid
     }
 
@@ -241,7 +243,7 @@ impl RayGrid {
     pub(crate) fn heap_bytes(&self) -> usize {
         self.cell_start.len() * 4
             + self.entries.len() * std::mem::size_of::<Entry>()
-            + self.skip.len()
+            + self.skip.len() * 8
             + self.corners_m.len() * std::mem::size_of::<[[f64; 3]; 3]>()
             + self.boxes_f32.len() * std::mem::size_of::<[[f32; 3]; 2]>()
     }
@@ -297,6 +299,7 @@ impl RayGrid {
         // Least key over the slab-passing triangles outside that group.
         let mut second_key = f32::INFINITY;
         let mut t_limit = t1;
+        let octant = usize::from(step[0] < 0) | usize::from(step[1] < 0) << 1 | usize::from(step[2] < 0) << 2;
         let mut guard = 4 * (self.dims[0] + self.dims[1] + self.dims[2]) + 64;
         loop {
             guard -= 1;
@@ -304,7 +307,7 @@ impl RayGrid {
                 return GridCast::Undecided;
             }
             let idx = self.index(cell);
-            let skip = self.skip[idx];
+            let skip = self.skip[idx][octant];
             if skip == 0 {
                 let (s, e) = (self.cell_start[idx] as usize, self.cell_start[idx + 1] as usize);
                 for entry in &self.entries[s..e] {
@@ -342,20 +345,23 @@ impl RayGrid {
                     }
                 }
             } else if skip >= LEAP_MIN_SKIP {
-                // Leap out of the empty cube of radius r around the cell.
+                // Leap across the empty cube that starts at this cell and extends along the
+                // ray's octant: `near..=far - 1` (moving up) or `far..=near` (moving down).
                 let r = i64::from(skip) - 1;
                 let mut t_exit = f64::INFINITY;
                 let mut axis = 0;
                 let mut far = [0i64; 3];
+                let mut span = [(0i64, 0i64); 3];
                 for k in 0..3 {
                     if step[k] == 0 {
                         continue;
                     }
-                    far[k] = if step[k] > 0 {
-                        (cell[k] + r).min(self.dims[k] - 1) + 1
+                    span[k] = if step[k] > 0 {
+                        (cell[k], (cell[k] + r).min(self.dims[k] - 1))
                     } else {
-                        (cell[k] - r).max(0)
+                        ((cell[k] - r).max(0), cell[k])
                     };
+                    far[k] = if step[k] > 0 { span[k].1 + 1 } else { span[k].0 };
                     let t = (self.origin_m[k] + far[k] as f64 * self.cell_m - origin_m[k]) * inv[k];
                     if t < t_exit {
                         t_exit = t;
@@ -371,7 +377,7 @@ impl RayGrid {
                     } else if step[k] != 0 {
                         let p = origin_m[k] + t_exit * dir[k];
                         let c = ((p - self.origin_m[k]) * self.inv_cell_m) as i64;
-                        cell[k] = c.clamp((cell[k] - r).max(0), (cell[k] + r).min(self.dims[k] - 1));
+                        cell[k] = c.clamp(span[k].0, span[k].1);
                     }
                 }
                 if cell[axis] < 0 || cell[axis] >= self.dims[axis] {
@@ -519,47 +525,47 @@ fn parry_box_entry(o: [f32; 3], inv: [f32; 3], aabb: &[[f32; 3]; 2]) -> f32 {
     }
 }
 
-/// Chebyshev distance (cells, capped at 255) from each cell to the nearest cell with a
-/// non-zero count: the two-pass chamfer with unit weights over the 26 neighbours, which is
-/// exact for the chessboard metric. A grid without triangles gets 255 everywhere.
-fn chebyshev_skip(counts: &[u32], dims: [i64; 3]) -> Vec<u8> {
+/// Per cell and octant, the edge in cells (capped at 255) of the largest cube of cells with
+/// zero count that has the cell at its corner and extends along the octant (bit k of the
+/// octant: towards -k); 0 for a cell with triangles. The classic largest-square recurrence in
+/// 3D, `1 + min` over the 7 neighbours along the octant, cells outside the grid counting as
+/// empty (no triangle lies there).
+fn octant_skip(counts: &[u32], dims: [i64; 3]) -> Vec<[u8; 8]> {
     let [nx, ny, nz] = dims;
-    let mut d: Vec<u8> = counts.iter().map(|&c| if c > 0 { 0 } else { 255 }).collect();
+    let mut d = vec![[0u8; 8]; counts.len()];
     let at = |x: i64, y: i64, z: i64| ((z * ny + y) * nx + x) as usize;
-    let mut pass = |xs: &mut dyn Iterator<Item = (i64, i64, i64)>, sign: i64| {
-        for (x, y, z) in xs {
-            let i = at(x, y, z);
-            let mut best = d[i];
-            if best == 0 {
-                continue;
+    for octant in 0..8 {
+        let s = [0, 1, 2].map(|k| if octant >> k & 1 == 1 { -1i64 } else { 1 });
+        // Visit the neighbours along the octant first.
+        let order = |n: i64, s: i64| -> Box<dyn Iterator<Item = i64>> {
+            if s > 0 {
+                Box::new((0..n).rev())
+            } else {
+                Box::new(0..n)
             }
-            // The 13 neighbours already visited in this pass's order.
-            for dz in -1..=0i64 {
-                for dy in -1..=1i64 {
-                    for dx in -1..=1i64 {
-                        let before = dz < 0 || (dz == 0 && (dy < 0 || (dy == 0 && dx < 0)));
-                        if !before {
-                            continue;
-                        }
-                        let (qx, qy, qz) = (x + sign * dx, y + sign * dy, z + sign * dz);
-                        if qx < 0 || qy < 0 || qz < 0 || qx >= nx || qy >= ny || qz >= nz {
-                            continue;
-                        }
-                        best = best.min(d[at(qx, qy, qz)].saturating_add(1));
+        };
+        for z in order(nz, s[2]) {
+            for y in order(ny, s[1]) {
+                for x in order(nx, s[0]) {
+                    let i = at(x, y, z);
+                    if counts[i] > 0 {
+                        d[i][octant] = 0;
+                        continue;
                     }
+                    let mut least = 255u8;
+                    for mask in 1..8 {
+                        let q = [x, y, z];
+                        let q = [0, 1, 2].map(|k| q[k] + if mask >> k & 1 == 1 { s[k] } else { 0 });
+                        let inside = (0..3).all(|k| q[k] >= 0 && q[k] < dims[k]);
+                        if inside {
+                            least = least.min(d[at(q[0], q[1], q[2])][octant]);
+                        }
+                    }
+                    d[i][octant] = least.saturating_add(1);
                 }
             }
-            d[i] = best;
         }
-    };
-    let forward = (0..nz).flat_map(|z| (0..ny).flat_map(move |y| (0..nx).map(move |x| (x, y, z))));
-    pass(&mut forward.into_iter(), 1);
-    let backward = (0..nz).rev().flat_map(|z| {
-        (0..ny)
-            .rev()
-            .flat_map(move |y| (0..nx).rev().map(move |x| (x, y, z)))
-    });
-    pass(&mut backward.into_iter(), -1);
+    }
     d
 }
 
@@ -567,9 +573,9 @@ fn chebyshev_skip(counts: &[u32], dims: [i64; 3]) -> Vec<u8> {
 mod tests {
     use super::*;
 
-    /// The chamfer distance equals the brute-force Chebyshev distance on a random grid.
+    /// The octant skip equals the brute-force largest empty cube on a random grid.
     #[test]
-    fn chebyshev_skip_matches_brute_force() {
+    fn octant_skip_matches_brute_force() {
         let dims = [9i64, 7, 6];
         let n = (dims[0] * dims[1] * dims[2]) as usize;
         let mut state = 0x9e37_79b9_7f4a_7c15u64;
@@ -582,23 +588,43 @@ mod tests {
             })
             .collect();
         assert!(counts.iter().any(|&c| c > 0));
-        let d = chebyshev_skip(&counts, dims);
-        let coords = |i: usize| {
-            let i = i as i64;
-            [i % dims[0], (i / dims[0]) % dims[1], i / (dims[0] * dims[1])]
-        };
+        let d = octant_skip(&counts, dims);
+        let index = |c: [i64; 3]| ((c[2] * dims[1] + c[1]) * dims[0] + c[0]) as usize;
+        let mut leaps = 0;
         for i in 0..n {
-            let p = coords(i);
-            let brute = (0..n)
-                .filter(|&j| counts[j] > 0)
-                .map(|j| {
-                    let q = coords(j);
-                    (0..3).map(|k| (p[k] - q[k]).abs()).max().unwrap()
-                })
-                .min()
-                .unwrap();
-            assert_eq!(i64::from(d[i]), brute, "cell {p:?}");
+            let p = [
+                i as i64 % dims[0],
+                (i as i64 / dims[0]) % dims[1],
+                i as i64 / (dims[0] * dims[1]),
+            ];
+            for octant in 0..8 {
+                let s = [0, 1, 2].map(|k| if octant >> k & 1 == 1 { -1i64 } else { 1 });
+                // Largest e such that the cube of edge e from p along s (clipped to the grid)
+                // holds no triangle; 255 if it reaches past every boundary.
+                let empty = |e: i64| {
+                    (0..e).all(|dz| {
+                        (0..e).all(|dy| {
+                            (0..e).all(|dx| {
+                                let q = [p[0] + s[0] * dx, p[1] + s[1] * dy, p[2] + s[2] * dz];
+                                (0..3).any(|k| q[k] < 0 || q[k] >= dims[k]) || counts[index(q)] == 0
+                            })
+                        })
+                    })
+                };
+                let mut e = 0;
+                while e < 12 && empty(e + 1) {
+                    e += 1;
+                }
+                let got = i64::from(d[i][octant]);
+                if e == 12 {
+                    assert!(got >= 12, "cell {p:?} octant {octant}: {got}");
+                } else {
+                    assert_eq!(got, e, "cell {p:?} octant {octant}");
+                }
+                leaps += usize::from(got >= 2);
+            }
         }
+        assert!(leaps > n, "too few leaps to test much: {leaps}");
     }
 
     /// parry's slab test as replicated: a ray along x enters a unit box at x = 5.

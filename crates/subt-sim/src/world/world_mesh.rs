@@ -1,6 +1,7 @@
 //! [`World`]: a triangle mesh with its BVH (parry3d) and the metadata metrics need.
 
 use std::path::Path;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use parry3d::math::Vector;
@@ -46,9 +47,9 @@ pub struct World {
     path_world_m: Vec<[f64; 3]>,
     path_cumulative_m: Vec<f64>,
     bvh_build_s: f64,
-    /// The ray-cast accelerator [`World::cast_ray`] uses (same answers as the BVH).
-    grid: RayGrid,
-    grid_build_s: f64,
+    /// The ray grid of [`World::cast_ray_grid`], built on its first use (it costs memory
+    /// and build time, and is no faster than the BVH on the shipped meshes; see its module).
+    grid: OnceLock<RayGrid>,
 }
 
 impl std::fmt::Debug for World {
@@ -97,9 +98,6 @@ impl World {
             reason: format!("parry3d TriMesh: {e}"),
         })?;
         let bvh_build_s = started.elapsed().as_secs_f64();
-        let started = Instant::now();
-        let grid = RayGrid::build(&mesh, choose_cell_m(&mesh));
-        let grid_build_s = started.elapsed().as_secs_f64();
         let mut path_cumulative_m = Vec::with_capacity(path_world_m.len());
         let mut total = 0.0;
         for (i, p) in path_world_m.iter().enumerate() {
@@ -118,8 +116,7 @@ impl World {
             path_world_m,
             path_cumulative_m,
             bvh_build_s,
-            grid,
-            grid_build_s,
+            grid: OnceLock::new(),
         })
     }
 
@@ -175,18 +172,28 @@ impl World {
         self.bvh_build_s
     }
 
-    /// Wall-clock seconds the ray grid took to build.
-    pub fn ray_grid_build_s(&self) -> f64 {
-        self.grid_build_s
+    /// The ray grid, built now if this is its first use.
+    fn grid(&self) -> &RayGrid {
+        self.grid
+            .get_or_init(|| RayGrid::build(&self.mesh, choose_cell_m(&self.mesh)))
+    }
+
+    /// Builds the ray grid now (if not yet built) and returns the wall-clock seconds that took
+    /// (0 if it was already built).
+    pub fn build_ray_grid(&self) -> f64 {
+        let started = Instant::now();
+        self.grid();
+        started.elapsed().as_secs_f64()
     }
 
     /// The ray grid's cell edge (m), cells along x, y, z, and heap bytes (for benchmarks).
     pub fn ray_grid_shape(&self) -> (f64, [usize; 3], usize) {
-        (self.grid.cell_m(), self.grid.dims(), self.grid.heap_bytes())
+        let grid = self.grid();
+        (grid.cell_m(), grid.dims(), grid.heap_bytes())
     }
 
-    /// Replaces the ray grid by one with cells of edge `cell_m` (for benchmarks of the cell
-    /// size; [`World::from_mesh`] chooses one from the mesh). Errors unless `cell_m` is
+    /// Replaces the ray grid by one with cells of edge `cell_m` (for benchmarks and tests of
+    /// the cell size; by default it is chosen from the mesh). Errors unless `cell_m` is
     /// positive and finite and the grid has at most 2^26 cells.
     pub fn rebuild_ray_grid(&mut self, cell_m: f64) -> Result<(), SimError> {
         let (lo, hi) = (self.bounds_min_world_m, self.bounds_max_world_m);
@@ -199,28 +206,26 @@ impl World {
                 format!("must be positive, finite and give at most 2^26 cells, got {cell_m}"),
             ));
         }
-        self.grid = RayGrid::build(&self.mesh, cell_m);
+        self.grid = OnceLock::from(RayGrid::build(&self.mesh, cell_m));
         Ok(())
     }
 
     /// Distance along `dir_world` (need not be unit) from `origin_world_m` to the first
     /// triangle, metres, or `None` if nothing is hit within `max_range_m` (or `dir` is zero).
-    /// Answered by the ray grid, bit for bit what [`World::cast_ray_bvh`] returns (the grid
-    /// defers to the BVH on the rare rays where only its traversal order decides).
+    /// parry's BVH finds the candidate triangles, each tested in f64.
     pub fn cast_ray(&self, origin_world_m: [f64; 3], dir_world: [f64; 3], max_range_m: f64) -> Option<f64> {
         let (dir, usable) = unit_dir(dir_world);
         if !(usable && max_range_m > 0.0) {
             return None;
         }
-        match self.grid.cast(origin_world_m, dir, max_range_m) {
-            GridCast::Hit(t) => Some(t),
-            GridCast::Miss => None,
-            GridCast::Undecided => self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m),
-        }
+        self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m)
     }
 
-    /// [`World::cast_ray`] through parry's BVH alone: the reference the ray grid reproduces.
-    pub fn cast_ray_bvh(
+    /// [`World::cast_ray`] answered by the ray grid (built on first use): bit for bit the same
+    /// result for every ray (the grid defers to the BVH on the rare rays where only the BVH's
+    /// traversal order decides). Not faster than the BVH on the shipped meshes (see
+    /// `examples/bench_raycast.rs`), hence not the default.
+    pub fn cast_ray_grid(
         &self,
         origin_world_m: [f64; 3],
         dir_world: [f64; 3],
@@ -230,7 +235,11 @@ impl World {
         if !(usable && max_range_m > 0.0) {
             return None;
         }
-        self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m)
+        match self.grid().cast(origin_world_m, dir, max_range_m) {
+            GridCast::Hit(t) => Some(t),
+            GridCast::Miss => None,
+            GridCast::Undecided => self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m),
+        }
     }
 
     /// Whether the grid leaves this ray to the BVH (for tests and benchmarks of the fallback
@@ -242,7 +251,9 @@ impl World {
         max_range_m: f64,
     ) -> bool {
         let (dir, usable) = unit_dir(dir_world);
-        usable && max_range_m > 0.0 && self.grid.cast(origin_world_m, dir, max_range_m) == GridCast::Undecided
+        usable
+            && max_range_m > 0.0
+            && self.grid().cast(origin_world_m, dir, max_range_m) == GridCast::Undecided
     }
 
     fn cast_unit_ray_bvh(&self, origin_world_m: [f64; 3], dir: [f64; 3], max_range_m: f64) -> Option<f64> {
