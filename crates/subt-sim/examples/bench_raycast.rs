@@ -1,12 +1,14 @@
-//! Ray-cast cost, BVH path (`World::cast_ray`) against the ray grid (`World::cast_ray_grid`),
-//! on the same rays in one process, for every built-in mesh:
+//! Ray-cast cost of the original BVH path (`World::cast_ray_reference`, the baseline), the
+//! BVH path of `World::cast_ray` and the ray grid (`World::cast_ray_grid`), on the same rays in
+//! one process, for every built-in mesh (or the named built-in worlds and
+//! shipped scenarios' worlds):
 //! `cargo run --release -p subt-sim --example bench_raycast [--cell=M] [--tight] [NAME ...]`.
 //!
 //! The rays are lidar sweeps: an OS0-32-like head (32 rings over +-45 deg, 1024 columns,
 //! 35 m) and a VLP-16 (16 rings over +-15 deg, 1800 columns, 100 m) at poses along the world's
 //! path, tilted by a few degrees. Each ring (one batch of rays) is timed on each path; the
-//! table gives the median and p99 over the batches of the time per ray, and the ratio of the
-//! medians. Every answer is compared bit for bit; `--cell=M` rebuilds the grid with cells of
+//! table gives the median and p99 over the batches of the time per ray, and the ratios of the
+//! medians (baseline / path: above 1 is faster). Every answer is compared bit for bit; `--cell=M` rebuilds the grid with cells of
 //! edge M metres instead of the one chosen from the mesh. `--tight NAME` casts all OS0-32 rays
 //! of one world in one loop per path instead (three rounds, thread CPU time per ray).
 
@@ -104,11 +106,11 @@ fn main() -> Result<(), subt_sim::SimError> {
     } else {
         args
     };
-    println!("| world | head | triangles | cell m | grid cells | grid MiB | grid build ms | BVH ns/ray median / p99 | grid ns/ray median / p99 | ratio (median) | hits | left to BVH | mismatches |");
-    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
+    println!("| world | head | triangles | reference ns/ray median / p99 | BVH ns/ray median / p99 | ratio | grid ns/ray median / p99 | ratio | cell m | grid cells | grid MiB | grid build ms | hits | left to BVH | mismatches |");
+    println!("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |");
     let mut dirs = Vec::new();
     for name in &names {
-        let mut world = World::builtin(name)?;
+        let mut world = load_world(name)?;
         let mut build_ms = world.build_ray_grid() * 1e3;
         if let Some(c) = cell_m {
             let started = Instant::now();
@@ -117,56 +119,63 @@ fn main() -> Result<(), subt_sim::SimError> {
         }
         let (cell, dims, bytes) = world.ray_grid_shape();
         for head in &HEADS {
-            let (mut bvh_ns, mut grid_ns) = (Vec::new(), Vec::new());
+            // Per path (reference, BVH, grid): ns per ray of each batch, and the answers.
+            let mut ns: [Vec<f64>; 3] = Default::default();
+            let mut out = [
+                vec![None; head.columns],
+                vec![None; head.columns],
+                vec![None; head.columns],
+            ];
             let (mut rays, mut hits, mut undecided, mut mismatches) = (0usize, 0usize, 0usize, 0usize);
-            let mut bvh_out = vec![None; head.columns];
-            let mut grid_out = vec![None; head.columns];
             for pose in 0..POSES {
                 for ring in 0..head.rings {
                     let origin = ring_rays(&world, head, pose, ring, &mut dirs);
-                    // Alternate which path goes first, so cache warmth favours neither.
-                    for pass in 0..2 {
-                        let bvh_first = (pose + ring + pass) % 2 == 0;
+                    // Rotate which path goes first, so cache warmth favours none.
+                    for pass in 0..3 {
+                        let path = (pose + ring + pass) % 3;
                         let started = Instant::now();
-                        if bvh_first {
-                            for (out, d) in bvh_out.iter_mut().zip(&dirs) {
-                                *out = world.cast_ray(origin, *d, head.range_m);
-                            }
-                            bvh_ns.push(started.elapsed().as_secs_f64() * 1e9 / head.columns as f64);
-                        } else {
-                            for (out, d) in grid_out.iter_mut().zip(&dirs) {
-                                *out = world.cast_ray_grid(origin, *d, head.range_m);
-                            }
-                            grid_ns.push(started.elapsed().as_secs_f64() * 1e9 / head.columns as f64);
+                        for (o, d) in out[path].iter_mut().zip(&dirs) {
+                            *o = match path {
+                                0 => world.cast_ray_reference(origin, *d, head.range_m),
+                                1 => world.cast_ray(origin, *d, head.range_m),
+                                _ => world.cast_ray_grid(origin, *d, head.range_m),
+                            };
                         }
+                        ns[path].push(started.elapsed().as_secs_f64() * 1e9 / head.columns as f64);
                     }
-                    for ((b, g), d) in bvh_out.iter().zip(&grid_out).zip(&dirs) {
+                    for (i, d) in dirs.iter().enumerate() {
+                        let bits = out.each_ref().map(|o| o[i].map(f64::to_bits));
                         rays += 1;
-                        hits += usize::from(b.is_some());
-                        mismatches += usize::from(b.map(f64::to_bits) != g.map(f64::to_bits));
+                        hits += usize::from(bits[0].is_some());
+                        mismatches += usize::from(bits[1] != bits[0] || bits[2] != bits[0]);
                         undecided += usize::from(world.ray_grid_undecided(origin, *d, head.range_m));
                     }
                 }
             }
-            bvh_ns.sort_by(f64::total_cmp);
-            grid_ns.sort_by(f64::total_cmp);
-            let (bm, gm) = (quantile(&bvh_ns, 0.5), quantile(&grid_ns, 0.5));
+            for v in &mut ns {
+                v.sort_by(f64::total_cmp);
+            }
+            let median = ns.each_ref().map(|v| quantile(v, 0.5));
+            let p99 = ns.each_ref().map(|v| quantile(v, 0.99));
             println!(
-                "| {} | {} | {} | {:.3} | {}x{}x{} | {:.1} | {:.0} | {:.0} / {:.0} | {:.0} / {:.0} | {:.1}x | {:.3} | {:.5} | {} |",
+                "| {} | {} | {} | {:.0} / {:.0} | {:.0} / {:.0} | {:.2}x | {:.0} / {:.0} | {:.2}x | {:.3} | {}x{}x{} | {:.1} | {:.0} | {:.3} | {:.5} | {} |",
                 name,
                 head.name,
                 world.triangle_count(),
+                median[0],
+                p99[0],
+                median[1],
+                p99[1],
+                median[0] / median[1],
+                median[2],
+                p99[2],
+                median[0] / median[2],
                 cell,
                 dims[0],
                 dims[1],
                 dims[2],
                 bytes as f64 / (1 << 20) as f64,
                 build_ms,
-                bm,
-                quantile(&bvh_ns, 0.99),
-                gm,
-                quantile(&grid_ns, 0.99),
-                bm / gm,
                 hits as f64 / rays as f64,
                 undecided as f64 / rays as f64,
                 mismatches
@@ -176,10 +185,19 @@ fn main() -> Result<(), subt_sim::SimError> {
     Ok(())
 }
 
+/// A built-in world by name, else the world of a shipped scenario of that name.
+fn load_world(name: &str) -> Result<World, subt_sim::SimError> {
+    if BUILTIN_WORLD_NAMES.contains(&name) {
+        World::builtin(name)
+    } else {
+        subt_sim::runner::shipped_scenario(name)?.build_world()
+    }
+}
+
 /// `--tight`: every OS0-32 ray of `name` in one loop per path, three alternating rounds,
 /// thread CPU time per ray (no per-batch timer in the loop).
 fn tight(name: &str, cell_m: Option<f64>) -> Result<(), subt_sim::SimError> {
-    let mut world = World::builtin(name)?;
+    let mut world = load_world(name)?;
     match cell_m {
         Some(c) => world.rebuild_ray_grid(c)?,
         None => {
@@ -197,21 +215,28 @@ fn tight(name: &str, cell_m: Option<f64>) -> Result<(), subt_sim::SimError> {
     }
     let cpu = subt_sim::runner::thread_cpu_time_s;
     for round in 0..3 {
-        let (mut bvh_hits, mut grid_hits) = (0usize, 0usize);
-        let started = cpu();
-        for (o, d) in &rays {
-            bvh_hits += usize::from(world.cast_ray(*o, *d, head.range_m).is_some());
+        let mut ns = [0.0; 3];
+        let mut hits = [0usize; 3];
+        for path in 0..3 {
+            let started = cpu();
+            for (o, d) in &rays {
+                let hit = match path {
+                    0 => world.cast_ray_reference(*o, *d, head.range_m),
+                    1 => world.cast_ray(*o, *d, head.range_m),
+                    _ => world.cast_ray_grid(*o, *d, head.range_m),
+                };
+                hits[path] += usize::from(hit.is_some());
+            }
+            ns[path] = (cpu() - started) * 1e9 / rays.len() as f64;
         }
-        let bvh_ns = (cpu() - started) * 1e9 / rays.len() as f64;
-        let started = cpu();
-        for (o, d) in &rays {
-            grid_hits += usize::from(world.cast_ray_grid(*o, *d, head.range_m).is_some());
-        }
-        let grid_ns = (cpu() - started) * 1e9 / rays.len() as f64;
         println!(
-            "{name} round {round}: {} rays, BVH {bvh_ns:.0} ns/ray, grid {grid_ns:.0} ns/ray, ratio {:.2}x, hits {bvh_hits} / {grid_hits}",
+            "{name} round {round}: {} rays, ns/ray reference {:.0}, BVH {:.0} ({:.2}x), grid {:.0} ({:.2}x), hits {hits:?}",
             rays.len(),
-            bvh_ns / grid_ns
+            ns[0],
+            ns[1],
+            ns[0] / ns[1],
+            ns[2],
+            ns[0] / ns[2]
         );
     }
     Ok(())

@@ -1,5 +1,6 @@
-//! The ray grid (`World::cast_ray_grid`) answers every ray exactly as parry's BVH path
-//! (`World::cast_ray`) does: the same f64 bits or the same `None`. Rays from points along
+//! `World::cast_ray` (parry's BVH, the winner's distance kept from its test) and the ray grid
+//! (`World::cast_ray_grid`) answer every ray exactly as the original BVH path
+//! (`World::cast_ray_reference`) does: the same f64 bits or the same `None`. Rays from points along
 //! each world's path and anywhere inside its bounds, in random, axis-aligned and grazing
 //! directions (nearly in a triangle's plane), with short, long and exactly-at-a-hit ranges.
 
@@ -117,7 +118,14 @@ fn compare(world: &World, seed: u64, rays: usize) -> Tally {
             2 => 100.0,
             _ => 1000.0,
         };
-        let reference = world.cast_ray(origin, dir, max_range_m);
+        let reference = world.cast_ray_reference(origin, dir, max_range_m);
+        let bvh = world.cast_ray(origin, dir, max_range_m);
+        assert_eq!(
+            bvh.map(f64::to_bits),
+            reference.map(f64::to_bits),
+            "{}: ray {i} from {origin:?} along {dir:?} within {max_range_m} m: BVH {bvh:?}, reference {reference:?}",
+            world.name()
+        );
         let got = world.cast_ray_grid(origin, dir, max_range_m);
         assert_eq!(
             got.map(f64::to_bits),
@@ -131,8 +139,15 @@ fn compare(world: &World, seed: u64, rays: usize) -> Tally {
             tally.hits += 1;
             // The range boundary: exactly at the hit, and just short of it.
             for max in [t, t * (1.0 - 1e-12), t * (1.0 - 1e-7)] {
-                let reference = world.cast_ray(origin, dir, max);
+                let reference = world.cast_ray_reference(origin, dir, max);
                 let got = world.cast_ray_grid(origin, dir, max);
+                let bvh = world.cast_ray(origin, dir, max);
+                assert_eq!(
+                    bvh.map(f64::to_bits),
+                    reference.map(f64::to_bits),
+                    "{}: ray {i} (at the hit), BVH",
+                    world.name()
+                );
                 assert_eq!(
                     got.map(f64::to_bits),
                     reference.map(f64::to_bits),

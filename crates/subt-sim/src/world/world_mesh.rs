@@ -1,5 +1,6 @@
 //! [`World`]: a triangle mesh with its BVH (parry3d) and the metadata metrics need.
 
+use std::cell::Cell;
 use std::path::Path;
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -41,6 +42,9 @@ pub struct World {
     name: String,
     mesh: TriangleMesh,
     trimesh: TriMesh,
+    /// Each triangle's corners, copied out of `mesh` for the ray casts (contiguous: one cache
+    /// line or two per triangle instead of four scattered loads).
+    corners_m: Vec<[[f64; 3]; 3]>,
     bounds_min_world_m: [f64; 3],
     bounds_max_world_m: [f64; 3],
     start: Option<StartPose>,
@@ -98,6 +102,9 @@ impl World {
             reason: format!("parry3d TriMesh: {e}"),
         })?;
         let bvh_build_s = started.elapsed().as_secs_f64();
+        let corners_m = (0..mesh.triangle_count())
+            .map(|i| mesh.triangle_corners_m(i))
+            .collect();
         let mut path_cumulative_m = Vec::with_capacity(path_world_m.len());
         let mut total = 0.0;
         for (i, p) in path_world_m.iter().enumerate() {
@@ -110,6 +117,7 @@ impl World {
             name,
             mesh,
             trimesh,
+            corners_m,
             bounds_min_world_m,
             bounds_max_world_m,
             start,
@@ -256,11 +264,21 @@ impl World {
             && self.grid().cast(origin_world_m, dir, max_range_m) == GridCast::Undecided
     }
 
-    fn cast_unit_ray_bvh(&self, origin_world_m: [f64; 3], dir: [f64; 3], max_range_m: f64) -> Option<f64> {
+    /// [`World::cast_ray`] as it was before the triangle corners were copied out and the
+    /// winner's distance kept: the baseline of `examples/bench_raycast.rs` and the reference
+    /// of `tests/ray_grid_exact.rs` (bit for bit the same answers).
+    #[doc(hidden)]
+    pub fn cast_ray_reference(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+    ) -> Option<f64> {
+        let (dir, usable) = unit_dir(dir_world);
+        if !(usable && max_range_m > 0.0) {
+            return None;
+        }
         let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
-        // The BVH (f32) finds the candidates; each triangle is tested in f64 with a tiny
-        // barycentric tolerance, so a ray through the shared edge of two triangles cannot leak
-        // between them (parry's own f32 test rejects both sides of an edge now and then).
         let test = |triangle: u32, best: f32| {
             let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
             ray_triangle_m(origin_world_m, dir, a, b, c, f64::from(best).min(max_range_m)).map(|t| t as f32)
@@ -268,6 +286,30 @@ impl World {
         let (triangle, _) = self.trimesh.bvh().cast_ray(&ray, max_range_m as f32, test)?;
         let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
         ray_triangle_m(origin_world_m, dir, a, b, c, max_range_m * (1.0 + 1e-6)).map(|t| t.min(max_range_m))
+    }
+
+    fn cast_unit_ray_bvh(&self, origin_world_m: [f64; 3], dir: [f64; 3], max_range_m: f64) -> Option<f64> {
+        let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
+        // The BVH (f32) finds the candidates; each triangle is tested in f64 with a tiny
+        // barycentric tolerance, so a ray through the shared edge of two triangles cannot leak
+        // between them (parry's own f32 test rejects both sides of an edge now and then).
+        // parry keeps a candidate when its f32 distance is strictly below the best so far
+        // (initially the f32 range); `best` repeats that decision, call for call, so it ends
+        // holding the f64 distance of parry's winner: the same bits as testing that triangle
+        // again (the test is a pure function of the same inputs).
+        let best = Cell::new((max_range_m as f32, f64::NAN));
+        let test = |triangle: u32, best_key: f32| {
+            let [a, b, c] = self.corners_m[triangle as usize];
+            let t = ray_triangle_m(origin_world_m, dir, a, b, c, f64::from(best_key).min(max_range_m))?;
+            let key = t as f32;
+            if key < best.get().0 {
+                best.set((key, t));
+            }
+            Some(key)
+        };
+        self.trimesh.bvh().cast_ray(&ray, max_range_m as f32, test)?;
+        // `t <= max_range_m` already (the test's bound); `min` keeps the old contract visible.
+        Some(best.get().1.min(max_range_m))
     }
 
     /// True clearance: the distance from `point_world_m` to the closest point of the mesh,
