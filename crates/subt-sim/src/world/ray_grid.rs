@@ -530,6 +530,8 @@ fn parry_box_entry(o: [f32; 3], inv: [f32; 3], aabb: &[[f32; 3]; 2]) -> f32 {
 /// octant: towards -k); 0 for a cell with triangles. The classic largest-square recurrence in
 /// 3D, `1 + min` over the 7 neighbours along the octant, cells outside the grid counting as
 /// empty (no triangle lies there).
+// `octant` indexes the inner arrays of cells found by coordinates, not one slice in order.
+#[allow(clippy::needless_range_loop)]
 fn octant_skip(counts: &[u32], dims: [i64; 3]) -> Vec<[u8; 8]> {
     let [nx, ny, nz] = dims;
     let mut d = vec![[0u8; 8]; counts.len()];
@@ -575,6 +577,7 @@ mod tests {
 
     /// The octant skip equals the brute-force largest empty cube on a random grid.
     #[test]
+    #[allow(clippy::needless_range_loop)] // cells and octants are indexed by coordinates
     fn octant_skip_matches_brute_force() {
         let dims = [9i64, 7, 6];
         let n = (dims[0] * dims[1] * dims[2]) as usize;
@@ -584,7 +587,7 @@ mod tests {
                 state = state
                     .wrapping_mul(6364136223846793005)
                     .wrapping_add(1442695040888963407);
-                u32::from((state >> 33) % 23 == 0)
+                u32::from((state >> 33).is_multiple_of(23))
             })
             .collect();
         assert!(counts.iter().any(|&c| c > 0));
