@@ -1,10 +1,12 @@
 //! [`RayGrid`]: a uniform grid over a world's triangles that answers ray casts with exactly the
-//! result of the BVH path (`World::cast_ray_bvh`), bit for bit, an order of magnitude faster.
+//! result of the BVH path (`World::cast_ray`), bit for bit (`World::cast_ray_grid`).
 //!
-//! Each cell lists the triangles whose padded bounding box touches it and whose plane passes
-//! through it; each empty cell stores its Chebyshev distance (in cells) to the nearest non-empty
-//! one, so a 3D DDA (Amanatides-Woo) leaps over empty space a cube at a time. In non-empty cells
-//! the triangles are tested with the same f64 [`ray_triangle_m`] the BVH path uses.
+//! Each cell lists the triangles that touch it (padded bounding box, plane and the nine edge
+//! axes of the separating-axis test, all padded by 10 um); each empty cell stores, per octant
+//! of the ray direction, the edge of the largest empty cube with the cell at its corner, so a
+//! 3D DDA (Amanatides-Woo) leaps over empty space a cube at a time. In non-empty cells a
+//! division-free pre-test ([`may_hit`]) drops the triangles the ray surely misses, and the
+//! others take the same f64 `ray_triangle_m` the BVH path uses.
 //!
 //! Why the result is the BVH's: parry's best-first traversal keeps the triangle of least f32
 //! distance `key = t as f32` (strictly less than the best so far, starting from the f32 range),
@@ -12,9 +14,15 @@
 //! [`parry_box_entry`]). The grid finds every triangle hit within range, keeps only those the
 //! slab test passes, and takes the least key. That winner is also the BVH's for any traversal
 //! order when (a) no other such triangle has the same key and a different f64 distance and (b)
-//! the winner's box entry is below its key (so no pruning by a tied best can skip it). When
-//! either fails (rays through shared edges, faces flush with their boxes), the cast reports
-//! [`GridCast::Undecided`] and the caller asks the BVH: exact by construction, rare in practice.
+//! the least box entry among the triangles with the winning key and distance is below the next
+//! key (so no tied or nearer best can prune them all). When either fails (rays through shared
+//! edges, faces flush with their boxes), the cast reports [`GridCast::Undecided`] and the
+//! caller asks the BVH: exact by construction, 0 to 0.1 % of lidar rays.
+//!
+//! Measured (`examples/bench_raycast.rs`): on the shipped meshes the grid costs 0.8 to 1.1
+//! times what the BVH path does (about 300 to 450 ns a ray either way, lidar sweeps), because
+//! a lidar ray still visits about six cells, two of them non-empty with a dozen triangles to
+//! pre-test, and each step is a few unpredictable branches. So it is not the default.
 
 use super::mesh::TriangleMesh;
 use super::world_mesh::BARYCENTRIC_TOLERANCE;
