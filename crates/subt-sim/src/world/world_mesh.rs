@@ -1,6 +1,8 @@
 //! [`World`]: a triangle mesh with its BVH (parry3d) and the metadata metrics need.
 
+use std::cell::Cell;
 use std::path::Path;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use parry3d::math::Vector;
@@ -9,6 +11,7 @@ use parry3d::shape::TriMesh;
 use serde::{Deserialize, Serialize};
 
 use super::mesh::TriangleMesh;
+use super::ray_grid::{choose_cell_m, GridCast, RayGrid};
 use super::{obj, stl};
 use crate::error::SimError;
 
@@ -39,12 +42,18 @@ pub struct World {
     name: String,
     mesh: TriangleMesh,
     trimesh: TriMesh,
+    /// Each triangle's corners, copied out of `mesh` for the ray casts (contiguous: one cache
+    /// line or two per triangle instead of four scattered loads).
+    corners_m: Vec<[[f64; 3]; 3]>,
     bounds_min_world_m: [f64; 3],
     bounds_max_world_m: [f64; 3],
     start: Option<StartPose>,
     path_world_m: Vec<[f64; 3]>,
     path_cumulative_m: Vec<f64>,
     bvh_build_s: f64,
+    /// The ray grid of [`World::cast_ray_grid`], built on its first use (it costs memory
+    /// and build time, and is no faster than the BVH on the shipped meshes; see its module).
+    grid: OnceLock<RayGrid>,
 }
 
 impl std::fmt::Debug for World {
@@ -93,6 +102,9 @@ impl World {
             reason: format!("parry3d TriMesh: {e}"),
         })?;
         let bvh_build_s = started.elapsed().as_secs_f64();
+        let corners_m = (0..mesh.triangle_count())
+            .map(|i| mesh.triangle_corners_m(i))
+            .collect();
         let mut path_cumulative_m = Vec::with_capacity(path_world_m.len());
         let mut total = 0.0;
         for (i, p) in path_world_m.iter().enumerate() {
@@ -105,12 +117,14 @@ impl World {
             name,
             mesh,
             trimesh,
+            corners_m,
             bounds_min_world_m,
             bounds_max_world_m,
             start,
             path_world_m,
             path_cumulative_m,
             bvh_build_s,
+            grid: OnceLock::new(),
         })
     }
 
@@ -166,19 +180,105 @@ impl World {
         self.bvh_build_s
     }
 
+    /// The ray grid, built now if this is its first use.
+    fn grid(&self) -> &RayGrid {
+        self.grid
+            .get_or_init(|| RayGrid::build(&self.mesh, choose_cell_m(&self.mesh)))
+    }
+
+    /// Builds the ray grid now (if not yet built) and returns the wall-clock seconds that took
+    /// (0 if it was already built).
+    pub fn build_ray_grid(&self) -> f64 {
+        let started = Instant::now();
+        self.grid();
+        started.elapsed().as_secs_f64()
+    }
+
+    /// The ray grid's cell edge (m), cells along x, y, z, and heap bytes (for benchmarks).
+    pub fn ray_grid_shape(&self) -> (f64, [usize; 3], usize) {
+        let grid = self.grid();
+        (grid.cell_m(), grid.dims(), grid.heap_bytes())
+    }
+
+    /// Replaces the ray grid by one with cells of edge `cell_m` (for benchmarks and tests of
+    /// the cell size; by default it is chosen from the mesh). Errors unless `cell_m` is
+    /// positive and finite and the grid has at most 2^26 cells.
+    pub fn rebuild_ray_grid(&mut self, cell_m: f64) -> Result<(), SimError> {
+        let (lo, hi) = (self.bounds_min_world_m, self.bounds_max_world_m);
+        let cells = (0..3)
+            .map(|k| ((hi[k] - lo[k]) / cell_m).ceil().max(1.0) + 2.0)
+            .product::<f64>();
+        if !(cell_m > 0.0 && cell_m.is_finite() && cells <= (1u64 << 26) as f64) {
+            return Err(SimError::bad(
+                "cell_m",
+                format!("must be positive, finite and give at most 2^26 cells, got {cell_m}"),
+            ));
+        }
+        self.grid = OnceLock::from(RayGrid::build(&self.mesh, cell_m));
+        Ok(())
+    }
+
     /// Distance along `dir_world` (need not be unit) from `origin_world_m` to the first
     /// triangle, metres, or `None` if nothing is hit within `max_range_m` (or `dir` is zero).
+    /// parry's BVH finds the candidate triangles, each tested in f64.
     pub fn cast_ray(&self, origin_world_m: [f64; 3], dir_world: [f64; 3], max_range_m: f64) -> Option<f64> {
-        let norm = (dir_world[0].powi(2) + dir_world[1].powi(2) + dir_world[2].powi(2)).sqrt();
-        let usable = norm > 0.0 && norm.is_finite() && max_range_m > 0.0;
-        if !usable {
+        let (dir, usable) = unit_dir(dir_world);
+        if !(usable && max_range_m > 0.0) {
             return None;
         }
-        let dir = [dir_world[0] / norm, dir_world[1] / norm, dir_world[2] / norm];
+        self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m)
+    }
+
+    /// [`World::cast_ray`] answered by the ray grid (built on first use): bit for bit the same
+    /// result for every ray (the grid defers to the BVH on the rare rays where only the BVH's
+    /// traversal order decides). Not faster than the BVH on the shipped meshes (see
+    /// `examples/bench_raycast.rs`), hence not the default.
+    pub fn cast_ray_grid(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+    ) -> Option<f64> {
+        let (dir, usable) = unit_dir(dir_world);
+        if !(usable && max_range_m > 0.0) {
+            return None;
+        }
+        match self.grid().cast(origin_world_m, dir, max_range_m) {
+            GridCast::Hit(t) => Some(t),
+            GridCast::Miss => None,
+            GridCast::Undecided => self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m),
+        }
+    }
+
+    /// Whether the grid leaves this ray to the BVH (for tests and benchmarks of the fallback
+    /// rate).
+    pub fn ray_grid_undecided(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+    ) -> bool {
+        let (dir, usable) = unit_dir(dir_world);
+        usable
+            && max_range_m > 0.0
+            && self.grid().cast(origin_world_m, dir, max_range_m) == GridCast::Undecided
+    }
+
+    /// [`World::cast_ray`] as it was before the triangle corners were copied out and the
+    /// winner's distance kept: the baseline of `examples/bench_raycast.rs` and the reference
+    /// of `tests/ray_grid_exact.rs` (bit for bit the same answers).
+    #[doc(hidden)]
+    pub fn cast_ray_reference(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+    ) -> Option<f64> {
+        let (dir, usable) = unit_dir(dir_world);
+        if !(usable && max_range_m > 0.0) {
+            return None;
+        }
         let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
-        // The BVH (f32) finds the candidates; each triangle is tested in f64 with a tiny
-        // barycentric tolerance, so a ray through the shared edge of two triangles cannot leak
-        // between them (parry's own f32 test rejects both sides of an edge now and then).
         let test = |triangle: u32, best: f32| {
             let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
             ray_triangle_m(origin_world_m, dir, a, b, c, f64::from(best).min(max_range_m)).map(|t| t as f32)
@@ -186,6 +286,30 @@ impl World {
         let (triangle, _) = self.trimesh.bvh().cast_ray(&ray, max_range_m as f32, test)?;
         let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
         ray_triangle_m(origin_world_m, dir, a, b, c, max_range_m * (1.0 + 1e-6)).map(|t| t.min(max_range_m))
+    }
+
+    fn cast_unit_ray_bvh(&self, origin_world_m: [f64; 3], dir: [f64; 3], max_range_m: f64) -> Option<f64> {
+        let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
+        // The BVH (f32) finds the candidates; each triangle is tested in f64 with a tiny
+        // barycentric tolerance, so a ray through the shared edge of two triangles cannot leak
+        // between them (parry's own f32 test rejects both sides of an edge now and then).
+        // parry keeps a candidate when its f32 distance is strictly below the best so far
+        // (initially the f32 range); `best` repeats that decision, call for call, so it ends
+        // holding the f64 distance of parry's winner: the same bits as testing that triangle
+        // again (the test is a pure function of the same inputs).
+        let best = Cell::new((max_range_m as f32, f64::NAN));
+        let test = |triangle: u32, best_key: f32| {
+            let [a, b, c] = self.corners_m[triangle as usize];
+            let t = ray_triangle_m(origin_world_m, dir, a, b, c, f64::from(best_key).min(max_range_m))?;
+            let key = t as f32;
+            if key < best.get().0 {
+                best.set((key, t));
+            }
+            Some(key)
+        };
+        self.trimesh.bvh().cast_ray(&ray, max_range_m as f32, test)?;
+        // `t <= max_range_m` already (the test's bound); `min` keeps the old contract visible.
+        Some(best.get().1.min(max_range_m))
     }
 
     /// True clearance: the distance from `point_world_m` to the closest point of the mesh,
@@ -285,16 +409,23 @@ pub fn read_mesh_file(path: &Path) -> Result<TriangleMesh, SimError> {
     }
 }
 
+/// `dir` scaled to unit length, and whether it was usable (non-zero, finite).
+fn unit_dir(dir: [f64; 3]) -> ([f64; 3], bool) {
+    let norm = (dir[0].powi(2) + dir[1].powi(2) + dir[2].powi(2)).sqrt();
+    let usable = norm > 0.0 && norm.is_finite();
+    ([dir[0] / norm, dir[1] / norm, dir[2] / norm], usable)
+}
+
 pub(crate) fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 
 /// Barycentric tolerance of [`ray_triangle_m`]: rays through an edge hit both triangles.
-const BARYCENTRIC_TOLERANCE: f64 = 1e-9;
+pub(super) const BARYCENTRIC_TOLERANCE: f64 = 1e-9;
 
 /// Two-sided Moller-Trumbore ray-triangle test in f64: the distance along the unit `dir` from
 /// `origin` to triangle `abc`, if within `[0, max_m]`.
-fn ray_triangle_m(
+pub(super) fn ray_triangle_m(
     origin: [f64; 3],
     dir: [f64; 3],
     a: [f64; 3],
