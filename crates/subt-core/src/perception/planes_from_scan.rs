@@ -320,6 +320,35 @@ pub fn planes_from_scan(
 mod tests {
     use super::*;
 
+    /// The range of the ray at `angle` to the line `n . p = c` (unit `n`).
+    fn line_range_m(n: [f64; 2], c: f64, angle_rad: f64) -> f64 {
+        c / (n[0] * angle_rad.cos() + n[1] * angle_rad.sin())
+    }
+
+    #[test]
+    fn a_dropout_is_filled_on_the_chord_between_its_neighbours() {
+        let deg = f64::to_radians;
+        // a wall across the front (x = 2) and a diagonal one (x + y = 2.1 sqrt 2)
+        let diagonal = [std::f64::consts::FRAC_1_SQRT_2; 2];
+        for (n, c, a_deg, b_deg) in [([1.0, 0.0], 2.0, -10.0, 10.0), (diagonal, 2.1, -20.0, 70.0)] {
+            let at = |d: f64| (line_range_m(n, c, deg(d)), deg(d));
+            let (a, b) = (at(a_deg), at(b_deg));
+            for k in 1..10 {
+                let d = a_deg + (b_deg - a_deg) * k as f64 / 10.0;
+                let want = line_range_m(n, c, deg(d));
+                let got = chord_range_m(deg(d), a, b);
+                assert!(
+                    (got - want).abs() < 1e-12,
+                    "wall {n:?} {c}, ray at {d} deg: {got} != {want}"
+                );
+                // the chord does not depend on which side is `a`
+                assert!((chord_range_m(deg(d), b, a) - want).abs() < 1e-12);
+            }
+        }
+        // two returns more than 180 deg apart: the chord lies behind the ray, the nearer range
+        assert_eq!(chord_range_m(deg(100.0), (1.5, 0.0), (2.5, deg(200.0))), 1.5);
+    }
+
     #[test]
     fn levelling_signs() {
         // Pitch > 0 is nose down: a forward beam points below the horizon.
