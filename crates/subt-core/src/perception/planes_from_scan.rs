@@ -394,6 +394,37 @@ mod tests {
     }
 
     #[test]
+    fn beam_counts_and_the_beam_limit() {
+        let level = Levelling {
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+        };
+        let scan = |n: usize| {
+            let mut ranges = vec![2.0; n];
+            ranges[n / 2] = f64::NAN;
+            ranges[n / 4] = f64::INFINITY;
+            LaserScan {
+                angle_min_rad: -std::f64::consts::PI,
+                angle_increment_rad: std::f64::consts::TAU / n as f64,
+                range_min_m: 0.1,
+                range_max_m: 30.0,
+                ranges,
+            }
+        };
+        let mut set = PlaneSet::new();
+        let s = PerceptionSettings::default();
+        let report = planes_from_scan(&scan(MAX_SCAN_BEAMS), &s, level, &mut set).unwrap();
+        assert_eq!(report.returns, MAX_SCAN_BEAMS - 2, "{report:?}");
+        assert_eq!(report.invalid, 1, "{report:?}");
+        assert_eq!(report.no_returns + report.dropouts, 1, "{report:?}");
+        assert_eq!(report.walls, set.len());
+        let err = planes_from_scan(&scan(MAX_SCAN_BEAMS + 1), &s, level, &mut set).unwrap_err();
+        assert!(
+            matches!(err, PlanesError::TooManyBeams { beams, max } if beams == MAX_SCAN_BEAMS + 1 && max == MAX_SCAN_BEAMS)
+        );
+    }
+
+    #[test]
     fn returns_whose_square_overflows_give_no_zero_normal() {
         // the `perception` fuzz target's crash: ranges of 5.9e170 under a range_max above them
         let huge = 5.853637718687906e170;
