@@ -212,14 +212,25 @@ fn nan_zero_and_far_points_are_ignored_and_empty_is_an_error() {
     let err = cloud_to_scan(&cloud(&pts[..2]), &s, Levelling::LEVEL, &mut red).unwrap_err();
     assert_eq!(err, CloudError::NoValidPoints { points: 2 });
     assert!(err.to_string().contains("no valid point among 2"), "{err}");
-    let bad = PointCloud {
-        range_max_m: f64::NAN,
-        ..cloud(&pts)
-    };
-    assert!(matches!(
-        cloud_to_scan(&bad, &s, Levelling::LEVEL, &mut red),
-        Err(CloudError::BadRangeMax(_))
-    ));
+    // range_max_m must be finite and above cloud_range_min_m
+    for range_max_m in [
+        f64::NAN,
+        f64::INFINITY,
+        s.cloud_range_min_m,
+        0.5 * s.cloud_range_min_m,
+    ] {
+        let bad = PointCloud {
+            range_max_m,
+            ..cloud(&pts)
+        };
+        assert!(
+            matches!(
+                cloud_to_scan(&bad, &s, Levelling::LEVEL, &mut red),
+                Err(CloudError::BadRangeMax(_))
+            ),
+            "range_max_m = {range_max_m}"
+        );
+    }
     let nan_tilt = Levelling {
         roll_rad: 0.0,
         pitch_rad: f64::NAN,

@@ -418,6 +418,8 @@ mod tests {
         assert_eq!(report.invalid, 1, "{report:?}");
         assert_eq!(report.no_returns + report.dropouts, 1, "{report:?}");
         assert_eq!(report.walls, set.len());
+        // a round room needs more than planes_max_walls planes: the points left tighten them
+        assert!(report.tightened > 0, "{report:?}");
         let err = planes_from_scan(&scan(MAX_SCAN_BEAMS + 1), &s, level, &mut set).unwrap_err();
         assert!(
             matches!(err, PlanesError::TooManyBeams { beams, max } if beams == MAX_SCAN_BEAMS + 1 && max == MAX_SCAN_BEAMS)
