@@ -4,7 +4,7 @@
 //! each world's path and anywhere inside its bounds, in random, axis-aligned and grazing
 //! directions (nearly in a triangle's plane), with short, long and exactly-at-a-hit ranges.
 
-use subt_sim::world::{CrossSection, RandomTunnelSettings, TunnelSpec};
+use subt_sim::world::{triangle_cross_m2, CrossSection, RandomTunnelSettings, TunnelSpec};
 use subt_sim::World;
 
 /// SplitMix64: a small deterministic generator for the test rays.
@@ -65,11 +65,7 @@ fn grazing_ray(world: &World, rng: &mut Rng) -> ([f64; 3], [f64; 3]) {
     let [a, b, c] = mesh.triangle_corners_m(rng.below(mesh.triangle_count()));
     let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let n = [
-        e1[1] * e2[2] - e1[2] * e2[1],
-        e1[2] * e2[0] - e1[0] * e2[2],
-        e1[0] * e2[1] - e1[1] * e2[0],
-    ];
+    let n = triangle_cross_m2(a, b, c);
     let n_len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
     let tilt = [0.0, 1e-12, 1e-7, 1e-3][rng.below(4)] * rng.range(-1.0, 1.0);
     let offset = [0.0, 1e-9, 1e-4, 0.05][rng.below(4)] * rng.range(-1.0, 1.0);
@@ -80,6 +76,30 @@ fn grazing_ray(world: &World, rng: &mut Rng) -> ([f64; 3], [f64; 3]) {
         [0, 1, 2].map(|k| a[k] + u * e1[k] + v * (1.0 - u) * e2[k] + offset * n[k] / n_len - back * along[k]);
     let dir = [0, 1, 2].map(|k| along[k] + tilt * n[k] / n_len);
     (origin, dir)
+}
+
+/// Ray `i` through the BVH path and the grid: both must give the reference's answer bit for
+/// bit (panics naming the path otherwise); returns that answer.
+fn same_as_reference(
+    world: &World,
+    i: usize,
+    origin: [f64; 3],
+    dir: [f64; 3],
+    max_range_m: f64,
+) -> Option<f64> {
+    let reference = world.cast_ray_reference(origin, dir, max_range_m);
+    for (path, got) in [
+        ("BVH", world.cast_ray(origin, dir, max_range_m)),
+        ("grid", world.cast_ray_grid(origin, dir, max_range_m)),
+    ] {
+        assert_eq!(
+            got.map(f64::to_bits),
+            reference.map(f64::to_bits),
+            "{}: ray {i} from {origin:?} along {dir:?} within {max_range_m} m: {path} {got:?}, reference {reference:?}",
+            world.name()
+        );
+    }
+    reference
 }
 
 /// Casts `rays` rays of every kind through both paths; panics on the first difference.
@@ -118,42 +138,14 @@ fn compare(world: &World, seed: u64, rays: usize) -> Tally {
             2 => 100.0,
             _ => 1000.0,
         };
-        let reference = world.cast_ray_reference(origin, dir, max_range_m);
-        let bvh = world.cast_ray(origin, dir, max_range_m);
-        assert_eq!(
-            bvh.map(f64::to_bits),
-            reference.map(f64::to_bits),
-            "{}: ray {i} from {origin:?} along {dir:?} within {max_range_m} m: BVH {bvh:?}, reference {reference:?}",
-            world.name()
-        );
-        let got = world.cast_ray_grid(origin, dir, max_range_m);
-        assert_eq!(
-            got.map(f64::to_bits),
-            reference.map(f64::to_bits),
-            "{}: ray {i} from {origin:?} along {dir:?} within {max_range_m} m: grid {got:?}, BVH {reference:?}",
-            world.name()
-        );
+        let reference = same_as_reference(world, i, origin, dir, max_range_m);
         tally.rays += 1;
         tally.undecided += usize::from(world.ray_grid_undecided(origin, dir, max_range_m));
         if let Some(t) = reference {
             tally.hits += 1;
             // The range boundary: exactly at the hit, and just short of it.
             for max in [t, t * (1.0 - 1e-12), t * (1.0 - 1e-7)] {
-                let reference = world.cast_ray_reference(origin, dir, max);
-                let got = world.cast_ray_grid(origin, dir, max);
-                let bvh = world.cast_ray(origin, dir, max);
-                assert_eq!(
-                    bvh.map(f64::to_bits),
-                    reference.map(f64::to_bits),
-                    "{}: ray {i} (at the hit), BVH",
-                    world.name()
-                );
-                assert_eq!(
-                    got.map(f64::to_bits),
-                    reference.map(f64::to_bits),
-                    "{}: ray {i} from {origin:?} along {dir:?} within {max} m (at the hit)",
-                    world.name()
-                );
+                same_as_reference(world, i, origin, dir, max);
                 tally.rays += 1;
             }
         }

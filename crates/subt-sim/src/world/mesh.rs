@@ -13,6 +13,18 @@ pub struct TriangleMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
+/// `(b - a) x (c - a)`: the normal of triangle `abc` (counter-clockwise seen from its front)
+/// scaled by twice its area \[m^2\].
+pub fn triangle_cross_m2(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [f64; 3] {
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ]
+}
+
 impl TriangleMesh {
     /// An empty mesh.
     pub fn new() -> Self {
@@ -86,13 +98,7 @@ impl TriangleMesh {
         let vertices = &self.vertices_m;
         self.triangles.retain(|t| {
             let [a, b, c] = t.map(|i| vertices[i as usize]);
-            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-            let n = [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ];
+            let n = triangle_cross_m2(a, b, c);
             0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() >= min_area_m2
         });
     }

@@ -10,7 +10,7 @@ mod tunnel;
 mod world_mesh;
 
 pub use builtin::BUILTIN_WORLD_NAMES;
-pub use mesh::TriangleMesh;
+pub use mesh::{triangle_cross_m2, TriangleMesh};
 pub use obj::{parse_obj, read_obj};
 pub use random_tunnel::{free_width_m, main_path_length_m, RandomTunnelSettings};
 pub use stl::{

@@ -203,12 +203,7 @@ impl RayGrid {
         let lo = [0, 1, 2].map(|k| cell_of(a[k].min(b[k]).min(c[k]) - pad_m, k));
         let hi = [0, 1, 2].map(|k| cell_of(a[k].max(b[k]).max(c[k]) + pad_m, k));
         let e1 = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let e2 = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [
-            e1[1] * e2[2] - e1[2] * e2[1],
-            e1[2] * e2[0] - e1[0] * e2[2],
-            e1[0] * e2[1] - e1[1] * e2[0],
-        ];
+        let n = super::mesh::triangle_cross_m2(a, b, c);
         let half_m = 0.5 * self.cell_m + pad_m;
         let radius = half_m * (n[0].abs() + n[1].abs() + n[2].abs());
         let edges = [

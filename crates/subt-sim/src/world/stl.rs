@@ -158,13 +158,7 @@ pub fn parse_stl_ascii(text: &str, path: &Path) -> Result<TriangleMesh, SimError
 }
 
 fn unit_normal(c: &[[f64; 3]; 3]) -> [f32; 3] {
-    let u = [c[1][0] - c[0][0], c[1][1] - c[0][1], c[1][2] - c[0][2]];
-    let v = [c[2][0] - c[0][0], c[2][1] - c[0][1], c[2][2] - c[0][2]];
-    let n = [
-        u[1] * v[2] - u[2] * v[1],
-        u[2] * v[0] - u[0] * v[2],
-        u[0] * v[1] - u[1] * v[0],
-    ];
+    let n = super::mesh::triangle_cross_m2(c[0], c[1], c[2]);
     let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
     if len > 0.0 {
         [(n[0] / len) as f32, (n[1] / len) as f32, (n[2] / len) as f32]

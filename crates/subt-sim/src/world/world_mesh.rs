@@ -222,10 +222,7 @@ impl World {
     /// triangle, metres, or `None` if nothing is hit within `max_range_m` (or `dir` is zero).
     /// parry's BVH finds the candidate triangles, each tested in f64.
     pub fn cast_ray(&self, origin_world_m: [f64; 3], dir_world: [f64; 3], max_range_m: f64) -> Option<f64> {
-        let (dir, usable) = unit_dir(dir_world);
-        if !(usable && max_range_m > 0.0) {
-            return None;
-        }
+        let dir = usable_ray(dir_world, max_range_m)?;
         self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m)
     }
 
@@ -239,10 +236,7 @@ impl World {
         dir_world: [f64; 3],
         max_range_m: f64,
     ) -> Option<f64> {
-        let (dir, usable) = unit_dir(dir_world);
-        if !(usable && max_range_m > 0.0) {
-            return None;
-        }
+        let dir = usable_ray(dir_world, max_range_m)?;
         match self.grid().cast(origin_world_m, dir, max_range_m) {
             GridCast::Hit(t) => Some(t),
             GridCast::Miss => None,
@@ -258,10 +252,8 @@ impl World {
         dir_world: [f64; 3],
         max_range_m: f64,
     ) -> bool {
-        let (dir, usable) = unit_dir(dir_world);
-        usable
-            && max_range_m > 0.0
-            && self.grid().cast(origin_world_m, dir, max_range_m) == GridCast::Undecided
+        usable_ray(dir_world, max_range_m)
+            .is_some_and(|dir| self.grid().cast(origin_world_m, dir, max_range_m) == GridCast::Undecided)
     }
 
     /// [`World::cast_ray`] as it was before the triangle corners were copied out and the
@@ -274,10 +266,7 @@ impl World {
         dir_world: [f64; 3],
         max_range_m: f64,
     ) -> Option<f64> {
-        let (dir, usable) = unit_dir(dir_world);
-        if !(usable && max_range_m > 0.0) {
-            return None;
-        }
+        let dir = usable_ray(dir_world, max_range_m)?;
         let ray = Ray::new(to_vector(origin_world_m), to_vector(dir));
         let test = |triangle: u32, best: f32| {
             let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
@@ -410,10 +399,12 @@ pub fn read_mesh_file(path: &Path) -> Result<TriangleMesh, SimError> {
 }
 
 /// `dir` scaled to unit length, and whether it was usable (non-zero, finite).
-fn unit_dir(dir: [f64; 3]) -> ([f64; 3], bool) {
+/// The unit direction of a ray that can be cast: `None` for a zero or non-finite `dir`, or a
+/// range that is not positive (what every `cast_ray*` answers with `None`).
+fn usable_ray(dir: [f64; 3], max_range_m: f64) -> Option<[f64; 3]> {
     let norm = (dir[0].powi(2) + dir[1].powi(2) + dir[2].powi(2)).sqrt();
-    let usable = norm > 0.0 && norm.is_finite();
-    ([dir[0] / norm, dir[1] / norm, dir[2] / norm], usable)
+    (norm > 0.0 && norm.is_finite() && max_range_m > 0.0)
+        .then(|| [dir[0] / norm, dir[1] / norm, dir[2] / norm])
 }
 
 pub(crate) fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
