@@ -123,20 +123,22 @@ mod tests {
         (bytes, at)
     }
 
+    /// Offset of the records' length field of the chunk at `chunk_at` (its records follow).
+    fn records_len_at(bytes: &[u8], chunk_at: usize) -> usize {
+        let body = chunk_at + OPCODE_LEN;
+        body + 32 + u32_at(bytes, body + 28).unwrap() as usize
+    }
+
     /// Offset of the first inner record's length field of the chunk at `chunk_at`.
     fn first_inner_len_at(bytes: &[u8], chunk_at: usize) -> usize {
-        let body = chunk_at + OPCODE_LEN;
-        let name_len = u32_at(bytes, body + 28).unwrap() as usize;
-        body + 32 + name_len + 8 + 1
+        records_len_at(bytes, chunk_at) + 8 + 1
     }
 
     /// Offset of the last inner record's length field of the chunk at `chunk_at`.
     fn last_inner_len_at(bytes: &[u8], chunk_at: usize) -> usize {
-        let body = chunk_at + OPCODE_LEN;
-        let name_len = u32_at(bytes, body + 28).unwrap() as usize;
-        let records_at = body + 32 + name_len + 8;
-        let records_end = records_at + u64_at(bytes, records_at - 8).unwrap() as usize;
-        let mut at = records_at;
+        let len_at = records_len_at(bytes, chunk_at);
+        let records_end = len_at + 8 + u64_at(bytes, len_at).unwrap() as usize;
+        let mut at = len_at + 8;
         loop {
             let next = at + OPCODE_LEN + u64_at(bytes, at + 1).unwrap() as usize;
             if next >= records_end {
@@ -205,14 +207,12 @@ mod tests {
         let (mut bytes, chunk_at) = uncompressed_bag();
         // The records' length itself: 3 bytes more than the records hold, so the walk meets
         // 3 bytes of the next field (the chunk ends), not a whole header.
-        let body = chunk_at + OPCODE_LEN;
-        let name_len = u32_at(&bytes, body + 28).unwrap() as usize;
-        let records_len_at = body + 32 + name_len;
+        let records_len_at = records_len_at(&bytes, chunk_at);
         let records_len = u64_at(&bytes, records_len_at).unwrap();
         let chunk_len = u64_at(&bytes, chunk_at + 1).unwrap();
         bytes[records_len_at..records_len_at + 8].copy_from_slice(&(records_len + 3).to_le_bytes());
         bytes[chunk_at + 1..chunk_at + 9].copy_from_slice(&(chunk_len + 3).to_le_bytes());
-        let tail = body + chunk_len as usize;
+        let tail = chunk_at + OPCODE_LEN + chunk_len as usize;
         bytes.splice(tail..tail, [0u8; 3]);
         let err = check_uncompressed_chunks(&bytes).unwrap_err().to_string();
         assert!(err.contains("into a record header"), "{err}");
