@@ -122,6 +122,41 @@ proptest! {
         }
     }
 
+    /// Whatever the scan, every return is behind some plane and no plane is nearer than
+    /// `r_min cos(180 deg / K) - planes_margin_m` (the sector polygon's bound, `K` =
+    /// `planes_max_walls`): the vehicle stays inside its own free polygon (a round room once
+    /// put a plane at -0.5 m).
+    #[test]
+    fn every_return_is_behind_a_plane_and_no_plane_is_behind_the_vehicle(
+        ranges in prop::collection::vec(prop_oneof![4 => 0.3..6.0f64, 1 => 1.9..2.1f64], 8..720),
+        k in 3usize..=subt_core::perception::MAX_WALL_PLANES,
+        full_turn in any::<bool>(),
+    ) {
+        let n = ranges.len();
+        let span = if full_turn { std::f64::consts::TAU } else { 4.7 };
+        let s = LaserScan {
+            angle_min_rad: -span / 2.0,
+            angle_increment_rad: span / n as f64,
+            range_min_m: 0.1,
+            range_max_m: 30.0,
+            ranges,
+        };
+        let settings = PerceptionSettings { planes_max_walls: k, spike_filter: false, ..PerceptionSettings::default() };
+        let mut set = PlaneSet::default();
+        planes_from_scan(&s, &settings, Levelling::LEVEL, &mut set).unwrap();
+        let r_min = s.ranges.iter().copied().fold(f64::INFINITY, f64::min);
+        let bound_m = r_min * (std::f64::consts::PI / k as f64).cos() - settings.planes_margin_m;
+        prop_assert!(!set.is_empty() && set.len() <= k);
+        for p in set.iter() {
+            prop_assert!(p.distance_m >= bound_m - 1e-9, "plane {:?} below {}", p, bound_m);
+        }
+        for (i, &r) in s.ranges.iter().enumerate() {
+            let a = s.beam_angle_rad(i);
+            let q = [r * a.cos(), r * a.sin(), 0.0];
+            prop_assert!(set.iter().any(|p| p.along_normal_m(q) >= p.distance_m - 1e-12), "return {} free", i);
+        }
+    }
+
     #[test]
     fn cloud_planes_are_unit_and_finite(
         points in prop::collection::vec((wild(-8.0, 8.0), wild(-8.0, 8.0), wild(-2.0, 3.0)), 0..600),

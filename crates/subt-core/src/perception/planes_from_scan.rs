@@ -10,7 +10,7 @@
 use super::beam_class::{beam_classes, BeamClass};
 use super::laser_scan::{LaserScan, ScanError};
 use super::planes::{ConstraintPlane, PlaneSet};
-use super::settings::PerceptionSettings;
+use super::settings::{PerceptionSettings, MAX_WALL_PLANES};
 
 /// Most beams [`planes_from_scan`] takes (its work buffer lives on the stack: 64 KiB).
 pub const MAX_SCAN_BEAMS: usize = 4096;
@@ -114,6 +114,9 @@ pub struct ScanPlanes {
     /// Points left when the planes ran out (`perception.planes_max_walls`), each covered by
     /// moving the plane it is least in front of in to it.
     pub tightened: usize,
+    /// The planes are the sector polygon instead: the tightening above would have brought a
+    /// plane nearer than it (see [`planes_from_scan`]).
+    pub sectors: bool,
 }
 
 /// Beam data during the classification: `[range of a return, NaN]`, or for a dropout
@@ -198,9 +201,18 @@ fn fill_dropouts(scan: &LaserScan, b: &mut [[f64; 2]]) {
 /// 3. drop every alive point with `n . p >= d` (behind the plane, `q` included); repeat.
 ///
 /// When the planes run out before the points, each point left is covered by moving in the
-/// plane that needs the smallest move (`d = n . p - planes_margin_m`). So every return `p`
-/// (and every filled-in dropout) ends with `n . p >= d` for some plane, exactly: the free
-/// region `n . p < d` of all planes holds none. A scan without any return gives no plane.
+/// plane that needs the smallest move (`d = n . p - planes_margin_m`). When the points are
+/// all about equally near (a round room or shaft) the greedy planes bunch on one side and that
+/// move can take a plane through the vehicle; so the result is then compared with the
+/// *sector polygon* (`K = planes_max_walls` equal sectors, the first centred on the nearest
+/// point; each sector's plane faces along its bisector, moved in to its nearest point minus
+/// the margin), and the one whose nearest plane is farther is kept (the greedy one on a tie).
+/// A point is at most `180 deg / K` off its sector's bisector, so **every plane ends at least
+/// `r_min cos(180 deg / K) - planes_margin_m` out**, `r_min` the nearest point's range.
+///
+/// So every return `p` (and every filled-in dropout) ends with `n . p >= d` for some plane,
+/// exactly: the free region `n . p < d` of all planes holds none. A scan without any return
+/// gives no plane.
 ///
 /// No allocation (a 64 KiB stack buffer); `O(n k)` for `n` beams and a dropout guard of `k`
 /// beams, plus `O(n K)` for `K` planes.
@@ -269,6 +281,7 @@ pub fn planes_from_scan(
             alive += 1;
         }
     }
+    let points = alive;
     let margin_m = settings.planes_margin_m;
     let first = out.len();
     while alive > 0 && report.walls < settings.planes_max_walls {
@@ -293,8 +306,9 @@ pub fn planes_from_scan(
         while j < alive {
             let p = buf[j];
             if normal[0] * p[0] + normal[1] * p[1] >= d {
+                // kept behind the alive ones: the sector polygon may need every point
                 alive -= 1;
-                buf[j] = buf[alive];
+                buf.swap(j, alive);
             } else {
                 j += 1;
             }
@@ -313,7 +327,73 @@ pub fn planes_from_scan(
         plane.distance_m = plane.distance_m.min(plane.along_normal_m(p3) - margin_m);
         report.tightened += 1;
     }
+    if report.tightened > 0 {
+        let nearest = out.as_slice()[first].normal;
+        let sectors = SectorPolygon::new(&buf[..points], settings.planes_max_walls, nearest, margin_m);
+        let greedy_min_m = out.iter().map(|p| p.distance_m).fold(f64::INFINITY, f64::min);
+        if sectors.nearest_m() > greedy_min_m {
+            out.clear();
+            report.walls = 0;
+            for plane in sectors.planes() {
+                if out.push(plane) {
+                    report.walls += 1;
+                }
+            }
+            report.sectors = true;
+        }
+    }
     Ok(report)
+}
+
+/// `K` equal sectors of the full turn, the first centred on `axis`; per sector, the plane
+/// facing along its bisector through its nearest point (minus the margin), `inf` if none.
+struct SectorPolygon {
+    normals: [[f64; 2]; MAX_WALL_PLANES],
+    distances_m: [f64; MAX_WALL_PLANES],
+    k: usize,
+}
+
+impl SectorPolygon {
+    fn new(points: &[[f64; 2]], k: usize, axis: [f64; 3], margin_m: f64) -> Self {
+        let k = k.clamp(1, MAX_WALL_PLANES);
+        let width_rad = std::f64::consts::TAU / k as f64;
+        let axis_rad = axis[1].atan2(axis[0]);
+        let mut normals = [[0.0; 2]; MAX_WALL_PLANES];
+        for (s, n) in normals[..k].iter_mut().enumerate() {
+            let (sin, cos) = (axis_rad + s as f64 * width_rad).sin_cos();
+            *n = [cos, sin];
+        }
+        let mut distances_m = [f64::INFINITY; MAX_WALL_PLANES];
+        for p in points {
+            let off_rad = p[1].atan2(p[0]) - axis_rad;
+            let s = ((off_rad / width_rad).round() as i64).rem_euclid(k as i64) as usize;
+            let n = normals[s];
+            distances_m[s] = distances_m[s].min(n[0] * p[0] + n[1] * p[1] - margin_m);
+        }
+        SectorPolygon {
+            normals,
+            distances_m,
+            k,
+        }
+    }
+
+    /// The nearest plane's distance (`inf` with no point).
+    fn nearest_m(&self) -> f64 {
+        self.distances_m[..self.k]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The planes of the sectors that hold points.
+    fn planes(&self) -> impl Iterator<Item = ConstraintPlane> + '_ {
+        (0..self.k)
+            .filter(|&s| self.distances_m[s].is_finite())
+            .map(|s| ConstraintPlane {
+                normal: [self.normals[s][0], self.normals[s][1], 0.0],
+                distance_m: self.distances_m[s],
+            })
+    }
 }
 
 #[cfg(test)]
@@ -423,6 +503,109 @@ mod tests {
         let err = planes_from_scan(&scan(MAX_SCAN_BEAMS + 1), &s, level, &mut set).unwrap_err();
         assert!(
             matches!(err, PlanesError::TooManyBeams { beams, max } if beams == MAX_SCAN_BEAMS + 1 && max == MAX_SCAN_BEAMS)
+        );
+    }
+
+    /// A scan of `n` beams over the full turn from `centre_m` (the vehicle at the origin) to
+    /// a circle of radius `radius_m`, with a deterministic ripple of `ripple_m`.
+    fn round_room(n: usize, radius_m: f64, centre_m: [f64; 2], ripple_m: f64) -> LaserScan {
+        let step = std::f64::consts::TAU / n as f64;
+        let ranges = (0..n)
+            .map(|i| {
+                let a = -std::f64::consts::PI + i as f64 * step;
+                let (u, c) = ([a.cos(), a.sin()], centre_m);
+                // |t u - c| = R: t = u.c + sqrt((u.c)^2 - |c|^2 + R^2)
+                let uc = u[0] * c[0] + u[1] * c[1];
+                let t = uc + (uc * uc - (c[0] * c[0] + c[1] * c[1]) + radius_m * radius_m).sqrt();
+                t + ripple_m * (7.3 * i as f64).sin()
+            })
+            .collect();
+        LaserScan {
+            angle_min_rad: -std::f64::consts::PI,
+            angle_increment_rad: step,
+            range_min_m: 0.1,
+            range_max_m: 30.0,
+            ranges,
+        }
+    }
+
+    #[test]
+    fn a_round_room_keeps_every_plane_out_beyond_the_sector_bound() {
+        // The greedy polygon bunches its planes when all returns are about equally near; the
+        // points left then pulled a plane to -0.50 m (r = 2 m, 360 beams, default settings):
+        // the vehicle outside its own free polygon.
+        for (n, radius_m, centre_m, ripple_m) in [
+            (360, 2.0, [0.0, 0.0], 0.0),
+            (360, 2.0, [0.0, 0.0], 0.01),
+            (1024, 1.5, [0.4, -0.3], 0.02),
+            (720, 3.0, [-1.2, 0.5], 0.0),
+            (180, 2.5, [0.0, 1.0], 0.005),
+        ] {
+            let scan = round_room(n, radius_m, centre_m, ripple_m);
+            let r_min = scan.ranges.iter().copied().fold(f64::INFINITY, f64::min);
+            for k in 3..=MAX_WALL_PLANES {
+                let s = PerceptionSettings {
+                    planes_max_walls: k,
+                    ..PerceptionSettings::default()
+                };
+                let mut set = PlaneSet::new();
+                let report = planes_from_scan(&scan, &s, Levelling::LEVEL, &mut set).unwrap();
+                let what = format!("{n} beams, r {radius_m}, centre {centre_m:?}, K {k}: {report:?}");
+                assert!(report.walls <= k && report.walls == set.len(), "{what}");
+                let bound_m = r_min * (std::f64::consts::PI / k as f64).cos() - s.planes_margin_m;
+                for p in set.iter() {
+                    assert!(
+                        p.distance_m >= bound_m - 1e-9,
+                        "{what}: plane {p:?} below {bound_m}"
+                    );
+                }
+                for (i, &r) in scan.ranges.iter().enumerate() {
+                    let a = scan.beam_angle_rad(i);
+                    let q = [r * a.cos(), r * a.sin(), 0.0];
+                    let behind = set.iter().any(|p| p.along_normal_m(q) >= p.distance_m - 1e-12);
+                    assert!(behind, "{what}: return {i} in the free polygon");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_sector_polygon_is_taken_only_when_its_nearest_plane_is_farther() {
+        // centred round room, the default K = 10: the greedy planes cannot cover the turn
+        let scan = round_room(360, 2.0, [0.0, 0.0], 0.0);
+        let mut set = PlaneSet::new();
+        let s = PerceptionSettings::default();
+        let report = planes_from_scan(&scan, &s, Levelling::LEVEL, &mut set).unwrap();
+        assert!(report.sectors && report.tightened > 0, "{report:?}");
+        assert_eq!(set.len(), s.planes_max_walls, "one plane per sector");
+        // the regular polygon: every plane at r cos(a) - margin, `a` the sector's farthest
+        // beam off its bisector: 17 or 18 deg (beams every degree, sectors 36 deg wide)
+        let at_m = |deg: f64| 2.0 * deg.to_radians().cos() - s.planes_margin_m;
+        for p in set.iter() {
+            let d = p.distance_m;
+            assert!(d >= at_m(18.0) - 1e-9 && d <= at_m(17.0) + 1e-9, "{p:?}");
+        }
+        // and their normals 36 deg apart round the turn
+        let ps = set.as_slice();
+        for (a, b) in ps.iter().zip(ps.iter().cycle().skip(1)) {
+            let dot = a.normal[0] * b.normal[0] + a.normal[1] * b.normal[1];
+            assert!((dot - 36f64.to_radians().cos()).abs() < 1e-12, "{a:?} {b:?}");
+        }
+        // a corridor's two walls: the greedy planes cover it, no sector polygon
+        let corridor = LaserScan {
+            ranges: (0..360)
+                .map(|i| {
+                    let a = -std::f64::consts::PI + i as f64 * std::f64::consts::TAU / 360.0;
+                    (1.5 / a.sin().abs()).min(40.0)
+                })
+                .collect(),
+            range_max_m: 30.0,
+            ..round_room(360, 2.0, [0.0, 0.0], 0.0)
+        };
+        let report = planes_from_scan(&corridor, &s, Levelling::LEVEL, &mut set).unwrap();
+        assert!(
+            !report.sectors && report.tightened == 0 && report.walls == 2,
+            "{report:?}"
         );
     }
 
