@@ -17,7 +17,7 @@
 #   model       model.rs                               lib, ocp_gradient, sqp_anchors, navigator_loop
 #   ocp         ocp.rs, ocp/*.rs                       lib, ocp_gradient, ocp_planes, sqp_anchors, sqp_planes, open_planes
 #   open        solver/open.rs                         lib, solver_alloc, open_planes (+ anchors_open in subt-cli)
-#   sqp         solver/sqp/{driver,workspace}.rs       lib, sqp_anchors, sqp_planes, sqp_robust, sqp_alloc
+#   sqp         solver/sqp/{driver,workspace}.rs       lib, sqp_anchors, sqp_planes, sqp_robust, sqp_alloc, sqp_outer
 #               (the outer loop: the interior-point iteration, hard/soft switch, warm start;
 #               `sqp-inner` mutates the Newton system's files: linear, linearize, newton, riccati)
 # (all under crates/subt-core/src/).
@@ -66,7 +66,7 @@ tests_of() {
         model) echo "--lib --test ocp_gradient --test sqp_anchors --test navigator_loop" ;;
         ocp) echo "--lib --test ocp_gradient --test ocp_planes --test sqp_anchors --test sqp_planes --test open_planes" ;;
         open) echo "--lib --test solver_alloc --test open_planes" ;;
-        sqp | sqp-inner) echo "--lib --test sqp_anchors --test sqp_planes --test sqp_robust --test sqp_alloc" ;;
+        sqp | sqp-inner) echo "--lib --test sqp_anchors --test sqp_planes --test sqp_robust --test sqp_alloc --test sqp_outer" ;;
     esac
 }
 
