@@ -3,7 +3,8 @@
 //! * feasible: `(J - J*) / max(1, |J*|) <= 1e-4`, violation <= 1e-4 m, status `Converged`;
 //! * infeasible (`d_infeas`): status `Infeasible`, violation and soft objective
 //!   `J + (rho/2) sum max(0, g)^2` as the soft reference's;
-//! * warm start: the successor instances from the shifted cold solution, same criteria.
+//! * warm start: the successor instances from the shifted cold solution, same criteria;
+//! * the total iteration counts, cold and warm, no more than measured (a ratchet).
 
 use serde_json::Value;
 use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
@@ -111,6 +112,14 @@ fn every_anchor_instance_cold_and_warm() {
         iters_warm += rep_w.iterations;
     }
     assert_eq!((n_feasible, n_infeasible), (188, 12));
+    // The slack floors and the dual warm start are tuning: a wrong one costs iterations, not
+    // accuracy. Pinned as a ratchet (deterministic counts, measured 2026-12-23: 1283 cold,
+    // 526 warm; the mutants of `init_warm`'s floors, its shift and the hover test took
+    // 531-583 warm or 1518 cold): a change that needs more must say so here.
+    assert!(
+        iters_cold <= 1283 && iters_warm <= 526,
+        "cold {iters_cold} (was 1283), warm {iters_warm} (was 526) iterations"
+    );
     // the warm start pays: far fewer Newton iterations in total
     assert!(
         2 * iters_warm < iters_cold,

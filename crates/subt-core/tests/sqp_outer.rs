@@ -41,6 +41,13 @@ fn soft_by_budget(p: &OcpParams, max: usize) -> Vec<(f64, SolveStatus)> {
         ocp.hover_guess(&mut u);
         let r = solver.solve(p, &mut u).unwrap();
         assert!(r.penalty > 0.0, "{p:?}: starts inside d_s, a soft run");
+        // the report describes the answer returned (the best iterate), not the last one
+        let (cost, violation_m) = ocp.cost_and_violation(p, &u);
+        assert!(
+            (r.cost - cost).abs() <= 1e-12 * cost.abs().max(1.0),
+            "{p:?}, {budget}: {r:?}"
+        );
+        assert_eq!(r.max_violation_m, violation_m, "{p:?}, {budget}: {r:?}");
         out.push((soft_objective(&mut ocp, p, &u, rho), r.status));
     }
     out
@@ -117,4 +124,66 @@ fn default_tolerances_reach_the_optimum_in_u() {
         "95 % of the answers within {q95:.2e} of the tight ones in u"
     );
     assert!(worst_gap <= 1e-6, "cost gap {worst_gap:.2e}");
+}
+
+/// Outside `d_s` but too fast to stop short of the wall: the hard problem has no feasible
+/// point, its collision multipliers grow past the soft penalty and the soft problem takes over
+/// well before the hard run's half of the budget (`max_iterations / 2` = 50): converged to the
+/// soft optimum (`Infeasible`) in 38-66 iterations in all (measured 2026-12-23; without the
+/// switch two of them run out of iterations and the others take 78-84).
+#[test]
+fn an_infeasible_start_outside_d_s_switches_to_soft_early() {
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
+    let ocp = Ocp::new(&settings.model, &settings.ocp);
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
+    let mut u = vec![0.0; settings.ocp.n_decision()];
+    for (dxp, vx) in [(1.05, 3.0), (1.2, 4.0), (1.5, 5.0), (1.02, 2.0)] {
+        let p = inside(dxp, 3.0, vx);
+        assert!(dxp > p.safety_distance_m, "starts outside d_s");
+        ocp.hover_guess(&mut u);
+        solver.reset();
+        let r = solver.solve(&p, &mut u).unwrap();
+        assert_eq!(r.status, SolveStatus::Infeasible, "{p:?}: {r:?}");
+        assert!(r.penalty > 0.0 && r.iterations <= 70, "{p:?}: {r:?}");
+    }
+}
+
+/// `reset` forgets the previous solve: given its own answer back (which would warm-start the
+/// multipliers), the next solve is bit for bit a fresh solver's from that guess (the same
+/// answer in the same number of iterations); without `reset`, the warm start changes both.
+#[test]
+fn reset_makes_the_next_solve_a_fresh_solvers() {
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
+    let mut ocp = Ocp::new(&settings.model, &settings.ocp);
+    let a = OcpParams::from_vector(&[
+        1.0, 0.8, 0.0, 0.0, 0.0, 0.0, 2.0, 8.0, 3.0, 3.0, 4.0, 1.0, 1.2, 0.0, 0.0, 0.0, 9.8, 1.0,
+    ]);
+    let new = || SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
+    let mut first = vec![0.0; settings.ocp.n_decision()];
+    ocp.hover_guess(&mut first);
+    new().solve(&a, &mut first).unwrap();
+    // a fresh solver from the answer: cold multipliers
+    let mut u_fresh = first.clone();
+    let it_fresh = new().solve(&a, &mut u_fresh).unwrap().iterations;
+    // a used solver given its answer back, after reset and without
+    let again = |reset: bool| {
+        let mut solver = new();
+        let mut u = vec![0.0; first.len()];
+        ocp.hover_guess(&mut u);
+        solver.solve(&a, &mut u).unwrap();
+        assert_eq!(u, first);
+        if reset {
+            solver.reset();
+        }
+        let it = solver.solve(&a, &mut u).unwrap().iterations;
+        (it, u)
+    };
+    assert_eq!(again(true), (it_fresh, u_fresh.clone()), "after reset");
+    let (it_warm, _) = again(false);
+    assert!(
+        it_warm < it_fresh,
+        "warm {it_warm} vs cold {it_fresh}: the test must be able to fail"
+    );
 }
