@@ -156,7 +156,7 @@ fn an_infeasible_start_outside_d_s_switches_to_soft_early() {
 fn reset_makes_the_next_solve_a_fresh_solvers() {
     let mut settings = Settings::default();
     settings.solver.sqp.max_time_us = 0;
-    let mut ocp = Ocp::new(&settings.model, &settings.ocp);
+    let ocp = Ocp::new(&settings.model, &settings.ocp);
     let a = OcpParams::from_vector(&[
         1.0, 0.8, 0.0, 0.0, 0.0, 0.0, 2.0, 8.0, 3.0, 3.0, 4.0, 1.0, 1.2, 0.0, 0.0, 0.0, 9.8, 1.0,
     ]);
