@@ -46,6 +46,15 @@ fn clutter_scan(n: usize, rng: &mut SimRng) -> LaserScan {
     }
 }
 
+/// A round room of radius 2 m about the vehicle, range noise 1 cm: every return about equally
+/// near, so the planes run out and the sector polygon is built as well.
+fn round_scan(n: usize, rng: &mut SimRng) -> LaserScan {
+    LaserScan {
+        ranges: (0..n).map(|_| 2.0 + rng.normal(0.01)).collect(),
+        ..tunnel_scan(n, rng)
+    }
+}
+
 fn bench(name: &str, scans: &[LaserScan], s: &PerceptionSettings) {
     let mut set = PlaneSet::new();
     let tilt = Levelling {
@@ -87,5 +96,7 @@ fn main() {
         bench("tunnel (ellipse + bump)", &scans, &s);
         let scans: Vec<LaserScan> = (0..500).map(|_| clutter_scan(n, &mut rng)).collect();
         bench("clutter (uniform random)", &scans, &s);
+        let scans: Vec<LaserScan> = (0..500).map(|_| round_scan(n, &mut rng)).collect();
+        bench("round room (r 2 m)", &scans, &s);
     }
 }
