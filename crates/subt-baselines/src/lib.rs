@@ -29,7 +29,7 @@ pub use bins::{ObstacleBins, BIN_COUNT, BIN_SIZE_DEG};
 pub use clamp::{max_speed_from_distance, VelocityClamp};
 pub use field::PotentialField;
 pub use inner::InnerLoop;
-pub use navigator::BaselineNavigator;
+pub use navigator::{BaselineNavigator, STALE_SCAN_S};
 pub use settings::{
     BaselineSettings, ControllerKind, InnerLoopSettings, PotentialFieldSettings, VelocityClampSettings,
 };

@@ -107,6 +107,12 @@ impl BaselineNavigator {
         &self.ekf
     }
 
+    /// Whether the last step stopped for a stale scan (older than [`STALE_SCAN_S`]: the
+    /// reference velocity was zero and no obstacle constrained it).
+    pub fn scan_is_stale(&self) -> bool {
+        self.scan_age_s > STALE_SCAN_S
+    }
+
     /// The bins of the newest scan.
     pub fn bins(&self) -> &ObstacleBins {
         &self.bins

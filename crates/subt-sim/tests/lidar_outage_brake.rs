@@ -145,3 +145,48 @@ fn a_bad_outage_is_named() {
     };
     assert!(e.contains("sensors.lidar.outage[0].duration_s"), "{e}");
 }
+
+/// A baseline stops for a stale scan by itself (`subt_baselines` `STALE_SCAN_S`): those steps
+/// are logged as `brake:stale_scan` and counted in `metrics.fallbacks`, as the NMPC's are; a
+/// flight without the outage logs none after the first scan.
+#[test]
+fn a_baselines_stale_scan_stop_is_logged_as_a_brake() {
+    use subt_sim::runner::ControllerKind;
+    for kind in [ControllerKind::VelocityClamp, ControllerKind::PotentialField] {
+        for outage in [true, false] {
+            let mut text = TUNNEL.to_string();
+            if outage {
+                text += &format!(
+                    "[sensors.lidar]\noutage = [{{ at_s = {OUTAGE_AT_S}, duration_s = {OUTAGE_S} }}]\n"
+                );
+            }
+            let mut s = parse(&text).unwrap();
+            s.run.controller = kind;
+            let outcome = ClosedLoop::selected(&s).unwrap().finish();
+            let period = 1.0 / s.sensors.lidar.rate_hz;
+            let braked: Vec<f64> = outcome
+                .rows
+                .iter()
+                .filter(|r| r.fallback == "brake:stale_scan")
+                .map(|r| r.t_s)
+                .collect();
+            // before the first scan the baseline has nothing to fly on either
+            let in_flight: Vec<f64> = braked.iter().copied().filter(|t| *t > 2.0 * period).collect();
+            if outage {
+                let stale_s = subt_baselines::STALE_SCAN_S;
+                let (first, last) = (in_flight[0], *in_flight.last().unwrap());
+                assert!(
+                    first > OUTAGE_AT_S - period + stale_s - 1e-9 && first < OUTAGE_AT_S + stale_s + 0.1,
+                    "{kind}: stopped at {first} s"
+                );
+                assert!(
+                    last < OUTAGE_AT_S + OUTAGE_S + 1e-9,
+                    "{kind}: still stopped at {last} s"
+                );
+            } else {
+                assert!(in_flight.is_empty(), "{kind}: {in_flight:?}");
+            }
+            assert_eq!(outcome.metrics.fallbacks, braked.len() as u64, "{kind}");
+        }
+    }
+}

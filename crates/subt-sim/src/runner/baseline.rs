@@ -6,7 +6,7 @@
 //!
 //! What the NMPC's `subt_onboard::Onboard` adds and a baseline does without: the per-sensor
 //! freshness brakes for the IMU, flow and downward range (a baseline stops on a stale *scan*
-//! by itself: `subt_baselines` `STALE_SCAN_S`) and its sample validation beyond finiteness
+//! by itself: `subt_baselines` `STALE_SCAN_S`, logged as `brake:stale_scan`) and its sample validation beyond finiteness
 //! (a non-finite sample is dropped here before it reaches the EKF).
 //!
 //! [`Selected`] is the one switch: the controller `run.controller` names, built from the
@@ -87,6 +87,14 @@ impl Controller for Baseline {
             out.command.yaw_rate_rps = r;
         }
         out
+    }
+
+    /// `brake:stale_scan` (`subt_onboard::Sensor::brake_str`) while the baseline stops for a
+    /// stale scan by itself; its other inputs have no freshness brake.
+    fn brake_name(&self) -> Option<&'static str> {
+        self.navigator
+            .scan_is_stale()
+            .then(|| subt_onboard::Sensor::Scan.brake_str())
     }
 }
 
