@@ -6,193 +6,28 @@
 //! `Ts`. The estimator runs inside it at the IMU rate ([`Navigator::on_imu`], ...), the step
 //! reads the latest estimate. Nothing here allocates after [`Navigator::new`].
 
+mod fallback;
+mod io;
 pub mod latency;
 mod planes;
 mod recovery;
+mod sectors;
 mod thrust_scale;
-
-use serde::{Deserialize, Serialize};
 
 use crate::config::Settings;
 use crate::estimator::{Ekf, PredictOutcome, UpdateOutcome};
 use crate::heading::{free_direction_hinted, HeadingFilter};
-use crate::model::{hover_input, idx, obstacle, obstacle_rates, NU, NX, N_OBSTACLES};
+use crate::model::{hover_input, idx, NU, NX, N_OBSTACLES};
 use crate::ocp::planes::{PlaneRows, PlanesParams};
 use crate::ocp::{shift_warm_start, OcpParams};
-use crate::perception::{
-    obstacle_distances, upward_distance, LaserScan, PerceptionMode, PointCloud, RangeReading, RangeSpikeGate,
-    SpikeFilter,
-};
+use crate::perception::{LaserScan, PerceptionMode, RangeSpikeGate, SpikeFilter};
 use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 use crate::validate::ConfigError;
 
 pub use crate::navigator_settings::NavigatorSettings;
+pub use io::{Command, Fallback, References, StepInput, StepOutput};
 pub use latency::InputAges;
-
-/// A vanished sector is held only while the vehicle does not move away from it faster than
-/// this [m/s] (`navigator.vanished_hold_s`): noise around a hover, not a flight away.
-pub const VANISH_MAX_RECEDE_MPS: f64 = 0.1;
-
-/// References of one step, set by the mission layer.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct References {
-    /// Altitude reference `z_r` [m].
-    pub altitude_m: f64,
-    /// Body-frame forward velocity reference `vx_r` [m/s].
-    pub vx_mps: f64,
-    /// Body-frame lateral velocity reference `vy_r` [m/s].
-    pub vy_mps: f64,
-    /// Route hint: the preferred direction of travel [rad], body frame, counter-clockwise
-    /// positive (an operator's "take the left branch"); the heading correction then takes
-    /// the free direction over the beams around it (`heading::free_direction_hinted`).
-    /// `None`: the paper's law, unchanged.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub direction_hint_rad: Option<f64>,
-}
-
-/// Inputs of one control step (the slow-rate sensors; the IMU and flow go to `on_*`).
-#[derive(Debug, Clone, Copy)]
-pub struct StepInput<'a> {
-    /// The newest 2D scan, if one arrived since the last step.
-    pub scan: Option<&'a LaserScan>,
-    /// The newest 3D lidar sweep, if one arrived since the last step. Used in `planes` mode
-    /// (walls from the swept band, roof and floor from the footprint: see
-    /// `navigator/planes.rs`); ignored in `paper-axes` mode, whose five axes stay the 2D
-    /// scan's as in the paper.
-    pub cloud: Option<PointCloud<'a>>,
-    /// The newest upward range reading (z+), if any.
-    pub range_up: Option<RangeReading>,
-    /// Gyro z rate `w_z` [rad/s] for the heading filter (body, CCW positive).
-    pub yaw_rate_rps: f64,
-    /// An external state estimate `[z, vx, vy, vz, phi, theta]` (e.g. the flight
-    /// controller's EKF); `None` uses the navigator's own estimator.
-    pub estimate: Option<[f64; 6]>,
-    /// References.
-    pub references: References,
-    /// How old each input is [s] (latency compensation, `navigator/latency.rs`); all 0 by
-    /// default: used as if measured now.
-    pub ages: InputAges,
-}
-
-/// The command to the attitude controller.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Command {
-    /// Desired roll `phi_d` [rad].
-    pub roll_rad: f64,
-    /// Desired pitch `theta_d` [rad].
-    pub pitch_rad: f64,
-    /// Mass-normalized thrust `T` [m/s^2].
-    pub thrust_mps2: f64,
-    /// Yaw-rate reference [rad/s] (heading correction).
-    pub yaw_rate_rps: f64,
-}
-
-impl Command {
-    fn is_finite(&self) -> bool {
-        self.roll_rad.is_finite()
-            && self.pitch_rad.is_finite()
-            && self.thrust_mps2.is_finite()
-            && self.yaw_rate_rps.is_finite()
-    }
-}
-
-/// Why the step did not use the NMPC's answer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Fallback {
-    /// The solver returned an error (non-finite parameter, backend failure).
-    SolverError,
-    /// The solver's answer was not finite.
-    NonFiniteSolution,
-    /// The state estimate was not finite.
-    NonFiniteEstimate,
-    /// The solver spent its time budget (`SolveStatus::OutOfTime`) before its answer was ready.
-    OutOfTime,
-    /// The solver spent its iteration budget (`SolveStatus::NotConverged`) on an answer that
-    /// still violates the constraints by more than `navigator.max_unconverged_violation_m`
-    /// (a not-converged but feasible answer is flown).
-    NotConverged,
-}
-
-impl Fallback {
-    /// Name as written in logs (`fallback` column).
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Fallback::SolverError => "solver_error",
-            Fallback::NonFiniteSolution => "non_finite_solution",
-            Fallback::NonFiniteEstimate => "non_finite_estimate",
-            Fallback::OutOfTime => "out_of_time",
-            Fallback::NotConverged => "not_converged",
-        }
-    }
-
-    /// The log name when the shifted previous plan was flown for this reason.
-    pub fn held_plan_str(&self) -> &'static str {
-        match self {
-            Fallback::SolverError => "held_plan:solver_error",
-            Fallback::NonFiniteSolution => "held_plan:non_finite_solution",
-            Fallback::NonFiniteEstimate => "held_plan:non_finite_estimate",
-            Fallback::OutOfTime => "held_plan:out_of_time",
-            Fallback::NotConverged => "held_plan:not_converged",
-        }
-    }
-}
-
-/// What one step did.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepOutput {
-    /// The command (always finite).
-    pub command: Command,
-    /// The five distances [m] (x+, x-, y+, y-, z+): what the OCP used in `paper-axes` mode;
-    /// in `planes` mode computed the same way for the log only.
-    pub distances_m: [f64; N_OBSTACLES],
-    /// The constraint rows the K-plane OCP used (`perception.mode = "planes"`; walls, roof,
-    /// floor); empty in `paper-axes` mode.
-    pub planes: PlaneRows,
-    /// The five distances perception measured in this step (`None`: no usable beam).
-    pub measured_m: [Option<f64>; N_OBSTACLES],
-    /// Free-space direction `psi_k` [rad], when the scan gave one.
-    pub free_direction_rad: Option<f64>,
-    /// Filtered heading `h` [rad].
-    pub heading_rad: f64,
-    /// The solver's report, when it returned one.
-    pub report: Option<SolveReport>,
-    /// Set when the command is not this step's NMPC answer, with the reason: the shifted
-    /// previous plan (`held_plan`) or the braking fallback command.
-    pub fallback: Option<Fallback>,
-    /// The command is the next input of the last good plan, shifted (a failed or late solve
-    /// within `navigator.plan_hold_steps` of it); `false` with a `fallback`: the brake.
-    pub held_plan: bool,
-    /// Whether the scan was rejected as uninterpretable.
-    pub scan_rejected: bool,
-}
-
-impl StepOutput {
-    /// The `fallback` column of the log: empty, the reason, or `held_plan:<reason>`.
-    pub fn fallback_name(&self) -> &'static str {
-        match (self.fallback, self.held_plan) {
-            (None, _) => "",
-            (Some(f), false) => f.as_str(),
-            (Some(f), true) => f.held_plan_str(),
-        }
-    }
-}
-
-/// What perception measured in one step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Perceived {
-    /// The five distances measured now (`None`: no usable beam or reading).
-    measured_m: [Option<f64>; N_OBSTACLES],
-    /// The scan could not be interpreted ([`crate::perception::ScanError`]).
-    scan_rejected: bool,
-    /// Sectors read far (at least `near_m`) with no-return beams among their usable ones:
-    /// free as far as a beam that saw nothing says.
-    no_return_only: [bool; N_OBSTACLES],
-    /// A return nearer than this is *near* (`dropout_guard_range_fraction * range_max`) [m].
-    near_m: f64,
-    /// A scan came (and could be read): the sectors' evidence is new.
-    scanned: bool,
-}
+pub use sectors::VANISH_MAX_RECEDE_MPS;
 
 /// The ages one step compensates ([`latency::compensated_age_s`]; `None`: not at all).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -553,122 +388,6 @@ impl Navigator {
         out
     }
 
-    /// Perception: the five distances measured now (paper Section 4); without a scan only
-    /// `z+`, from the upward reading.
-    fn perceive(&self, input: &StepInput<'_>) -> Perceived {
-        let settings = &self.settings.perception;
-        let Some(scan) = input.scan else {
-            let mut measured_m = [None; N_OBSTACLES];
-            if let Some(up) = &input.range_up {
-                measured_m[obstacle::Z_PLUS] = upward_distance(up, settings).distance_m;
-            }
-            return Perceived {
-                measured_m,
-                scan_rejected: false,
-                no_return_only: [false; N_OBSTACLES],
-                near_m: 0.0,
-                scanned: false,
-            };
-        };
-        let near_m = settings.dropout_guard_range_fraction * scan.range_max_m;
-        match obstacle_distances(scan, input.range_up.as_ref(), settings) {
-            Ok(d) => Perceived {
-                measured_m: d.distances_m,
-                scan_rejected: false,
-                no_return_only: std::array::from_fn(|a| {
-                    d.beams[a].no_returns > 0 && d.distances_m[a].is_some_and(|m| m >= near_m)
-                }),
-                near_m,
-                scanned: true,
-            },
-            Err(_) => Perceived {
-                measured_m: [None; N_OBSTACLES],
-                scan_rejected: true,
-                no_return_only: [false; N_OBSTACLES],
-                near_m,
-                scanned: false,
-            },
-        }
-    }
-
-    /// Wet walls (`navigator.vanished_hold_s`): a horizontal sector that saw a near return
-    /// (held, dead-reckoned nearer than `near_m`) and now reads far on the word of beams
-    /// that saw nothing (no-returns; at least `near_m`) has dropped out: it is measured `None` and held, dead-reckoned with
-    /// the velocity like an unknown sector, not read as free space; for `vanished_hold_s`
-    /// (instead of `unknown_hold_s`) while it keeps seeing nothing: a vehicle that braked in
-    /// front of a wet wall must not fly into it once `unknown_hold_s` is over. Once the hold
-    /// is over, or the vehicle moves away from it (faster than [`VANISH_MAX_RECEDE_MPS`]: the
-    /// wall behind a vehicle flying on leaves the lidar's range), the no-returns count as
-    /// free again; any return ends it.
-    fn hold_vanished_sectors(
-        &mut self,
-        measured: &mut [Option<f64>; N_OBSTACLES],
-        p: &Perceived,
-        state: &[f64; 6],
-    ) {
-        let nav = &self.settings.navigator;
-        let rates = obstacle_rates(state);
-        if !p.scanned {
-            // between scans a held sector stays as it is (vanished or not)
-            return;
-        }
-        for (a, m) in measured.iter_mut().enumerate().take(N_OBSTACLES - 1) {
-            let limit_s = if self.vanished[a] {
-                nav.vanished_hold_s.max(nav.unknown_hold_s)
-            } else {
-                nav.unknown_hold_s
-            };
-            // the vehicle has not moved away from it (`ddot^a` below VANISH_MAX_RECEDE_MPS)
-            let not_receding = rates[a] < VANISH_MAX_RECEDE_MPS;
-            let was_near = self.held_age_s[a] <= limit_s && self.held_m[a] < p.near_m && not_receding;
-            self.vanished[a] = nav.vanished_hold_s > 0.0 && p.no_return_only[a] && m.is_some() && was_near;
-            if self.vanished[a] {
-                *m = None;
-                self.vanished_sector_steps += 1;
-            }
-        }
-    }
-
-    /// Sector-steps held as dropped out instead of free (`navigator.vanished_hold_s`).
-    pub fn vanished_sector_steps(&self) -> u64 {
-        self.vanished_sector_steps
-    }
-
-    /// A sector without a measurement keeps its last distance, dead-reckoned with the
-    /// estimated velocity (`d^a' = ddot^a`), for `unknown_hold_s`; then it counts as free.
-    fn hold_or_age(
-        &mut self,
-        measured: &[Option<f64>; N_OBSTACLES],
-        state: &[f64; 6],
-        dt_s: f64,
-    ) -> [f64; N_OBSTACLES] {
-        let nav = &self.settings.navigator;
-        let rates = obstacle_rates(state);
-        for a in 0..N_OBSTACLES {
-            match measured[a] {
-                Some(d) if d.is_finite() => {
-                    self.held_m[a] = d.max(0.0);
-                    self.held_age_s[a] = 0.0;
-                }
-                _ => {
-                    self.held_age_s[a] += dt_s;
-                    let hold_s = if self.vanished[a] {
-                        nav.vanished_hold_s.max(nav.unknown_hold_s)
-                    } else {
-                        nav.unknown_hold_s
-                    };
-                    if self.held_age_s[a] <= hold_s {
-                        let rate = if rates[a].is_finite() { rates[a] } else { 0.0 };
-                        self.held_m[a] = (self.held_m[a] + rate * dt_s).max(0.0);
-                    } else {
-                        self.held_m[a] = nav.unknown_distance_m;
-                    }
-                }
-            }
-        }
-        self.held_m
-    }
-
     /// Heading correction (paper Section 5): free direction (over the beams around the route
     /// hint, if the references carry one), complementary filter, command.
     fn correct_heading(&mut self, input: &StepInput<'_>, dt_s: f64) -> HeadingCommand {
@@ -791,72 +510,6 @@ impl Navigator {
         let hover = hover_input(&self.settings.model);
         for uj in self.u.chunks_exact_mut(NU) {
             uj.copy_from_slice(&hover);
-        }
-    }
-
-    /// A level hover without the NMPC for a host whose state is partly stale (the onboard
-    /// core's brake): roll and pitch 0, yaw rate 0, and the fallback's thrust law
-    /// `g + k_z (z_r - z) - k_vz vz` with whatever is known (`None` or non-finite: that term
-    /// is left out; nothing known: `T = g`), clamped to the OCP's thrust box. Without the
-    /// altitude term a thrust mismatch climbs (or sinks) for as long as the brake lasts.
-    pub fn hover_command(&self, z_m: Option<f64>, vz_mps: Option<f64>, z_ref_m: f64) -> Command {
-        let z_err_m = match z_m {
-            Some(z) if z.is_finite() && z_ref_m.is_finite() => z_ref_m - z,
-            _ => 0.0,
-        };
-        let vz_mps = vz_mps.filter(|v| v.is_finite()).unwrap_or(0.0);
-        Command {
-            roll_rad: 0.0,
-            pitch_rad: 0.0,
-            thrust_mps2: self.fallback_thrust(z_err_m, vz_mps),
-            yaw_rate_rps: 0.0,
-        }
-    }
-
-    /// The fallbacks' thrust law `g + k_z e_z - k_vz vz`, clamped to the OCP's thrust box.
-    fn fallback_thrust(&self, z_err_m: f64, vz_mps: f64) -> f64 {
-        let nav = &self.settings.navigator;
-        let ocp = &self.settings.ocp;
-        let thrust = self.settings.model.gravity_mps2 + nav.fallback_altitude_gain_per_s2 * z_err_m
-            - nav.fallback_vertical_velocity_gain_per_s * vz_mps;
-        thrust.clamp(ocp.thrust_min_mps2, ocp.thrust_max_mps2)
-    }
-
-    /// A safe command without the NMPC: tilt against the velocity (brake), hold the
-    /// altitude reference with a PD thrust law, keep the heading command.
-    fn fallback_command(&self, state: &[f64; 6], r: &References, yaw_rate_rps: f64) -> Command {
-        let nav = &self.settings.navigator;
-        let ocp = &self.settings.ocp;
-        let g = self.settings.model.gravity_mps2;
-        let finite = |v: f64| if v.is_finite() { v } else { 0.0 };
-        let (z, vx, vy, vz) = (
-            finite(state[idx::Z]),
-            finite(state[idx::VX]),
-            finite(state[idx::VY]),
-            finite(state[idx::VZ]),
-        );
-        let z_err = if state[idx::Z].is_finite() {
-            r.altitude_m - z
-        } else {
-            0.0
-        };
-        let cmd = Command {
-            // positive roll accelerates toward -y, positive pitch toward +x
-            roll_rad: (nav.fallback_velocity_gain_rad_per_mps * vy).clamp(ocp.roll_min_rad, ocp.roll_max_rad),
-            pitch_rad: (-nav.fallback_velocity_gain_rad_per_mps * vx)
-                .clamp(ocp.pitch_min_rad, ocp.pitch_max_rad),
-            thrust_mps2: self.fallback_thrust(z_err, vz),
-            yaw_rate_rps: finite(yaw_rate_rps),
-        };
-        if cmd.is_finite() {
-            cmd
-        } else {
-            Command {
-                roll_rad: 0.0,
-                pitch_rad: 0.0,
-                thrust_mps2: g,
-                yaw_rate_rps: 0.0,
-            }
         }
     }
 }
