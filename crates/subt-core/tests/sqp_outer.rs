@@ -187,3 +187,32 @@ fn reset_makes_the_next_solve_a_fresh_solvers() {
         "warm {it_warm} vs cold {it_fresh}: the test must be able to fail"
     );
 }
+
+/// Two more starts, pinned as a ratchet of deterministic iteration totals over the 200
+/// anchors (measured 2026-12-23): re-solving from the answer itself (its duals as they are,
+/// `WarmStart::Unchanged`) 294, and cold from a guess that is not hover (the answer scaled
+/// by 1.01: `ColdStart::FromGuess`, its own slack floors) 899. Taking the unchanged answer
+/// for a shifted one cost 508; the box rows' cold floor `1e-3 / t_min` 1103; a box margin of
+/// `1e-6 / range` 912. A change that needs more must say so here.
+#[test]
+fn restarts_from_the_answer_and_from_a_guess_cost_no_more_iterations_than_measured() {
+    let mut settings = Settings::default();
+    settings.solver.sqp.max_time_us = 0;
+    let mut solver = SqpSolver::new(&settings.model, &settings.ocp, &settings.solver.sqp);
+    let ocp = Ocp::new(&settings.model, &settings.ocp);
+    let mut u = vec![0.0; settings.ocp.n_decision()];
+    let (mut again, mut guess) = (0, 0);
+    for inst in &anchor_instances("instances.json") {
+        ocp.hover_guess(&mut u);
+        solver.reset();
+        solver.solve(&inst.params, &mut u).unwrap();
+        again += solver.solve(&inst.params, &mut u).unwrap().iterations;
+        solver.reset();
+        u.iter_mut().for_each(|v| *v *= 1.01);
+        guess += solver.solve(&inst.params, &mut u).unwrap().iterations;
+    }
+    assert!(
+        again <= 294 && guess <= 899,
+        "from the answer {again} (was 294), from a guess {guess} (was 899) iterations"
+    );
+}
