@@ -610,6 +610,66 @@ mod tests {
     }
 
     #[test]
+    fn a_point_left_over_moves_the_plane_it_is_least_in_front_of() {
+        // Two walls, K = 2: `y = 1.4` (normal +y) and one 150 deg round from it (normal at
+        // -60 deg, 1.6 m out), and a pillar at (2.0, 1.3): left over when the planes run out.
+        // It is 0.05 m in front of the first plane and 1.68 m in front of the second: the
+        // first moves in to 1.25 m. That polygon (nearest plane 1.25 m) beats the sector
+        // polygon (whose sector of the second wall reaches round to 0 deg: -0.05 m), so it is
+        // kept. Moving the second plane instead would put it at -0.18 m, behind the vehicle.
+        let nb = [0.5, -(3f64.sqrt()) / 2.0];
+        let step = std::f64::consts::TAU / 360.0;
+        let mut ranges: Vec<f64> = (0..360)
+            .map(|i| {
+                let a = -std::f64::consts::PI + i as f64 * step;
+                let (c, s) = (a.cos(), a.sin());
+                let to_a = if s > 0.0 { 1.4 / s } else { f64::INFINITY };
+                let along_b = nb[0] * c + nb[1] * s;
+                let to_b = if along_b > 0.0 {
+                    1.6 / along_b
+                } else {
+                    f64::INFINITY
+                };
+                let r = to_a.min(to_b);
+                if r < 30.0 {
+                    r
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let pillar_beam = 180 + 33;
+        ranges[pillar_beam] = 1.3 / 33f64.to_radians().sin();
+        let scan = LaserScan {
+            angle_min_rad: -std::f64::consts::PI,
+            angle_increment_rad: step,
+            range_min_m: 0.1,
+            range_max_m: 30.0,
+            ranges,
+        };
+        let s = PerceptionSettings {
+            planes_max_walls: 2,
+            spike_filter: false,
+            ..PerceptionSettings::default()
+        };
+        let mut set = PlaneSet::new();
+        let report = planes_from_scan(&scan, &s, Levelling::LEVEL, &mut set).unwrap();
+        assert!(
+            report.tightened == 1 && !report.sectors && report.walls == 2,
+            "{report:?}"
+        );
+        let [a, b] = [set.as_slice()[0], set.as_slice()[1]];
+        assert!(
+            (a.normal[1] - 1.0).abs() < 1e-12 && (a.distance_m - 1.25).abs() < 1e-9,
+            "{a:?}"
+        );
+        assert!(
+            (b.normal[0] - nb[0]).abs() < 1e-9 && (b.distance_m - 1.55).abs() < 1e-9,
+            "{b:?}"
+        );
+    }
+
+    #[test]
     fn returns_whose_square_overflows_give_no_zero_normal() {
         // the `perception` fuzz target's crash: ranges of 5.9e170 under a range_max above them
         let huge = 5.853637718687906e170;
