@@ -612,11 +612,14 @@ mod tests {
     #[test]
     fn a_point_left_over_moves_the_plane_it_is_least_in_front_of() {
         // Two walls, K = 2: `y = 1.4` (normal +y) and one 150 deg round from it (normal at
-        // -60 deg, 1.6 m out), and a pillar at (2.0, 1.3): left over when the planes run out.
-        // It is 0.05 m in front of the first plane and 1.68 m in front of the second: the
-        // first moves in to 1.25 m. That polygon (nearest plane 1.25 m) beats the sector
-        // polygon (whose sector of the second wall reaches round to 0 deg: -0.05 m), so it is
-        // kept. Moving the second plane instead would put it at -0.18 m, behind the vehicle.
+        // -60 deg, 1.6 m out), and two rocks left over when the planes run out: one at
+        // (2.0, 1.3), 0.05 m in front of the first plane and 1.68 m in front of the second
+        // (the first moves in to 1.25 m), one 1.69 m out at -86 deg, 0.03 m in front of the
+        // second plane and 3 m in front of the first (the second moves in to 1.47 m). That
+        // polygon beats the sector polygon (whose sector of the second wall reaches round to
+        // 0 deg: -0.05 m), so it is kept. The rocks are placed so that each wrong measure of
+        // "least in front" (`d + n.p`, `d / n.p` on either side) picks the other plane for one
+        // of them: for the first it would put the second plane at -0.18 m.
         let nb = [0.5, -(3f64.sqrt()) / 2.0];
         let step = std::f64::consts::TAU / 360.0;
         let mut ranges: Vec<f64> = (0..360)
@@ -638,8 +641,12 @@ mod tests {
                 }
             })
             .collect();
-        let pillar_beam = 180 + 33;
-        ranges[pillar_beam] = 1.3 / 33f64.to_radians().sin();
+        ranges[180 + 33] = 1.3 / 33f64.to_radians().sin();
+        ranges[180 - 86] = 1.69;
+        let rock = {
+            let a = (-86f64).to_radians();
+            [1.69 * a.cos(), 1.69 * a.sin()]
+        };
         let scan = LaserScan {
             angle_min_rad: -std::f64::consts::PI,
             angle_increment_rad: step,
@@ -655,7 +662,7 @@ mod tests {
         let mut set = PlaneSet::new();
         let report = planes_from_scan(&scan, &s, Levelling::LEVEL, &mut set).unwrap();
         assert!(
-            report.tightened == 1 && !report.sectors && report.walls == 2,
+            report.tightened == 2 && !report.sectors && report.walls == 2,
             "{report:?}"
         );
         let [a, b] = [set.as_slice()[0], set.as_slice()[1]];
@@ -663,8 +670,10 @@ mod tests {
             (a.normal[1] - 1.0).abs() < 1e-12 && (a.distance_m - 1.25).abs() < 1e-9,
             "{a:?}"
         );
+        let want_b = nb[0] * rock[0] + nb[1] * rock[1] - s.planes_margin_m;
+        assert!((want_b - 1.469).abs() < 1e-3, "{want_b}");
         assert!(
-            (b.normal[0] - nb[0]).abs() < 1e-9 && (b.distance_m - 1.55).abs() < 1e-9,
+            (b.normal[0] - nb[0]).abs() < 1e-9 && (b.distance_m - want_b).abs() < 1e-9,
             "{b:?}"
         );
     }
