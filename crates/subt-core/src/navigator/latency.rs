@@ -192,6 +192,72 @@ mod tests {
         assert!(q[1] < p[1], "{q:?} vs {p:?}");
     }
 
+    /// The prediction is the model integrated under the ring's commands, oldest first, the
+    /// oldest only over its part inside the age, and before the ring its oldest command:
+    /// the same numbers as integrating those segments by hand.
+    #[test]
+    fn prediction_integrates_the_ring_segments_in_order() {
+        let model = ModelSettings::default();
+        let g = model.gravity_mps2;
+        let cmds: Vec<[f64; NU]> = (0..20)
+            .map(|i| [0.01 * i as f64, -0.02 * i as f64, g + 0.1 * i as f64])
+            .collect();
+        let mut ring = CommandRing::default();
+        for (i, u) in cmds.iter().enumerate() {
+            ring.push(*u, 0.04 + 0.001 * i as f64);
+        }
+        let state = [1.0, 0.5, -0.2, 0.1, 0.02, -0.03];
+        let mut x0 = [0.0; NX];
+        x0[..6].copy_from_slice(&state);
+        let held = |i: usize| 0.04 + 0.001 * i as f64;
+        // ages inside the ring (across 1, 3 and 10 entries) and beyond it (16 entries kept)
+        for age_s in [0.03, 0.15, 0.5, 1.2] {
+            let mut want = x0;
+            // the newest entries back to the age, oldest first
+            let (mut covered_s, mut k) = (0.0, 0);
+            while k < RING && covered_s < age_s {
+                covered_s += held(19 - k);
+                k += 1;
+            }
+            if covered_s < age_s {
+                want = integrate(&model, &want, &cmds[19 - (k - 1)], age_s - covered_s);
+            }
+            for j in (0..k).rev() {
+                let span_s = if j == k - 1 {
+                    held(19 - j) - (covered_s - age_s).max(0.0)
+                } else {
+                    held(19 - j)
+                };
+                want = integrate(&model, &want, &cmds[19 - j], span_s);
+            }
+            let got = ring.predict(&model, &state, age_s, [0.0, 0.0, g]);
+            assert_eq!(got[..], want[..6], "age {age_s}");
+        }
+    }
+
+    #[test]
+    fn a_bad_or_empty_command_is_not_recorded() {
+        let model = ModelSettings::default();
+        let g = model.gravity_mps2;
+        let state = [1.0, 0.5, 0.0, 0.0, 0.0, 0.0];
+        let mut good = CommandRing::default();
+        for i in 0..RING {
+            good.push([0.0, 0.01 * i as f64, g], 0.05);
+        }
+        let mut bad = good.clone();
+        bad.push([f64::NAN, 0.0, g], 0.05);
+        bad.push([0.0, 0.3, g], 0.0);
+        bad.push([0.0, 0.3, g], -0.05);
+        bad.push([0.0, 0.3, g], f64::INFINITY);
+        for age_s in [0.05, 0.4, 0.8] {
+            assert_eq!(
+                bad.predict(&model, &state, age_s, [0.0, 0.0, g]),
+                good.predict(&model, &state, age_s, [0.0, 0.0, g]),
+                "age {age_s}"
+            );
+        }
+    }
+
     #[test]
     fn distances_move_with_the_velocity_over_their_age() {
         let mut d = [Some(3.0), Some(3.0), Some(1.0), None, Some(2.0)];
