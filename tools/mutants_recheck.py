@@ -1,0 +1,52 @@
+#!/usr/bin/env python3
+"""Re-checks survivors of a cargo-mutants run against the current tests, without re-running
+the whole group: each listed mutant's diff (from `cargo mutants --list --json --diff`) is
+applied to the tree, the given tests run, the diff reverted. Prints KILLED or MISSED per
+mutant. Use it after writing tests for the survivors of `tools/mutants.sh`:
+
+    tools/mutants_recheck.py target/mutants-out/navigator/mutants.out/missed.txt --lib latency
+
+The tree must be clean (the diffs are applied in place and reverted after each test run).
+"""
+import json
+import subprocess
+import sys
+
+
+def main() -> int:
+    if len(sys.argv) < 2:
+        print(__doc__, file=sys.stderr)
+        return 2
+    missed_file, test_args = sys.argv[1], sys.argv[2:]
+    names = [line.strip() for line in open(missed_file) if line.strip()]
+    mutants = {}
+    for path in sorted({n.split(":")[0] for n in names}):
+        listing = subprocess.run(
+            ["cargo", "mutants", "--package", "subt-core", "--file", path, "--list", "--json", "--diff"],
+            capture_output=True, text=True, check=True,
+        ).stdout
+        mutants.update({m["name"]: m for m in json.loads(listing)})
+    missed = 0
+    for name in names:
+        m = mutants.get(name)
+        if m is None:
+            print("NOT FOUND (the file changed since the run?)", name)
+            continue
+        lines = m["diff"].split("\n")
+        lines[1] = "+++ " + m["file"]
+        diff = "\n".join(lines) + "\n"
+        subprocess.run(["patch", "-p0", "-s"], input=diff, text=True, check=True)
+        try:
+            r = subprocess.run(
+                ["cargo", "test", "--release", "-q", "-p", "subt-core"] + test_args, capture_output=True, text=True
+            )
+        finally:
+            subprocess.run(["patch", "-p0", "-R", "-s"], input=diff, text=True, check=True)
+        killed = r.returncode != 0
+        missed += not killed
+        print("KILLED" if killed else "MISSED", name, flush=True)
+    return 1 if missed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
