@@ -98,6 +98,79 @@ mod tests {
         assert!(away.as_slice()[0].ramp.start_m < 0.8);
     }
 
+    /// The reference manoeuvre of the module doc, phase by phase: the distance to a row at
+    /// `t` when the vehicle comes in at `v_in`, waits `lag_s` for the tilt, brakes at `a_b`,
+    /// then backs out at `a_w` up to `w`.
+    fn manoeuvre_m(d0: f64, v_in: f64, lag_s: f64, a_b: f64, a_w: f64, w: f64, t: f64) -> f64 {
+        let t_b = lag_s + v_in / a_b;
+        let d_min = d0 - v_in * lag_s - v_in * v_in / (2.0 * a_b);
+        let t_w = t_b + w / a_w;
+        if t < lag_s {
+            d0 - v_in * t
+        } else if t < t_b {
+            let tau = t - lag_s;
+            d0 - v_in * lag_s - v_in * tau + 0.5 * a_b * tau * tau
+        } else if t < t_w {
+            d_min + 0.5 * a_w * (t - t_b).powi(2)
+        } else {
+            d_min + w * w / (2.0 * a_w) + w * (t - t_w)
+        }
+    }
+
+    /// The ramp lies below the manoeuvre's distance by at least `recovery_margin_m` at every
+    /// time, and by exactly that once the vehicle backs out at `w` (the tightest such line):
+    /// for walls (with the tilt's lag) and for the roof and the floor (without), at rest,
+    /// coming in and going away.
+    #[test]
+    fn the_ramp_is_the_tightest_line_below_the_manoeuvre() {
+        let s = Settings::default();
+        let (nav, g) = (&s.navigator, s.model.gravity_mps2);
+        let a_b = g * s.ocp.roll_max_rad.min(s.ocp.pitch_max_rad).tan();
+        let a_w = g * nav.recovery_tilt_rad.tan();
+        let w = nav.recovery_speed_mps;
+        let wall_lag_s = s.model.tau_roll_s.max(s.model.tau_pitch_s);
+        let normals = [
+            [0.0, 1.0, 0.0],
+            [-0.6, -0.8, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+        ];
+        let mut checked = 0;
+        for n in normals {
+            for v in [[0.0; 3], [0.3, 0.9, 0.4], [1.2, -0.5, -0.6], [-0.4, -1.0, 0.0]] {
+                for d0 in [0.4, 0.9, 1.4] {
+                    let mut rows = PlaneRows::new();
+                    rows.push(PlaneRow::new(n, d0, 1.0));
+                    let ramped = ramp_rows(&mut rows, v, &s);
+                    let row = rows.as_slice()[0];
+                    let v_in = (n[0] * v[0] + n[1] * v[1] + n[2] * v[2]).max(0.0);
+                    let lag_s = if n[2] != 0.0 { 0.0 } else { wall_lag_s };
+                    let d_min = d0 - v_in * lag_s - v_in * v_in / (2.0 * a_b);
+                    let what = format!("n {n:?} v {v:?} d0 {d0}: {row:?}");
+                    if d_min >= 1.0 {
+                        assert!(ramped == 0 && row.ramp.is_none(), "{what}");
+                        continue;
+                    }
+                    assert!(ramped == 1 && row.ramp.rate_mps == w, "{what}");
+                    let t_w = lag_s + v_in / a_b + w / a_w;
+                    for i in 0..=400 {
+                        let t = i as f64 * 0.01;
+                        let gap = manoeuvre_m(d0, v_in, lag_s, a_b, a_w, w, t) - (row.ramp.start_m + w * t);
+                        assert!(gap >= nav.recovery_margin_m - 1e-9, "{what}: gap {gap} at {t} s");
+                        if t > t_w {
+                            assert!(
+                                (gap - nav.recovery_margin_m).abs() < 1e-9,
+                                "{what}: gap {gap} at {t} s"
+                            );
+                        }
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 20, "{checked} ramped rows checked");
+    }
+
     #[test]
     fn off_and_non_finite_velocity_change_nothing() {
         let mut s = Settings::default();
