@@ -454,6 +454,129 @@ mod tests {
         assert!((wall.distance_m - 1.64).abs() < 1e-9, "{wall:?}");
     }
 
+    const ROOF: [f64; 3] = [0.0, 0.0, 1.0];
+
+    fn roof_row(rows: &PlaneRows) -> Option<f64> {
+        rows.as_slice()
+            .iter()
+            .find(|r| r.normal == ROOF)
+            .map(|r| r.distance_m)
+    }
+
+    fn floor_row(rows: &PlaneRows) -> PlaneRow {
+        *rows.as_slice().iter().find(|r| r.normal == FLOOR_NORMAL).unwrap()
+    }
+
+    /// The upward range's roof is held while the readings are missing, dead-reckoned with
+    /// the climb rate, for `unknown_hold_s`; then dropped.
+    #[test]
+    fn the_roof_is_held_for_the_hold_time_then_dropped() {
+        let settings = Settings::default();
+        let hold_s = settings.navigator.unknown_hold_s;
+        let mut tracker = PlaneTracker::new(&settings);
+        let up = RangeReading {
+            range_m: 2.0,
+            range_min_m: 0.1,
+            range_max_m: 10.0,
+        };
+        let (vz, dt_s) = (0.2, 0.05);
+        let state = [1.0, 0.0, 0.0, vz, 0.0, 0.0];
+        let step = |t: &mut PlaneTracker, up: Option<&RangeReading>| {
+            t.update(&settings, None, None, up, &state, 0.0, 1.0, [None; 3], dt_s)
+                .rows
+        };
+        let seen = roof_row(&step(&mut tracker, Some(&up))).unwrap();
+        let mut held_s = 0.0;
+        for _ in 0..200 {
+            held_s += dt_s;
+            let roof = roof_row(&step(&mut tracker, None));
+            if held_s <= hold_s - 1e-9 {
+                let d = roof.unwrap_or_else(|| panic!("dropped after {held_s} s"));
+                assert!((d - (seen - vz * held_s)).abs() < 1e-9, "{d} after {held_s} s");
+            } else if held_s > hold_s + 1e-9 {
+                assert_eq!(roof, None, "still held after {held_s} s (hold {hold_s} s)");
+            }
+        }
+    }
+
+    /// With a live cloud the roof row is the nearer of the upward range's and the cloud's.
+    #[test]
+    fn the_roof_row_is_the_nearer_of_the_range_and_the_cloud() {
+        let settings = Settings::default();
+        let state = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let roof = |d: f64| ConstraintPlane {
+            normal: ROOF,
+            distance_m: d,
+        };
+        for (range_m, cloud_m) in [(2.0, 1.5), (1.5, 2.0), (1.7, 1.7)] {
+            let mut tracker = PlaneTracker::new(&settings);
+            tracker.roof = Some(roof(range_m));
+            tracker.cloud.roof = Some(roof(cloud_m));
+            tracker.cloud.age_s = 0.0;
+            let rows = tracker.rows(&settings, &state, 1.0);
+            assert_eq!(
+                roof_row(&rows),
+                Some(range_m.min(cloud_m)),
+                "{range_m} / {cloud_m}"
+            );
+        }
+    }
+
+    /// A live cloud's floor sets the floor row only in flight (altitude at least `d_s_floor`)
+    /// and when nearer than the altitude; otherwise the row is at the altitude.
+    #[test]
+    fn a_cloud_floor_counts_in_flight_when_nearer_than_the_altitude() {
+        let settings = Settings::default();
+        let d_s_floor = settings.perception.floor_safety_distance_m;
+        let floor = |d: f64| ConstraintPlane {
+            normal: FLOOR_NORMAL,
+            distance_m: d,
+        };
+        for (z_m, cloud_floor_m, want_m) in [
+            (1.0, 0.6, 0.6),                                     // a rock under the vehicle in flight
+            (1.0, 1.3, 1.0),                                     // farther than the altitude: the altitude
+            (0.5 * d_s_floor, 0.1 * d_s_floor, 0.5 * d_s_floor), // taking off: the altitude
+        ] {
+            let mut tracker = PlaneTracker::new(&settings);
+            tracker.cloud.floor = Some(floor(cloud_floor_m));
+            tracker.cloud.age_s = 0.0;
+            let state = [z_m, 0.0, 0.0, 0.0, 0.0, 0.0];
+            let row = floor_row(&tracker.rows(&settings, &state, 1.0));
+            assert!(
+                (row.distance_m - want_m).abs() < 1e-12,
+                "z {z_m}, cloud floor {cloud_floor_m}: {row:?}"
+            );
+            assert_eq!(row.safety_distance_m, d_s_floor.min(z_m));
+        }
+    }
+
+    /// Clouds that cannot be reduced are counted, and none is counted as used.
+    #[test]
+    fn rejected_clouds_are_counted() {
+        let settings = Settings::default();
+        let mut tracker = PlaneTracker::new(&settings);
+        let state = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let bad = PointCloud {
+            points_m: &[],
+            sensor_offset_m: [0.0; 3],
+            range_max_m: f64::NAN,
+        };
+        for n in 1..=2 {
+            tracker.update(
+                &settings,
+                None,
+                Some(&bad),
+                None,
+                &state,
+                0.0,
+                1.0,
+                [None; 3],
+                0.05,
+            );
+            assert_eq!((tracker.clouds_rejected(), tracker.clouds_used()), (n, 0));
+        }
+    }
+
     /// The roof and the floor (vertical normals) do not turn, and no rate turns nothing.
     #[test]
     fn vertical_normals_and_zero_rate_do_not_turn() {
