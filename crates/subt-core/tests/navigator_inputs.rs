@@ -199,3 +199,83 @@ fn a_wall_that_stops_returning_is_held_not_free() {
         }
     }
 }
+
+/// Only a *near* wall that stops returning is held: a far one (beyond `near_m` =
+/// `dropout_guard_range_fraction * range_max`, 7.5 m here) that goes dark reads free, and a
+/// near wall replaced by a far wall that does return reads that far wall: neither is a
+/// vanished sector, even with the hold on.
+#[test]
+fn a_far_wall_going_dark_and_a_wall_moving_away_are_not_vanished() {
+    let mut s = settings();
+    s.navigator.vanished_hold_s = 5.0;
+    let scan_with_left = |left_m: f64| {
+        let mut scan = scan360();
+        box_scan([6.0, 8.0, left_m, 1.5], &mut scan);
+        scan
+    };
+    // a far left wall, then dark
+    let mut nav = Navigator::new(&s).unwrap();
+    let far = scan_with_left(8.0);
+    for _ in 0..5 {
+        step(&mut nav, &far, 0.0, InputAges::default());
+    }
+    let mut dark = far.clone();
+    wet_left(&mut dark);
+    let out = step(&mut nav, &dark, 0.0, InputAges::default());
+    assert!(out.distances_m[Y_PLUS] > 8.5, "{:?}", out.distances_m);
+    assert_eq!(nav.vanished_sector_steps(), 0);
+    // a near left wall, then a far one that returns
+    let mut nav = Navigator::new(&s).unwrap();
+    let near = scan_with_left(1.2);
+    for _ in 0..5 {
+        step(&mut nav, &near, 0.0, InputAges::default());
+    }
+    let out = step(&mut nav, &scan_with_left(9.0), 0.0, InputAges::default());
+    assert!(
+        (out.distances_m[Y_PLUS] - 9.0).abs() < 1e-6,
+        "{:?}",
+        out.distances_m
+    );
+    assert_eq!(nav.vanished_sector_steps(), 0);
+}
+
+/// The vanished hold is for the horizontal sectors: a roof that stops returning (the upward
+/// range reads nothing, twice) is free up to the range's limit, as without the hold.
+#[test]
+fn the_roof_going_dark_is_not_a_vanished_sector() {
+    use subt_core::model::obstacle::Z_PLUS;
+    let mut s = settings();
+    s.navigator.vanished_hold_s = 5.0;
+    let mut nav = Navigator::new(&s).unwrap();
+    let scan = corridor();
+    let with_up = |nav: &mut Navigator, range_m: f64| {
+        let input = StepInput {
+            scan: Some(&scan),
+            cloud: None,
+            range_up: Some(RangeReading {
+                range_m,
+                range_min_m: 0.1,
+                range_max_m: 10.0,
+            }),
+            yaw_rate_rps: 0.0,
+            estimate: Some([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+            references: References {
+                altitude_m: 1.0,
+                vx_mps: 0.0,
+                vy_mps: 0.0,
+                direction_hint_rad: None,
+            },
+            ages: InputAges::default(),
+        };
+        nav.step(&input, 0.05)
+    };
+    for _ in 0..5 {
+        with_up(&mut nav, 1.0);
+    }
+    // the first no-return is a jump the range's spike gate holds for a reading; the
+    // second confirms it
+    with_up(&mut nav, f64::INFINITY);
+    let out = with_up(&mut nav, f64::INFINITY);
+    assert!(out.distances_m[Z_PLUS] > 9.0, "{:?}", out.distances_m);
+    assert_eq!(nav.vanished_sector_steps(), 0);
+}
