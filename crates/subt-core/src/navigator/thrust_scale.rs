@@ -165,6 +165,71 @@ mod tests {
         assert_eq!(ts.divisor(&nav), 1.0);
     }
 
+    /// One step of the filter: `k += min(dt / tau, 1) (k_obs - k)`, with the observation
+    /// `k_obs = (mean f_z - bias) / T_sent`, here 1.1.
+    #[test]
+    fn one_update_moves_the_estimate_by_dt_over_tau() {
+        for (tau_s, dt_s, gain) in [(2.0, 0.05, 0.025), (0.5, 0.05, 0.1), (0.02, 0.05, 1.0)] {
+            let nav = NavigatorSettings {
+                thrust_scale_time_constant_s: tau_s,
+                ..NavigatorSettings::default()
+            };
+            let mut ts = ThrustScale::new();
+            for _ in 0..4 {
+                ts.on_imu(1.1 * G + 0.2);
+            }
+            ts.update(&nav, 1.0, 0.2, G, dt_s);
+            let want = 1.0 + gain * 0.1;
+            assert!(
+                (ts.estimate() - want).abs() < 1e-12,
+                "tau {tau_s}: {} != {want}",
+                ts.estimate()
+            );
+        }
+    }
+
+    /// Each condition of a usable observation alone keeps the estimate, with an observation
+    /// (1.1) that would otherwise be taken: no filter (`tau = 0`), no IMU sample, below
+    /// `thrust_scale_min_altitude_m` (the floor carries the weight), a non-finite altitude,
+    /// bias, thrust or step, a thrust below `MIN_THRUST_MPS2`, a step of 0 or below.
+    #[test]
+    fn each_condition_alone_keeps_the_estimate() {
+        let nav = NavigatorSettings::default();
+        let nan = f64::NAN;
+        // (tau, IMU samples, z, bias, thrust sent, dt)
+        let cases = [
+            (0.0, 4, 1.0, 0.0, G, 0.05),
+            (1.0, 0, 1.0, 0.0, G, 0.05),
+            (1.0, 4, 0.1, 0.0, G, 0.05),
+            (1.0, 4, nan, 0.0, G, 0.05),
+            (1.0, 4, 1.0, nan, G, 0.05),
+            (1.0, 4, 1.0, 0.0, nan, 0.05),
+            (1.0, 4, 1.0, 0.0, 0.9 * MIN_THRUST_MPS2, 0.05),
+            (1.0, 4, 1.0, 0.0, G, nan),
+            (1.0, 4, 1.0, 0.0, G, -0.05),
+            (1.0, 4, 1.0, 0.0, G, 0.0),
+        ];
+        for (i, (tau_s, samples, z_m, bias, thrust, dt_s)) in cases.into_iter().enumerate() {
+            let nav = NavigatorSettings {
+                thrust_scale_time_constant_s: tau_s,
+                ..nav.clone()
+            };
+            let mut ts = ThrustScale::new();
+            for _ in 0..samples {
+                ts.on_imu(1.1 * if thrust.is_finite() { thrust } else { G });
+            }
+            ts.update(&nav, z_m, bias, thrust, dt_s);
+            assert_eq!(ts.estimate(), 1.0, "case {i}");
+        }
+        // and the same observation with every condition met is taken
+        let mut ts = ThrustScale::new();
+        for _ in 0..4 {
+            ts.on_imu(1.1 * G);
+        }
+        ts.update(&nav, 1.0, 0.0, G, 0.05);
+        assert!(ts.estimate() > 1.0);
+    }
+
     #[test]
     fn on_the_floor_and_with_bad_numbers_nothing_is_learned() {
         let nav = NavigatorSettings::default();
