@@ -167,6 +167,35 @@ mod tests {
         }
     }
 
+    /// The window holds the beams within `hint_window_deg` of the hint, both edges included
+    /// (`WINDOW_EPS_RAD` covers the beam angles' rounding): with a 1 deg scan, the default
+    /// 45 deg window and the hint on a beam, 91 beams; the invalid ones among them are
+    /// counted as skipped, the rest as used.
+    #[test]
+    fn the_window_counts_its_beams_edges_included() {
+        let heading = HeadingSettings::default();
+        assert_eq!(heading.hint_window_deg, 45.0);
+        let mut sc = scan(|_| 6.0);
+        for deg in [-3.0, 0.0, 17.0] {
+            sc.ranges[(180.0 + 10.0 + deg) as usize] = f64::NAN;
+        }
+        let fd = free_direction_hinted(
+            &sc,
+            &PerceptionSettings::default(),
+            &heading,
+            Some(10f64.to_radians()),
+        )
+        .unwrap();
+        assert!(fd.hinted);
+        assert_eq!((fd.beams_used, fd.beams_skipped), (88, 3));
+        // all at one range: the mean is the hint itself
+        assert!(
+            (fd.psi_rad.unwrap() - 10f64.to_radians()).abs() < 1e-9,
+            "{:?}",
+            fd.psi_rad
+        );
+    }
+
     #[test]
     fn a_hint_behind_is_clamped_and_the_window_wraps() {
         // open only behind-left (130-180 deg and -180..-170 deg)
