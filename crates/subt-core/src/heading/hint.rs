@@ -188,12 +188,9 @@ mod tests {
         .unwrap();
         assert!(fd.hinted);
         assert_eq!((fd.beams_used, fd.beams_skipped), (88, 3));
-        // all at one range: the mean is the hint itself
-        assert!(
-            (fd.psi_rad.unwrap() - 10f64.to_radians()).abs() < 1e-9,
-            "{:?}",
-            fd.psi_rad
-        );
+        // all at one range: the mean of the used beams' angles, 10 deg - (-3 + 0 + 17) / 88
+        let want = (10.0 - 14.0 / 88.0f64).to_radians();
+        assert!((fd.psi_rad.unwrap() - want).abs() < 1e-9, "{:?}", fd.psi_rad);
     }
 
     #[test]
