@@ -246,6 +246,68 @@ mod tests {
         assert_eq!(out.ranges[200], 5.0);
     }
 
+    /// On a full turn the first and last beams are each other's neighbours: spikes there are
+    /// rejected; a partial scan's end beams have one neighbour and are never judged.
+    #[test]
+    fn the_ends_of_a_full_turn_wrap_and_a_partial_scans_ends_are_kept() {
+        let s = on();
+        let mut f = SpikeFilter::new();
+        let mut out = SpikeFilter::buffer();
+        f.filter(&corridor(360), &s, &mut out);
+        for (beam, r) in [(0, 0.4), (359, 1.2)] {
+            let mut scan = corridor(360);
+            scan.ranges[beam] = r;
+            assert_eq!(f.filter(&scan, &s, &mut out), 1, "beam {beam}");
+            assert_eq!(out.ranges[beam], SPIKE_READING_M, "beam {beam}");
+        }
+        assert_eq!(f.rejected(), 2);
+        // 270 deg of a 1 deg scan
+        let partial = |ranges: Vec<f64>| LaserScan {
+            angle_min_rad: -0.75 * PI,
+            angle_increment_rad: PI / 180.0,
+            range_min_m: 0.1,
+            range_max_m: 15.0,
+            ranges,
+        };
+        let mut f = SpikeFilter::new();
+        f.filter(&partial(vec![2.0; 270]), &s, &mut out);
+        let mut ranges = vec![2.0; 270];
+        ranges[0] = 0.4;
+        ranges[269] = 0.5;
+        ranges[100] = 0.3;
+        assert_eq!(f.filter(&partial(ranges), &s, &mut out), 1);
+        assert_eq!(
+            (out.ranges[0], out.ranges[269], out.ranges[100]),
+            (0.4, 0.5, SPIKE_READING_M)
+        );
+    }
+
+    /// Fewer than three beams have no pair of neighbours to judge by; three on a full turn do.
+    #[test]
+    fn scans_of_two_beams_are_not_judged_and_three_are() {
+        let s = on();
+        let turn = |ranges: Vec<f64>| LaserScan {
+            angle_min_rad: -PI,
+            angle_increment_rad: 2.0 * PI / ranges.len() as f64,
+            range_min_m: 0.1,
+            range_max_m: 15.0,
+            ranges,
+        };
+        let mut out = SpikeFilter::buffer();
+        let mut f = SpikeFilter::new();
+        f.filter(&turn(vec![2.0, 2.0]), &s, &mut out);
+        assert_eq!(f.filter(&turn(vec![2.0, 0.4]), &s, &mut out), 0);
+        let mut f = SpikeFilter::new();
+        f.filter(&turn(vec![2.0; 3]), &s, &mut out);
+        assert_eq!(f.filter(&turn(vec![2.0, 2.0, 0.4]), &s, &mut out), 1);
+    }
+
+    /// The buffer holds the largest scan, so that filtering into it never allocates.
+    #[test]
+    fn the_buffer_has_room_for_the_largest_scan() {
+        assert!(SpikeFilter::buffer().ranges.capacity() >= MAX_SCAN_BEAMS);
+    }
+
     #[test]
     fn range_gate_skips_one_jump_and_takes_a_confirmed_step() {
         let s = on();
