@@ -302,6 +302,60 @@ mod tests {
         assert_eq!(f.filter(&turn(vec![2.0, 2.0, 0.4]), &s, &mut out), 1);
     }
 
+    /// The module doc's rule, restated: a return `r` between returns `a` and `b` is a spike
+    /// when both differ from it by more than the jump on the same side and the previous scan
+    /// does not confirm it. Checked on every triple of a grid of ranges (quarter metres, so
+    /// that differences of exactly the jump occur and are not spikes), as the middle beam of a
+    /// three-beam full turn, after a scan whose middle beam read far from `r`.
+    #[test]
+    fn the_rule_on_every_triple_of_a_grid() {
+        let s = on();
+        let (jump, tol) = (s.spike_min_jump_m, s.spike_confirm_tolerance_m);
+        let grid: Vec<f64> = (1..=16).map(|k| 0.25 * k as f64).collect();
+        let turn = |ranges: Vec<f64>| LaserScan {
+            angle_min_rad: -PI,
+            angle_increment_rad: 2.0 * PI / 3.0,
+            range_min_m: 0.1,
+            range_max_m: 15.0,
+            ranges,
+        };
+        let mut out = SpikeFilter::buffer();
+        let (mut spikes, mut kept) = (0, 0);
+        for &a in &grid {
+            for &r in &grid {
+                for &b in &grid {
+                    let mut f = SpikeFilter::new();
+                    f.filter(&turn(vec![a, 12.0, b]), &s, &mut out);
+                    f.filter(&turn(vec![a, r, b]), &s, &mut out);
+                    let same_side = (a - r > jump && b - r > jump) || (r - a > jump && r - b > jump);
+                    let confirmed = [a, 12.0, b].iter().any(|p| (p - r).abs() <= tol);
+                    let want = same_side && !confirmed;
+                    assert_eq!(out.ranges[1] == SPIKE_READING_M, want, "a {a}, r {r}, b {b}");
+                    if want {
+                        spikes += 1;
+                    } else {
+                        kept += 1;
+                    }
+                }
+            }
+        }
+        assert!(spikes > 300 && kept > 300, "{spikes} spikes, {kept} kept");
+    }
+
+    /// A scan of exactly `MAX_SCAN_BEAMS` beams is filtered (one more is copied unfiltered).
+    #[test]
+    fn the_largest_scan_is_filtered() {
+        let s = on();
+        for (n, want) in [(MAX_SCAN_BEAMS, 1), (MAX_SCAN_BEAMS + 1, 0)] {
+            let mut f = SpikeFilter::new();
+            let mut out = SpikeFilter::buffer();
+            f.filter(&corridor(n), &s, &mut out);
+            let mut scan = corridor(n);
+            scan.ranges[n / 2] = 0.4;
+            assert_eq!(f.filter(&scan, &s, &mut out), want, "{n} beams");
+        }
+    }
+
     /// The buffer holds the largest scan, so that filtering into it never allocates.
     #[test]
     fn the_buffer_has_room_for_the_largest_scan() {
