@@ -269,17 +269,20 @@ mod tests {
             range_max_m: 15.0,
             ranges,
         };
-        let mut f = SpikeFilter::new();
-        f.filter(&partial(vec![2.0; 270]), &s, &mut out);
-        let mut ranges = vec![2.0; 270];
-        ranges[0] = 0.4;
-        ranges[269] = 0.5;
-        ranges[100] = 0.3;
-        assert_eq!(f.filter(&partial(ranges), &s, &mut out), 1);
-        assert_eq!(
-            (out.ranges[0], out.ranges[269], out.ranges[100]),
-            (0.4, 0.5, SPIKE_READING_M)
-        );
+        // one end at a time (wrapped, the other end would be its neighbour)
+        for end in [0, 269] {
+            let mut f = SpikeFilter::new();
+            f.filter(&partial(vec![2.0; 270]), &s, &mut out);
+            let mut ranges = vec![2.0; 270];
+            ranges[end] = 0.4;
+            ranges[100] = 0.3;
+            assert_eq!(f.filter(&partial(ranges), &s, &mut out), 1, "end {end}");
+            assert_eq!(
+                (out.ranges[end], out.ranges[100]),
+                (0.4, SPIKE_READING_M),
+                "end {end}"
+            );
+        }
     }
 
     /// Fewer than three beams have no pair of neighbours to judge by; three on a full turn do.
