@@ -16,11 +16,22 @@ fn settings() -> Settings {
 }
 
 fn step(nav: &mut Navigator, scan: &LaserScan, vx_mps: f64, ages: InputAges) -> StepOutput {
+    step_with_roof(nav, scan, vx_mps, ages, 2.0)
+}
+
+/// [`step`] with the upward range reading `up_m`.
+fn step_with_roof(
+    nav: &mut Navigator,
+    scan: &LaserScan,
+    vx_mps: f64,
+    ages: InputAges,
+    up_m: f64,
+) -> StepOutput {
     let input = StepInput {
         scan: Some(scan),
         cloud: None,
         range_up: Some(RangeReading {
-            range_m: 2.0,
+            range_m: up_m,
             range_min_m: 0.1,
             range_max_m: 10.0,
         }),
@@ -248,27 +259,8 @@ fn the_roof_going_dark_is_not_a_vanished_sector() {
     s.navigator.vanished_hold_s = 5.0;
     let mut nav = Navigator::new(&s).unwrap();
     let scan = corridor();
-    let with_up = |nav: &mut Navigator, range_m: f64| {
-        let input = StepInput {
-            scan: Some(&scan),
-            cloud: None,
-            range_up: Some(RangeReading {
-                range_m,
-                range_min_m: 0.1,
-                range_max_m: 10.0,
-            }),
-            yaw_rate_rps: 0.0,
-            estimate: Some([1.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
-            references: References {
-                altitude_m: 1.0,
-                vx_mps: 0.0,
-                vy_mps: 0.0,
-                direction_hint_rad: None,
-            },
-            ages: InputAges::default(),
-        };
-        nav.step(&input, 0.05)
-    };
+    let with_up =
+        |nav: &mut Navigator, up_m: f64| step_with_roof(nav, &scan, 0.0, InputAges::default(), up_m);
     for _ in 0..5 {
         with_up(&mut nav, 1.0);
     }
