@@ -170,6 +170,14 @@ pub fn anchor_instances(name: &str) -> Vec<Instance> {
     parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// The anchors' soft objective `J + (rho/2) sum max(0, g)^2` of `u`, from the crate's own cost
+/// and constraints (the soft reference of an infeasible instance; a soft run's merit).
+pub fn soft_objective(ocp: &mut Ocp, p: &OcpParams, u: &[f64], rho: f64) -> f64 {
+    let mut g = vec![0.0; ocp.settings.n_constraints()];
+    ocp.constraints(p, u, &mut g);
+    ocp.cost(p, u) + 0.5 * rho * g.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

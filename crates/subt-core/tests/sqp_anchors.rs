@@ -9,20 +9,12 @@
 use serde_json::Value;
 use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
 use subt_core::solver::{SolveStatus, Solver, SolverBackend, SqpSolver};
-use subt_core::testing::{anchor_instances, anchors_path};
+use subt_core::testing::{anchor_instances, anchors_path, soft_objective};
 use subt_core::Settings;
 
 fn reference() -> Value {
     let path = anchors_path("reference.json");
     serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
-
-/// Soft objective `J + (rho/2) sum max(0, g)^2` of `u`.
-fn soft_objective(ocp: &mut Ocp, p: &OcpParams, u: &[f64], rho: f64) -> f64 {
-    let mut g = vec![0.0; ocp.settings.n_constraints()];
-    ocp.constraints(p, u, &mut g);
-    let j = ocp.cost(p, u);
-    j + 0.5 * rho * g.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>()
 }
 
 /// Checks one answer; returns a failure description.

@@ -5,15 +5,8 @@
 
 use subt_core::ocp::{Ocp, OcpParams};
 use subt_core::solver::{SolveStatus, Solver, SqpSolver};
-use subt_core::testing::anchor_instances;
+use subt_core::testing::{anchor_instances, soft_objective};
 use subt_core::Settings;
-
-/// Soft objective `J + (rho/2) sum max(0, g)^2` of `u` (the anchors' soft problem).
-fn soft_objective(ocp: &mut Ocp, p: &OcpParams, u: &[f64], rho: f64) -> f64 {
-    let mut g = vec![0.0; ocp.settings.n_constraints()];
-    ocp.constraints(p, u, &mut g);
-    ocp.cost(p, u) + 0.5 * rho * g.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>()
-}
 
 /// Starts inside `d_s` (soft from the first iteration): a wall `d` ahead, or beside, closing.
 fn inside(dxp: f64, dyp: f64, vx: f64) -> OcpParams {

@@ -189,14 +189,19 @@ mod tests {
     use super::*;
     use std::f64::consts::PI;
 
-    fn corridor(n: usize) -> LaserScan {
+    /// A full turn of `ranges.len()` beams from -pi.
+    fn turn(ranges: Vec<f64>) -> LaserScan {
         LaserScan {
             angle_min_rad: -PI,
-            angle_increment_rad: 2.0 * PI / n as f64,
+            angle_increment_rad: 2.0 * PI / ranges.len() as f64,
             range_min_m: 0.1,
             range_max_m: 15.0,
-            ranges: vec![2.0; n],
+            ranges,
         }
+    }
+
+    fn corridor(n: usize) -> LaserScan {
+        turn(vec![2.0; n])
     }
 
     fn on() -> PerceptionSettings {
@@ -289,13 +294,6 @@ mod tests {
     #[test]
     fn scans_of_two_beams_are_not_judged_and_three_are() {
         let s = on();
-        let turn = |ranges: Vec<f64>| LaserScan {
-            angle_min_rad: -PI,
-            angle_increment_rad: 2.0 * PI / ranges.len() as f64,
-            range_min_m: 0.1,
-            range_max_m: 15.0,
-            ranges,
-        };
         let mut out = SpikeFilter::buffer();
         let mut f = SpikeFilter::new();
         f.filter(&turn(vec![2.0, 2.0]), &s, &mut out);
@@ -315,13 +313,6 @@ mod tests {
         let s = on();
         let (jump, tol) = (s.spike_min_jump_m, s.spike_confirm_tolerance_m);
         let grid: Vec<f64> = (1..=16).map(|k| 0.25 * k as f64).collect();
-        let turn = |ranges: Vec<f64>| LaserScan {
-            angle_min_rad: -PI,
-            angle_increment_rad: 2.0 * PI / 3.0,
-            range_min_m: 0.1,
-            range_max_m: 15.0,
-            ranges,
-        };
         let mut out = SpikeFilter::buffer();
         let (mut spikes, mut kept) = (0, 0);
         for &a in &grid {
