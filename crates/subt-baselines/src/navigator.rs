@@ -107,10 +107,10 @@ impl BaselineNavigator {
         &self.ekf
     }
 
-    /// Whether the last step stopped for a stale scan (older than [`STALE_SCAN_S`]: the
-    /// reference velocity was zero and no obstacle constrained it).
-    pub fn scan_is_stale(&self) -> bool {
-        self.scan_age_s > STALE_SCAN_S
+    /// Whether the newest scan is at most [`STALE_SCAN_S`] old; if not, the step stops (the
+    /// reference velocity zero, no obstacle constraining it).
+    pub fn scan_is_fresh(&self) -> bool {
+        self.scan_age_s <= STALE_SCAN_S
     }
 
     /// The bins of the newest scan.
@@ -177,7 +177,7 @@ impl BaselineNavigator {
             .and_then(|f| f.psi_rad);
         let heading = self.heading.update_with_rate(input.yaw_rate_rps, dt_s, psi);
         let yaw_rate = heading.yaw_rate_ref_rps;
-        let fresh = self.scan_age_s <= STALE_SCAN_S;
+        let fresh = self.scan_is_fresh();
         let r = &input.references;
         let reference = if fresh { [r.vx_mps, r.vy_mps] } else { [0.0, 0.0] };
         let finite_state = state.iter().all(|x| x.is_finite());

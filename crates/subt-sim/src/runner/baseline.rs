@@ -92,9 +92,7 @@ impl Controller for Baseline {
     /// `brake:stale_scan` (`subt_onboard::Sensor::brake_str`) while the baseline stops for a
     /// stale scan by itself; its other inputs have no freshness brake.
     fn brake_name(&self) -> Option<&'static str> {
-        self.navigator
-            .scan_is_stale()
-            .then(|| subt_onboard::Sensor::Scan.brake_str())
+        (!self.navigator.scan_is_fresh()).then(|| subt_onboard::Sensor::Scan.brake_str())
     }
 }
 
