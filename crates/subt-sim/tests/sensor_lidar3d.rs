@@ -306,6 +306,10 @@ fn sweeping_and_polling_do_not_allocate() {
         6,
     )
     .unwrap();
+    // the first sweep in a world builds the world's triangle clusters (once per world) and
+    // sizes this sensor's list of them (once per sensor and world); none after it allocates
+    let mut warm = Vec::new();
+    lidar.sweep_now(&plant, &world, &mut warm);
     let (sum, allocs) = counted(|| {
         let mut sum = 0.0;
         for k in 0..200 {

@@ -1,6 +1,8 @@
 //! The 3D lidar: rings x columns of beams round the body's z axis (so the whole head tilts
-//! with roll and pitch), ray-cast against the world with parry (`World::cast_ray`); produces
-//! a point cloud in the sensor frame, the input of `subt_core::perception::cloud_to_scan`.
+//! with roll and pitch), each sweep cast at once by `world::SweepRaster` (the triangles
+//! rasterized into the rings x columns: the answers of `World::cast_ray` along every beam, see
+//! `tests/sweep_raster_exact.rs`, at 4-12x less cost); produces a point cloud in the sensor
+//! frame, the input of `subt_core::perception::cloud_to_scan`.
 //!
 //! Defaults are a Velodyne VLP-16 (Puck) at 10 Hz, from its datasheet: 16 channels over a
 //! vertical field of view of +15 to -15 deg (2 deg apart), 360 deg horizontal at 0.1 to 0.4 deg
@@ -18,7 +20,7 @@ use super::timing::{check_latency, check_rate, DelayLine, Schedule};
 use crate::error::SimError;
 use crate::plant::{mat_vec, Plant};
 use crate::rng::SimRng;
-use crate::world::World;
+use crate::world::{SweepRaster, World};
 
 /// 3D lidar settings (`[sensors.lidar3d]`). Defaults: a VLP-16 at 10 Hz (see the module doc).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -172,8 +174,9 @@ pub struct Lidar3d {
     schedule: Schedule,
     pending: DelayLine<Lidar3dSample>,
     rng: SimRng,
-    /// Beam directions in the body frame, ring after ring, precomputed.
-    directions_body: Vec<[f64; 3]>,
+    /// The beams (directions in the body frame, ring after ring) and their depth buffer: a
+    /// sweep is cast at once (`SweepRaster::cast`, the answers of `World::cast_ray`).
+    raster: SweepRaster,
     delivered: Lidar3dSample,
 }
 
@@ -188,19 +191,15 @@ impl Lidar3d {
             sensor_offset_m: settings.mount_offset_body_m,
             range_max_m: settings.range_max_m,
         };
-        let mut directions_body = Vec::with_capacity(n);
-        for ring in 0..settings.rings {
-            let (se, ce) = settings.ring_elevation_rad(ring).sin_cos();
-            for col in 0..settings.columns {
-                let (sa, ca) = settings.column_azimuth_rad(col).sin_cos();
-                directions_body.push([ce * ca, ce * sa, se]);
-            }
-        }
+        let elevations = (0..settings.rings)
+            .map(|ring| settings.ring_elevation_rad(ring))
+            .collect();
+        let raster = SweepRaster::new(elevations, settings.columns)?;
         Ok(Lidar3d {
             schedule: Schedule::new(settings.rate_hz),
             pending: DelayLine::new(settings.latency_s, settings.rate_hz, template.clone()),
             rng: SimRng::new(seed, stream),
-            directions_body,
+            raster,
             delivered: template,
             settings,
         })
@@ -221,7 +220,7 @@ impl Lidar3d {
         slot.stamp_s = time_s;
         sweep_into(
             &self.settings,
-            &self.directions_body,
+            &mut self.raster,
             &mut self.rng,
             plant,
             world,
@@ -252,21 +251,14 @@ impl Lidar3d {
     /// Measures a sweep now, bypassing rate and latency, into `out` (resized only if its
     /// length differs from `rings x columns`).
     pub fn sweep_now(&mut self, plant: &Plant, world: &World, out: &mut Vec<[f32; 3]>) {
-        out.resize(self.directions_body.len(), [f32::NAN; 3]);
-        sweep_into(
-            &self.settings,
-            &self.directions_body,
-            &mut self.rng,
-            plant,
-            world,
-            out,
-        );
+        out.resize(self.raster.directions_sensor().len(), [f32::NAN; 3]);
+        sweep_into(&self.settings, &mut self.raster, &mut self.rng, plant, world, out);
     }
 }
 
 fn sweep_into(
     s: &Lidar3dSettings,
-    directions_body: &[[f64; 3]],
+    raster: &mut SweepRaster,
     rng: &mut SimRng,
     plant: &Plant,
     world: &World,
@@ -277,11 +269,12 @@ fn sweep_into(
     let offset = mat_vec(&r, s.mount_offset_body_m);
     let p = state.position_world_m;
     let origin = [p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]];
-    for (point, d) in points.iter_mut().zip(directions_body) {
-        let hit = world.cast_ray(origin, mat_vec(&r, *d), s.range_max_m);
+    raster.cast(world, origin, &r, s.range_max_m);
+    let (directions, depth_m) = raster.beams_and_depths();
+    for ((point, d), &hit_m) in points.iter_mut().zip(directions).zip(depth_m) {
         // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
-        let range = match hit {
-            Some(t) if t >= s.range_min_m => {
+        let range = match hit_m {
+            t if t >= s.range_min_m && t.is_finite() => {
                 let noisy = if s.range_noise_std_m > 0.0 {
                     t + rng.normal(s.range_noise_std_m)
                 } else {

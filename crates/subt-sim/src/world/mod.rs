@@ -4,8 +4,10 @@ mod builtin;
 mod mesh;
 mod obj;
 mod random_tunnel;
+mod raster_clusters;
 mod ray_grid;
 mod stl;
+mod sweep_raster;
 mod tunnel;
 mod world_mesh;
 
@@ -17,6 +19,7 @@ pub use stl::{
     parse_stl, parse_stl_ascii, parse_stl_binary, read_stl, stl_ascii_string, stl_binary_bytes,
     write_stl_ascii, write_stl_binary,
 };
+pub use sweep_raster::SweepRaster;
 pub use tunnel::{
     Blockage, CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelGeometry, TunnelSpec,
 };

@@ -11,6 +11,7 @@ use parry3d::shape::TriMesh;
 use serde::{Deserialize, Serialize};
 
 use super::mesh::TriangleMesh;
+use super::raster_clusters::RasterClusters;
 use super::ray_grid::{choose_cell_m, GridCast, RayGrid};
 use super::{obj, stl};
 use crate::error::SimError;
@@ -54,6 +55,8 @@ pub struct World {
     /// The ray grid of [`World::cast_ray_grid`], built on its first use (it costs memory
     /// and build time, and is no faster than the BVH on the shipped meshes; see its module).
     grid: OnceLock<RayGrid>,
+    /// The clusters of [`super::SweepRaster`], built on first use.
+    raster_clusters: OnceLock<RasterClusters>,
 }
 
 impl std::fmt::Debug for World {
@@ -125,6 +128,7 @@ impl World {
             path_cumulative_m,
             bvh_build_s,
             grid: OnceLock::new(),
+            raster_clusters: OnceLock::new(),
         })
     }
 
@@ -173,6 +177,12 @@ impl World {
     /// Length of the centreline path, metres (0 without one).
     pub fn path_length_m(&self) -> f64 {
         self.path_cumulative_m.last().copied().unwrap_or(0.0)
+    }
+
+    /// The triangles in clusters for [`super::SweepRaster`], built on first use.
+    pub(super) fn raster_clusters(&self) -> &RasterClusters {
+        self.raster_clusters
+            .get_or_init(|| RasterClusters::build(&self.corners_m))
     }
 
     /// Wall-clock seconds the BVH took to build.
@@ -275,6 +285,24 @@ impl World {
         let (triangle, _) = self.trimesh.bvh().cast_ray(&ray, max_range_m as f32, test)?;
         let [a, b, c] = self.mesh.triangle_corners_m(triangle as usize);
         ray_triangle_m(origin_world_m, dir, a, b, c, max_range_m * (1.0 + 1e-6)).map(|t| t.min(max_range_m))
+    }
+
+    /// [`World::cast_ray`] by testing every triangle in f64 (no BVH): the exact nearest hit of
+    /// the f64 ray-triangle test, for tests. The BVH's f32 ray can pass a hair outside the box
+    /// of a sliver it grazes (and orders near-ties by f32 distance), so `cast_ray` can miss
+    /// such a triangle or keep one 1e-7 relative farther; this cannot.
+    #[doc(hidden)]
+    pub fn cast_ray_brute_force(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+    ) -> Option<f64> {
+        let dir = usable_ray(dir_world, max_range_m)?;
+        self.corners_m
+            .iter()
+            .filter_map(|[a, b, c]| ray_triangle_m(origin_world_m, dir, *a, *b, *c, max_range_m))
+            .min_by(f64::total_cmp)
     }
 
     fn cast_unit_ray_bvh(&self, origin_world_m: [f64; 3], dir: [f64; 3], max_range_m: f64) -> Option<f64> {

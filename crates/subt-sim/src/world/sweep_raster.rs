@@ -1,0 +1,526 @@
+//! Every ray of an organized lidar sweep (rings x columns round the sensor's z axis) cast at
+//! once, by *rasterizing* the triangles into the sweep's (ring, column) grid instead of
+//! tracing each ray through the BVH: the answers of [`World::cast_ray`] (the same nearest
+//! triangle, its distance to ~1e-15 relative), at a fraction of the cost.
+//!
+//! Per sweep, each triangle within range is moved into the sensor frame (`p = R^T (A - o)`);
+//! its angular footprint (azimuth and elevation bounds, conservative: see
+//! [`angular_bounds`]) picks the candidate beams, and each candidate beam `d` is tested
+//! against the three planes through the sensor and an edge: with `n_ab = a x b` (and
+//! cyclically), `d` goes through the triangle iff `d . n_ab`, `d . n_bc`, `d . n_ca` all have
+//! the sign of `det = a . (b x c)`, and then it meets it at `t = det / (d . n_ab + d . n_bc +
+//! d . n_ca)` (the sum is `d . n` for the triangle's normal `n = (b - a) x (c - a)`). The
+//! three products are the barycentric coordinates up to one factor, so the same tolerance as
+//! the ray-triangle test of [`World::cast_ray`] (`BARYCENTRIC_TOLERANCE`) lets a beam through a
+//! shared edge hit both sides. The depth buffer keeps the nearest `t` per beam.
+//!
+//! No occlusion culling: every triangle within range is visited once per sweep (the SubT
+//! meshes have 3k-54k triangles); the cost is one transform and a bounds computation per
+//! triangle plus three dot products per candidate beam.
+
+use super::world_mesh::BARYCENTRIC_TOLERANCE;
+use super::World;
+use crate::error::SimError;
+
+/// An organized sweep's beams and its depth buffer, built once per sensor.
+#[derive(Debug, Clone)]
+pub struct SweepRaster {
+    columns: usize,
+    /// Beam directions in the sensor frame, ring after ring: `[cos e cos a, cos e sin a,
+    /// sin e]` with `a = col * 2 pi / columns`.
+    directions_sensor: Vec<[f64; 3]>,
+    /// `(sin, cos)` of each ring's elevation.
+    ring_sin_cos: Vec<(f64, f64)>,
+    /// `sin` of each ring's elevation (ascending).
+    ring_sin: Vec<f64>,
+    /// Clusters within range and their distance, nearest first (reused per sweep).
+    order: Vec<(f64, u32)>,
+    /// `cos` and `sin` of each column's azimuth.
+    column_cos: Vec<f64>,
+    column_sin: Vec<f64>,
+    /// Nearest hit per beam, m (`INFINITY`: none within range), after [`SweepRaster::cast`].
+    depth_m: Vec<f64>,
+}
+
+impl SweepRaster {
+    /// Beams at `ring_elevations_rad` (ascending, within +-pi/2) times `columns` azimuths
+    /// spread evenly over the full turn, the first along the sensor's x axis.
+    pub fn new(ring_elevations_rad: Vec<f64>, columns: usize) -> Result<Self, SimError> {
+        if ring_elevations_rad.is_empty() || columns == 0 {
+            return Err(SimError::bad(
+                "sweep",
+                format!(
+                    "needs at least one ring and one column, got {} x {columns}",
+                    ring_elevations_rad.len()
+                ),
+            ));
+        }
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let ordered = ring_elevations_rad.windows(2).all(|w| w[0] <= w[1]);
+        let in_range = ring_elevations_rad
+            .iter()
+            .all(|e| e.is_finite() && e.abs() <= half_pi + 1e-12);
+        if !(ordered && in_range) {
+            return Err(SimError::bad(
+                "sweep.ring_elevations_rad",
+                format!("must be ascending and within +-pi/2, got {ring_elevations_rad:?}"),
+            ));
+        }
+        let mut directions_sensor = Vec::with_capacity(ring_elevations_rad.len() * columns);
+        for &e in &ring_elevations_rad {
+            let (se, ce) = e.sin_cos();
+            for col in 0..columns {
+                let (sa, ca) = column_azimuth_rad(col, columns).sin_cos();
+                directions_sensor.push([ce * ca, ce * sa, se]);
+            }
+        }
+        let n = directions_sensor.len();
+        let ring_sin_cos: Vec<(f64, f64)> = ring_elevations_rad.iter().map(|e| e.sin_cos()).collect();
+        let ring_sin = ring_sin_cos.iter().map(|sc| sc.0).collect();
+        let (column_sin, column_cos) = (0..columns)
+            .map(|col| column_azimuth_rad(col, columns).sin_cos())
+            .unzip();
+        Ok(SweepRaster {
+            ring_sin_cos,
+            ring_sin,
+            order: Vec::new(),
+            column_cos,
+            column_sin,
+            columns,
+            directions_sensor,
+            depth_m: vec![f64::INFINITY; n],
+        })
+    }
+
+    /// Beam directions in the sensor frame, ring after ring (unit vectors).
+    pub fn directions_sensor(&self) -> &[[f64; 3]] {
+        &self.directions_sensor
+    }
+
+    /// The beam directions and the distances of the last [`SweepRaster::cast`], side by side.
+    pub fn beams_and_depths(&self) -> (&[[f64; 3]], &[f64]) {
+        (&self.directions_sensor, &self.depth_m)
+    }
+
+    /// Casts every beam from `origin_world_m` with the sensor's axes `r_world_sensor` (its
+    /// columns are the sensor's x, y, z in the world frame) up to `max_range_m`; returns the
+    /// distance per beam, ring after ring, `INFINITY` where nothing is hit within range (the
+    /// answers of [`World::cast_ray`] along the rotated directions). Does not allocate.
+    pub fn cast(
+        &mut self,
+        world: &World,
+        origin_world_m: [f64; 3],
+        r_world_sensor: &[[f64; 3]; 3],
+        max_range_m: f64,
+    ) -> &[f64] {
+        self.depth_m.fill(f64::INFINITY);
+        if max_range_m.is_nan() || max_range_m <= 0.0 {
+            return &self.depth_m;
+        }
+        let r = r_world_sensor;
+        // p_sensor = R^T (p_world - o)
+        let to_sensor = |p: [f64; 3]| {
+            let q = sub(p, origin_world_m);
+            [
+                r[0][0] * q[0] + r[1][0] * q[1] + r[2][0] * q[2],
+                r[0][1] * q[0] + r[1][1] * q[1] + r[2][1] * q[2],
+                r[0][2] * q[0] + r[1][2] * q[1] + r[2][2] * q[2],
+            ]
+        };
+        let clusters = world.raster_clusters();
+        // nearest cluster first, so that far ones are found hidden behind near walls
+        self.order.clear();
+        for (i, cl) in clusters.clusters.iter().enumerate() {
+            let d = cl.distance_m(origin_world_m);
+            if d <= max_range_m {
+                self.order.push((d, i as u32));
+            }
+        }
+        self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        for k in 0..self.order.len() {
+            let (near_m, i) = self.order[k];
+            let cl = clusters.clusters[i as usize];
+            let corners = [0, 1, 2, 3, 4, 5, 6, 7].map(|c| {
+                to_sensor([
+                    if c & 1 == 0 { cl.lo_m[0] } else { cl.hi_m[0] },
+                    if c & 2 == 0 { cl.lo_m[1] } else { cl.hi_m[1] },
+                    if c & 4 == 0 { cl.lo_m[2] } else { cl.hi_m[2] },
+                ])
+            });
+            let (rings, cols) = self.candidates(box_bounds(&corners));
+            if !self.any_beyond(rings, cols, near_m) {
+                continue; // every beam that could reach the cluster already hit nearer
+            }
+            for tri in &clusters.corners_m[cl.start as usize..cl.end as usize] {
+                let [a, b, c] = tri.map(to_sensor);
+                self.rasterize([a, b, c], max_range_m);
+            }
+        }
+        &self.depth_m
+    }
+
+    /// Rasterizes one triangle (corners relative to the sensor, sensor frame).
+    fn rasterize(&mut self, [a, b, c]: [[f64; 3]; 3], max_range_m: f64) {
+        let (n_ab, n_bc, n_ca) = (cross(a, b), cross(b, c), cross(c, a));
+        let det = dot(a, n_bc);
+        if det.is_nan() || det.abs() <= 1e-300 {
+            return; // the sensor lies in the triangle's plane: seen edge-on
+        }
+        let sg = det.signum();
+        let (m1, m2, m3) = (scale(n_ab, sg), scale(n_bc, sg), scale(n_ca, sg));
+        let abs_det = det.abs();
+        let (rings, cols) = self.candidates(angular_bounds([a, b, c]));
+        // no beam meets the triangle nearer than its plane
+        let plane_m = abs_det / norm([0, 1, 2].map(|k| n_ab[k] + n_bc[k] + n_ca[k]));
+        if !self.any_beyond(rings.clone(), cols, plane_m) {
+            return;
+        }
+        for ring in rings {
+            let row = ring * self.columns;
+            let (se, ce) = self.ring_sin_cos[ring];
+            // s_i = d . m_i with d = (ce cos a, ce sin a, se): per column two products
+            let p = [ce * m1[0], ce * m2[0], ce * m3[0]];
+            let q = [ce * m1[1], ce * m2[1], ce * m3[1]];
+            let r = [se * m1[2], se * m2[2], se * m3[2]];
+            for (lo, hi) in cols.segments(self.columns) {
+                let (cos_a, sin_a) = (&self.column_cos[lo..hi], &self.column_sin[lo..hi]);
+                let depth = &mut self.depth_m[row + lo..row + hi];
+                for ((ca, sa), best) in cos_a.iter().zip(sin_a).zip(depth.iter_mut()) {
+                    let s1 = ca * p[0] + sa * q[0] + r[0];
+                    let s2 = ca * p[1] + sa * q[1] + r[1];
+                    let s3 = ca * p[2] + sa * q[2] + r[2];
+                    let sum = s1 + s2 + s3;
+                    let lim = -BARYCENTRIC_TOLERANCE * sum;
+                    let t = abs_det / sum;
+                    let hit = (sum > 0.0) & (s1 >= lim) & (s2 >= lim) & (s3 >= lim);
+                    let nearer = (t <= max_range_m) & (t < *best);
+                    *best = if hit & nearer { t } else { *best };
+                }
+            }
+        }
+    }
+
+    /// Whether any beam of the region has no hit nearer than `near_m` yet.
+    fn any_beyond(&self, rings: std::ops::Range<usize>, cols: ColumnSpan, near_m: f64) -> bool {
+        rings.into_iter().any(|ring| {
+            let row = ring * self.columns;
+            cols.segments(self.columns)
+                .any(|(lo, hi)| self.depth_m[row + lo..row + hi].iter().any(|&d| d >= near_m))
+        })
+    }
+
+    /// The rings and the column span whose beams can meet a shape with these bounds.
+    fn candidates(&self, b: AngularBounds) -> (std::ops::Range<usize>, ColumnSpan) {
+        const MARGIN: f64 = 1e-9;
+        let z = &self.ring_sin;
+        let rings = z.partition_point(|&x| x < b.sin_elevation.0 - MARGIN)
+            ..z.partition_point(|&x| x <= b.sin_elevation.1 + MARGIN);
+        let cols = match b.azimuth_rad {
+            None => ColumnSpan::All,
+            Some((lo, hi)) => {
+                // lo > -3 pi: shifted by 2 turns, `as` truncates toward zero like floor; the
+                // span is one column wider each side than floor / ceil would make it
+                let n = self.columns as i64;
+                let per_rad = self.columns as f64 / std::f64::consts::TAU;
+                let first = ((lo - MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n;
+                let last = ((hi + MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n + 1;
+                if last - first + 1 >= self.columns as i64 {
+                    ColumnSpan::All
+                } else {
+                    ColumnSpan::Span {
+                        first: first.rem_euclid(self.columns as i64) as usize,
+                        count: (last - first + 1) as usize,
+                    }
+                }
+            }
+        };
+        (rings, cols)
+    }
+}
+
+/// Azimuth of column `col` of `columns`, rad (counter-clockwise from the sensor's x).
+pub(crate) fn column_azimuth_rad(col: usize, columns: usize) -> f64 {
+    col as f64 * std::f64::consts::TAU / columns as f64
+}
+
+/// Columns `first, first + 1, ...` (`count` of them, wrapping past the last), or all.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ColumnSpan {
+    All,
+    Span { first: usize, count: usize },
+}
+
+impl ColumnSpan {
+    /// The span as at most two contiguous index ranges `[lo, hi)`.
+    fn segments(self, columns: usize) -> impl Iterator<Item = (usize, usize)> {
+        let (a, b) = match self {
+            ColumnSpan::All => ((0, columns), (0, 0)),
+            ColumnSpan::Span { first, count } if first + count <= columns => ((first, first + count), (0, 0)),
+            ColumnSpan::Span { first, count } => ((first, columns), (0, first + count - columns)),
+        };
+        [a, b].into_iter().filter(|(lo, hi)| hi > lo)
+    }
+}
+
+/// Where a shape can lie as seen from the sensor: the sine of the elevation `(min, max)`
+/// and the azimuth `(min, max)` (unwrapped: `min` may be negative, `max - min < 2 pi`;
+/// `None` = all round).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AngularBounds {
+    pub sin_elevation: (f64, f64),
+    pub azimuth_rad: Option<(f64, f64)>,
+}
+
+const FULL: AngularBounds = AngularBounds {
+    sin_elevation: (-1.0, 1.0),
+    azimuth_rad: None,
+};
+
+/// The azimuth span `(min, max)` of directions `az` (rad) known to lie within less than half
+/// a turn of each other, unwrapped round the first.
+/// widened by the error of [`fast_atan2`] that computed them.
+fn azimuth_span(az: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
+    for a in &az[1..] {
+        let d = wrap_pi(a - az[0]);
+        lo = lo.min(d);
+        hi = hi.max(d);
+    }
+    (
+        az[0] + lo - 2.0 * FAST_ATAN2_ERROR_RAD,
+        az[0] + hi + 2.0 * FAST_ATAN2_ERROR_RAD,
+    )
+}
+
+/// Bound on `|fast_atan2(y, x) - y.atan2(x)|`, rad (the polynomial's error is below 1e-5;
+/// checked by a test).
+const FAST_ATAN2_ERROR_RAD: f64 = 2e-5;
+
+/// `atan2` to within [`FAST_ATAN2_ERROR_RAD`] (a degree-11 odd polynomial for the arctangent
+/// on [0, 1], then the octant): the bounds only need to be conservative, and libm's `atan2`
+/// was a fifth of a sweep's cost.
+fn fast_atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ay < ax { (ay, ax) } else { (ax, ay) };
+    if hi.is_nan() || hi <= 0.0 {
+        return 0.0;
+    }
+    let a = lo / hi;
+    let s = a * a;
+    let mut r = (((((-0.011_721_20 * s + 0.052_653_32) * s - 0.116_432_87) * s + 0.193_543_46) * s
+        - 0.332_623_47)
+        * s
+        + 0.999_977_26)
+        * a;
+    if ay > ax {
+        r = FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = PI - r;
+    }
+    if y < 0.0 {
+        -r
+    } else {
+        r
+    }
+}
+
+/// `x` wrapped into `[-pi, pi]`, for `x` in `[-2 pi, 2 pi]` (a difference of two `atan2`s).
+fn wrap_pi(x: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if x > PI {
+        x - TAU
+    } else if x < -PI {
+        x + TAU
+    } else {
+        x
+    }
+}
+
+/// Conservative angular bounds of the points of a box, given its eight corners in the sensor
+/// frame: bounds of the (bigger) sensor-frame axis-aligned box round them, whose elevation
+/// extremes lie at its top or bottom face's nearest or farthest horizontal distance.
+fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for c in corners {
+        for k in 0..3 {
+            lo[k] = lo[k].min(c[k]);
+            hi[k] = hi[k].max(c[k]);
+        }
+    }
+    let gap = |l: f64, h: f64| l.max(-h).max(0.0);
+    let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
+    let near2 = gx * gx + gy * gy;
+    let fx = lo[0].abs().max(hi[0].abs());
+    let fy = lo[1].abs().max(hi[1].abs());
+    let far2 = fx * fx + fy * fy;
+    let sin_el = |z: f64, rho2: f64| if z == 0.0 { 0.0 } else { z / (z * z + rho2).sqrt() };
+    let top = sin_el(hi[2], if hi[2] >= 0.0 { near2 } else { far2 });
+    let bottom = sin_el(lo[2], if lo[2] <= 0.0 { near2 } else { far2 });
+    let sin_elevation = (bottom - 1e-12, top + 1e-12);
+    if near2.is_nan() || near2 <= 0.0 {
+        return AngularBounds {
+            sin_elevation,
+            azimuth_rad: None, // the box straddles the z axis
+        };
+    }
+    let az = [(lo[0], lo[1]), (hi[0], lo[1]), (lo[0], hi[1]), (hi[0], hi[1])].map(|(x, y)| fast_atan2(y, x));
+    AngularBounds {
+        sin_elevation,
+        azimuth_rad: Some(azimuth_span(&az)),
+    }
+}
+
+/// Conservative angular bounds of the triangle `p` (corners relative to the sensor, sensor
+/// frame). Seen from the sensor, the triangle is a spherical triangle whose edges are
+/// great-circle arcs, each shorter than pi.
+/// - Azimuth: along an arc that does not cross the z axis the azimuth is monotonic (the arc's
+///   projection on the xy plane is part of an ellipse centred on the axis), so unless the
+///   triangle winds round the axis its azimuths lie between its corners' (unwrapped).
+/// - Elevation: the unit vector's z along an arc of angle `theta` is a sinusoid of amplitude
+///   at most 1, so it exceeds the larger endpoint value by at most `1 - cos(theta / 2)`; and
+///   unless the triangle winds round the z axis its z extremes lie on its edges.
+pub(crate) fn angular_bounds(p: [[f64; 3]; 3]) -> AngularBounds {
+    use std::f64::consts::PI;
+    let len = p.map(norm);
+    if len.iter().any(|&l| l.is_nan() || l <= 1e-12) {
+        return FULL;
+    }
+    let u = [0, 1, 2].map(|i| scale(p[i], 1.0 / len[i]));
+    let cos_min = dot(u[0], u[1]).min(dot(u[1], u[2])).min(dot(u[2], u[0]));
+    if cos_min.is_nan() || cos_min <= -1.0 + 1e-12 {
+        return FULL; // the sensor is on an edge
+    }
+    // the widest edge bulges most; plus the rounding of the unit vectors, generously
+    let bulge = 1.0 - (0.5 * (1.0 + cos_min)).sqrt() + 1e-12;
+    let z_lo = u[0][2].min(u[1][2]).min(u[2][2]) - bulge;
+    let z_hi = u[0][2].max(u[1][2]).max(u[2][2]) + bulge;
+    let sin_elevation = (z_lo, z_hi);
+
+    let horizontal2 = |q: [f64; 3]| q[0] * q[0] + q[1] * q[1];
+    if p.iter().zip(len).any(|(q, l)| horizontal2(*q) <= 1e-18 * l * l) {
+        return FULL; // a corner on the z axis: its azimuth is undefined
+    }
+    let az = p.map(|q| fast_atan2(q[1], q[0]));
+    let (d01, d12, d20) = (
+        wrap_pi(az[1] - az[0]),
+        wrap_pi(az[2] - az[1]),
+        wrap_pi(az[0] - az[2]),
+    );
+    let near_half_turn = |d: f64| d.abs() > PI - 1e-3;
+    if near_half_turn(d01) || near_half_turn(d12) || near_half_turn(d20) || (d01 + d12 + d20).abs() > PI {
+        // an edge crosses the z axis, or the triangle winds round it (it holds a pole)
+        return FULL;
+    }
+    AngularBounds {
+        sin_elevation,
+        azimuth_rad: Some(azimuth_span(&az)),
+    }
+}
+
+fn sub(p: [f64; 3], q: [f64; 3]) -> [f64; 3] {
+    [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
+}
+
+fn cross(p: [f64; 3], q: [f64; 3]) -> [f64; 3] {
+    [
+        p[1] * q[2] - p[2] * q[1],
+        p[2] * q[0] - p[0] * q[2],
+        p[0] * q[1] - p[1] * q[0],
+    ]
+}
+
+#[inline(always)]
+fn dot(p: [f64; 3], q: [f64; 3]) -> f64 {
+    p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
+}
+
+fn norm(p: [f64; 3]) -> f64 {
+    dot(p, p).sqrt()
+}
+
+fn scale(p: [f64; 3], k: f64) -> [f64; 3] {
+    [p[0] * k, p[1] * k, p[2] * k]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_atan2_is_within_its_bound() {
+        let mut worst: f64 = 0.0;
+        for i in 0..200_000 {
+            let a = i as f64 * 0.000_031_415_9 - 3.2;
+            let r = 1.0 + (i % 7) as f64;
+            let (y, x) = (r * a.sin(), r * a.cos());
+            worst = worst.max((fast_atan2(y, x) - y.atan2(x)).abs());
+        }
+        for (y, x) in [
+            (0.0, 1.0),
+            (0.0, -1.0),
+            (1.0, 0.0),
+            (-1.0, 0.0),
+            (1.0, 1.0),
+            (-2.0, -2.0),
+        ] {
+            worst = worst.max((fast_atan2(y, x) - f64::atan2(y, x)).abs());
+        }
+        assert!(worst < 1e-5, "worst error {worst}");
+        assert!(worst > 1e-7, "a polynomial this short cannot be exact: {worst}");
+        assert_eq!(fast_atan2(0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn column_spans_wrap_into_two_segments() {
+        let segs: Vec<_> = ColumnSpan::Span { first: 8, count: 4 }.segments(10).collect();
+        assert_eq!(segs, vec![(8, 10), (0, 2)]);
+        let segs: Vec<_> = ColumnSpan::Span { first: 2, count: 3 }.segments(10).collect();
+        assert_eq!(segs, vec![(2, 5)]);
+        let segs: Vec<_> = ColumnSpan::All.segments(10).collect();
+        assert_eq!(segs, vec![(0, 10)]);
+    }
+
+    #[test]
+    fn bounds_hold_every_point_of_random_triangles() {
+        // sample points inside random triangles round the sensor: each must lie inside the
+        // bounds (azimuth modulo a full turn)
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut bounded = 0;
+        for _ in 0..4000 {
+            let p = [0; 3].map(|_| [rnd() * 3.0, rnd() * 3.0, rnd() * 3.0]);
+            let b = angular_bounds(p);
+            if b.azimuth_rad.is_some() {
+                bounded += 1;
+            }
+            for _ in 0..50 {
+                let (mut w1, mut w2) = ((rnd() + 1.0) / 2.0, (rnd() + 1.0) / 2.0);
+                if w1 + w2 > 1.0 {
+                    (w1, w2) = (1.0 - w1, 1.0 - w2);
+                }
+                let q = [0, 1, 2].map(|k| p[0][k] + w1 * (p[1][k] - p[0][k]) + w2 * (p[2][k] - p[0][k]));
+                let z = q[2] / norm(q);
+                assert!(
+                    z >= b.sin_elevation.0 - 1e-12 && z <= b.sin_elevation.1 + 1e-12,
+                    "{p:?}: sin elevation {z} outside {:?}",
+                    b.sin_elevation
+                );
+                if let Some((lo, hi)) = b.azimuth_rad {
+                    let az = q[1].atan2(q[0]);
+                    let k = ((lo - az) / std::f64::consts::TAU).ceil();
+                    let az = az + k * std::f64::consts::TAU; // the first turn at or above lo
+                    assert!(az <= hi + 1e-12, "{p:?}: azimuth {az} outside [{lo}, {hi}]");
+                }
+            }
+        }
+        // most random triangles do not wind round the axis: the azimuth bound is exercised
+        assert!(bounded > 2000, "only {bounded} of 4000 had an azimuth bound");
+    }
+}
