@@ -6,10 +6,10 @@
 //! (`World::cast_ray_brute_force`), which the raster must match; `cast_ray`'s BVH casts an
 //! f32 ray and orders near-ties by f32 distance, so it can miss a sliver it grazes or keep a
 //! hit 1e-7 relative farther (both seen on `subt_simple_tunnel_02`). Sweeps from points along
-//! every built-in world's path with random attitudes, in the geometries of a VLP-16, an OS0-32
+//! every built-in world's path and of builder tunnels, with random attitudes, in the geometries of a VLP-16, an OS0-32
 //! and a head that sees both poles; short and long ranges.
 
-use subt_sim::world::{SweepRaster, BUILTIN_WORLD_NAMES};
+use subt_sim::world::{CrossSection, RandomTunnelSettings, SweepRaster, TunnelSpec, BUILTIN_WORLD_NAMES};
 use subt_sim::World;
 
 /// SplitMix64: a small deterministic generator for the test poses.
@@ -119,6 +119,32 @@ fn raster_matches_cast_ray_on_every_builtin_world() {
                 "{name} {head}: {overruled} of {beams} beams"
             );
         }
+    }
+}
+
+#[test]
+fn raster_matches_cast_ray_in_builder_tunnels() {
+    // axis-aligned walls and floors (beams along them, through their shared edges, and the
+    // level rings of a level head), and random tunnels with junctions and rough walls
+    let mut worlds = vec![TunnelSpec::straight(50.0, CrossSection::rectangular(4.0, 3.0))
+        .build_world()
+        .unwrap()];
+    for seed in 0..3 {
+        worlds.push(
+            TunnelSpec::random(seed, &RandomTunnelSettings::default())
+                .unwrap()
+                .build_world()
+                .unwrap(),
+        );
+    }
+    let mut raster = SweepRaster::new(rings(16, -15.0, 15.0), 1800).unwrap();
+    for (w, world) in worlds.iter().enumerate() {
+        let (beams, hits, overruled) = check(world, &mut raster, 1000 + w as u64, 6);
+        assert!(hits * 4 > beams, "world {w}: {hits} hits of {beams} beams");
+        assert!(
+            overruled * 10_000 < beams,
+            "world {w}: {overruled} of {beams} beams"
+        );
     }
 }
 

@@ -169,7 +169,17 @@ impl SweepRaster {
         let sg = det.signum();
         let (m1, m2, m3) = (scale(n_ab, sg), scale(n_bc, sg), scale(n_ca, sg));
         let abs_det = det.abs();
-        let (rings, cols) = self.candidates(angular_bounds([a, b, c]));
+        // elevation first: most triangles that miss the rings are dropped before any atan2
+        let (sin_elevation, azimuth_known) = elevation_bounds([a, b, c], [m1, m2, m3]);
+        let rings = self.rings_within(sin_elevation);
+        if rings.is_empty() {
+            return;
+        }
+        let cols = self.columns_within(if azimuth_known {
+            azimuth_of_corners([a, b, c])
+        } else {
+            None
+        });
         // no beam meets the triangle nearer than its plane
         let plane_m = abs_det / norm([0, 1, 2].map(|k| n_ab[k] + n_bc[k] + n_ca[k]));
         if !self.any_beyond(rings.clone(), cols, plane_m) {
@@ -211,30 +221,39 @@ impl SweepRaster {
 
     /// The rings and the column span whose beams can meet a shape with these bounds.
     fn candidates(&self, b: AngularBounds) -> (std::ops::Range<usize>, ColumnSpan) {
+        (
+            self.rings_within(b.sin_elevation),
+            self.columns_within(b.azimuth_rad),
+        )
+    }
+
+    /// The rings whose elevation's sine lies in `[lo, hi]` (with a margin).
+    fn rings_within(&self, (lo, hi): (f64, f64)) -> std::ops::Range<usize> {
         const MARGIN: f64 = 1e-9;
         let z = &self.ring_sin;
-        let rings = z.partition_point(|&x| x < b.sin_elevation.0 - MARGIN)
-            ..z.partition_point(|&x| x <= b.sin_elevation.1 + MARGIN);
-        let cols = match b.azimuth_rad {
-            None => ColumnSpan::All,
-            Some((lo, hi)) => {
-                // lo > -3 pi: shifted by 2 turns, `as` truncates toward zero like floor; the
-                // span is one column wider each side than floor / ceil would make it
-                let n = self.columns as i64;
-                let per_rad = self.columns as f64 / std::f64::consts::TAU;
-                let first = ((lo - MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n;
-                let last = ((hi + MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n + 1;
-                if last - first + 1 >= self.columns as i64 {
-                    ColumnSpan::All
-                } else {
-                    ColumnSpan::Span {
-                        first: first.rem_euclid(self.columns as i64) as usize,
-                        count: (last - first + 1) as usize,
-                    }
-                }
-            }
+        z.partition_point(|&x| x < lo - MARGIN)..z.partition_point(|&x| x <= hi + MARGIN)
+    }
+
+    /// The columns whose azimuth lies in the unwrapped span (with a margin), all if `None`.
+    fn columns_within(&self, azimuth_rad: Option<(f64, f64)>) -> ColumnSpan {
+        const MARGIN: f64 = 1e-9;
+        let Some((lo, hi)) = azimuth_rad else {
+            return ColumnSpan::All;
         };
-        (rings, cols)
+        // lo > -3 pi: shifted by 2 turns, `as` truncates toward zero like floor; the span is
+        // one column wider each side than floor / ceil would make it
+        let n = self.columns as i64;
+        let per_rad = self.columns as f64 / std::f64::consts::TAU;
+        let first = ((lo - MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n;
+        let last = ((hi + MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n + 1;
+        if last - first + 1 >= n {
+            ColumnSpan::All
+        } else {
+            ColumnSpan::Span {
+                first: first.rem_euclid(n) as usize,
+                count: (last - first + 1) as usize,
+            }
+        }
     }
 }
 
@@ -373,50 +392,71 @@ fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
 }
 
 /// Conservative angular bounds of the triangle `p` (corners relative to the sensor, sensor
-/// frame). Seen from the sensor, the triangle is a spherical triangle whose edges are
-/// great-circle arcs, each shorter than pi.
+/// frame; `m` the planes through the sensor and each edge, `p[0] x p[1]`, `p[1] x p[2]`,
+/// `p[2] x p[0]`, each times the sign of `det`). Seen from the sensor, the triangle is a
+/// spherical triangle whose edges are great-circle arcs, each shorter than pi, inside an open
+/// hemisphere.
+/// - It holds the pole `+z` iff the beam `+z` passes all three edge tests (`m_i . z >= 0`),
+///   `-z` likewise; tested with a margin, so a pole on an edge counts as held.
+/// - Elevation: the unit vector's z along an arc of angle `theta` is a sinusoid of amplitude
+///   at most 1, so it exceeds the larger endpoint value by at most `1 - cos(theta / 2)`; the
+///   z extremes of a spherical triangle lie on its edges except at a pole it holds.
 /// - Azimuth: along an arc that does not cross the z axis the azimuth is monotonic (the arc's
 ///   projection on the xy plane is part of an ellipse centred on the axis), so unless the
-///   triangle winds round the axis its azimuths lie between its corners' (unwrapped).
-/// - Elevation: the unit vector's z along an arc of angle `theta` is a sinusoid of amplitude
-///   at most 1, so it exceeds the larger endpoint value by at most `1 - cos(theta / 2)`; and
-///   unless the triangle winds round the z axis its z extremes lie on its edges.
-pub(crate) fn angular_bounds(p: [[f64; 3]; 3]) -> AngularBounds {
-    use std::f64::consts::PI;
+///   triangle holds a pole its azimuths lie between its corners' (unwrapped).
+pub(crate) fn angular_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> AngularBounds {
+    let (sin_elevation, azimuth_known) = elevation_bounds(p, m);
+    AngularBounds {
+        sin_elevation,
+        azimuth_rad: if azimuth_known {
+            azimuth_of_corners(p)
+        } else {
+            None
+        },
+    }
+}
+
+/// The elevation part of [`angular_bounds`] (the sine's `(min, max)`), and whether the
+/// azimuth can be bounded from the corners (no pole held, no corner on the z axis).
+fn elevation_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> ((f64, f64), bool) {
     let len = p.map(norm);
     if len.iter().any(|&l| l.is_nan() || l <= 1e-12) {
-        return FULL;
+        return (FULL.sin_elevation, false);
     }
     let u = [0, 1, 2].map(|i| scale(p[i], 1.0 / len[i]));
     let cos_min = dot(u[0], u[1]).min(dot(u[1], u[2])).min(dot(u[2], u[0]));
     if cos_min.is_nan() || cos_min <= -1.0 + 1e-12 {
-        return FULL; // the sensor is on an edge
+        return (FULL.sin_elevation, false); // the sensor is on an edge
     }
+    let margin = 1e-9 * (m[0][2].abs() + m[1][2].abs() + m[2][2].abs());
+    let holds_up = m.iter().all(|mi| mi[2] >= -margin);
+    let holds_down = m.iter().all(|mi| mi[2] <= margin);
     // the widest edge bulges most; plus the rounding of the unit vectors, generously
     let bulge = 1.0 - (0.5 * (1.0 + cos_min)).sqrt() + 1e-12;
-    let z_lo = u[0][2].min(u[1][2]).min(u[2][2]) - bulge;
-    let z_hi = u[0][2].max(u[1][2]).max(u[2][2]) + bulge;
-    let sin_elevation = (z_lo, z_hi);
-
+    let z_lo = if holds_down {
+        -1.0
+    } else {
+        u[0][2].min(u[1][2]).min(u[2][2]) - bulge
+    };
+    let z_hi = if holds_up {
+        1.0
+    } else {
+        u[0][2].max(u[1][2]).max(u[2][2]) + bulge
+    };
     let horizontal2 = |q: [f64; 3]| q[0] * q[0] + q[1] * q[1];
-    if p.iter().zip(len).any(|(q, l)| horizontal2(*q) <= 1e-18 * l * l) {
-        return FULL; // a corner on the z axis: its azimuth is undefined
-    }
+    let on_axis = p.iter().zip(len).any(|(q, l)| horizontal2(*q) <= 1e-18 * l * l);
+    ((z_lo, z_hi), !(holds_up || holds_down || on_axis))
+}
+
+/// The azimuth span of a triangle that holds no pole and has no corner on the z axis, from
+/// its corners; `None` (all round) if an edge passes too near the axis to tell.
+fn azimuth_of_corners(p: [[f64; 3]; 3]) -> Option<(f64, f64)> {
     let az = p.map(|q| fast_atan2(q[1], q[0]));
-    let (d01, d12, d20) = (
-        wrap_pi(az[1] - az[0]),
-        wrap_pi(az[2] - az[1]),
-        wrap_pi(az[0] - az[2]),
-    );
-    let near_half_turn = |d: f64| d.abs() > PI - 1e-3;
-    if near_half_turn(d01) || near_half_turn(d12) || near_half_turn(d20) || (d01 + d12 + d20).abs() > PI {
-        // an edge crosses the z axis, or the triangle winds round it (it holds a pole)
-        return FULL;
+    let near_half_turn = |i: usize, j: usize| wrap_pi(az[j] - az[i]).abs() > std::f64::consts::PI - 1e-3;
+    if near_half_turn(0, 1) || near_half_turn(1, 2) || near_half_turn(2, 0) {
+        return None;
     }
-    AngularBounds {
-        sin_elevation,
-        azimuth_rad: Some(azimuth_span(&az)),
-    }
+    Some(azimuth_span(&az))
 }
 
 fn sub(p: [f64; 3], q: [f64; 3]) -> [f64; 3] {
@@ -496,7 +536,9 @@ mod tests {
         let mut bounded = 0;
         for _ in 0..4000 {
             let p = [0; 3].map(|_| [rnd() * 3.0, rnd() * 3.0, rnd() * 3.0]);
-            let b = angular_bounds(p);
+            let det = dot(p[0], cross(p[1], p[2]));
+            let m = [cross(p[0], p[1]), cross(p[1], p[2]), cross(p[2], p[0])].map(|n| scale(n, det.signum()));
+            let b = angular_bounds(p, m);
             if b.azimuth_rad.is_some() {
                 bounded += 1;
             }
