@@ -391,7 +391,7 @@ fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
     }
 }
 
-/// Conservative angular bounds of the triangle `p` (corners relative to the sensor, sensor
+/// Conservative elevation bounds of the triangle `p` (corners relative to the sensor, sensor
 /// frame; `m` the planes through the sensor and each edge, `p[0] x p[1]`, `p[1] x p[2]`,
 /// `p[2] x p[0]`, each times the sign of `det`). Seen from the sensor, the triangle is a
 /// spherical triangle whose edges are great-circle arcs, each shorter than pi, inside an open
@@ -404,20 +404,9 @@ fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
 /// - Azimuth: along an arc that does not cross the z axis the azimuth is monotonic (the arc's
 ///   projection on the xy plane is part of an ellipse centred on the axis), so unless the
 ///   triangle holds a pole its azimuths lie between its corners' (unwrapped).
-pub(crate) fn angular_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> AngularBounds {
-    let (sin_elevation, azimuth_known) = elevation_bounds(p, m);
-    AngularBounds {
-        sin_elevation,
-        azimuth_rad: if azimuth_known {
-            azimuth_of_corners(p)
-        } else {
-            None
-        },
-    }
-}
-
-/// The elevation part of [`angular_bounds`] (the sine's `(min, max)`), and whether the
-/// azimuth can be bounded from the corners (no pole held, no corner on the z axis).
+///
+/// Returns the elevation part (the sine's `(min, max)`) and whether the azimuth can be
+/// bounded from the corners ([`azimuth_of_corners`]: no pole held, no corner on the z axis).
 fn elevation_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> ((f64, f64), bool) {
     let len = p.map(norm);
     if len.iter().any(|&l| l.is_nan() || l <= 1e-12) {
@@ -487,6 +476,19 @@ fn scale(p: [f64; 3], k: f64) -> [f64; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Both bounds of a triangle, as `rasterize` takes them.
+    fn angular_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> AngularBounds {
+        let (sin_elevation, azimuth_known) = elevation_bounds(p, m);
+        AngularBounds {
+            sin_elevation,
+            azimuth_rad: if azimuth_known {
+                azimuth_of_corners(p)
+            } else {
+                None
+            },
+        }
+    }
 
     #[test]
     fn fast_atan2_is_within_its_bound() {
