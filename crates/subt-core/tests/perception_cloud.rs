@@ -178,6 +178,9 @@ fn band_limits_and_footprint() {
     assert_eq!(returns.len(), 1, "{returns:?}");
     let (k, r) = returns[0];
     assert_eq!(k, 180, "azimuth 0 is the bin [0, 1) deg");
+    // the scan's beam k is at the centre of bin k: beam 180 at +0.5 deg
+    let beam_rad = red.scan.angle_min_rad + k as f64 * red.scan.angle_increment_rad;
+    assert!((beam_rad - 0.5_f64.to_radians()).abs() < 1e-12, "{beam_rad}");
     assert!((r - 2.0).abs() < 1e-6);
     assert!((red.roof.unwrap().distance_m - 0.31).abs() < 1e-6);
     assert!((red.floor.unwrap().distance_m - 0.31).abs() < 1e-6);
@@ -192,6 +195,41 @@ fn band_limits_and_footprint() {
 }
 
 #[test]
+fn points_beside_the_footprint_are_neither_roof_nor_floor() {
+    // footprint radius 0.5 m (default): roof and floor from the points over and under it
+    // only, however near the ones beside it are
+    let s = PerceptionSettings::default();
+    assert_eq!(s.cloud_footprint_radius_m, 0.5);
+    let mut red = CloudScan::new(&s);
+    let pts = [
+        [0.2, 0.2, 0.5],
+        [0.0, 0.9, 0.31],
+        [0.3, 0.0, -0.6],
+        [0.9, 0.0, -0.35],
+    ];
+    cloud_to_scan(&cloud(&pts), &s, Levelling::LEVEL, &mut red).unwrap();
+    assert!((red.roof.unwrap().distance_m - 0.5).abs() < 1e-6);
+    assert!((red.floor.unwrap().distance_m - 0.6).abs() < 1e-6);
+}
+
+#[test]
+fn a_sideways_sensor_offset_moves_the_points_into_the_body_frame() {
+    // a sensor 0.5 m to the left of the body centre sees a point 1 m ahead of it: in the body
+    // frame it is at (1, 0.5), azimuth 26.6 deg (bin 206), 1.118 m away
+    let s = PerceptionSettings::default();
+    let mut red = CloudScan::new(&s);
+    let pts = [[1.0, 0.0, 0.0]];
+    let left = PointCloud {
+        sensor_offset_m: [0.0, 0.5, 0.0],
+        ..cloud(&pts)
+    };
+    cloud_to_scan(&left, &s, Levelling::LEVEL, &mut red).unwrap();
+    let returns: Vec<usize> = (0..360).filter(|&k| red.scan.ranges[k].is_finite()).collect();
+    assert_eq!(returns, vec![206]);
+    assert!((red.scan.ranges[206] - 1.25_f64.sqrt()).abs() < 1e-6);
+}
+
+#[test]
 fn nan_zero_and_far_points_are_ignored_and_empty_is_an_error() {
     let s = PerceptionSettings::default();
     let mut red = CloudScan::new(&s);
@@ -201,10 +239,17 @@ fn nan_zero_and_far_points_are_ignored_and_empty_is_an_error() {
         [50.0, 0.0, 0.0],
         [0.0, 1.5, 0.0],
         [f32::INFINITY, 0.0, 0.0],
+        [0.0, -25.0, 0.1],
     ];
     cloud_to_scan(&cloud(&pts), &s, Levelling::LEVEL, &mut red).unwrap();
-    assert_eq!(red.valid_points, 1);
-    assert_eq!(red.scan.ranges.iter().filter(|r| r.is_finite()).count(), 1);
+    // beyond range_max_m (30 m) ignored, 25 m kept
+    assert_eq!(red.valid_points, 2);
+    assert_eq!(red.scan.ranges.iter().filter(|r| r.is_finite()).count(), 2);
+    assert!(
+        (red.scan.ranges[90] - 25.0).abs() < 1e-5,
+        "{}",
+        red.scan.ranges[90]
+    );
     assert_eq!(
         cloud_to_scan(&cloud(&[]), &s, Levelling::LEVEL, &mut red),
         Err(CloudError::Empty)

@@ -388,6 +388,18 @@ mod tests {
     use crate::Settings;
 
     #[test]
+    fn reading_meanings_print_as_they_are_written_in_settings() {
+        for m in [
+            ReadingMeaning::Invalid,
+            ReadingMeaning::NoReturn,
+            ReadingMeaning::ReturnAtRangeMin,
+        ] {
+            assert_eq!(serde_json::to_string(&m).unwrap(), format!("\"{}\"", m.as_str()));
+        }
+        assert_eq!(ReadingMeaning::NoReturn.as_str(), "no-return");
+    }
+
+    #[test]
     fn defaults_are_valid() {
         PerceptionSettings::default().validate().unwrap();
     }
