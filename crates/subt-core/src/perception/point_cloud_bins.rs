@@ -109,6 +109,28 @@ mod tests {
     use super::*;
     use crate::rng::SimRng;
 
+    /// The fast path's guess: a point well inside bin `k` is in it (at any distance) and in
+    /// neither neighbour; a point on an edge is in no bin (the exact `atan2` decides).
+    #[test]
+    fn a_point_inside_a_bin_is_contained_and_one_on_its_edge_is_not() {
+        let bins = 360;
+        let edges = BinEdges::new(bins);
+        let inc = TAU / bins as f64;
+        for k in [0, 1, 90, 179, 180, 359] {
+            for r in [0.3, 1.0, 30.0] {
+                let a = -PI + (k as f64 + 0.5) * inc;
+                let (x, y) = (r * a.cos(), r * a.sin());
+                assert!(edges.contains(k, x, y), "bin {k}, r {r}");
+                assert!(k == 0 || !edges.contains(k - 1, x, y), "bin {k} in {}", k - 1);
+                assert!(!edges.contains(k + 1, x, y), "bin {k} in {}", k + 1);
+                let e = -PI + k as f64 * inc; // the bin's lower edge
+                let (ex, ey) = (r * e.cos(), r * e.sin());
+                assert!(!edges.contains(k, ex, ey) && (k == 0 || !edges.contains(k - 1, ex, ey)));
+            }
+        }
+        assert!(!edges.contains(bins, 1.0, 0.0), "no bin past the last");
+    }
+
     /// The polynomial's error, on a dense grid of the octant and on random points of every
     /// quadrant, is within a sixth of the bound the binning relies on.
     #[test]
