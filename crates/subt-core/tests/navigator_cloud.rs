@@ -228,7 +228,7 @@ fn a_planes_step_with_a_cloud_does_not_allocate() {
     });
     assert!(counter_is_live());
     assert_eq!(n, 0, "{n} allocations in 20 steps with clouds");
-    assert_eq!(nav.clouds_used(), 13);
+    assert_eq!((nav.clouds_used(), nav.clouds_rejected()), (13, 0));
 }
 
 #[test]

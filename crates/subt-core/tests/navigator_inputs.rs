@@ -106,6 +106,7 @@ fn a_late_scan_is_moved_by_the_velocity_over_its_age() {
         out.distances_m
     );
     assert_eq!(nav.compensated_age_max_s(), 0.3);
+    assert_eq!(nav.compensated_steps(), 2, "the late and the old scan's steps");
     // switched off: used as if measured now
     let mut s = settings();
     s.navigator.max_compensated_age_s = 0.0;
@@ -136,6 +137,11 @@ fn a_spike_is_no_reading_and_a_thin_obstacle_seen_twice_is_kept() {
     pole.ranges[275] = 0.6;
     step(&mut nav, &pole, 0.0, InputAges::default());
     let out = step(&mut nav, &pole, 0.0, InputAges::default());
+    assert_eq!(
+        nav.scan_spikes_rejected(),
+        2,
+        "the spike, and the pole's first scan"
+    );
     let expected = 0.6 * 5f64.to_radians().cos();
     assert!(
         (out.distances_m[Y_PLUS] - expected).abs() < 1e-6,
@@ -152,6 +158,57 @@ fn a_spike_is_no_reading_and_a_thin_obstacle_seen_twice_is_kept() {
         (out.distances_m[Y_PLUS] - 0.3).abs() < 1e-6,
         "{:?}",
         out.distances_m
+    );
+}
+
+#[test]
+fn an_upward_range_spike_is_no_reading_and_each_is_counted() {
+    let mut nav = Navigator::new(&settings()).unwrap();
+    let scan = corridor();
+    let roof = |nav: &mut Navigator, up_m| step_with_roof(nav, &scan, 0.0, InputAges::default(), up_m);
+    roof(&mut nav, 2.0);
+    // two lone readings of 0.3 m (a bird, a drip): neither reaches the roof's distance
+    for _ in 0..2 {
+        let out = roof(&mut nav, 0.3);
+        assert!((out.distances_m[4] - 2.0).abs() < 1e-6, "{:?}", out.distances_m);
+        roof(&mut nav, 2.0);
+    }
+    assert_eq!(nav.range_spikes_rejected(), 2, "two spikes");
+    assert_eq!(nav.scan_spikes_rejected(), 0, "the scans were clean");
+}
+
+/// Hovering with a plant whose thrust is 0.85 times the command (a heavy vehicle): the
+/// accelerometer reads `0.85 T_sent`, the estimate converges to 0.85, and the thrust sent is
+/// the OCP's divided by `1 + dead(k_hat - 1)`, inside the OCP's thrust box.
+#[test]
+fn a_weak_thrust_is_learnt_and_the_ocp_thrust_is_sent_divided() {
+    let s = settings();
+    let mut nav = Navigator::new(&s).unwrap();
+    let scan = corridor();
+    let k_true = 0.85;
+    let mut sent_mps2 = 9.8;
+    let mut out = step(&mut nav, &scan, 0.0, InputAges::default());
+    for _ in 0..200 {
+        for _ in 0..4 {
+            let _ = nav.on_imu([0.0; 3], [0.0, 0.0, k_true * sent_mps2], 0.0125);
+        }
+        out = step(&mut nav, &scan, 0.0, InputAges::default());
+        sent_mps2 = out.command.thrust_mps2;
+    }
+    let k_hat = nav.thrust_scale_estimate();
+    assert!((k_hat - k_true).abs() < 0.01, "k_hat {k_hat}");
+    let nav_s = &s.navigator;
+    let divisor = 1.0 + (k_hat - 1.0 + nav_s.thrust_scale_deadband).max(-nav_s.thrust_scale_max_error);
+    let ocp_mps2 = nav.plan()[2];
+    let want = (ocp_mps2 / divisor).clamp(s.ocp.thrust_min_mps2, s.ocp.thrust_max_mps2);
+    assert!(
+        divisor < 0.9 && want > ocp_mps2 + 0.5,
+        "the correction is not a no-op here"
+    );
+    assert!(
+        (out.command.thrust_mps2 - want).abs() < 1e-9,
+        "sent {} want {want} (OCP {ocp_mps2}, divisor {divisor})",
+        out.command.thrust_mps2
     );
 }
 
