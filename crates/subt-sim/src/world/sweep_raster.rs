@@ -3,20 +3,22 @@
 //! tracing each ray through the BVH: the answers of [`World::cast_ray`] (the same nearest
 //! triangle, its distance to ~1e-15 relative), at a fraction of the cost.
 //!
-//! Per sweep, each triangle within range is moved into the sensor frame (`p = R^T (A - o)`);
-//! its angular footprint (azimuth and elevation bounds, conservative: see
-//! [`angular_bounds`]) picks the candidate beams, and each candidate beam `d` is tested
-//! against the three planes through the sensor and an edge: with `n_ab = a x b` (and
-//! cyclically), `d` goes through the triangle iff `d . n_ab`, `d . n_bc`, `d . n_ca` all have
-//! the sign of `det = a . (b x c)`, and then it meets it at `t = det / (d . n_ab + d . n_bc +
-//! d . n_ca)` (the sum is `d . n` for the triangle's normal `n = (b - a) x (c - a)`). The
-//! three products are the barycentric coordinates up to one factor, so the same tolerance as
-//! the ray-triangle test of [`World::cast_ray`] (`BARYCENTRIC_TOLERANCE`) lets a beam through a
-//! shared edge hit both sides. The depth buffer keeps the nearest `t` per beam.
-//!
-//! No occlusion culling: every triangle within range is visited once per sweep (the SubT
-//! meshes have 3k-54k triangles); the cost is one transform and a bounds computation per
-//! triangle plus three dot products per candidate beam.
+//! Per sweep, the world's triangle clusters (`raster_clusters.rs`: runs of at most 8 nearby
+//! triangles with their box) within range are visited nearest first; a cluster whose every
+//! candidate beam (from its box's angular bounds) already hit something nearer than the box
+//! is skipped. Each triangle of the others is moved into the sensor frame
+//! (`p = R^T (A - o)`); its conservative elevation bounds (see [`elevation_bounds`]), then
+//! its azimuth bounds pick the candidate beams (none: dropped before any `atan2`); if each
+//! of them already hit nearer than the triangle's plane, it is skipped too. Each candidate
+//! beam `d` is tested against the three planes through the sensor and an edge: with
+//! `n_ab = a x b` (and cyclically), `d` goes through the triangle iff `d . n_ab`, `d . n_bc`,
+//! `d . n_ca` all have the sign of `det = a . (b x c)`, and then it meets it at
+//! `t = det / (d . n_ab + d . n_bc + d . n_ca)` (the sum is `d . n` for the triangle's normal
+//! `n = (b - a) x (c - a)`). The three products are the barycentric coordinates up to one
+//! factor, so the same tolerance as the ray-triangle test of [`World::cast_ray`]
+//! (`BARYCENTRIC_TOLERANCE`) lets a beam through a shared edge hit both sides. The depth
+//! buffer keeps the nearest `t` per beam, so the order of the visits and the skips change
+//! the cost only, never the answer.
 
 use super::world_mesh::BARYCENTRIC_TOLERANCE;
 use super::World;
