@@ -11,6 +11,7 @@
 //! they differ, the exact f64 answer over every triangle decides and must be the raster's:
 //! the last column counts the beams where it overruled `cast_ray`).
 
+use subt_sim::plant::rotation_zyx;
 use subt_sim::runner::thread_cpu_time_s;
 use subt_sim::world::{SweepRaster, BUILTIN_WORLD_NAMES};
 use subt_sim::World;
@@ -47,15 +48,7 @@ fn pose_at(world: &World, pose: usize) -> ([f64; 3], [[f64; 3]; 3]) {
         ([0, 1, 2].map(|k| lo[k] + (0.2 + 0.6 * f) * (hi[k] - lo[k])), 0.0)
     };
     let (roll, pitch) = (0.05 * (pose as f64).sin(), 0.07 * (pose as f64 * 0.7).cos());
-    let (sr, cr) = f64::sin_cos(roll);
-    let (sp, cp) = f64::sin_cos(pitch);
-    let (sy, cy) = f64::sin_cos(yaw);
-    let r = [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ];
-    (origin, r)
+    (origin, rotation_zyx(roll, pitch, yaw))
 }
 
 fn main() -> Result<(), subt_sim::SimError> {

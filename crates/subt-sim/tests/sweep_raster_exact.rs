@@ -9,6 +9,7 @@
 //! every built-in world's path and of builder tunnels, with random attitudes, in the geometries of a VLP-16, an OS0-32
 //! and a head that sees both poles; short and long ranges.
 
+use subt_sim::plant::rotation_zyx;
 use subt_sim::world::{CrossSection, RandomTunnelSettings, SweepRaster, TunnelSpec, BUILTIN_WORLD_NAMES};
 use subt_sim::World;
 
@@ -33,18 +34,6 @@ fn rings(n: usize, lo_deg: f64, hi_deg: f64) -> Vec<f64> {
     (0..n)
         .map(|k| (lo_deg + (hi_deg - lo_deg) * k as f64 / (n - 1) as f64).to_radians())
         .collect()
-}
-
-/// World-from-sensor rotation for roll, pitch, yaw (z-y-x).
-fn rotation(roll: f64, pitch: f64, yaw: f64) -> [[f64; 3]; 3] {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    [
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ]
 }
 
 fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
@@ -72,7 +61,7 @@ fn check(world: &World, raster: &mut SweepRaster, seed: u64, poses: usize) -> (u
     let (mut beams, mut hits, mut overruled) = (0, 0, 0);
     for pose in 0..poses {
         let origin = path_point(world, &mut rng);
-        let r = rotation(rng.range(-0.6, 0.6), rng.range(-0.6, 0.6), rng.range(-3.2, 3.2));
+        let r = rotation_zyx(rng.range(-0.6, 0.6), rng.range(-0.6, 0.6), rng.range(-3.2, 3.2));
         let range_m = if pose % 3 == 2 { rng.range(0.5, 3.0) } else { 100.0 };
         let depth = raster.cast(world, origin, &r, range_m).to_vec();
         for (i, (d, got)) in raster.directions_sensor().iter().zip(&depth).enumerate() {
