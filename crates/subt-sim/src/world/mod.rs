@@ -5,7 +5,6 @@ mod mesh;
 mod obj;
 mod random_tunnel;
 mod raster_clusters;
-mod ray_grid;
 mod stl;
 mod sweep_raster;
 mod tunnel;

@@ -12,7 +12,6 @@ use serde::{Deserialize, Serialize};
 
 use super::mesh::TriangleMesh;
 use super::raster_clusters::RasterClusters;
-use super::ray_grid::{choose_cell_m, GridCast, RayGrid};
 use super::{obj, stl};
 use crate::error::SimError;
 
@@ -52,9 +51,6 @@ pub struct World {
     path_world_m: Vec<[f64; 3]>,
     path_cumulative_m: Vec<f64>,
     bvh_build_s: f64,
-    /// The ray grid of [`World::cast_ray_grid`], built on its first use (it costs memory
-    /// and build time, and is no faster than the BVH on the shipped meshes; see its module).
-    grid: OnceLock<RayGrid>,
     /// The clusters of [`super::SweepRaster`], built on first use.
     raster_clusters: OnceLock<RasterClusters>,
 }
@@ -127,7 +123,6 @@ impl World {
             path_world_m,
             path_cumulative_m,
             bvh_build_s,
-            grid: OnceLock::new(),
             raster_clusters: OnceLock::new(),
         })
     }
@@ -190,44 +185,6 @@ impl World {
         self.bvh_build_s
     }
 
-    /// The ray grid, built now if this is its first use.
-    fn grid(&self) -> &RayGrid {
-        self.grid
-            .get_or_init(|| RayGrid::build(&self.mesh, choose_cell_m(&self.mesh)))
-    }
-
-    /// Builds the ray grid now (if not yet built) and returns the wall-clock seconds that took
-    /// (0 if it was already built).
-    pub fn build_ray_grid(&self) -> f64 {
-        let started = Instant::now();
-        self.grid();
-        started.elapsed().as_secs_f64()
-    }
-
-    /// The ray grid's cell edge (m), cells along x, y, z, and heap bytes (for benchmarks).
-    pub fn ray_grid_shape(&self) -> (f64, [usize; 3], usize) {
-        let grid = self.grid();
-        (grid.cell_m(), grid.dims(), grid.heap_bytes())
-    }
-
-    /// Replaces the ray grid by one with cells of edge `cell_m` (for benchmarks and tests of
-    /// the cell size; by default it is chosen from the mesh). Errors unless `cell_m` is
-    /// positive and finite and the grid has at most 2^26 cells.
-    pub fn rebuild_ray_grid(&mut self, cell_m: f64) -> Result<(), SimError> {
-        let (lo, hi) = (self.bounds_min_world_m, self.bounds_max_world_m);
-        let cells = (0..3)
-            .map(|k| ((hi[k] - lo[k]) / cell_m).ceil().max(1.0) + 2.0)
-            .product::<f64>();
-        if !(cell_m > 0.0 && cell_m.is_finite() && cells <= (1u64 << 26) as f64) {
-            return Err(SimError::bad(
-                "cell_m",
-                format!("must be positive, finite and give at most 2^26 cells, got {cell_m}"),
-            ));
-        }
-        self.grid = OnceLock::from(RayGrid::build(&self.mesh, cell_m));
-        Ok(())
-    }
-
     /// Distance along `dir_world` (need not be unit) from `origin_world_m` to the first
     /// triangle, metres, or `None` if nothing is hit within `max_range_m` (or `dir` is zero).
     /// parry's BVH finds the candidate triangles, each tested in f64.
@@ -236,39 +193,9 @@ impl World {
         self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m)
     }
 
-    /// [`World::cast_ray`] answered by the ray grid (built on first use): bit for bit the same
-    /// result for every ray (the grid defers to the BVH on the rare rays where only the BVH's
-    /// traversal order decides). Not faster than the BVH on the shipped meshes (see
-    /// `examples/bench_raycast.rs`), hence not the default.
-    pub fn cast_ray_grid(
-        &self,
-        origin_world_m: [f64; 3],
-        dir_world: [f64; 3],
-        max_range_m: f64,
-    ) -> Option<f64> {
-        let dir = usable_ray(dir_world, max_range_m)?;
-        match self.grid().cast(origin_world_m, dir, max_range_m) {
-            GridCast::Hit(t) => Some(t),
-            GridCast::Miss => None,
-            GridCast::Undecided => self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m),
-        }
-    }
-
-    /// Whether the grid leaves this ray to the BVH (for tests and benchmarks of the fallback
-    /// rate).
-    pub fn ray_grid_undecided(
-        &self,
-        origin_world_m: [f64; 3],
-        dir_world: [f64; 3],
-        max_range_m: f64,
-    ) -> bool {
-        usable_ray(dir_world, max_range_m)
-            .is_some_and(|dir| self.grid().cast(origin_world_m, dir, max_range_m) == GridCast::Undecided)
-    }
-
     /// [`World::cast_ray`] as it was before the triangle corners were copied out and the
-    /// winner's distance kept: the baseline of `examples/bench_raycast.rs` and the reference
-    /// of `tests/ray_grid_exact.rs` (bit for bit the same answers).
+    /// winner's distance kept: the reference of `tests/cast_ray_exact.rs` (bit for bit the
+    /// same answers).
     #[doc(hidden)]
     pub fn cast_ray_reference(
         &self,

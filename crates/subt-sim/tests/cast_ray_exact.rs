@@ -1,8 +1,8 @@
-//! `World::cast_ray` (parry's BVH, the winner's distance kept from its test) and the ray grid
-//! (`World::cast_ray_grid`) answer every ray exactly as the original BVH path
-//! (`World::cast_ray_reference`) does: the same f64 bits or the same `None`. Rays from points along
-//! each world's path and anywhere inside its bounds, in random, axis-aligned and grazing
-//! directions (nearly in a triangle's plane), with short, long and exactly-at-a-hit ranges.
+//! `World::cast_ray` (parry's BVH, the winner's distance kept from its test) answers every
+//! ray exactly as the original BVH path (`World::cast_ray_reference`) does: the same f64 bits
+//! or the same `None`. Rays from points along each world's path and anywhere inside its
+//! bounds, in random, axis-aligned and grazing directions (nearly in a triangle's plane), with
+//! short, long and exactly-at-a-hit ranges.
 
 use subt_sim::world::{triangle_cross_m2, CrossSection, RandomTunnelSettings, TunnelSpec};
 use subt_sim::World;
@@ -42,7 +42,6 @@ impl Rng {
 struct Tally {
     rays: usize,
     hits: usize,
-    undecided: usize,
 }
 
 /// A point along the world's path (or the bounds' centre line without one), jittered.
@@ -78,8 +77,8 @@ fn grazing_ray(world: &World, rng: &mut Rng) -> ([f64; 3], [f64; 3]) {
     (origin, dir)
 }
 
-/// Ray `i` through the BVH path and the grid: both must give the reference's answer bit for
-/// bit (panics naming the path otherwise); returns that answer.
+/// Ray `i` through `cast_ray`: it must give the reference's answer bit for bit (panics
+/// otherwise); returns that answer.
 fn same_as_reference(
     world: &World,
     i: usize,
@@ -88,21 +87,17 @@ fn same_as_reference(
     max_range_m: f64,
 ) -> Option<f64> {
     let reference = world.cast_ray_reference(origin, dir, max_range_m);
-    for (path, got) in [
-        ("BVH", world.cast_ray(origin, dir, max_range_m)),
-        ("grid", world.cast_ray_grid(origin, dir, max_range_m)),
-    ] {
-        assert_eq!(
-            got.map(f64::to_bits),
-            reference.map(f64::to_bits),
-            "{}: ray {i} from {origin:?} along {dir:?} within {max_range_m} m: {path} {got:?}, reference {reference:?}",
-            world.name()
-        );
-    }
+    let got = world.cast_ray(origin, dir, max_range_m);
+    assert_eq!(
+        got.map(f64::to_bits),
+        reference.map(f64::to_bits),
+        "{}: ray {i} from {origin:?} along {dir:?} within {max_range_m} m: cast_ray {got:?}, reference {reference:?}",
+        world.name()
+    );
     reference
 }
 
-/// Casts `rays` rays of every kind through both paths; panics on the first difference.
+/// Casts `rays` rays of every kind both ways; panics on the first difference.
 fn compare(world: &World, seed: u64, rays: usize) -> Tally {
     let mut rng = Rng(seed);
     let (lo, hi) = world.bounds_world_m();
@@ -140,7 +135,6 @@ fn compare(world: &World, seed: u64, rays: usize) -> Tally {
         };
         let reference = same_as_reference(world, i, origin, dir, max_range_m);
         tally.rays += 1;
-        tally.undecided += usize::from(world.ray_grid_undecided(origin, dir, max_range_m));
         if let Some(t) = reference {
             tally.hits += 1;
             // The range boundary: exactly at the hit, and just short of it.
@@ -161,12 +155,10 @@ fn check(world: &World, seed: u64, rays: usize) {
         "{}: too few hits to test much: {tally:?}",
         world.name()
     );
-    // The grid answers nearly all rays itself (the BVH settles ties and flush faces).
-    assert!(tally.undecided * 50 < tally.rays, "{}: {tally:?}", world.name());
 }
 
 #[test]
-fn grid_matches_bvh_on_builtin_meshes() {
+fn cast_ray_matches_the_reference_on_builtin_meshes() {
     for (k, name) in subt_sim::world::BUILTIN_WORLD_NAMES.iter().enumerate() {
         let world = World::builtin(name).unwrap();
         check(&world, 1000 + k as u64, 20_000);
@@ -174,7 +166,7 @@ fn grid_matches_bvh_on_builtin_meshes() {
 }
 
 #[test]
-fn grid_matches_bvh_on_builder_tunnels() {
+fn cast_ray_matches_the_reference_on_builder_tunnels() {
     // Axis-aligned walls and floors: rays along them and through their shared edges.
     let boxy = TunnelSpec::straight(50.0, CrossSection::rectangular(4.0, 3.0))
         .build_world()
@@ -187,15 +179,4 @@ fn grid_matches_bvh_on_builder_tunnels() {
             .unwrap();
         check(&world, 100 + seed, 10_000);
     }
-}
-
-#[test]
-fn grid_matches_bvh_on_cells_of_other_sizes() {
-    let mut world = World::builtin("subt_cave_straight_80m").unwrap();
-    for cell_m in [0.1, 0.3, 1.0, 3.0] {
-        world.rebuild_ray_grid(cell_m).unwrap();
-        check(&world, 77, 5_000);
-    }
-    assert!(world.rebuild_ray_grid(0.0).is_err());
-    assert!(world.rebuild_ray_grid(f64::NAN).is_err());
 }
