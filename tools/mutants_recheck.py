@@ -6,6 +6,8 @@ mutant. Use it after writing tests for the survivors of `tools/mutants.sh`:
 
     tools/mutants_recheck.py target/mutants-out/navigator/mutants.out/missed.txt --lib latency
 
+The tests run are subt-core's, unless the arguments name another package, e.g. the OpEn
+backends' accuracy check: `tools/mutants_recheck.py MISSED -p subt-cli --test anchors_open`.
 The tree must be clean (the diffs are applied in place and reverted after each test run).
 """
 import json
@@ -18,6 +20,8 @@ def main() -> int:
         print(__doc__, file=sys.stderr)
         return 2
     missed_file, test_args = sys.argv[1], sys.argv[2:]
+    # the tests are subt-core's unless the arguments name a package (`-p subt-cli --test X`)
+    package = [] if {"-p", "--package"} & set(test_args) else ["-p", "subt-core"]
     names = [line.strip() for line in open(missed_file) if line.strip()]
     mutants = {}
     for path in sorted({n.split(":")[0] for n in names}):
@@ -38,7 +42,7 @@ def main() -> int:
         subprocess.run(["patch", "-p0", "-s"], input=diff, text=True, check=True)
         try:
             r = subprocess.run(
-                ["cargo", "test", "--release", "-q", "-p", "subt-core"] + test_args, capture_output=True, text=True
+                ["cargo", "test", "--release", "-q"] + package + test_args, capture_output=True, text=True
             )
         finally:
             subprocess.run(["patch", "-p0", "-R", "-s"], input=diff, text=True, check=True)
