@@ -14,7 +14,7 @@ use crate::model::NX;
 use crate::ocp::{shift_warm_start, Ocp, OcpParams};
 use crate::perception::LaserScan;
 use crate::rng::SplitMix64;
-use crate::solver::SqpSolver;
+use crate::solver::{SolveStatus, SqpSolver};
 
 /// Ranges [lo, hi) of a random instance's parameters (uniform draws).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -176,6 +176,45 @@ pub fn soft_objective(ocp: &mut Ocp, p: &OcpParams, u: &[f64], rho: f64) -> f64 
     let mut g = vec![0.0; ocp.settings.n_constraints()];
     ocp.constraints(p, u, &mut g);
     ocp.cost(p, u) + 0.5 * rho * g.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>()
+}
+
+/// Checks a solver's answer `u` (with its `status`) to anchor instance `id` against its IPOPT
+/// record `r` of `reference.json`, with the crate's own `Ocp::cost_and_violation`; returns a
+/// failure description:
+/// * feasible: `(J - J*) / max(1, |J*|) <= 1e-4`, violation <= 1e-4 m, and, if
+///   `need_converged` (the `sqp` backend's claim; OpEn's PANOC may stop at its iteration limit
+///   with an answer this accurate, and the README counts that as ok), status `Converged`;
+/// * infeasible: status `Infeasible`, violation within 1e-3 m of the soft reference's and the
+///   soft objective (`rho = 1e6`) within 1e-4 relative of it.
+pub fn anchor_check(
+    ocp: &mut Ocp,
+    id: &str,
+    p: &OcpParams,
+    u: &[f64],
+    status: SolveStatus,
+    need_converged: bool,
+    r: &serde_json::Value,
+) -> Option<String> {
+    assert!(u.iter().all(|v| v.is_finite()), "{id}: non-finite u");
+    let (j, viol) = ocp.cost_and_violation(p, u);
+    let j_ref = r["J"].as_f64().unwrap_or(f64::NAN);
+    if r["status"].as_str() == Some("optimal") {
+        let gap = (j - j_ref) / j_ref.abs().max(1.0);
+        if !(gap <= 1e-4 && viol <= 1e-4 && (status == SolveStatus::Converged || !need_converged)) {
+            return Some(format!("{id}: {status:?} gap {gap:.2e} viol {viol:.2e}"));
+        }
+    } else {
+        let soft = soft_objective(ocp, p, u, 1e6);
+        let soft_ref = r["soft_obj"].as_f64().unwrap_or(f64::NAN);
+        let viol_ref = r["max_viol"].as_f64().unwrap_or(f64::NAN);
+        let soft_gap = (soft - soft_ref) / soft_ref.abs().max(1.0);
+        if !(status == SolveStatus::Infeasible && (viol - viol_ref).abs() <= 1e-3 && soft_gap <= 1e-4) {
+            return Some(format!(
+                "{id}: {status:?} viol {viol:.4e} (soft ref {viol_ref:.4e}) soft objective gap {soft_gap:.2e}"
+            ));
+        }
+    }
+    None
 }
 
 #[cfg(test)]

@@ -7,46 +7,14 @@
 //! * the total iteration counts, cold and warm, no more than measured (a ratchet).
 
 use serde_json::Value;
-use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
-use subt_core::solver::{SolveStatus, Solver, SolverBackend, SqpSolver};
-use subt_core::testing::{anchor_instances, anchors_path, soft_objective};
+use subt_core::ocp::{shift_warm_start, Ocp};
+use subt_core::solver::{Solver, SolverBackend, SqpSolver};
+use subt_core::testing::{anchor_check as check, anchor_instances, anchors_path};
 use subt_core::Settings;
 
 fn reference() -> Value {
     let path = anchors_path("reference.json");
     serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
-
-/// Checks one answer; returns a failure description.
-fn check(
-    ocp: &mut Ocp,
-    id: &str,
-    p: &OcpParams,
-    u: &[f64],
-    status: SolveStatus,
-    r: &Value,
-) -> Option<String> {
-    assert!(u.iter().all(|v| v.is_finite()), "{id}: non-finite u");
-    let (j, viol) = ocp.cost_and_violation(p, u);
-    let j_ref = r["J"].as_f64().unwrap();
-    if r["status"].as_str() == Some("optimal") {
-        let gap = (j - j_ref) / j_ref.abs().max(1.0);
-        if gap > 1e-4 || viol > 1e-4 || status != SolveStatus::Converged {
-            return Some(format!("{id}: {status:?} gap {gap:.2e} viol {viol:.2e}"));
-        }
-    } else {
-        let rho = 1e6;
-        let soft = soft_objective(ocp, p, u, rho);
-        let soft_ref = r["soft_obj"].as_f64().unwrap();
-        let viol_ref = r["max_viol"].as_f64().unwrap();
-        let soft_gap = (soft - soft_ref) / soft_ref.abs().max(1.0);
-        if status != SolveStatus::Infeasible || (viol - viol_ref).abs() > 1e-3 || soft_gap > 1e-4 {
-            return Some(format!(
-                "{id}: {status:?} viol {viol:.4e} (soft ref {viol_ref:.4e}) soft objective gap {soft_gap:.2e}"
-            ));
-        }
-    }
-    None
 }
 
 #[test]
@@ -79,7 +47,7 @@ fn every_anchor_instance_cold_and_warm() {
         } else {
             n_infeasible += 1;
         }
-        failures.extend(check(&mut ocp, id, &p, &u, rep.status, &res[i]));
+        failures.extend(check(&mut ocp, id, &p, &u, rep.status, true, &res[i]));
         let (j, viol) = ocp.cost_and_violation(&p, &u);
         assert!(
             (rep.cost - j).abs() <= 1e-12 * j.abs().max(1.0),
@@ -93,7 +61,7 @@ fn every_anchor_instance_cold_and_warm() {
         let pn = succ[i].params;
         shift_warm_start(&mut u);
         let rep_w = solver.solve(&pn, &mut u).unwrap_or_else(|e| panic!("{idn}: {e}"));
-        failures.extend(check(&mut ocp, idn, &pn, &u, rep_w.status, &res_next[i]));
+        failures.extend(check(&mut ocp, idn, &pn, &u, rep_w.status, true, &res_next[i]));
         assert!(
             rep_w.iterations <= rep.iterations + 3,
             "{idn}: warm start took {} iterations, cold {}",
