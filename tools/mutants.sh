@@ -16,7 +16,8 @@
 #   perception  perception/*.rs                        lib, perception_*, prop_perception, navigator_planes, navigator_cloud, navigator_inputs
 #   model       model.rs                               lib, ocp_gradient, sqp_anchors, navigator_loop
 #   ocp         ocp.rs, ocp/*.rs                       lib, ocp_gradient, ocp_planes, sqp_anchors, sqp_planes, open_planes
-#   open        solver/open.rs                         lib, solver_alloc, open_planes (+ anchors_open in subt-cli)
+#   open        solver/open.rs                         lib, solver_alloc, open_planes, open_anchors (the whole
+#               active set with the independent evaluator: anchors_open in subt-cli)
 #   sqp         solver/sqp/{driver,workspace}.rs       lib, sqp_anchors, sqp_planes, sqp_robust, sqp_alloc, sqp_outer
 #               (the outer loop: the interior-point iteration, hard/soft switch, warm start;
 #               `sqp-inner` mutates the Newton system's files: linear, linearize, newton, riccati)
@@ -65,7 +66,7 @@ tests_of() {
         perception) echo "--lib --test perception_scans --test perception_no_alloc --test perception_cloud --test perception_planes --test prop_perception --test navigator_planes --test navigator_cloud --test navigator_inputs" ;;
         model) echo "--lib --test ocp_gradient --test sqp_anchors --test navigator_loop" ;;
         ocp) echo "--lib --test ocp_gradient --test ocp_planes --test sqp_anchors --test sqp_planes --test open_planes" ;;
-        open) echo "--lib --test solver_alloc --test open_planes" ;;
+        open) echo "--lib --test solver_alloc --test open_planes --test open_anchors" ;;
         sqp | sqp-inner) echo "--lib --test sqp_anchors --test sqp_planes --test sqp_robust --test sqp_alloc --test sqp_outer" ;;
     esac
 }
