@@ -30,9 +30,12 @@ const IDS: [&str; 7] = [
 /// The README's cold misses of `open-penalty` (cost gap only).
 const PENALTY_KNOWN_MISSES: [&str; 3] = ["111_c_side", "114_c_side", "115_c_side"];
 
-/// Solves the subset cold with `method`; returns the ids that fail `anchor_check`, with why.
-fn failures(method: OpenMethod) -> Vec<(String, String)> {
+/// Solves the subset cold with `method` (PANOC in the preconditioned variables, the input
+/// box then among the penalty / ALM rows, if `preconditioning`); returns the ids that fail
+/// `anchor_check`, with why.
+fn failures(method: OpenMethod, preconditioning: bool, ids: &[&str]) -> Vec<(String, String)> {
     let mut s = Settings::default();
+    s.solver.open.preconditioning = preconditioning;
     s.solver.open.max_time_us = 0; // accuracy, not the budget of a shared machine
     let insts = anchor_instances("instances.json");
     let refs: Value =
@@ -41,7 +44,7 @@ fn failures(method: OpenMethod) -> Vec<(String, String)> {
     let mut ocp = Ocp::new(&s.model, &s.ocp);
     let mut u = vec![0.0; s.ocp.n_decision()];
     let mut bad = Vec::new();
-    for id in IDS {
+    for &id in ids {
         let k = insts.iter().position(|i| i.id == id).expect(id);
         assert_eq!(refs[k]["id"].as_str(), Some(id));
         // cold, as `subt solve` does: a fresh solver (no multipliers from the last instance)
@@ -65,13 +68,13 @@ fn failures(method: OpenMethod) -> Vec<(String, String)> {
 
 #[test]
 fn open_alm_solves_every_instance_of_the_subset() {
-    let bad = failures(OpenMethod::Alm);
+    let bad = failures(OpenMethod::Alm, false, &IDS);
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
 #[test]
 fn open_penalty_misses_only_its_known_three_and_by_the_cost_only() {
-    let bad = failures(OpenMethod::Penalty);
+    let bad = failures(OpenMethod::Penalty, false, &IDS);
     for (id, why) in &bad {
         assert!(PENALTY_KNOWN_MISSES.contains(&id.as_str()), "{why}");
         assert!(
@@ -79,4 +82,16 @@ fn open_penalty_misses_only_its_known_three_and_by_the_cost_only() {
             "a miss by the cost gap only: {why}"
         );
     }
+}
+
+#[test]
+fn open_alm_preconditioned_solves_every_instance_of_the_subset() {
+    // the setting "does not change the answer": the same claim as without it, on the subset's
+    // quicker half (preconditioned PANOC takes several times longer here)
+    let bad = failures(
+        OpenMethod::Alm,
+        true,
+        &["100_c_side", "110_c_side", "116_c_side", "195_d_infeas"],
+    );
+    assert!(bad.is_empty(), "{bad:#?}");
 }
