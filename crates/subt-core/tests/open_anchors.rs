@@ -10,7 +10,7 @@
 
 use serde_json::Value;
 use subt_core::ocp::Ocp;
-use subt_core::solver::{OpenMethod, OpenSolver, Solver};
+use subt_core::solver::{OpenMethod, OpenSolver, SolveStatus, Solver};
 use subt_core::testing::{anchor_check, anchor_instances, anchors_path};
 use subt_core::Settings;
 
@@ -53,6 +53,12 @@ fn failures(method: OpenMethod, preconditioning: bool, ids: &[&str]) -> Vec<(Str
         let rep = solver
             .solve(&insts[k].params, &mut u)
             .unwrap_or_else(|e| panic!("{id}: {e}"));
+        assert!(rep.iterations > 0, "{id}: no inner iteration reported");
+        assert_ne!(
+            rep.status,
+            SolveStatus::OutOfTime,
+            "{id}: out of time without a budget"
+        );
         let (j, v) = ocp.cost_and_violation(&insts[k].params, &u);
         assert_eq!(
             (rep.cost, rep.max_violation_m),
