@@ -10,24 +10,9 @@
 //! and a head that sees both poles; short and long ranges.
 
 use subt_sim::plant::rotation_zyx;
+use subt_sim::rng::SplitMix64;
 use subt_sim::world::{CrossSection, RandomTunnelSettings, SweepRaster, TunnelSpec, BUILTIN_WORLD_NAMES};
 use subt_sim::World;
-
-/// SplitMix64: a small deterministic generator for the test poses.
-struct Rng(u64);
-
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
 
 /// Rings evenly from `lo_deg` to `hi_deg`.
 fn rings(n: usize, lo_deg: f64, hi_deg: f64) -> Vec<f64> {
@@ -41,28 +26,36 @@ fn mat_vec(r: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
 }
 
 /// A point along the world's path (the bounds' centre without one), jittered.
-fn path_point(world: &World, rng: &mut Rng) -> [f64; 3] {
+fn path_point(world: &World, rng: &mut SplitMix64) -> [f64; 3] {
     let path = world.path_world_m();
     let (lo, hi) = world.bounds_world_m();
     let base = if path.len() >= 2 {
-        let i = ((path.len() - 1) as f64 * rng.unit()) as usize;
-        let f = rng.unit();
+        let i = ((path.len() - 1) as f64 * rng.uniform()) as usize;
+        let f = rng.uniform();
         [0, 1, 2].map(|k| path[i][k] + f * (path[i + 1][k] - path[i][k]))
     } else {
         [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]))
     };
-    [0, 1, 2].map(|k| base[k] + rng.range(-0.4, 0.4))
+    [0, 1, 2].map(|k| base[k] + rng.uniform_in(-0.4, 0.4))
 }
 
 /// Sweeps `poses` times in `world`; returns (beams, hits, beams where `cast_ray` was
 /// overruled by the exact answer). Panics on the first beam that disagrees with the exact one.
 fn check(world: &World, raster: &mut SweepRaster, seed: u64, poses: usize) -> (usize, usize, usize) {
-    let mut rng = Rng(seed);
+    let mut rng = SplitMix64(seed);
     let (mut beams, mut hits, mut overruled) = (0, 0, 0);
     for pose in 0..poses {
         let origin = path_point(world, &mut rng);
-        let r = rotation_zyx(rng.range(-0.6, 0.6), rng.range(-0.6, 0.6), rng.range(-3.2, 3.2));
-        let range_m = if pose % 3 == 2 { rng.range(0.5, 3.0) } else { 100.0 };
+        let r = rotation_zyx(
+            rng.uniform_in(-0.6, 0.6),
+            rng.uniform_in(-0.6, 0.6),
+            rng.uniform_in(-3.2, 3.2),
+        );
+        let range_m = if pose % 3 == 2 {
+            rng.uniform_in(0.5, 3.0)
+        } else {
+            100.0
+        };
         let depth = raster.cast(world, origin, &r, range_m).to_vec();
         for (i, (d, got)) in raster.directions_sensor().iter().zip(&depth).enumerate() {
             let got = got.is_finite().then_some(*got);
