@@ -101,3 +101,56 @@ fn cost_and_violation_agree_with_the_ipopt_reference() {
     }
     assert_eq!(checked, 200);
 }
+
+#[test]
+fn params_round_trip_through_the_anchors_vector_form() {
+    let mut rng = SplitMix64(11);
+    for _ in 0..20 {
+        let p = random_params(&mut rng, &ParamRanges::CLOSE_WALLS);
+        let v = p.to_vector();
+        assert_eq!(OcpParams::from_vector(&v), p);
+        assert_eq!((v[11], v[17]), (p.z_ref_m, p.safety_distance_m));
+    }
+}
+
+#[test]
+fn constraint_jacobian_matches_its_directional_differences() {
+    // J v against (g(u + e v) - g(u - e v)) / 2e with a step ten times the Jacobian's own
+    let s = Settings::default();
+    let mut ocp = Ocp::new(&s.model, &s.ocp);
+    let (n, m) = (s.ocp.n_decision(), s.ocp.n_constraints());
+    let mut rng = SplitMix64(12);
+    let (p, u) = random_point(&mut rng, n);
+    let jac = ocp.constraint_jacobian(&p, &u);
+    assert_eq!(jac.len(), m * n);
+    let v: Vec<f64> = (0..n).map(|_| rng.uniform_in(-1.0, 1.0)).collect();
+    let e = 1e-5;
+    let (mut gp, mut gm) = (vec![0.0; m], vec![0.0; m]);
+    let up: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a + e * b).collect();
+    let um: Vec<f64> = u.iter().zip(&v).map(|(a, b)| a - e * b).collect();
+    ocp.constraints(&p, &up, &mut gp);
+    ocp.constraints(&p, &um, &mut gm);
+    let mut moved = 0;
+    for i in 0..m {
+        let jv: f64 = (0..n).map(|k| jac[i * n + k] * v[k]).sum();
+        let fd = (gp[i] - gm[i]) / (2.0 * e);
+        assert!(
+            (jv - fd).abs() <= 1e-5 * (1.0 + fd.abs()),
+            "row {i}: J v {jv}, differences {fd}"
+        );
+        moved += usize::from(fd.abs() > 1e-3);
+    }
+    assert!(
+        moved > m / 4,
+        "only {moved} of {m} rows move: the test would prove little"
+    );
+}
+
+#[test]
+fn constraint_scales_take_only_finite_positive_values() {
+    let s = Settings::default();
+    let mut ocp = Ocp::new(&s.model, &s.ocp);
+    assert!(ocp.constraint_scale().iter().all(|w| *w == 1.0));
+    ocp.set_constraint_scale(&[2.0, f64::NAN, -1.0, 0.0, f64::INFINITY, 0.5]);
+    assert_eq!(&ocp.constraint_scale()[..7], &[2.0, 1.0, 1.0, 1.0, 1.0, 0.5, 1.0]);
+}
