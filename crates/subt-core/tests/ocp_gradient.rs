@@ -154,3 +154,21 @@ fn constraint_scales_take_only_finite_positive_values() {
     ocp.set_constraint_scale(&[2.0, f64::NAN, -1.0, 0.0, f64::INFINITY, 0.5]);
     assert_eq!(&ocp.constraint_scale()[..7], &[2.0, 1.0, 1.0, 1.0, 1.0, 0.5, 1.0]);
 }
+
+#[test]
+fn a_rollout_keeps_its_states_from_x0_over_the_horizon() {
+    let s = Settings::default();
+    let mut ocp = Ocp::new(&s.model, &s.ocp);
+    assert_eq!(ocp.horizon(), s.ocp.horizon);
+    let mut rng = SplitMix64(13);
+    let (p, u) = random_point(&mut rng, s.ocp.n_decision());
+    ocp.rollout(&p, &u);
+    let xs = ocp.states();
+    assert_eq!(xs.len(), s.ocp.horizon + 1);
+    assert_eq!(xs[0], p.x0);
+    // the inputs move the state: not a copy of x0
+    assert!(xs[s.ocp.horizon]
+        .iter()
+        .zip(&p.x0)
+        .any(|(a, b)| (a - b).abs() > 1e-3));
+}
