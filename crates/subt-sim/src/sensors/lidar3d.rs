@@ -137,7 +137,7 @@ impl Lidar3dSettings {
 
     /// Azimuth of column `col` \[rad\], counter-clockwise from body x.
     pub fn column_azimuth_rad(&self, col: usize) -> f64 {
-        col as f64 * std::f64::consts::TAU / self.columns as f64
+        crate::world::column_azimuth_rad(col, self.columns)
     }
 }
 

@@ -18,6 +18,7 @@ pub use stl::{
     parse_stl, parse_stl_ascii, parse_stl_binary, read_stl, stl_ascii_string, stl_binary_bytes,
     write_stl_ascii, write_stl_binary,
 };
+pub(crate) use sweep_raster::column_azimuth_rad;
 pub use sweep_raster::SweepRaster;
 pub use tunnel::{
     Blockage, CrossSection, CrossSectionShape, JunctionExit, Roughness, Segment, TunnelGeometry, TunnelSpec,

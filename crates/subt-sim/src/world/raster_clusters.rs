@@ -46,19 +46,23 @@ impl RasterClusters {
     }
 }
 
+/// Axis-aligned bounds `(min, max)` of `points`, m (`(inf, -inf)` for none).
+pub(crate) fn aabb_m(points: impl IntoIterator<Item = [f64; 3]>) -> ([f64; 3], [f64; 3]) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
 fn split(items: &mut [(usize, [f64; 3])], corners_m: &[[[f64; 3]; 3]], out: &mut RasterClusters) {
     if items.len() <= LEAF_TRIANGLES {
         let start = out.corners_m.len() as u32;
-        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for (i, _) in items.iter() {
-            for corner in corners_m[*i] {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(corner[k]);
-                    hi[k] = hi[k].max(corner[k]);
-                }
-            }
-            out.corners_m.push(corners_m[*i]);
-        }
+        let (lo, hi) = aabb_m(items.iter().flat_map(|(i, _)| corners_m[*i]));
+        out.corners_m.extend(items.iter().map(|(i, _)| corners_m[*i]));
         if !items.is_empty() {
             out.clusters.push(Cluster {
                 lo_m: lo,
@@ -69,13 +73,7 @@ fn split(items: &mut [(usize, [f64; 3])], corners_m: &[[[f64; 3]; 3]], out: &mut
         }
         return;
     }
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for (_, c) in items.iter() {
-        for k in 0..3 {
-            lo[k] = lo[k].min(c[k]);
-            hi[k] = hi[k].max(c[k]);
-        }
-    }
+    let (lo, hi) = aabb_m(items.iter().map(|(_, c)| *c));
     let axis = (0..3)
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
         .unwrap_or(0);

@@ -20,6 +20,7 @@
 //! buffer keeps the nearest `t` per beam, so the order of the visits and the skips change
 //! the cost only, never the answer.
 
+use super::raster_clusters::aabb_m;
 use super::world_mesh::BARYCENTRIC_TOLERANCE;
 use super::World;
 use crate::error::SimError;
@@ -31,10 +32,9 @@ pub struct SweepRaster {
     /// Beam directions in the sensor frame, ring after ring: `[cos e cos a, cos e sin a,
     /// sin e]` with `a = col * 2 pi / columns`.
     directions_sensor: Vec<[f64; 3]>,
-    /// `(sin, cos)` of each ring's elevation.
-    ring_sin_cos: Vec<(f64, f64)>,
-    /// `sin` of each ring's elevation (ascending).
+    /// `sin` of each ring's elevation (ascending), and its `cos`.
     ring_sin: Vec<f64>,
+    ring_cos: Vec<f64>,
     /// Clusters within range and their distance, nearest first (reused per sweep).
     order: Vec<(f64, u32)>,
     /// `cos` and `sin` of each column's azimuth.
@@ -68,23 +68,25 @@ impl SweepRaster {
                 format!("must be ascending and within +-pi/2, got {ring_elevations_rad:?}"),
             ));
         }
-        let mut directions_sensor = Vec::with_capacity(ring_elevations_rad.len() * columns);
-        for &e in &ring_elevations_rad {
-            let (se, ce) = e.sin_cos();
-            for col in 0..columns {
-                let (sa, ca) = column_azimuth_rad(col, columns).sin_cos();
-                directions_sensor.push([ce * ca, ce * sa, se]);
-            }
-        }
-        let n = directions_sensor.len();
-        let ring_sin_cos: Vec<(f64, f64)> = ring_elevations_rad.iter().map(|e| e.sin_cos()).collect();
-        let ring_sin = ring_sin_cos.iter().map(|sc| sc.0).collect();
-        let (column_sin, column_cos) = (0..columns)
+        let (ring_sin, ring_cos): (Vec<f64>, Vec<f64>) =
+            ring_elevations_rad.iter().map(|e| e.sin_cos()).unzip();
+        let (column_sin, column_cos): (Vec<f64>, Vec<f64>) = (0..columns)
             .map(|col| column_azimuth_rad(col, columns).sin_cos())
             .unzip();
+        let directions_sensor: Vec<[f64; 3]> = ring_sin
+            .iter()
+            .zip(&ring_cos)
+            .flat_map(|(&se, &ce)| {
+                column_cos
+                    .iter()
+                    .zip(&column_sin)
+                    .map(move |(&ca, &sa)| [ce * ca, ce * sa, se])
+            })
+            .collect();
+        let n = directions_sensor.len();
         Ok(SweepRaster {
-            ring_sin_cos,
             ring_sin,
+            ring_cos,
             order: Vec::new(),
             column_cos,
             column_sin,
@@ -189,7 +191,7 @@ impl SweepRaster {
         }
         for ring in rings {
             let row = ring * self.columns;
-            let (se, ce) = self.ring_sin_cos[ring];
+            let (se, ce) = (self.ring_sin[ring], self.ring_cos[ring]);
             // s_i = d . m_i with d = (ce cos a, ce sin a, se): per column two products
             let p = [ce * m1[0], ce * m2[0], ce * m3[0]];
             let q = [ce * m1[1], ce * m2[1], ce * m3[1]];
@@ -298,8 +300,8 @@ const FULL: AngularBounds = AngularBounds {
 };
 
 /// The azimuth span `(min, max)` of directions `az` (rad) known to lie within less than half
-/// a turn of each other, unwrapped round the first.
-/// widened by the error of [`fast_atan2`] that computed them.
+/// a turn of each other, unwrapped round the first and widened by the error of
+/// [`fast_atan2`] that computed them.
 fn azimuth_span(az: &[f64]) -> (f64, f64) {
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
     for a in &az[1..] {
@@ -363,13 +365,7 @@ fn wrap_pi(x: f64) -> f64 {
 /// frame: bounds of the (bigger) sensor-frame axis-aligned box round them, whose elevation
 /// extremes lie at its top or bottom face's nearest or farthest horizontal distance.
 fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for c in corners {
-        for k in 0..3 {
-            lo[k] = lo[k].min(c[k]);
-            hi[k] = hi[k].max(c[k]);
-        }
-    }
+    let (lo, hi) = aabb_m(corners.iter().copied());
     let gap = |l: f64, h: f64| l.max(-h).max(0.0);
     let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
     let near2 = gx * gx + gy * gy;
