@@ -26,8 +26,8 @@ use serde_json::Value;
 mod support;
 use support::{failed_lines, repo_root, scratch, subt, text};
 
-/// The README's cold misses of `open-penalty` (all among the active-constraint instances).
-const PENALTY_KNOWN_MISSES: [&str; 3] = ["111_c_side", "114_c_side", "115_c_side"];
+// the README's cold misses of `open-penalty` (all among the active-constraint instances)
+use subt_core::testing::OPEN_PENALTY_KNOWN_MISSES as PENALTY_KNOWN_MISSES;
 
 fn read_json(path: &Path) -> Value {
     serde_json::from_str(

@@ -170,6 +170,18 @@ pub fn anchor_instances(name: &str) -> Vec<Instance> {
     parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
+/// The anchors' IPOPT record, `reference.json` (panics naming the file if unreadable).
+pub fn anchor_reference() -> serde_json::Value {
+    let path = anchors_path("reference.json");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The README's cold misses of `open-penalty` on the anchors (by the cost gap only; all
+/// among the active-constraint instances): the one list `open_anchors.rs` and the CLI's
+/// `anchors_open.rs` hold the backend to.
+pub const OPEN_PENALTY_KNOWN_MISSES: [&str; 3] = ["111_c_side", "114_c_side", "115_c_side"];
+
 /// The anchors' soft objective `J + (rho/2) sum max(0, g)^2` of `u`, from the crate's own cost
 /// and constraints (the soft reference of an infeasible instance; a soft run's merit).
 pub fn soft_objective(ocp: &mut Ocp, p: &OcpParams, u: &[f64], rho: f64) -> f64 {

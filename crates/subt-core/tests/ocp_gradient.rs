@@ -3,7 +3,7 @@
 
 use subt_core::ocp::{Ocp, OcpParams};
 use subt_core::rng::SplitMix64;
-use subt_core::testing::{anchor_instances, anchors_path, random_inputs, random_params, ParamRanges};
+use subt_core::testing::{anchor_instances, anchor_reference, random_inputs, random_params, ParamRanges};
 use subt_core::Settings;
 
 /// A random point with close walls (many constraints active) and random inputs.
@@ -65,8 +65,7 @@ fn adjoint_gradient_matches_central_differences_at_random_points() {
 
 #[test]
 fn cost_and_violation_agree_with_the_ipopt_reference() {
-    let reference: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(anchors_path("reference.json")).unwrap()).unwrap();
+    let reference = anchor_reference();
     let instances = anchor_instances("instances.json");
     let s = Settings::default();
     let mut ocp = Ocp::new(&s.model, &s.ocp);

@@ -8,10 +8,9 @@
 //! `crates/subt-cli/tests/anchors_open.rs`; this one runs in seconds, so that a mutation of
 //! `solver/open.rs` (`tools/mutants.sh open`) is caught without it.
 
-use serde_json::Value;
 use subt_core::ocp::Ocp;
 use subt_core::solver::{OpenMethod, OpenSolver, SolveStatus, Solver};
-use subt_core::testing::{anchor_check, anchor_instances, anchors_path};
+use subt_core::testing::{anchor_check, anchor_instances, anchor_reference, OPEN_PENALTY_KNOWN_MISSES};
 use subt_core::Settings;
 
 /// The subset (chosen for speed: the two slowest of the penalty method's misses, 114 and 115
@@ -27,9 +26,6 @@ const IDS: [&str; 7] = [
     "195_d_infeas",
 ];
 
-/// The README's cold misses of `open-penalty` (cost gap only).
-const PENALTY_KNOWN_MISSES: [&str; 3] = ["111_c_side", "114_c_side", "115_c_side"];
-
 /// Solves the subset cold with `method` (PANOC in the preconditioned variables, the input
 /// box then among the penalty / ALM rows, if `preconditioning`); returns the ids that fail
 /// `anchor_check`, with why.
@@ -38,8 +34,7 @@ fn failures(method: OpenMethod, preconditioning: bool, ids: &[&str]) -> Vec<(Str
     s.solver.open.preconditioning = preconditioning;
     s.solver.open.max_time_us = 0; // accuracy, not the budget of a shared machine
     let insts = anchor_instances("instances.json");
-    let refs: Value =
-        serde_json::from_str(&std::fs::read_to_string(anchors_path("reference.json")).unwrap()).unwrap();
+    let refs = anchor_reference();
     let refs = refs["results"].as_array().unwrap();
     let mut ocp = Ocp::new(&s.model, &s.ocp);
     let mut u = vec![0.0; s.ocp.n_decision()];
@@ -82,7 +77,7 @@ fn open_alm_solves_every_instance_of_the_subset() {
 fn open_penalty_misses_only_its_known_three_and_by_the_cost_only() {
     let bad = failures(OpenMethod::Penalty, false, &IDS);
     for (id, why) in &bad {
-        assert!(PENALTY_KNOWN_MISSES.contains(&id.as_str()), "{why}");
+        assert!(OPEN_PENALTY_KNOWN_MISSES.contains(&id.as_str()), "{why}");
         assert!(
             why.contains(" gap ") && !why.contains("Infeasible"),
             "a miss by the cost gap only: {why}"

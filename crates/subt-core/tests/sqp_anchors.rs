@@ -6,22 +6,16 @@
 //! * warm start: the successor instances from the shifted cold solution, same criteria;
 //! * the total iteration counts, cold and warm, no more than measured (a ratchet).
 
-use serde_json::Value;
 use subt_core::ocp::{shift_warm_start, Ocp};
 use subt_core::solver::{Solver, SolverBackend, SqpSolver};
-use subt_core::testing::{anchor_check as check, anchor_instances, anchors_path};
+use subt_core::testing::{anchor_check as check, anchor_instances, anchor_reference};
 use subt_core::Settings;
-
-fn reference() -> Value {
-    let path = anchors_path("reference.json");
-    serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap()
-}
 
 #[test]
 fn every_anchor_instance_cold_and_warm() {
     let base = anchor_instances("instances.json");
     let succ = anchor_instances("instances_next.json");
-    let refs = reference();
+    let refs = anchor_reference();
     let mut settings = Settings::default();
     settings.solver.backend = SolverBackend::Sqp;
     // no time budget: the test must not depend on the machine's load
