@@ -39,9 +39,10 @@ fn path_point(world: &World, rng: &mut SplitMix64) -> [f64; 3] {
     [0, 1, 2].map(|k| base[k] + rng.uniform_in(-0.4, 0.4))
 }
 
-/// Sweeps `poses` times in `world`; returns (beams, hits, beams where `cast_ray` was
-/// overruled by the exact answer). Panics on the first beam that disagrees with the exact one.
-fn check(world: &World, raster: &mut SweepRaster, seed: u64, poses: usize) -> (usize, usize, usize) {
+/// Sweeps `poses` times in `world`; panics on the first beam that disagrees with the exact
+/// answer, and unless more than a quarter of the beams hit and `cast_ray` was overruled by the
+/// exact answer on fewer than 1 in 10 000.
+fn check(world: &World, raster: &mut SweepRaster, seed: u64, poses: usize) {
     let mut rng = SplitMix64(seed);
     let (mut beams, mut hits, mut overruled) = (0, 0, 0);
     for pose in 0..poses {
@@ -78,28 +79,32 @@ fn check(world: &World, raster: &mut SweepRaster, seed: u64, poses: usize) -> (u
             hits += usize::from(got.is_some());
         }
     }
-    (beams, hits, overruled)
+    // the sweeps saw walls (a test of misses only would prove little), and cast_ray's
+    // near-misses stay rare
+    let what = format!(
+        "{} ({} beams a sweep)",
+        world.name(),
+        raster.directions_sensor().len()
+    );
+    assert!(hits * 4 > beams, "{what}: {hits} hits of {beams} beams");
+    assert!(
+        overruled * 10_000 < beams,
+        "{what}: {overruled} of {beams} beams overruled"
+    );
 }
 
 #[test]
 fn raster_matches_cast_ray_on_every_builtin_world() {
     let heads = [
-        ("vlp16", rings(16, -15.0, 15.0), 1800),
-        ("os0-32", rings(32, -45.0, 45.0), 1024),
-        ("poles", rings(19, -90.0, 90.0), 360),
+        (rings(16, -15.0, 15.0), 1800), // a VLP-16
+        (rings(32, -45.0, 45.0), 1024), // an OS0-32
+        (rings(19, -90.0, 90.0), 360),  // rings at both poles
     ];
     for (w, name) in BUILTIN_WORLD_NAMES.iter().enumerate() {
         let world = World::builtin(name).unwrap();
-        for (h, (head, elevations, columns)) in heads.iter().enumerate() {
+        for (h, (elevations, columns)) in heads.iter().enumerate() {
             let mut raster = SweepRaster::new(elevations.clone(), *columns).unwrap();
-            let (beams, hits, overruled) = check(&world, &mut raster, (w * 10 + h) as u64, 8);
-            // the sweeps saw walls (a test of misses only would prove little), and cast_ray's
-            // near-misses stay rare
-            assert!(hits * 4 > beams, "{name} {head}: {hits} hits of {beams} beams");
-            assert!(
-                overruled * 10_000 < beams,
-                "{name} {head}: {overruled} of {beams} beams"
-            );
+            check(&world, &mut raster, (w * 10 + h) as u64, 8);
         }
     }
 }
@@ -121,12 +126,7 @@ fn raster_matches_cast_ray_in_builder_tunnels() {
     }
     let mut raster = SweepRaster::new(rings(16, -15.0, 15.0), 1800).unwrap();
     for (w, world) in worlds.iter().enumerate() {
-        let (beams, hits, overruled) = check(world, &mut raster, 1000 + w as u64, 6);
-        assert!(hits * 4 > beams, "world {w}: {hits} hits of {beams} beams");
-        assert!(
-            overruled * 10_000 < beams,
-            "world {w}: {overruled} of {beams} beams"
-        );
+        check(world, &mut raster, 1000 + w as u64, 6);
     }
 }
 
