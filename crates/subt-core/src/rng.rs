@@ -3,6 +3,12 @@
 //! [`SplitMix64`] (Steele, Lea and Flood 2014) with its output function [`splitmix64_mix`]
 //! for hashing (lattice noise) and for the tests' and examples' random inputs.
 //!
+//! Two normal samplers over the same PCG32 stream: [`SimRng::normal`] (Box-Muller, two libm
+//! calls per pair; the shipped scenarios' 2D sensors, IMU and optical flow draw from it, so it
+//! stays as it is) and [`SimRng::ziggurat_normal`] (Marsaglia and Tsang's Ziggurat: a table
+//! look-up and a comparison for 99 % of the samples; the 3D lidar's tens of thousands of
+//! ranges per sweep, where Box-Muller's `ln` and `sincos` were a fifth of a cave flight).
+//!
 //! Hand-written so that a seed gives the same stream on every platform and every version of
 //! the crate (the `rand` crates do not promise stable streams across versions); the shipped
 //! scenarios' logs depend on these streams bit for bit (`docs/log_fingerprints.txt`).
@@ -17,6 +23,9 @@ pub struct SimRng {
 }
 
 const PCG_MULTIPLIER: u64 = 6_364_136_223_846_793_005;
+
+mod ziggurat_tables;
+use ziggurat_tables::{ZIG_F, ZIG_R, ZIG_X};
 
 impl SimRng {
     /// A generator for `seed`; `stream` selects one of 2^63 independent sequences, so each
@@ -71,6 +80,54 @@ impl SimRng {
     pub fn normal(&mut self, std: f64) -> f64 {
         if std > 0.0 {
             std * self.standard_normal()
+        } else {
+            0.0
+        }
+    }
+
+    /// The next 64 uniformly distributed bits (two 32-bit outputs, the first high).
+    pub fn next_u64(&mut self) -> u64 {
+        let hi = u64::from(self.next_u32());
+        (hi << 32) | u64::from(self.next_u32())
+    }
+
+    /// A standard normal sample by the 256-layer Ziggurat (Marsaglia and Tsang 2000, the
+    /// symmetric form of Doornik 2005): one 64-bit draw whose low 8 bits pick a layer and
+    /// whose top 53 a point `x = u x_i`, `u` in [-1, 1); accepted at once if `|x| < x_{i+1}`
+    /// (inside the layer's rectangle under the curve, 98.8 % of draws), else by the exact
+    /// density test of the wedge, or from the tail beyond `R` (Marsaglia 1964). Exact in
+    /// distribution like Box-Muller, a different sequence; does not touch the Box-Muller
+    /// spare of [`SimRng::standard_normal`].
+    pub fn standard_ziggurat_normal(&mut self) -> f64 {
+        loop {
+            let bits = self.next_u64();
+            let i = (bits & 0xff) as usize;
+            let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+            let x = u * ZIG_X[i];
+            if x.abs() < ZIG_X[i + 1] {
+                return x;
+            }
+            if i == 0 {
+                // the tail |x| > R: x = R - ln(u1) / R, kept with probability exp(-x'^2 / 2)
+                loop {
+                    let t = (1.0 - self.uniform()).ln() / ZIG_R; // <= 0
+                    let y = (1.0 - self.uniform()).ln();
+                    if -2.0 * y >= t * t {
+                        return if u < 0.0 { t - ZIG_R } else { ZIG_R - t };
+                    }
+                }
+            }
+            if ZIG_F[i + 1] + (ZIG_F[i] - ZIG_F[i + 1]) * self.uniform() < (-0.5 * x * x).exp() {
+                return x;
+            }
+        }
+    }
+
+    /// A normal sample with standard deviation `std` by the Ziggurat (exactly 0 without a
+    /// draw if `std == 0`).
+    pub fn ziggurat_normal(&mut self, std: f64) -> f64 {
+        if std > 0.0 {
+            std * self.standard_ziggurat_normal()
         } else {
             0.0
         }
@@ -140,6 +197,85 @@ mod tests {
         assert!(mean.abs() < 0.03, "mean {mean}");
         assert!((var - 1.0).abs() < 0.05, "var {var}");
         assert!((0..1000).map(|_| rng.uniform()).all(|u| (0.0..1.0).contains(&u)));
+    }
+
+    /// Standard normal CDF, `erfc` by Numerical Recipes' Chebyshev fit (|error| < 1.2e-7).
+    fn phi(x: f64) -> f64 {
+        let z = x.abs() / std::f64::consts::SQRT_2;
+        let t = 1.0 / (1.0 + 0.5 * z);
+        let poly = -z * z - 1.265_512_23
+            + t * (1.000_023_68
+                + t * (0.374_091_96
+                    + t * (0.096_784_18
+                        + t * (-0.186_288_06
+                            + t * (0.278_868_07
+                                + t * (-1.135_203_98
+                                    + t * (1.488_515_87 + t * (-0.822_152_23 + t * 0.170_872_77))))))));
+        let erfc = t * poly.exp();
+        if x >= 0.0 {
+            1.0 - 0.5 * erfc
+        } else {
+            0.5 * erfc
+        }
+    }
+
+    #[test]
+    fn ziggurat_tables_have_equal_layers() {
+        // every layer i >= 1 (from x[i+1] up to x[i], between f(x[i]) and f(x[i+1])) has the
+        // area V, and so has the base strip: x[0] f(R) = R f(R) + the tail beyond R
+        let f = |x: f64| (-0.5 * x * x).exp();
+        let v = ziggurat_tables::ZIG_V;
+        assert!((ZIG_X[0] * ZIG_F[1] - v).abs() < 1e-15, "x[0] = V / f(R)");
+        let tail = (1.0 - phi(ZIG_R)) * (2.0 * std::f64::consts::PI).sqrt();
+        assert!((ZIG_R * f(ZIG_R) + tail - v).abs() < 1e-9, "base strip");
+        for i in 1..256 {
+            let area = ZIG_X[i] * (ZIG_F[i + 1] - ZIG_F[i]);
+            assert!((area - v).abs() < 1e-12 * v, "layer {i}: area {area}, V {v}");
+            assert!(ZIG_X[i + 1] < ZIG_X[i] && (ZIG_F[i] - f(ZIG_X[i])).abs() < 1e-15);
+        }
+        assert_eq!((ZIG_X[256], ZIG_F[256]), (0.0, 1.0));
+    }
+
+    #[test]
+    fn ziggurat_normal_is_standard_normal() {
+        // Kolmogorov-Smirnov against Phi: D < 1.95 / sqrt(n) fails a correct sampler once in
+        // a thousand seeds; a wrong layer table, a one-sided wedge or a lost tail fails it
+        let mut rng = SimRng::new(3, 9);
+        let n = 2_000_000;
+        let mut x: Vec<f64> = (0..n).map(|_| rng.standard_ziggurat_normal()).collect();
+        x.sort_by(f64::total_cmp);
+        let d = x
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                let c = phi(v);
+                (c - k as f64 / n as f64)
+                    .abs()
+                    .max(((k + 1) as f64 / n as f64 - c).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(d < 1.95 / (n as f64).sqrt(), "KS distance {d}");
+        // the mass within +-c, where the top layers' wedges are (a wedge accepted without its
+        // density test puts 0.1 % too many samples within x[255]: 5 standard deviations)
+        for c in [ZIG_X[255], ZIG_X[253], ZIG_X[248], ZIG_X[230], 0.5, 1.0, 2.0, 3.0] {
+            let k = x.partition_point(|&v| v < c) - x.partition_point(|&v| v <= -c);
+            let p = 2.0 * phi(c) - 1.0;
+            let sd = (n as f64 * p * (1.0 - p)).sqrt();
+            let z = (k as f64 - n as f64 * p) / sd;
+            assert!(
+                z.abs() < 4.5,
+                "within +-{c}: {k} samples, {z:.1} sd from the normal's"
+            );
+        }
+        // the tail beyond R (the base strip's zero case): 2 (1 - Phi(R)) n = 516 expected
+        let tail = x.iter().filter(|v| v.abs() > ZIG_R).count();
+        assert!((430..=600).contains(&tail), "{tail} samples beyond R");
+        assert!(x.iter().filter(|&&v| v > ZIG_R).count() > 150 && x[0] < -ZIG_R);
+        // zero std: no draw
+        let mut a = SimRng::new(5, 1);
+        let mut b = a.clone();
+        assert_eq!(a.ziggurat_normal(0.0), 0.0);
+        assert_eq!(a.next_u32(), b.next_u32());
     }
 
     #[test]

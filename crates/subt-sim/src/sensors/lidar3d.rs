@@ -44,7 +44,8 @@ pub struct Lidar3dSettings {
     pub range_min_m: f64,
     /// Longest range, m; no return within it reads NaN. Default 100.
     pub range_max_m: f64,
-    /// Gaussian range noise, m (standard deviation). Default 0.015.
+    /// Gaussian range noise, m (standard deviation; drawn by the Ziggurat,
+    /// `SimRng::ziggurat_normal`: tens of thousands per sweep). Default 0.015.
     pub range_noise_std_m: f64,
     /// Probability that a beam returns nothing (NaN point), as on wet or black rock.
     /// Default 0.
@@ -276,7 +277,7 @@ fn sweep_into(
         let range = match hit_m {
             t if t >= s.range_min_m && t.is_finite() => {
                 let noisy = if s.range_noise_std_m > 0.0 {
-                    t + rng.normal(s.range_noise_std_m)
+                    t + rng.ziggurat_normal(s.range_noise_std_m)
                 } else {
                     t
                 };
