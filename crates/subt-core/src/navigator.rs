@@ -6,6 +6,7 @@
 //! `Ts`. The estimator runs inside it at the IMU rate ([`Navigator::on_imu`], ...), the step
 //! reads the latest estimate. Nothing here allocates after [`Navigator::new`].
 
+mod descent;
 mod fallback;
 mod io;
 pub mod latency;
@@ -71,6 +72,9 @@ pub struct Navigator {
     held_age_s: [f64; N_OBSTACLES],
     /// Altitude reference offset `b` [m] of the reference shaping.
     altitude_bias_m: f64,
+    /// The descent governor's state and its last offset [m].
+    descent: descent::DescentGovernor,
+    descent_offset_m: f64,
     /// The held wall and roof planes (`planes` mode).
     planes: planes::PlaneTracker,
     /// The last good plan, shifted by one stage each step it is flown in place of a solve.
@@ -129,6 +133,8 @@ impl Navigator {
             held_m: [settings.navigator.unknown_distance_m; N_OBSTACLES],
             held_age_s: [f64::INFINITY; N_OBSTACLES],
             altitude_bias_m: 0.0,
+            descent: descent::DescentGovernor::default(),
+            descent_offset_m: 0.0,
             planes: planes::PlaneTracker::new(settings),
             good_plan: u.clone(),
             good_plan_steps_left: 0,
@@ -406,20 +412,29 @@ impl Navigator {
         }
     }
 
-    /// Altitude reference shaping (integral action without touching the OCP): `z_r + b`,
-    /// `b' = k_i (z_r - z)` near a steady state, `|b| <= limit`.
+    /// Altitude reference shaping (integral action without touching the OCP): `z_r + b + o`,
+    /// with the descent governor's offset `o` (`navigator/descent.rs`) and `b' = k_i (z_r + o
+    /// - z)` near a steady state, `|b| <= limit`.
     fn shape_references(&mut self, state: &[f64; 6], r: &References, dt_s: f64) -> References {
         let nav = &self.settings.navigator;
         let (z, vz) = (state[idx::Z], state[idx::VZ]);
+        let offset_m = self.descent.update(nav.altitude_descent_rate_mps, z, vz, dt_s);
+        self.descent_offset_m = offset_m;
         let usable = z.is_finite() && vz.is_finite() && r.altitude_m.is_finite();
         if nav.altitude_integral_gain_per_s > 0.0 && usable && vz.abs() < nav.altitude_integral_max_vz_mps {
-            let b = self.altitude_bias_m + nav.altitude_integral_gain_per_s * (r.altitude_m - z) * dt_s;
+            let error_m = r.altitude_m + offset_m - z;
+            let b = self.altitude_bias_m + nav.altitude_integral_gain_per_s * error_m * dt_s;
             self.altitude_bias_m = b.clamp(-nav.altitude_integral_limit_m, nav.altitude_integral_limit_m);
         }
         References {
-            altitude_m: r.altitude_m + self.altitude_bias_m,
+            altitude_m: r.altitude_m + self.altitude_bias_m + offset_m,
             ..*r
         }
+    }
+
+    /// The descent governor's offset `o` [m] of the last step's altitude reference.
+    pub fn descent_offset_m(&self) -> f64 {
+        self.descent_offset_m
     }
 
     /// The altitude reference offset `b` [m] of the reference shaping.

@@ -37,6 +37,12 @@ pub struct NavigatorSettings {
     /// The integrator runs only while `|vz|` is below this [m/s] (near a steady state), so
     /// that climbs and descents do not wind it up.
     pub altitude_integral_max_vz_mps: f64,
+    /// Descent governor (`navigator/descent.rs`): where the floor drops away under the
+    /// vehicle (a ledge, a dip in a cave), the altitude reference is raised by the drop and
+    /// lowered back at this rate [m/s], so the vehicle follows the floor down gently instead
+    /// of diving at the tracking's full speed into floor the lidar may not see yet; a rising
+    /// floor is followed at once. 0 turns it off (the paper's loop).
+    pub altitude_descent_rate_mps: f64,
     /// Gentle recovery (`planes` mode, docs/ocp_planes.md "Recovery"): the rate `w` [m/s] at
     /// which a row that braking cannot keep at its safety distance is pushed back out; 0 turns
     /// it off (such a row makes the OCP infeasible, its least-violating answer is flown).
@@ -90,6 +96,7 @@ impl Default for NavigatorSettings {
             altitude_integral_gain_per_s: 0.2,
             altitude_integral_limit_m: 1.0,
             altitude_integral_max_vz_mps: 0.2,
+            altitude_descent_rate_mps: 0.5,
             recovery_speed_mps: 0.5,
             recovery_tilt_rad: 0.15,
             recovery_margin_m: 0.05,
@@ -118,6 +125,7 @@ impl NavigatorSettings {
         key("altitude_integral_gain_per_s", "1/s", NON_NEGATIVE, "Integral gain `k_i` of the altitude reference shaping `z_r + b`, `b' = k_i (z_r - z)`; 0 = the paper's loop"),
         key("altitude_integral_limit_m", "m", NON_NEGATIVE, "Largest `|b|` of the altitude reference shaping"),
         key("altitude_integral_max_vz_mps", "m/s", NON_NEGATIVE, "The altitude integrator runs only while `|vz|` is below this"),
+        key("altitude_descent_rate_mps", "m/s", NON_NEGATIVE, "Descent governor: a floor dropping away raises `z_r` by the drop, lowered back at this rate (followed down gently); 0 = off"),
         key("recovery_speed_mps", "m/s", NON_NEGATIVE, "Gentle recovery (planes mode): rate `w` at which a row braking cannot keep at `d_s` is pushed back out; 0 = off"),
         key("recovery_tilt_rad", "rad", TILT, "Gentle recovery: tilt of the backing-out manoeuvre (`a_w = g tan`)"),
         key("plan_hold_steps", "steps", ANY_COUNT, "After a failed or late solve: steps the last good plan (shifted) is flown before the braking fallback; 0 = brake at once"),
@@ -159,6 +167,10 @@ impl NavigatorSettings {
         check_non_negative(
             "navigator.altitude_integral_max_vz_mps",
             self.altitude_integral_max_vz_mps,
+        )?;
+        check_non_negative(
+            "navigator.altitude_descent_rate_mps",
+            self.altitude_descent_rate_mps,
         )?;
         check_non_negative("navigator.recovery_speed_mps", self.recovery_speed_mps)?;
         check_positive("navigator.recovery_tilt_rad", self.recovery_tilt_rad)?;

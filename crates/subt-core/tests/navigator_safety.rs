@@ -9,6 +9,7 @@
 //!   on the altitude reference, clamped to the OCP's box) and resets the plan to hover;
 //! * the altitude reference shaping `b' = k_i (z_r - z)` runs only near a steady state
 //!   (`|vz| < altitude_integral_max_vz_mps`) and stays within `altitude_integral_limit_m`.
+//! * the descent governor raises the reference by a floor's drop, run out at its rate.
 //!
 //! The `sqp` backend (fast) is used throughout; the paths tested here do not depend on it.
 //! `dt = 0.25 s` is a binary fraction, so that ages and dead-reckoned distances are exact.
@@ -276,10 +277,12 @@ fn the_fallback_brakes_holds_altitude_and_resets_the_plan() {
 }
 
 /// `b' = k_i (z_r - z)`: the exact first increments, the `|vz|` gate (strict), the limit, and
-/// `k_i = 0` turning it off.
+/// `k_i = 0` turning it off. The descent governor is off: the estimates here jump at rest,
+/// which it would read as the floor moving (tested on its own below).
 #[test]
 fn altitude_shaping_integrates_only_near_steady_state_and_is_limited() {
-    let s = settings();
+    let mut s = settings();
+    s.navigator.altitude_descent_rate_mps = 0.0;
     let nav_s = s.navigator.clone();
     let scan = walls([3.0, 5.0, 1.5, 1.5]);
     let mut nav = Navigator::new(&s).unwrap();
@@ -375,5 +378,55 @@ fn the_ocp_flies_the_shaped_altitude_reference() {
         "z_r + b climbs harder than z_r: {} vs {}",
         shaped.thrust_mps2,
         plain_1m.thrust_mps2
+    );
+}
+
+/// The descent governor (`navigator.altitude_descent_rate_mps`): the floor drops 1.25 m
+/// between two steps (the altitude 1.5 -> 2.75 m at rest); the OCP then gets `z_r + o` with
+/// `o = 1.25 - rate dt` less the 5 cm deadband, exactly what a navigator without the governor
+/// commands for that reference after the same first step, and it sinks more gently than
+/// toward `z_r`; a vehicle at rest on a level floor gets no offset.
+#[test]
+fn the_descent_governor_follows_a_dropped_floor_down_at_its_rate() {
+    let scan = walls([3.0, 5.0, 1.5, 1.5]);
+    let fly = |rate_mps: f64, second_ref_m: f64| {
+        let mut s = settings();
+        s.navigator.altitude_integral_gain_per_s = 0.0;
+        s.navigator.altitude_descent_rate_mps = rate_mps;
+        let mut nav = Navigator::new(&s).unwrap();
+        let mut outs = Vec::new();
+        for (z_m, altitude_m) in [(1.5, 1.5), (2.75, second_ref_m)] {
+            let input = StepInput {
+                ages: Default::default(),
+                scan: Some(&scan),
+                cloud: None,
+                range_up: Some(up(2.0)),
+                yaw_rate_rps: 0.0,
+                estimate: Some([z_m, 0.0, 0.0, 0.0, 0.0, 0.0]),
+                references: References { altitude_m, ..REFS },
+            };
+            let out = nav.step(&input, DT_S);
+            assert_eq!(out.fallback, None);
+            outs.push((out.command, nav.descent_offset_m()));
+        }
+        outs
+    };
+    let governed = fly(0.5, 1.5);
+    assert_eq!(governed[0].1, 0.0, "level floor at rest: no offset");
+    let offset_m = governed[1].1;
+    assert!(
+        (offset_m - (1.25 - 0.5 * DT_S - 0.05)).abs() < 1e-12,
+        "offset {offset_m}"
+    );
+    let plain = fly(0.0, 1.5 + offset_m);
+    assert_eq!(plain[1].1, 0.0, "rate 0: off");
+    assert_eq!(governed[0].0, plain[0].0);
+    assert_eq!(governed[1].0, plain[1].0, "the OCP must get z_r + o");
+    let ungoverned = fly(0.0, 1.5);
+    assert!(
+        governed[1].0.thrust_mps2 > ungoverned[1].0.thrust_mps2 + 0.1,
+        "toward z_r + o the vehicle sinks more gently than toward z_r: {} vs {}",
+        governed[1].0.thrust_mps2,
+        ungoverned[1].0.thrust_mps2
     );
 }
