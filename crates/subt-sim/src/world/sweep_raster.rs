@@ -121,16 +121,7 @@ impl SweepRaster {
         if max_range_m.is_nan() || max_range_m <= 0.0 {
             return &self.depth_m;
         }
-        let r = r_world_sensor;
-        // p_sensor = R^T (p_world - o)
-        let to_sensor = |p: [f64; 3]| {
-            let q = sub(p, origin_world_m);
-            [
-                r[0][0] * q[0] + r[1][0] * q[1] + r[2][0] * q[2],
-                r[0][1] * q[0] + r[1][1] * q[1] + r[2][1] * q[2],
-                r[0][2] * q[0] + r[1][2] * q[1] + r[2][2] * q[2],
-            ]
-        };
+        let (r, o) = (r_world_sensor, origin_world_m);
         let clusters = world.raster_clusters();
         // nearest cluster first, so that far ones are found hidden behind near walls
         self.order.clear();
@@ -144,20 +135,30 @@ impl SweepRaster {
         for k in 0..self.order.len() {
             let (near_m, i) = self.order[k];
             let cl = clusters.clusters[i as usize];
-            let corners = [0, 1, 2, 3, 4, 5, 6, 7].map(|c| {
-                to_sensor([
-                    if c & 1 == 0 { cl.lo_m[0] } else { cl.hi_m[0] },
-                    if c & 2 == 0 { cl.lo_m[1] } else { cl.hi_m[1] },
-                    if c & 4 == 0 { cl.lo_m[2] } else { cl.hi_m[2] },
-                ])
-            });
+            let (lo, hi) = (cl.lo_m, cl.hi_m);
+            let corner = |c: usize| {
+                let x = if c & 1 == 0 { lo[0] } else { hi[0] };
+                let y = if c & 2 == 0 { lo[1] } else { hi[1] };
+                let z = if c & 4 == 0 { lo[2] } else { hi[2] };
+                to_sensor(r, o, [x, y, z])
+            };
+            let corners = [
+                corner(0),
+                corner(1),
+                corner(2),
+                corner(3),
+                corner(4),
+                corner(5),
+                corner(6),
+                corner(7),
+            ];
             let (rings, cols) = self.candidates(box_bounds(&corners));
             if !self.any_beyond(rings, cols, near_m) {
                 continue; // every beam that could reach the cluster already hit nearer
             }
-            for tri in &clusters.corners_m[cl.start as usize..cl.end as usize] {
-                let [a, b, c] = tri.map(to_sensor);
-                self.rasterize([a, b, c], max_range_m);
+            for [a, b, c] in &clusters.corners_m[cl.start as usize..cl.end as usize] {
+                let corners = [to_sensor(r, o, *a), to_sensor(r, o, *b), to_sensor(r, o, *c)];
+                self.rasterize(corners, max_range_m);
             }
         }
         &self.depth_m
@@ -231,11 +232,18 @@ impl SweepRaster {
         )
     }
 
-    /// The rings whose elevation's sine lies in `[lo, hi]` (with a margin).
+    /// The rings whose elevation's sine lies in `[lo, hi]` (with a margin). The sines
+    /// ascend, so the counts below each bound are its partition points (counted branch-free:
+    /// a few dozen rings, faster than a binary search's dependent loads).
     fn rings_within(&self, (lo, hi): (f64, f64)) -> std::ops::Range<usize> {
         const MARGIN: f64 = 1e-9;
-        let z = &self.ring_sin;
-        z.partition_point(|&x| x < lo - MARGIN)..z.partition_point(|&x| x <= hi + MARGIN)
+        let (lo, hi) = (lo - MARGIN, hi + MARGIN);
+        let (mut first, mut end) = (0, 0);
+        for &x in &self.ring_sin {
+            first += usize::from(x < lo);
+            end += usize::from(x <= hi);
+        }
+        first..end
     }
 
     /// The columns whose azimuth lies in the unwrapped span (with a margin), all if `None`.
@@ -446,10 +454,23 @@ fn azimuth_of_corners(p: [[f64; 3]; 3]) -> Option<(f64, f64)> {
     Some(azimuth_span(&az))
 }
 
+/// `R^T (p - o)`: a world point in the frame with axes `r` (columns) at `o`.
+#[inline(always)]
+fn to_sensor(r: &[[f64; 3]; 3], o: [f64; 3], p: [f64; 3]) -> [f64; 3] {
+    let q = sub(p, o);
+    [
+        r[0][0] * q[0] + r[1][0] * q[1] + r[2][0] * q[2],
+        r[0][1] * q[0] + r[1][1] * q[1] + r[2][1] * q[2],
+        r[0][2] * q[0] + r[1][2] * q[1] + r[2][2] * q[2],
+    ]
+}
+
+#[inline(always)]
 fn sub(p: [f64; 3], q: [f64; 3]) -> [f64; 3] {
     [p[0] - q[0], p[1] - q[1], p[2] - q[2]]
 }
 
+#[inline(always)]
 fn cross(p: [f64; 3], q: [f64; 3]) -> [f64; 3] {
     [
         p[1] * q[2] - p[2] * q[1],
@@ -463,10 +484,12 @@ fn dot(p: [f64; 3], q: [f64; 3]) -> f64 {
     p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
 }
 
+#[inline(always)]
 fn norm(p: [f64; 3]) -> f64 {
     dot(p, p).sqrt()
 }
 
+#[inline(always)]
 fn scale(p: [f64; 3], k: f64) -> [f64; 3] {
     [p[0] * k, p[1] * k, p[2] * k]
 }
