@@ -49,17 +49,22 @@ fn walls(d: [f64; 4]) -> LaserScan {
     scan
 }
 
-fn step(nav: &mut Navigator, scan: Option<&LaserScan>, estimate: [f64; 6], dt_s: f64) -> StepOutput {
-    let input = StepInput {
+/// A step's input: the scan, a 2 m upward range, no yaw rate, the estimate, `REFS` at
+/// `altitude_m`.
+fn input(scan: Option<&LaserScan>, estimate: [f64; 6], altitude_m: f64) -> StepInput<'_> {
+    StepInput {
         ages: Default::default(),
         scan,
         cloud: None,
         range_up: Some(up(2.0)),
         yaw_rate_rps: 0.0,
         estimate: Some(estimate),
-        references: REFS,
-    };
-    nav.step(&input, dt_s)
+        references: References { altitude_m, ..REFS },
+    }
+}
+
+fn step(nav: &mut Navigator, scan: Option<&LaserScan>, estimate: [f64; 6], dt_s: f64) -> StepOutput {
+    nav.step(&input(scan, estimate, REFS.altitude_m), dt_s)
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -355,16 +360,7 @@ fn the_ocp_flies_the_shaped_altitude_reference() {
         let mut s = settings();
         s.navigator.altitude_integral_gain_per_s = gain;
         let mut nav = Navigator::new(&s).unwrap();
-        let input = StepInput {
-            ages: Default::default(),
-            scan: Some(&scan),
-            cloud: None,
-            range_up: Some(up(2.0)),
-            yaw_rate_rps: 0.0,
-            estimate: Some(state),
-            references: References { altitude_m, ..REFS },
-        };
-        let out = nav.step(&input, 10.0);
+        let out = nav.step(&input(Some(&scan), state, altitude_m), 10.0);
         assert_eq!(out.fallback, None);
         (nav.altitude_bias_m(), out.command)
     };
@@ -396,16 +392,10 @@ fn the_descent_governor_follows_a_dropped_floor_down_at_its_rate() {
         let mut nav = Navigator::new(&s).unwrap();
         let mut outs = Vec::new();
         for (z_m, altitude_m) in [(1.5, 1.5), (2.75, second_ref_m)] {
-            let input = StepInput {
-                ages: Default::default(),
-                scan: Some(&scan),
-                cloud: None,
-                range_up: Some(up(2.0)),
-                yaw_rate_rps: 0.0,
-                estimate: Some([z_m, 0.0, 0.0, 0.0, 0.0, 0.0]),
-                references: References { altitude_m, ..REFS },
-            };
-            let out = nav.step(&input, DT_S);
+            let out = nav.step(
+                &input(Some(&scan), [z_m, 0.0, 0.0, 0.0, 0.0, 0.0], altitude_m),
+                DT_S,
+            );
             assert_eq!(out.fallback, None);
             outs.push((out.command, nav.descent_offset_m()));
         }
