@@ -4,7 +4,8 @@
 //! triangle, its distance to ~1e-15 relative), at a fraction of the cost.
 //!
 //! Per sweep, the world's triangle clusters (`raster_clusters.rs`: runs of at most 8 nearby
-//! triangles with their box) within range are visited nearest first; a cluster whose every
+//! triangles with their box) within range are visited nearest first (to within one of 256
+//! distance buckets: a counting sort); a cluster whose every
 //! candidate beam (from its box's angular bounds) already hit something nearer than the box
 //! is skipped. Each triangle of the others is moved into the sensor frame
 //! (`p = R^T (A - o)`); its conservative elevation bounds (see [`elevation_bounds`]), then
@@ -35,8 +36,10 @@ pub struct SweepRaster {
     /// `sin` of each ring's elevation (ascending), and its `cos`.
     ring_sin: Vec<f64>,
     ring_cos: Vec<f64>,
-    /// Clusters within range and their distance, nearest first (reused per sweep).
+    /// Clusters within range and their distance, nearest first to within a bucket (reused
+    /// per sweep), and the unordered list it is built from.
     order: Vec<(f64, u32)>,
+    in_range: Vec<(f64, u32)>,
     /// `cos` and `sin` of each column's azimuth.
     column_cos: Vec<f64>,
     column_sin: Vec<f64>,
@@ -88,6 +91,7 @@ impl SweepRaster {
             ring_sin,
             ring_cos,
             order: Vec::new(),
+            in_range: Vec::new(),
             column_cos,
             column_sin,
             columns,
@@ -124,14 +128,33 @@ impl SweepRaster {
         let (r, o) = (r_world_sensor, origin_world_m);
         let clusters = world.raster_clusters();
         // nearest cluster first, so that far ones are found hidden behind near walls
-        self.order.clear();
+        self.in_range.clear();
+        let mut far_m: f64 = 0.0;
         for (i, cl) in clusters.clusters.iter().enumerate() {
             let d = cl.distance_m(origin_world_m);
             if d <= max_range_m {
-                self.order.push((d, i as u32));
+                self.in_range.push((d, i as u32));
+                far_m = far_m.max(d);
             }
         }
-        self.order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        // a counting sort into distance buckets: the order only changes what is skipped
+        const BUCKETS: usize = 256;
+        let per_m = (BUCKETS - 1) as f64 / far_m.max(1e-9);
+        let bucket = |d: f64| (d * per_m) as usize; // d in [0, far]: 0..=BUCKETS - 1
+        let mut start = [0u32; BUCKETS + 1];
+        for &(d, _) in &self.in_range {
+            start[bucket(d) + 1] += 1;
+        }
+        for b in 0..BUCKETS {
+            start[b + 1] += start[b];
+        }
+        self.order.clear();
+        self.order.resize(self.in_range.len(), (0.0, 0));
+        for &(d, i) in &self.in_range {
+            let b = bucket(d);
+            self.order[start[b] as usize] = (d, i);
+            start[b] += 1;
+        }
         for k in 0..self.order.len() {
             let (near_m, i) = self.order[k];
             let cl = clusters.clusters[i as usize];
