@@ -14,13 +14,50 @@ fn random_point(rng: &mut SplitMix64, n: usize) -> (OcpParams, Vec<f64>) {
     (p, u)
 }
 
+/// The adjoint gradient of `psi` at `u` against central differences; returns the worst
+/// error relative to its bound (< 1 passes).
+fn gradient_error(
+    ocp: &mut Ocp,
+    p: &OcpParams,
+    u: &mut [f64],
+    penalty: f64,
+    y: Option<&[f64]>,
+    what: &str,
+) -> f64 {
+    let mut grad = vec![0.0; u.len()];
+    let value = ocp.augmented_cost_grad(p, u, penalty, y, &mut grad);
+    assert!(value.is_finite());
+    let mut worst = 0.0f64;
+    for k in 0..u.len() {
+        let h = 1e-5 * u[k].abs().max(1.0);
+        let uk = u[k];
+        u[k] = uk + h;
+        let fp = ocp.augmented_cost(p, u, penalty, y);
+        u[k] = uk - h;
+        let fm = ocp.augmented_cost(p, u, penalty, y);
+        u[k] = uk;
+        let fd = (fp - fm) / (2.0 * h);
+        // Rounding noise of the difference quotient is ~ eps |f| / h; a wrong
+        // gradient term is off by O(|grad|).
+        let noise = 100.0 * f64::EPSILON * value.abs() / h;
+        let err = (fd - grad[k]).abs() / (1e-6 * grad[k].abs().max(1.0) + noise);
+        worst = worst.max(err);
+        assert!(
+            err < 1.0,
+            "{what}, c = {penalty}, y = {}: d/du[{k}] adjoint {} vs fd {fd}",
+            y.is_some(),
+            grad[k]
+        );
+    }
+    worst
+}
+
 #[test]
 fn adjoint_gradient_matches_central_differences_at_random_points() {
     let s = Settings::default();
     let mut ocp = Ocp::new(&s.model, &s.ocp);
     let (n, m) = (s.ocp.n_decision(), s.ocp.n_constraints());
     let mut rng = SplitMix64(0x9E37_79B9_7F4A_7C15);
-    let mut grad = vec![0.0; n];
     let mut g = vec![0.0; m];
     let mut worst = 0.0f64;
     for trial in 0..20 {
@@ -35,32 +72,30 @@ fn adjoint_gradient_matches_central_differences_at_random_points() {
             (1e3, None),
             (100.0, Some(&multipliers[..])),
         ] {
-            let value = ocp.augmented_cost_grad(&p, &u, penalty, y, &mut grad);
-            assert!(value.is_finite());
-            for k in 0..n {
-                let h = 1e-5 * u[k].abs().max(1.0);
-                let uk = u[k];
-                u[k] = uk + h;
-                let fp = ocp.augmented_cost(&p, &u, penalty, y);
-                u[k] = uk - h;
-                let fm = ocp.augmented_cost(&p, &u, penalty, y);
-                u[k] = uk;
-                let fd = (fp - fm) / (2.0 * h);
-                // Rounding noise of the difference quotient is ~ eps |f| / h; a wrong
-                // gradient term is off by O(|grad|).
-                let noise = 100.0 * f64::EPSILON * value.abs() / h;
-                let err = (fd - grad[k]).abs() / (1e-6 * grad[k].abs().max(1.0) + noise);
-                worst = worst.max(err);
-                assert!(
-                    err < 1.0,
-                    "trial {trial} ({active} active), c = {penalty}, y = {}: d/du[{k}] adjoint {} vs fd {fd}",
-                    y.is_some(),
-                    grad[k]
-                );
-            }
+            let what = format!("trial {trial} ({active} active)");
+            worst = worst.max(gradient_error(&mut ocp, &p, &mut u, penalty, y, &what));
         }
     }
     eprintln!("worst gradient error relative to its bound: {worst:.2e}");
+}
+
+/// The same for models other than the paper's: attitude gains `K_phi`, `K_theta` other than 1
+/// (with 1, `Ts K / tau` and `Ts / K / tau` agree), other time constants and drag.
+#[test]
+fn adjoint_gradient_holds_for_other_models() {
+    let mut rng = SplitMix64(0x5EED_0F_0DE1);
+    for trial in 0..6 {
+        let mut s = Settings::default();
+        s.model.gain_roll = rng.uniform_in(0.6, 1.5);
+        s.model.gain_pitch = rng.uniform_in(0.6, 1.5);
+        s.model.tau_roll_s = rng.uniform_in(0.1, 0.4);
+        s.model.tau_pitch_s = rng.uniform_in(0.1, 0.4);
+        s.model.drag_per_s = [0; 3].map(|_| rng.uniform_in(0.05, 0.5));
+        let mut ocp = Ocp::new(&s.model, &s.ocp);
+        let (p, mut u) = random_point(&mut rng, s.ocp.n_decision());
+        let what = format!("model trial {trial} ({:?})", s.model);
+        gradient_error(&mut ocp, &p, &mut u, 10.0, None, &what);
+    }
 }
 
 #[test]
