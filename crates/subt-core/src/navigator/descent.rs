@@ -9,8 +9,9 @@
 //! not explain (`z_k - z_{k-1} - (vz_{k-1} + vz_k) dt / 2`): a thrust mismatch, a climb or a
 //! descent of the vehicle itself moves both and leaves the offset at 0.
 
-/// The offset runs out at the rate; steps and rounding below this [m] are left to the
-/// tracking (the estimator's corrections, range noise), so a flat floor flies as without it.
+/// The part of the offset [m] left to the tracking: the estimator's corrections and the range
+/// noise move the altitude by millimetres a step, so a flat floor flies as without the
+/// governor (every shipped flight but the lava tube's is bitwise unchanged).
 const DEADBAND_M: f64 = 0.05;
 
 #[derive(Debug, Clone, Default)]
