@@ -78,7 +78,10 @@ for g in "${groups[@]}"; do
     file_args=()
     for f in $files; do [ -e "$f" ] && file_args+=(--file "$f"); done
     test_args=()
-    for a in $(tests_of "$g"); do test_args+=("--cargo-test-arg=$a"); done
+    # --cargo-arg, not --cargo-test-arg: the target selection then reaches the build
+    # (`cargo test --no-run`) too, which otherwise builds every test target and example of
+    # subt-core per mutant (30-odd binaries instead of the group's 5-9)
+    for a in $(tests_of "$g"); do test_args+=("--cargo-arg=$a"); done
     mkdir -p "$out_root/$g"
     echo "== $g: $files (timeout ${timeout_s} s, ${jobs} job(s)) -> $out_root/$g/mutants.out" >&2
     # exit status 2 = some mutants missed, 3 = timeouts: reported, not fatal here
