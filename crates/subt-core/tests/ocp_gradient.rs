@@ -1,7 +1,8 @@
 //! The adjoint gradient of the OCP against central finite differences, and the cost and
 //! violation against the anchors' IPOPT/CasADi values.
 
-use subt_core::ocp::{Ocp, OcpParams};
+use subt_core::model::NU;
+use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
 use subt_core::rng::SplitMix64;
 use subt_core::testing::{anchor_instances, anchor_reference, random_inputs, random_params, ParamRanges};
 use subt_core::Settings;
@@ -205,4 +206,18 @@ fn a_rollout_keeps_its_states_from_x0_over_the_horizon() {
         .iter()
         .zip(&p.x0)
         .any(|(a, b)| (a - b).abs() > 1e-3));
+}
+
+/// The warm start moves every stage one earlier and repeats the last; a one-stage plan (a
+/// horizon of 1 is valid) and an empty one are left as they are.
+#[test]
+fn the_warm_start_shift_moves_stages_earlier_and_keeps_short_plans() {
+    let mut u: Vec<f64> = (0..4 * NU).map(|k| k as f64).collect();
+    shift_warm_start(&mut u);
+    let want: Vec<f64> = (NU..4 * NU).chain(3 * NU..4 * NU).map(|k| k as f64).collect();
+    assert_eq!(u, want);
+    let mut one = vec![1.0, 2.0, 3.0];
+    shift_warm_start(&mut one);
+    assert_eq!(one, [1.0, 2.0, 3.0]);
+    shift_warm_start(&mut []);
 }
