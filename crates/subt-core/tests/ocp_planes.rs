@@ -141,6 +141,11 @@ fn paper_axes_are_the_special_case_bit_for_bit() {
                 "{}",
                 inst.id
             );
+            // the same rollout: the core states (the planes keep their distances apart)
+            assert_eq!(axes.states().len(), planes.states().len(), "{}", inst.id);
+            for (a, b) in axes.states().iter().zip(planes.states()) {
+                assert_eq!(a[..6], b[..6], "{}", inst.id);
+            }
             axes.constraints(p, &u, &mut ga);
             planes.constraints(&q, &u, &mut gp);
             assert_eq!(ga, gp, "{}", inst.id);
