@@ -2,7 +2,7 @@
 //! violation against the anchors' IPOPT/CasADi values.
 
 use subt_core::model::NU;
-use subt_core::ocp::{shift_warm_start, Ocp, OcpParams};
+use subt_core::ocp::{project_to_box, shift_warm_start, Ocp, OcpParams};
 use subt_core::rng::SplitMix64;
 use subt_core::testing::{anchor_instances, anchor_reference, random_inputs, random_params, ParamRanges};
 use subt_core::Settings;
@@ -220,4 +220,21 @@ fn the_warm_start_shift_moves_stages_earlier_and_keeps_short_plans() {
     shift_warm_start(&mut one);
     assert_eq!(one, [1.0, 2.0, 3.0]);
     shift_warm_start(&mut []);
+}
+
+/// A warm start is projected onto the input box stage by stage: inside it unchanged, outside
+/// it onto the nearest bound.
+#[test]
+fn warm_starts_are_projected_onto_the_input_box() {
+    let s = Settings::default().ocp;
+    let (lo, hi) = (s.input_min(), s.input_max());
+    let inside: Vec<f64> = (0..NU).map(|i| 0.5 * (lo[i] + hi[i])).collect();
+    let mut u: Vec<f64> = (0..NU)
+        .map(|i| lo[i] - 1.0)
+        .chain(inside.iter().copied())
+        .chain((0..NU).map(|i| hi[i] + 2.0))
+        .collect();
+    project_to_box(&s, &mut u);
+    let want: Vec<f64> = lo.iter().chain(&inside).chain(hi.iter()).copied().collect();
+    assert_eq!(u, want);
 }
