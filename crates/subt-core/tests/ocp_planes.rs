@@ -8,7 +8,7 @@
 
 use serde_json::Value;
 use subt_core::instances::{parse_planes, PlanesInstance};
-use subt_core::ocp::planes::{PlanesOcp, PlanesParams, K_MAX};
+use subt_core::ocp::planes::{PlaneRow, PlaneRows, PlanesOcp, PlanesParams, SafetyRamp, K_MAX};
 use subt_core::ocp::Ocp;
 use subt_core::rng::SplitMix64;
 use subt_core::testing::{anchor_instances, anchors_path, random_inputs};
@@ -74,7 +74,19 @@ fn cost_and_violation_agree_with_the_evaluator_on_every_reference_optimum() {
 
 #[test]
 fn adjoint_gradient_matches_central_differences_with_active_planes() {
-    let s = Settings::default();
+    check_gradient(&Settings::default());
+    // and for a model other than the paper's: attitude gains other than 1 (with 1, `Ts K /
+    // tau` and `Ts / K / tau` agree), other time constants and drag
+    let mut other = Settings::default();
+    other.model.gain_roll = 0.8;
+    other.model.gain_pitch = 1.3;
+    other.model.tau_roll_s = 0.3;
+    other.model.tau_pitch_s = 0.15;
+    other.model.drag_per_s = [0.3, 0.05, 0.2];
+    check_gradient(&other);
+}
+
+fn check_gradient(s: &Settings) {
     let mut ocp = PlanesOcp::new(&s.model, &s.ocp);
     let n = s.ocp.n_decision();
     let insts = planes_instances();
@@ -141,6 +153,7 @@ fn paper_axes_are_the_special_case_bit_for_bit() {
                 "{}",
                 inst.id
             );
+            assert_eq!(axes.cost(p, &u), planes.cost(&q, &u), "{}", inst.id);
             // the same rollout: the core states (the planes keep their distances apart)
             assert_eq!(axes.states().len(), planes.states().len(), "{}", inst.id);
             for (a, b) in axes.states().iter().zip(planes.states()) {
@@ -157,4 +170,85 @@ fn paper_axes_are_the_special_case_bit_for_bit() {
             }
         }
     }
+}
+
+/// A params' rows named when bad, nothing named when good: a normal that is not a unit
+/// vector (or NaN), a ramp that starts at NaN or minus infinity.
+#[test]
+fn plane_params_name_their_first_bad_row_field() {
+    let inst = &planes_instances()[0];
+    let good = inst.params;
+    assert_eq!(good.first_invalid(), None, "{}", inst.id);
+    let with_row = |edit: &dyn Fn(&mut PlaneRow)| {
+        let mut q = good;
+        edit(&mut q.rows.as_mut_slice()[0]);
+        q.first_invalid().unwrap_or_default()
+    };
+    assert!(with_row(&|r| r.normal = [2.0, 0.0, 0.0]).starts_with("rows[0].normal"));
+    assert!(with_row(&|r| r.normal = [f64::NAN, 0.0, 0.0]).starts_with("rows[0].normal"));
+    assert!(
+        with_row(&|r| r.normal = [0.6, 0.8, 0.0]).is_empty(),
+        "a unit normal is good"
+    );
+    for start_m in [f64::NAN, f64::NEG_INFINITY] {
+        let named = with_row(&|r| {
+            r.ramp = SafetyRamp {
+                start_m,
+                rate_mps: 0.5,
+            }
+        });
+        assert_eq!(named, "rows[0].ramp.start_m", "start {start_m}");
+    }
+}
+
+/// `PlaneRows` counts its rows; a row exactly at its safety distance does not start inside
+/// it (`g = s - d = 0` is feasible), a hair nearer does.
+#[test]
+fn rows_count_and_a_start_at_the_safety_distance_is_outside() {
+    let mut rows = PlaneRows::new();
+    assert!(rows.is_empty() && rows.is_empty() == (rows.len() == 0));
+    assert!(rows.push(PlaneRow::new([1.0, 0.0, 0.0], 1.0, 1.0)));
+    assert!(!rows.is_empty() && rows.len() == 1);
+    let inst = &planes_instances()[0];
+    let mut q = inst.params;
+    q.rows = rows;
+    assert!(!q.starts_inside(), "at d = s");
+    q.rows.as_mut_slice()[0].distance_m = 1.0 - 1e-9;
+    assert!(q.starts_inside(), "at d < s");
+}
+
+/// A ramped row's constraint differs from the unramped one by exactly the ramp's shortfall
+/// at each stage's time: `min(s, a + w t_{j+1}) - s` with `t_{j+1} = (j + 1) Ts`.
+#[test]
+fn a_ramped_row_is_held_to_its_ramp_at_each_stage_time() {
+    let s = Settings::default();
+    let mut ocp = PlanesOcp::new(&s.model, &s.ocp);
+    let n = s.ocp.n_decision();
+    let inst = &planes_instances()[0];
+    let mut q = inst.params;
+    let mut rows = PlaneRows::new();
+    rows.push(PlaneRow::new([1.0, 0.0, 0.0], 0.6, 1.0));
+    q.rows = rows;
+    let mut u = vec![0.0; n];
+    random_inputs(&mut SplitMix64(3), &mut u, [2.0, 18.0]);
+    let horizon = s.ocp.horizon;
+    let (mut plain, mut ramped) = (vec![0.0; horizon], vec![0.0; horizon]);
+    ocp.constraints(&q, &u, &mut plain);
+    let ramp = SafetyRamp {
+        start_m: 0.5,
+        rate_mps: 0.5,
+    };
+    q.rows.as_mut_slice()[0].ramp = ramp;
+    ocp.constraints(&q, &u, &mut ramped);
+    let ts = s.ocp.sample_time_s;
+    for j in 0..horizon {
+        let shortfall = (ramp.start_m + ramp.rate_mps * ts * (j + 1) as f64).min(1.0) - 1.0;
+        assert!(
+            (ramped[j] - plain[j] - shortfall).abs() < 1e-12,
+            "stage {j}: {} vs {} + {shortfall}",
+            ramped[j],
+            plain[j]
+        );
+    }
+    assert!(ramped[0] < plain[0] - 0.4 && ramped[horizon - 1] == plain[horizon - 1]);
 }
