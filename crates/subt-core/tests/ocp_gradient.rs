@@ -84,7 +84,7 @@ fn adjoint_gradient_matches_central_differences_at_random_points() {
 /// (with 1, `Ts K / tau` and `Ts / K / tau` agree), other time constants and drag.
 #[test]
 fn adjoint_gradient_holds_for_other_models() {
-    let mut rng = SplitMix64(0x5EED_0F_0DE1);
+    let mut rng = SplitMix64(0x5EED_0F0D);
     for trial in 0..6 {
         let mut s = Settings::default();
         s.model.gain_roll = rng.uniform_in(0.6, 1.5);

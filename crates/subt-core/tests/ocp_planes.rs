@@ -206,7 +206,7 @@ fn plane_params_name_their_first_bad_row_field() {
 #[test]
 fn rows_count_and_a_start_at_the_safety_distance_is_outside() {
     let mut rows = PlaneRows::new();
-    assert!(rows.is_empty() && rows.is_empty() == (rows.len() == 0));
+    assert!(rows.is_empty() && rows.as_slice().is_empty());
     assert!(rows.push(PlaneRow::new([1.0, 0.0, 0.0], 1.0, 1.0)));
     assert!(!rows.is_empty() && rows.len() == 1);
     let inst = &planes_instances()[0];
