@@ -20,6 +20,11 @@ def main() -> int:
         print(__doc__, file=sys.stderr)
         return 2
     missed_file, test_args = sys.argv[1], sys.argv[2:]
+    if "--release" in test_args:
+        # the tests always run with --release; cargo rejects it twice, and that failure
+        # would read as every mutant killed
+        print("--release is implied; leave it out of TEST_ARGS", file=sys.stderr)
+        return 2
     # the tests are subt-core's unless the arguments name a package (`-p subt-cli --test X`)
     package = [] if {"-p", "--package"} & set(test_args) else ["-p", "subt-core"]
     names = [line.strip() for line in open(missed_file) if line.strip()]
@@ -46,6 +51,11 @@ def main() -> int:
             )
         finally:
             subprocess.run(["patch", "-p0", "-R", "-s"], input=diff, text=True, check=True)
+        if r.returncode not in (0, 101):
+            # 101: a test failed (or the mutant does not build); anything else is cargo
+            # refusing the command, which says nothing about the mutant
+            print(f"cargo failed ({r.returncode}), not a verdict:\n{r.stderr}", file=sys.stderr)
+            return 2
         killed = r.returncode != 0
         missed += not killed
         print("KILLED" if killed else "MISSED", name, flush=True)
