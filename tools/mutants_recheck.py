@@ -35,6 +35,13 @@ def main() -> int:
             capture_output=True, text=True, check=True,
         ).stdout
         mutants.update({m["name"]: m for m in json.loads(listing)})
+    test_cmd = ["cargo", "test", "--release", "-q"] + package + test_args
+    # the unmutated tree must pass first: a wrong test name or a failing test would make
+    # every mutant read as killed
+    base = subprocess.run(test_cmd, capture_output=True, text=True)
+    if base.returncode != 0:
+        print(f"the unmutated tree fails {' '.join(test_cmd)}:\n{base.stderr}", file=sys.stderr)
+        return 2
     missed = 0
     for name in names:
         m = mutants.get(name)
@@ -46,9 +53,7 @@ def main() -> int:
         diff = "\n".join(lines) + "\n"
         subprocess.run(["patch", "-p0", "-s"], input=diff, text=True, check=True)
         try:
-            r = subprocess.run(
-                ["cargo", "test", "--release", "-q"] + package + test_args, capture_output=True, text=True
-            )
+            r = subprocess.run(test_cmd, capture_output=True, text=True)
         finally:
             subprocess.run(["patch", "-p0", "-R", "-s"], input=diff, text=True, check=True)
         if r.returncode not in (0, 101):
