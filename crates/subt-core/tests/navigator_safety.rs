@@ -412,6 +412,21 @@ fn the_descent_governor_follows_a_dropped_floor_down_at_its_rate() {
     assert_eq!(plain[1].1, 0.0, "rate 0: off");
     assert_eq!(governed[0].0, plain[0].0);
     assert_eq!(governed[1].0, plain[1].0, "the OCP must get z_r + o");
+    // the altitude integrator works on the governed reference: after the drop, at rest, it
+    // integrates k_i (z_r + o - z) dt, not k_i (z_r - z) dt
+    let mut s = settings();
+    let k_i = s.navigator.altitude_integral_gain_per_s;
+    s.navigator.altitude_descent_rate_mps = 0.5;
+    let mut nav = Navigator::new(&s).unwrap();
+    for z_m in [1.5, 2.75] {
+        nav.step(&input(Some(&scan), [z_m, 0.0, 0.0, 0.0, 0.0, 0.0], 1.5), DT_S);
+    }
+    let b = k_i * (1.5 + nav.descent_offset_m() - 2.75) * DT_S;
+    assert!(
+        close(nav.altitude_bias_m(), b),
+        "b = {}, want {b}",
+        nav.altitude_bias_m()
+    );
     let ungoverned = fly(0.0, 1.5);
     assert!(
         governed[1].0.thrust_mps2 > ungoverned[1].0.thrust_mps2 + 0.1,

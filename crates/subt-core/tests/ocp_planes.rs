@@ -173,7 +173,8 @@ fn paper_axes_are_the_special_case_bit_for_bit() {
 }
 
 /// A params' rows named when bad, nothing named when good: a normal that is not a unit
-/// vector (or NaN), a ramp that starts at NaN or minus infinity.
+/// vector (or NaN), a negative or non-finite safety distance, a ramp that starts at NaN or
+/// minus infinity.
 #[test]
 fn plane_params_name_their_first_bad_row_field() {
     let inst = &planes_instances()[0];
@@ -190,6 +191,10 @@ fn plane_params_name_their_first_bad_row_field() {
         with_row(&|r| r.normal = [0.6, 0.8, 0.0]).is_empty(),
         "a unit normal is good"
     );
+    for safety_m in [-0.1, f64::INFINITY, f64::NAN] {
+        let named = with_row(&|r| r.safety_distance_m = safety_m);
+        assert_eq!(named, "rows[0].safety_distance_m", "safety {safety_m}");
+    }
     for start_m in [f64::NAN, f64::NEG_INFINITY] {
         let named = with_row(&|r| {
             r.ramp = SafetyRamp {
