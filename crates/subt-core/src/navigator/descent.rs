@@ -56,11 +56,15 @@ mod tests {
         assert!((second - third - 0.125).abs() < 1e-12, "{third}");
         // the floor rising 2 m: the offset is gone at once, and never negative
         assert_eq!(g.update(0.5, 1.0, 0.0, 0.25), 0.0);
-        // the vehicle itself climbing at 1 m/s (a thrust mismatch, a take-off): explained by
-        // vz, never an offset
-        let mut climb = DescentGovernor::default();
-        for k in 0..8 {
-            assert_eq!(climb.update(0.5, 1.0 + 0.25 * k as f64, 1.0, 0.25), 0.0);
+        // the vehicle itself climbing at 1.5 m/s (a thrust mismatch, a take-off) or
+        // descending at 1 m/s over a level floor: explained by vz, never an offset (a slow
+        // rate, so that a wrong explanation could not run out within a step)
+        for vz in [1.5, -1.0] {
+            let mut g = DescentGovernor::default();
+            for k in 0..8 {
+                let z = 3.0 + vz * 0.25 * k as f64;
+                assert_eq!(g.update(0.1, z, vz, 0.25), 0.0, "vz {vz}, step {k}");
+            }
         }
         // off, or a non-finite estimate: 0 and forgotten
         assert_eq!(g.update(0.0, 5.0, 0.0, 0.25), 0.0);
