@@ -174,7 +174,7 @@ fn paper_axes_are_the_special_case_bit_for_bit() {
 
 /// A params' rows named when bad, nothing named when good: a normal that is not a unit
 /// vector (or NaN), a negative or non-finite safety distance, a ramp that starts at NaN or
-/// minus infinity.
+/// minus infinity or runs at a negative or infinite rate.
 #[test]
 fn plane_params_name_their_first_bad_row_field() {
     let inst = &planes_instances()[0];
@@ -204,9 +204,18 @@ fn plane_params_name_their_first_bad_row_field() {
         });
         assert_eq!(named, "rows[0].ramp.start_m", "start {start_m}");
     }
+    for rate_mps in [-0.5, f64::INFINITY] {
+        let named = with_row(&|r| {
+            r.ramp = SafetyRamp {
+                start_m: 0.2,
+                rate_mps,
+            }
+        });
+        assert_eq!(named, "rows[0].ramp.rate_mps", "rate {rate_mps}");
+    }
 }
 
-/// `PlaneRows` counts its rows; a row exactly at its safety distance does not start inside
+/// `PlaneRows` counts its rows and clears; a row exactly at its safety distance does not start inside
 /// it (`g = s - d = 0` is feasible), a hair nearer does.
 #[test]
 fn rows_count_and_a_start_at_the_safety_distance_is_outside() {
@@ -214,6 +223,9 @@ fn rows_count_and_a_start_at_the_safety_distance_is_outside() {
     assert!(rows.is_empty() && rows.as_slice().is_empty());
     assert!(rows.push(PlaneRow::new([1.0, 0.0, 0.0], 1.0, 1.0)));
     assert!(!rows.is_empty() && rows.len() == 1);
+    let mut cleared = rows;
+    cleared.clear();
+    assert!(cleared.is_empty() && cleared.as_slice().is_empty());
     let inst = &planes_instances()[0];
     let mut q = inst.params;
     q.rows = rows;
