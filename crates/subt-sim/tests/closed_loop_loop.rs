@@ -26,6 +26,31 @@ fn fly(seed: u64) -> RunOutcome {
     ClosedLoop::new(&scenario).unwrap().finish()
 }
 
+/// Round the loop the wall constraint binds (the bends and the T bring a wall row to its
+/// bound): flown with `d_s` = 0.5 m the nearest wall comes at least 0.1 m nearer than with
+/// the shipped 1 m (measured 1.389 against 1.595 m, seed 1; both without the solver's
+/// wall-clock budget, so that the machine's load cannot change them).
+#[test]
+fn the_loops_nearest_wall_moves_with_d_s() {
+    let wall = |d_s_m: f64| {
+        let mut scenario = shipped_scenario(NAME).unwrap();
+        scenario.controller.navigator.safety_distance_m = d_s_m;
+        scenario.controller.solver.sqp.max_time_us = 0;
+        let m = ClosedLoop::new(&scenario).unwrap().finish().metrics;
+        assert!(
+            !m.collided,
+            "d_s {d_s_m}: collided at {:?} s",
+            m.first_collision_s
+        );
+        m.min_wall_clearance_m.expect("a wall")
+    };
+    let (weak, shipped) = (wall(0.5), wall(1.0));
+    assert!(
+        weak < shipped - 0.1,
+        "nearest wall {weak:.3} m with d_s = 0.5 m, {shipped:.3} m with 1 m: the constraint was not active"
+    );
+}
+
 #[test]
 fn the_loop_is_flown_round_in_planes_mode_without_collision() {
     let scenario = shipped_scenario(NAME).unwrap();

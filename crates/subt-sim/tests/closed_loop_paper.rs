@@ -18,9 +18,10 @@
 //! Full scenarios in every build (about 0.3 s each in release, 1-5 s in debug; the
 //! constraint checks fly each twice).
 
-use subt_sim::runner::{
-    shipped_scenario, write_log_csv, ClosedLoop, EndReason, LogRow, RunOutcome, SHIPPED_SCENARIOS,
-};
+use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, SHIPPED_SCENARIOS};
+
+mod support;
+use support::flight_log;
 
 /// Tolerance below `d_s` of the acceptance test, m.
 const CLEARANCE_MARGIN_M: f64 = 0.15;
@@ -64,21 +65,6 @@ fn wall_clearance(name: &str, outcome: &RunOutcome) -> f64 {
 }
 
 /// The log as CSV without the timing columns (they measure this machine, not the flight).
-fn flight_log(outcome: &RunOutcome) -> String {
-    let rows: Vec<LogRow> = outcome
-        .rows
-        .iter()
-        .map(|r| LogRow {
-            solve_us: 0.0,
-            solve_cpu_us: 0.0,
-            ..*r
-        })
-        .collect();
-    let mut csv = Vec::new();
-    write_log_csv(&mut csv, &rows).expect("write to memory");
-    String::from_utf8(csv).expect("utf-8")
-}
-
 /// The constraint never binds: the same scenario with a weakened `d_s` flies the same log
 /// (both without the time budget, so that the machine's load cannot change them).
 fn check_constraint_inactive(name: &str) {

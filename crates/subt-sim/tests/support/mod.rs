@@ -5,7 +5,7 @@
 #[path = "../../../subt-core/tests/support/counting_alloc.rs"]
 pub mod counting_alloc;
 
-use subt_sim::runner::{ClosedLoop, Controller};
+use subt_sim::runner::{write_log_csv, ClosedLoop, Controller, LogRow, RunOutcome};
 
 /// Flies `warm_up` control steps (each must keep the run going).
 #[allow(dead_code)] // not every test binary that has `mod support;` flies a closed loop
@@ -27,4 +27,22 @@ pub fn assert_steps_do_not_allocate<C: Controller>(
     assert_eq!(flown, steps, "the loop ended early");
     assert!(counting_alloc::counter_is_live());
     assert_eq!(n, 0, "{n} allocations in {steps} {what}");
+}
+
+/// A flight's log as CSV without the two timing columns (`solve_us`, `solve_cpu_us`): what
+/// two flights of the same scenario share bit for bit when nothing else differs.
+#[allow(dead_code)]
+pub fn flight_log(outcome: &RunOutcome) -> String {
+    let rows: Vec<LogRow> = outcome
+        .rows
+        .iter()
+        .map(|r| LogRow {
+            solve_us: 0.0,
+            solve_cpu_us: 0.0,
+            ..*r
+        })
+        .collect();
+    let mut csv = Vec::new();
+    write_log_csv(&mut csv, &rows).expect("write to memory");
+    String::from_utf8(csv).expect("utf-8")
 }
