@@ -5,9 +5,8 @@
 //!
 //! Per sweep, the world's triangle clusters (`raster_clusters.rs`: runs of at most 8 nearby
 //! triangles with their box) within range are visited nearest first (to within one of 256
-//! distance buckets: a counting sort); a cluster whose every
-//! candidate beam (from its box's angular bounds) already hit something nearer than the box
-//! is skipped. Each triangle of the others is moved into the sensor frame
+//! distance buckets: a counting sort); a cluster whose every candidate beam (from its box's
+//! angular bounds) already hit something nearer than the box is skipped. Each triangle of the others is moved into the sensor frame
 //! (`p = R^T (A - o)`); its conservative elevation bounds (see [`elevation_bounds`]), then
 //! its azimuth bounds pick the candidate beams (none: dropped before any `atan2`); if each
 //! of them already hit nearer than the triangle's plane, it is skipped too. Each candidate
