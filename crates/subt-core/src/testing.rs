@@ -229,6 +229,38 @@ pub fn anchor_check(
     None
 }
 
+/// The adjoint gradient `grad` of `f` at `u` (where `f(u) = value`) against central
+/// differences, entry by entry (step `h = 1e-5 max(|u_k|, 1)`; `u` is restored): each error
+/// relative to its bound `1e-6 max(|grad_k|, 1) + 100 eps |value| / h` (a wrong gradient term
+/// is off by O(|grad|); the quotient's rounding noise is ~ eps |f| / h). Returns the worst
+/// of those ratios and the first entry over 1 with its difference quotient, if any.
+pub fn central_difference_check(
+    u: &mut [f64],
+    value: f64,
+    grad: &[f64],
+    mut f: impl FnMut(&[f64]) -> f64,
+) -> (f64, Option<(usize, f64)>) {
+    let mut worst = 0.0f64;
+    let mut first_bad = None;
+    for k in 0..u.len() {
+        let h = 1e-5 * u[k].abs().max(1.0);
+        let uk = u[k];
+        u[k] = uk + h;
+        let fp = f(u);
+        u[k] = uk - h;
+        let fm = f(u);
+        u[k] = uk;
+        let fd = (fp - fm) / (2.0 * h);
+        let noise = 100.0 * f64::EPSILON * value.abs() / h;
+        let err = (fd - grad[k]).abs() / (1e-6 * grad[k].abs().max(1.0) + noise);
+        worst = worst.max(err);
+        if err >= 1.0 && first_bad.is_none() {
+            first_bad = Some((k, fd));
+        }
+    }
+    (worst, first_bad)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,7 +4,9 @@
 use subt_core::model::NU;
 use subt_core::ocp::{project_to_box, shift_warm_start, Ocp, OcpParams};
 use subt_core::rng::SplitMix64;
-use subt_core::testing::{anchor_instances, anchor_reference, random_inputs, random_params, ParamRanges};
+use subt_core::testing::{
+    anchor_instances, anchor_reference, central_difference_check, random_inputs, random_params, ParamRanges,
+};
 use subt_core::Settings;
 
 /// A random point with close walls (many constraints active) and random inputs.
@@ -28,23 +30,9 @@ fn gradient_error(
     let mut grad = vec![0.0; u.len()];
     let value = ocp.augmented_cost_grad(p, u, penalty, y, &mut grad);
     assert!(value.is_finite());
-    let mut worst = 0.0f64;
-    for k in 0..u.len() {
-        let h = 1e-5 * u[k].abs().max(1.0);
-        let uk = u[k];
-        u[k] = uk + h;
-        let fp = ocp.augmented_cost(p, u, penalty, y);
-        u[k] = uk - h;
-        let fm = ocp.augmented_cost(p, u, penalty, y);
-        u[k] = uk;
-        let fd = (fp - fm) / (2.0 * h);
-        // Rounding noise of the difference quotient is ~ eps |f| / h; a wrong
-        // gradient term is off by O(|grad|).
-        let noise = 100.0 * f64::EPSILON * value.abs() / h;
-        let err = (fd - grad[k]).abs() / (1e-6 * grad[k].abs().max(1.0) + noise);
-        worst = worst.max(err);
-        assert!(
-            err < 1.0,
+    let (worst, bad) = central_difference_check(u, value, &grad, |u| ocp.augmented_cost(p, u, penalty, y));
+    if let Some((k, fd)) = bad {
+        panic!(
             "{what}, c = {penalty}, y = {}: d/du[{k}] adjoint {} vs fd {fd}",
             y.is_some(),
             grad[k]

@@ -11,7 +11,7 @@ use subt_core::instances::{parse_planes, PlanesInstance};
 use subt_core::ocp::planes::{PlaneRow, PlaneRows, PlanesOcp, PlanesParams, SafetyRamp, K_MAX};
 use subt_core::ocp::Ocp;
 use subt_core::rng::SplitMix64;
-use subt_core::testing::{anchor_instances, anchors_path, random_inputs};
+use subt_core::testing::{anchor_instances, anchors_path, central_difference_check, random_inputs};
 use subt_core::Settings;
 
 fn planes_path(name: &str) -> std::path::PathBuf {
@@ -107,22 +107,12 @@ fn check_gradient(s: &Settings) {
         let y: Vec<f64> = (0..m).map(|_| rng.uniform_in(0.0, 50.0)).collect();
         for (penalty, y) in [(0.0, None), (10.0, None), (1e3, None), (100.0, Some(&y[..]))] {
             let value = ocp.augmented_cost_grad(p, &u, penalty, y, &mut grad);
-            for k in 0..n {
-                let h = 1e-5 * u[k].abs().max(1.0);
-                let uk = u[k];
-                u[k] = uk + h;
-                let fp = ocp.augmented_cost(p, &u, penalty, y);
-                u[k] = uk - h;
-                let fm = ocp.augmented_cost(p, &u, penalty, y);
-                u[k] = uk;
-                let fd = (fp - fm) / (2.0 * h);
-                let noise = 100.0 * f64::EPSILON * value.abs() / h;
-                let err = (fd - grad[k]).abs() / (1e-6 * grad[k].abs().max(1.0) + noise);
-                assert!(
-                    err < 1.0,
+            let (_, bad) =
+                central_difference_check(&mut u, value, &grad, |u| ocp.augmented_cost(p, u, penalty, y));
+            if let Some((k, fd)) = bad {
+                panic!(
                     "{} c = {penalty}: d/du[{k}] adjoint {} vs fd {fd}",
-                    inst.id,
-                    grad[k]
+                    inst.id, grad[k]
                 );
             }
         }
