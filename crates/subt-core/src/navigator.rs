@@ -72,9 +72,8 @@ pub struct Navigator {
     held_age_s: [f64; N_OBSTACLES],
     /// Altitude reference offset `b` [m] of the reference shaping.
     altitude_bias_m: f64,
-    /// The descent governor's state and its last offset [m].
+    /// The descent governor's state (its last offset: [`Navigator::descent_offset_m`]).
     descent: descent::DescentGovernor,
-    descent_offset_m: f64,
     /// The held wall and roof planes (`planes` mode).
     planes: planes::PlaneTracker,
     /// The last good plan, shifted by one stage each step it is flown in place of a solve.
@@ -134,7 +133,6 @@ impl Navigator {
             held_age_s: [f64::INFINITY; N_OBSTACLES],
             altitude_bias_m: 0.0,
             descent: descent::DescentGovernor::default(),
-            descent_offset_m: 0.0,
             planes: planes::PlaneTracker::new(settings),
             good_plan: u.clone(),
             good_plan_steps_left: 0,
@@ -419,7 +417,6 @@ impl Navigator {
         let nav = &self.settings.navigator;
         let (z, vz) = (state[idx::Z], state[idx::VZ]);
         let offset_m = self.descent.update(nav.altitude_descent_rate_mps, z, vz, dt_s);
-        self.descent_offset_m = offset_m;
         let usable = z.is_finite() && vz.is_finite() && r.altitude_m.is_finite();
         if nav.altitude_integral_gain_per_s > 0.0 && usable && vz.abs() < nav.altitude_integral_max_vz_mps {
             let error_m = r.altitude_m + offset_m - z;
@@ -434,7 +431,7 @@ impl Navigator {
 
     /// The descent governor's offset `o` [m] of the last step's altitude reference.
     pub fn descent_offset_m(&self) -> f64 {
-        self.descent_offset_m
+        self.descent.offset_m()
     }
 
     /// The altitude reference offset `b` [m] of the reference shaping.

@@ -35,6 +35,11 @@ impl DescentGovernor {
             self.offset_m = (self.offset_m + floor_drop_m - rate_mps * dt_s).max(0.0);
         }
         self.last = Some((z_m, vz_mps));
+        self.offset_m()
+    }
+
+    /// The offset [m] of the last update (0 before one, or after a reset).
+    pub(crate) fn offset_m(&self) -> f64 {
         (self.offset_m - DEADBAND_M).max(0.0)
     }
 }
