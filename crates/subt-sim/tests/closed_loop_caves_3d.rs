@@ -11,7 +11,7 @@ use subt_core::perception::PerceptionMode;
 use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason};
 
 mod support;
-use support::{assert_steps_do_not_allocate, flight_log, fly_steps};
+use support::{assert_constraint_never_binds, assert_steps_do_not_allocate, fly_steps};
 
 /// The tolerance below `d_s`, m.
 const CLEARANCE_MARGIN_M: f64 = 0.1;
@@ -63,24 +63,12 @@ fn cave_straight_with_the_cloud_keeps_the_safety_distance() {
 }
 
 /// The straight cave cannot show `d_s`: 40 s of it flown with `d_s` = 0.5 m give bitwise the
-/// log of 1 m (both without the solver's wall-clock budget, so that the machine's load cannot
-/// change them): its 4-6 m wide walls never bring the wall rows near their bound. If this
-/// fails, the constraint binds there now and the test above must assert the wall clearance.
+/// log of 1 m: its 4-6 m wide walls never bring the wall rows near their bound.
 #[test]
 fn the_straight_caves_walls_never_bind() {
-    let log = |d_s_m: f64| {
-        let mut scenario = shipped_scenario("subt_cave_straight_3d").unwrap();
-        scenario.run.duration = 40.0;
-        scenario.controller.navigator.safety_distance_m = d_s_m;
-        scenario.controller.solver.sqp.max_time_us = 0;
-        flight_log(&ClosedLoop::new(&scenario).unwrap().finish())
-    };
-    let (weak, paper) = (log(0.5), log(1.0));
-    let first_difference = weak.lines().zip(paper.lines()).position(|(a, b)| a != b);
-    assert!(
-        first_difference.is_none() && weak.len() == paper.len(),
-        "the wall constraint binds now: with d_s = 0.5 m the log differs from row {first_difference:?}"
-    );
+    let mut scenario = shipped_scenario("subt_cave_straight_3d").unwrap();
+    scenario.run.duration = 40.0;
+    assert_constraint_never_binds("subt_cave_straight_3d", &scenario, 0.5, 1.0);
 }
 
 #[test]

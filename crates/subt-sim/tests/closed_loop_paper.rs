@@ -21,7 +21,7 @@
 use subt_sim::runner::{shipped_scenario, ClosedLoop, EndReason, RunOutcome, SHIPPED_SCENARIOS};
 
 mod support;
-use support::flight_log;
+use support::assert_constraint_never_binds;
 
 /// Tolerance below `d_s` of the issue's acceptance test, m.
 const CLEARANCE_MARGIN_M: f64 = 0.15;
@@ -35,19 +35,6 @@ fn fly_with(name: &str, safety_distance_m: Option<f64>) -> RunOutcome {
     if let Some(ds) = safety_distance_m {
         scenario.controller.navigator.safety_distance_m = ds;
     }
-    fly_scenario(name, scenario)
-}
-
-/// Without the solver's wall-clock budget (`solver.sqp.max_time_us = 0`): on a loaded
-/// machine a solve can run out of time, and the flight then depends on the load.
-fn fly_unbudgeted(name: &str, safety_distance_m: f64) -> RunOutcome {
-    let mut scenario = shipped_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
-    scenario.controller.navigator.safety_distance_m = safety_distance_m;
-    scenario.controller.solver.sqp.max_time_us = 0;
-    fly_scenario(name, scenario)
-}
-
-fn fly_scenario(name: &str, scenario: subt_sim::runner::Scenario) -> RunOutcome {
     ClosedLoop::new(&scenario)
         .unwrap_or_else(|e| panic!("{name}: {e}"))
         .finish()
@@ -64,23 +51,10 @@ fn wall_clearance(name: &str, outcome: &RunOutcome) -> f64 {
         .unwrap_or_else(|| panic!("{name}: no wall within range"))
 }
 
-/// The log as CSV without the timing columns (they measure this machine, not the flight).
-/// The constraint never binds: the same scenario with a weakened `d_s` flies the same log
-/// (both without the time budget, so that the machine's load cannot change them).
+/// The constraint never binds: the same scenario with a weakened `d_s` flies the same log.
 fn check_constraint_inactive(name: &str) {
-    let weak = flight_log(&fly_unbudgeted(name, WEAK_DS_M));
-    let paper = flight_log(&fly_unbudgeted(name, PAPER_DS_M));
-    let first_difference = weak
-        .lines()
-        .zip(paper.lines())
-        .find(|(a, b)| a != b)
-        .map(|(a, b)| format!("d_s {WEAK_DS_M}: {a}\nd_s {PAPER_DS_M}: {b}"));
-    assert!(
-        first_difference.is_none() && weak.len() == paper.len(),
-        "{name}: the collision constraint binds now (d_s = {WEAK_DS_M} m flies another log); \
-         the scenario's test must then assert the wall clearance against d_s\n{}",
-        first_difference.unwrap_or_default()
-    );
+    let scenario = shipped_scenario(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert_constraint_never_binds(name, &scenario, WEAK_DS_M, PAPER_DS_M);
 }
 
 fn check_safe(name: &str, outcome: &RunOutcome) {
