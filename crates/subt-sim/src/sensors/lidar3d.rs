@@ -276,11 +276,7 @@ fn sweep_into(
         // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
         let range = match hit_m {
             t if t >= s.range_min_m && t.is_finite() => {
-                let noisy = if s.range_noise_std_m > 0.0 {
-                    t + rng.ziggurat_normal(s.range_noise_std_m)
-                } else {
-                    t
-                };
+                let noisy = t + rng.ziggurat_normal(s.range_noise_std_m);
                 (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
             }
             _ => None,
