@@ -1,17 +1,26 @@
 //! The triangles grouped into small spatial clusters for [`super::SweepRaster`]: each cluster
 //! has a bounding box, so a sweep can visit the clusters nearest first and skip a whole
-//! cluster when every beam that could reach it has already hit something nearer.
+//! cluster when every beam that could reach it has already hit something nearer. A cluster
+//! keeps its corners once each (its triangles index them), so a sweep moves each corner into
+//! the sensor frame, and takes its direction, once per cluster instead of once per triangle.
 
 /// Triangles per cluster at most.
 const LEAF_TRIANGLES: usize = 8;
 
-/// A run of triangles `start..end` of [`RasterClusters::corners_m`] and their box.
+/// Distinct corners per cluster at most.
+pub(crate) const CLUSTER_VERTICES: usize = 3 * LEAF_TRIANGLES;
+
+/// A run of triangles `start..end` of [`RasterClusters::triangles`], whose corners are the
+/// cluster's vertices `vertices_start..vertices_end` of [`RasterClusters::vertices_m`], and
+/// their box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Cluster {
     pub lo_m: [f64; 3],
     pub hi_m: [f64; 3],
     pub start: u32,
     pub end: u32,
+    pub vertices_start: u32,
+    pub vertices_end: u32,
 }
 
 impl Cluster {
@@ -24,25 +33,38 @@ impl Cluster {
     }
 }
 
-/// The triangles (corners in f64, world frame) reordered cluster after cluster.
+/// The triangles reordered cluster after cluster: each a triple of indices into its
+/// cluster's vertices (world frame, f64; the same corner twice in a cluster is stored once).
 #[derive(Debug, Clone)]
 pub(crate) struct RasterClusters {
-    pub corners_m: Vec<[[f64; 3]; 3]>,
+    pub vertices_m: Vec<[f64; 3]>,
+    pub triangles: Vec<[u8; 3]>,
     pub clusters: Vec<Cluster>,
 }
 
 impl RasterClusters {
-    /// Median splits of the centroids along the box's longest axis until at most
-    /// `LEAF_TRIANGLES` remain: the leaves, in order, are the clusters.
+    /// Splits of the centroids along the box's longest axis, at the multiple of
+    /// `LEAF_TRIANGLES` nearest above the median (so that the leaves are full: fewer
+    /// clusters, more corners shared), until at most `LEAF_TRIANGLES` remain: the leaves, in
+    /// order, are the clusters.
     pub fn build(corners_m: &[[[f64; 3]; 3]]) -> Self {
+        const _: () = assert!(CLUSTER_VERTICES <= u8::MAX as usize + 1);
         let centroid = |t: &[[f64; 3]; 3]| [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
         let mut order: Vec<(usize, [f64; 3])> = corners_m.iter().map(centroid).enumerate().collect();
         let mut out = RasterClusters {
-            corners_m: Vec::with_capacity(corners_m.len()),
+            vertices_m: Vec::with_capacity(corners_m.len()),
+            triangles: Vec::with_capacity(corners_m.len()),
             clusters: Vec::with_capacity(corners_m.len() / LEAF_TRIANGLES + 1),
         };
         split(&mut order, corners_m, &mut out);
         out
+    }
+
+    /// The corners of triangle `t` (an index into [`RasterClusters::triangles`]) of cluster
+    /// `cl`.
+    #[cfg(test)]
+    pub fn corners_m(&self, cl: &Cluster, t: usize) -> [[f64; 3]; 3] {
+        self.triangles[t].map(|v| self.vertices_m[cl.vertices_start as usize + usize::from(v)])
     }
 }
 
@@ -60,24 +82,39 @@ pub(crate) fn aabb_m(points: impl IntoIterator<Item = [f64; 3]>) -> ([f64; 3], [
 
 fn split(items: &mut [(usize, [f64; 3])], corners_m: &[[[f64; 3]; 3]], out: &mut RasterClusters) {
     if items.len() <= LEAF_TRIANGLES {
-        let start = out.corners_m.len() as u32;
-        let (lo, hi) = aabb_m(items.iter().flat_map(|(i, _)| corners_m[*i]));
-        out.corners_m.extend(items.iter().map(|(i, _)| corners_m[*i]));
-        if !items.is_empty() {
-            out.clusters.push(Cluster {
-                lo_m: lo,
-                hi_m: hi,
-                start,
-                end: out.corners_m.len() as u32,
-            });
+        if items.is_empty() {
+            return;
         }
+        let (start, vertices_start) = (out.triangles.len(), out.vertices_m.len());
+        let (lo, hi) = aabb_m(items.iter().flat_map(|(i, _)| corners_m[*i]));
+        for (i, _) in items.iter() {
+            let triangle = corners_m[*i].map(|p| {
+                let bits = p.map(f64::to_bits);
+                let local = &out.vertices_m[vertices_start..];
+                let k = local.iter().position(|q| q.map(f64::to_bits) == bits);
+                let k = k.unwrap_or_else(|| {
+                    out.vertices_m.push(p);
+                    out.vertices_m.len() - 1 - vertices_start
+                });
+                k as u8
+            });
+            out.triangles.push(triangle);
+        }
+        out.clusters.push(Cluster {
+            lo_m: lo,
+            hi_m: hi,
+            start: start as u32,
+            end: out.triangles.len() as u32,
+            vertices_start: vertices_start as u32,
+            vertices_end: out.vertices_m.len() as u32,
+        });
         return;
     }
     let (lo, hi) = aabb_m(items.iter().map(|(_, c)| *c));
     let axis = (0..3)
         .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
         .unwrap_or(0);
-    let mid = items.len() / 2;
+    let mid = (items.len() / 2).div_ceil(LEAF_TRIANGLES) * LEAF_TRIANGLES;
     items.select_nth_unstable_by(mid, |a, b| a.1[axis].total_cmp(&b.1[axis]));
     let (left, right) = items.split_at_mut(mid);
     split(left, corners_m, out);
@@ -97,25 +134,34 @@ mod tests {
                 [[x, y, 0.0], [x + 0.5, y, 0.1], [x, y + 0.4, 1.0]]
             })
             .collect();
-        let c = RasterClusters::build(&corners);
-        assert_eq!(c.corners_m.len(), corners.len());
-        let mut seen = c.corners_m.clone();
+        let c = &RasterClusters::build(&corners);
+        assert_eq!(c.triangles.len(), corners.len());
+        let mut seen: Vec<[[f64; 3]; 3]> = c
+            .clusters
+            .iter()
+            .flat_map(|cl| (cl.start as usize..cl.end as usize).map(move |t| c.corners_m(cl, t)))
+            .collect();
         let mut want = corners.clone();
         let key = |t: &[[f64; 3]; 3]| t.iter().flatten().map(|v| v.to_bits()).collect::<Vec<_>>();
         seen.sort_by_key(key);
         want.sort_by_key(key);
         assert_eq!(seen, want, "a permutation of the triangles");
-        let mut next = 0;
+        let (mut next, mut next_vertex) = (0, 0);
         for cl in &c.clusters {
-            assert_eq!(cl.start, next);
+            assert_eq!((cl.start, cl.vertices_start), (next, next_vertex));
             assert!(cl.end > cl.start && (cl.end - cl.start) as usize <= LEAF_TRIANGLES);
-            for t in &c.corners_m[cl.start as usize..cl.end as usize] {
-                for p in t {
+            let local = &c.vertices_m[cl.vertices_start as usize..cl.vertices_end as usize];
+            assert!(local.len() <= CLUSTER_VERTICES);
+            for (k, p) in local.iter().enumerate() {
+                assert!(!local[..k].contains(p), "a corner stored twice in a cluster");
+            }
+            for t in cl.start as usize..cl.end as usize {
+                for p in &c.corners_m(cl, t) {
                     assert!((0..3).all(|k| cl.lo_m[k] <= p[k] && p[k] <= cl.hi_m[k]));
                     assert_eq!(cl.distance_m(*p), 0.0);
                 }
             }
-            next = cl.end;
+            (next, next_vertex) = (cl.end, cl.vertices_end);
         }
         assert_eq!(next as usize, corners.len());
         let cl = c.clusters[0];
@@ -125,5 +171,26 @@ mod tests {
             0.5 * (cl.lo_m[2] + cl.hi_m[2]),
         ];
         assert!((cl.distance_m(out) - 5.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn corners_shared_by_a_clusters_triangles_are_stored_once() {
+        // a strip of 64 triangles over 33 x 2 grid points: each inner corner is shared by
+        // three triangles, so full clusters of 8 triangles keep 10 corners, not 24
+        let p = |i: usize, j: usize| [i as f64 * 0.5, 0.0, j as f64];
+        let corners: Vec<[[f64; 3]; 3]> = (0..32)
+            .flat_map(|i| {
+                [
+                    [p(i, 0), p(i + 1, 0), p(i, 1)],
+                    [p(i + 1, 0), p(i + 1, 1), p(i, 1)],
+                ]
+            })
+            .collect();
+        let c = RasterClusters::build(&corners);
+        assert_eq!(c.clusters.len(), 8, "full leaves");
+        for cl in &c.clusters {
+            assert_eq!(cl.end - cl.start, 8);
+            assert_eq!(cl.vertices_end - cl.vertices_start, 10);
+        }
     }
 }

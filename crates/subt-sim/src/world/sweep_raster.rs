@@ -6,10 +6,13 @@
 //! Per sweep, the world's triangle clusters (`raster_clusters.rs`: runs of at most 8 nearby
 //! triangles with their box) within range are visited nearest first (to within one of 256
 //! distance buckets: a counting sort); a cluster whose every candidate beam (from its box's
-//! angular bounds) already hit something nearer than the box is skipped. Each triangle of the others is moved into the sensor frame
-//! (`p = R^T (A - o)`); its conservative elevation bounds (see [`elevation_bounds`]), then
-//! its azimuth bounds pick the candidate beams (none: dropped before any `atan2`); if each
-//! of them already hit nearer than the triangle's plane, it is skipped too. Each candidate
+//! angular bounds) already hit something nearer than the box is skipped. The others' corners
+//! are moved into the sensor frame (`p = R^T (A - o)`) with their directions and azimuths,
+//! once per cluster (a corner is shared by several of its triangles). Each triangle's
+//! conservative elevation bounds (see [`elevation_bounds`]), then its azimuth bounds pick
+//! the candidate beams (none: dropped before its edge planes are built; a test of the beams'
+//! depths against the triangle's plane here culled 0-3 % of the triangles and cost more than
+//! it saved). Each candidate
 //! beam `d` is tested against the three planes through the sensor and an edge: with
 //! `n_ab = a x b` (and cyclically), `d` goes through the triangle iff `d . n_ab`, `d . n_bc`,
 //! `d . n_ca` all have the sign of `det = a . (b x c)`, and then it meets it at
@@ -20,7 +23,7 @@
 //! buffer keeps the nearest `t` per beam, so the order of the visits and the skips change
 //! the cost only, never the answer.
 
-use super::raster_clusters::aabb_m;
+use super::raster_clusters::CLUSTER_VERTICES;
 use super::world_mesh::BARYCENTRIC_TOLERANCE;
 use super::World;
 use crate::error::SimError;
@@ -35,6 +38,9 @@ pub struct SweepRaster {
     /// `sin` of each ring's elevation (ascending), and its `cos`.
     ring_sin: Vec<f64>,
     ring_cos: Vec<f64>,
+    /// Per bucket of the sine's range `[-1, 1]`, the rings whose sine lies below the
+    /// bucket's start (less a margin): where [`SweepRaster::rings_within`] starts counting.
+    rings_below_bucket: Vec<u32>,
     /// Clusters within range and their distance, nearest first to within a bucket (reused
     /// per sweep), and the unordered list it is built from.
     order: Vec<(f64, u32)>,
@@ -87,6 +93,7 @@ impl SweepRaster {
             .collect();
         let n = directions_sensor.len();
         Ok(SweepRaster {
+            rings_below_bucket: rings_below_buckets(&ring_sin),
             ring_sin,
             ring_cos,
             order: Vec::new(),
@@ -126,6 +133,7 @@ impl SweepRaster {
         }
         let (r, o) = (r_world_sensor, origin_world_m);
         let clusters = world.raster_clusters();
+        let mut corners_seen = [Corner::seen([0.0; 3]); CLUSTER_VERTICES];
         // nearest cluster first, so that far ones are found hidden behind near walls
         self.in_range.clear();
         let mut far_m: f64 = 0.0;
@@ -157,61 +165,52 @@ impl SweepRaster {
         for k in 0..self.order.len() {
             let (near_m, i) = self.order[k];
             let cl = clusters.clusters[i as usize];
-            let (lo, hi) = (cl.lo_m, cl.hi_m);
-            let corner = |c: usize| {
-                let x = if c & 1 == 0 { lo[0] } else { hi[0] };
-                let y = if c & 2 == 0 { lo[1] } else { hi[1] };
-                let z = if c & 4 == 0 { lo[2] } else { hi[2] };
-                to_sensor(r, o, [x, y, z])
-            };
-            let corners = [
-                corner(0),
-                corner(1),
-                corner(2),
-                corner(3),
-                corner(4),
-                corner(5),
-                corner(6),
-                corner(7),
-            ];
-            let (rings, cols) = self.candidates(box_bounds(&corners));
+            let (lo, hi) = sensor_box(r, o, cl.lo_m, cl.hi_m);
+            let (rings, cols) = self.candidates(box_bounds(lo, hi));
             if !self.any_beyond(rings, cols, near_m) {
                 continue; // every beam that could reach the cluster already hit nearer
             }
-            for [a, b, c] in &clusters.corners_m[cl.start as usize..cl.end as usize] {
-                let corners = [to_sensor(r, o, *a), to_sensor(r, o, *b), to_sensor(r, o, *c)];
-                self.rasterize(corners, max_range_m);
+            let world_corners = &clusters.vertices_m[cl.vertices_start as usize..cl.vertices_end as usize];
+            for (k, w) in world_corners.iter().enumerate() {
+                corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
+            }
+            for &[i, j, k] in &clusters.triangles[cl.start as usize..cl.end as usize] {
+                let seen = |k: u8| &corners_seen[usize::from(k)];
+                self.rasterize([seen(i), seen(j), seen(k)], max_range_m);
             }
         }
         &self.depth_m
     }
 
-    /// Rasterizes one triangle (corners relative to the sensor, sensor frame).
-    fn rasterize(&mut self, [a, b, c]: [[f64; 3]; 3], max_range_m: f64) {
-        let (n_ab, n_bc, n_ca) = (cross(a, b), cross(b, c), cross(c, a));
+    /// Rasterizes one triangle (its corners as seen from the sensor).
+    fn rasterize(&mut self, corners: [&Corner; 3], max_range_m: f64) {
+        let [a, b, c] = [corners[0].p, corners[1].p, corners[2].p];
+        let n_bc = cross(b, c);
         let det = dot(a, n_bc);
         if det.is_nan() || det.abs() <= 1e-300 {
             return; // the sensor lies in the triangle's plane: seen edge-on
         }
         let sg = det.signum();
-        let (m1, m2, m3) = (scale(n_ab, sg), scale(n_bc, sg), scale(n_ca, sg));
-        let abs_det = det.abs();
-        // elevation first: most triangles that miss the rings are dropped before any atan2
-        let (sin_elevation, azimuth_known) = elevation_bounds([a, b, c], [m1, m2, m3]);
+        // elevation first, from the edge planes' z only: most triangles that miss the rings
+        // are dropped before the planes are built
+        let mz = [cross_z(a, b) * sg, n_bc[2] * sg, cross_z(c, a) * sg];
+        let (sin_elevation, azimuth_known) = elevation_bounds(corners, mz);
         let rings = self.rings_within(sin_elevation);
         if rings.is_empty() {
             return;
         }
+        let (n_ab, n_ca) = (cross(a, b), cross(c, a));
+        let (m1, m2, m3) = (scale(n_ab, sg), scale(n_bc, sg), scale(n_ca, sg));
+        let abs_det = det.abs();
         let cols = self.columns_within(if azimuth_known {
-            azimuth_of_corners([a, b, c])
+            azimuth_of_corners([
+                corners[0].azimuth_rad,
+                corners[1].azimuth_rad,
+                corners[2].azimuth_rad,
+            ])
         } else {
             None
         });
-        // no beam meets the triangle nearer than its plane
-        let plane_m = abs_det / norm([0, 1, 2].map(|k| n_ab[k] + n_bc[k] + n_ca[k]));
-        if !self.any_beyond(rings.clone(), cols, plane_m) {
-            return;
-        }
         for ring in rings {
             let row = ring * self.columns;
             let (se, ce) = (self.ring_sin[ring], self.ring_cos[ring]);
@@ -220,9 +219,12 @@ impl SweepRaster {
             let q = [ce * m1[1], ce * m2[1], ce * m3[1]];
             let r = [se * m1[2], se * m2[2], se * m3[2]];
             for (lo, hi) in cols.segments(self.columns) {
-                let (cos_a, sin_a) = (&self.column_cos[lo..hi], &self.column_sin[lo..hi]);
-                let depth = &mut self.depth_m[row + lo..row + hi];
-                for ((ca, sa), best) in cos_a.iter().zip(sin_a).zip(depth.iter_mut()) {
+                // indexed over three slices of one length: no bounds checks, two lanes a time
+                let n = hi - lo;
+                let (cos_a, sin_a) = (&self.column_cos[lo..hi][..n], &self.column_sin[lo..hi][..n]);
+                let depth = &mut self.depth_m[row + lo..row + hi][..n];
+                for j in 0..n {
+                    let (ca, sa) = (cos_a[j], sin_a[j]);
                     let s1 = ca * p[0] + sa * q[0] + r[0];
                     let s2 = ca * p[1] + sa * q[1] + r[1];
                     let s3 = ca * p[2] + sa * q[2] + r[2];
@@ -230,8 +232,9 @@ impl SweepRaster {
                     let lim = -BARYCENTRIC_TOLERANCE * sum;
                     let t = abs_det / sum;
                     let hit = (sum > 0.0) & (s1 >= lim) & (s2 >= lim) & (s3 >= lim);
-                    let nearer = (t <= max_range_m) & (t < *best);
-                    *best = if hit & nearer { t } else { *best };
+                    let best = depth[j];
+                    let nearer = (t <= max_range_m) & (t < best);
+                    depth[j] = if hit & nearer { t } else { best };
                 }
             }
         }
@@ -255,15 +258,23 @@ impl SweepRaster {
     }
 
     /// The rings whose elevation's sine lies in `[lo, hi]` (with a margin). The sines
-    /// ascend, so the counts below each bound are its partition points (counted branch-free:
-    /// a few dozen rings, faster than a binary search's dependent loads).
+    /// ascend, so the counts below each bound are its partition points: from the count below
+    /// the bound's bucket, counted on over the ring or two inside it.
     fn rings_within(&self, (lo, hi): (f64, f64)) -> std::ops::Range<usize> {
         const MARGIN: f64 = 1e-9;
         let (lo, hi) = (lo - MARGIN, hi + MARGIN);
-        let (mut first, mut end) = (0, 0);
-        for &x in &self.ring_sin {
-            first += usize::from(x < lo);
-            end += usize::from(x <= hi);
+        let start = |x: f64| {
+            // `as` saturates (NaN: 0); the margin of the buckets covers the rounding here
+            let b = (((x + 1.0) * RING_BUCKETS_PER_UNIT) as usize).min(self.rings_below_bucket.len() - 1);
+            self.rings_below_bucket[b] as usize
+        };
+        let mut first = start(lo);
+        while first < self.ring_sin.len() && self.ring_sin[first] < lo {
+            first += 1;
+        }
+        let mut end = start(hi);
+        while end < self.ring_sin.len() && self.ring_sin[end] <= hi {
+            end += 1;
         }
         first..end
     }
@@ -289,6 +300,24 @@ impl SweepRaster {
             }
         }
     }
+}
+
+/// Buckets of [`SweepRaster::rings_within`]'s table per unit of the sine (2048 over
+/// `[-1, 1]`: a bucket is far narrower than the rings' spacing, so a bound's count moves on
+/// by a ring or two at most).
+const RING_BUCKETS_PER_UNIT: f64 = 1024.0;
+
+/// The table of [`SweepRaster::rings_within`]: per bucket `b`, the number of rings whose sine
+/// is below `b / RING_BUCKETS_PER_UNIT - 1 - 1e-9` (ascending sines), so it never counts a
+/// ring at or above a bound that falls in the bucket.
+fn rings_below_buckets(ring_sin: &[f64]) -> Vec<u32> {
+    let buckets = (2.0 * RING_BUCKETS_PER_UNIT) as usize + 1;
+    (0..buckets)
+        .map(|b| {
+            let start = b as f64 / RING_BUCKETS_PER_UNIT - 1.0 - 1e-9;
+            ring_sin.partition_point(|&x| x < start) as u32
+        })
+        .collect()
 }
 
 /// Azimuth of column `col` of `columns`, rad (counter-clockwise from the sensor's x).
@@ -391,11 +420,23 @@ fn wrap_pi(x: f64) -> f64 {
     }
 }
 
-/// Conservative angular bounds of the points of a box, given its eight corners in the sensor
-/// frame: bounds of the (bigger) sensor-frame axis-aligned box round them, whose elevation
-/// extremes lie at its top or bottom face's nearest or farthest horizontal distance.
-fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
-    let (lo, hi) = aabb_m(corners.iter().copied());
+/// The sensor-frame axis-aligned box `(lo, hi)` round the world box `lo_m..hi_m` (centre
+/// moved, half-extents through `|R^T|`), widened by a nanometre for the rounding.
+#[inline(always)]
+fn sensor_box(r: &[[f64; 3]; 3], o: [f64; 3], lo_m: [f64; 3], hi_m: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let centre = to_sensor(r, o, [0, 1, 2].map(|k| 0.5 * (lo_m[k] + hi_m[k])));
+    let h = [0, 1, 2].map(|k| 0.5 * (hi_m[k] - lo_m[k]));
+    let half = [0, 1, 2].map(|j| r[0][j].abs() * h[0] + r[1][j].abs() * h[1] + r[2][j].abs() * h[2] + 1e-9);
+    (
+        [centre[0] - half[0], centre[1] - half[1], centre[2] - half[2]],
+        [centre[0] + half[0], centre[1] + half[1], centre[2] + half[2]],
+    )
+}
+
+/// Conservative angular bounds of the points of a sensor-frame axis-aligned box `lo..hi`,
+/// whose elevation extremes lie at its top or bottom face's nearest or farthest horizontal
+/// distance.
+fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> AngularBounds {
     let gap = |l: f64, h: f64| l.max(-h).max(0.0);
     let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
     let near2 = gx * gx + gy * gy;
@@ -419,9 +460,35 @@ fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
     }
 }
 
-/// Conservative elevation bounds of the triangle `p` (corners relative to the sensor, sensor
-/// frame; `m` the planes through the sensor and each edge, `p[0] x p[1]`, `p[1] x p[2]`,
-/// `p[2] x p[0]`, each times the sign of `det`). Seen from the sensor, the triangle is a
+/// A triangle corner as seen from the sensor: its position `p` (relative to the sensor,
+/// sensor frame), its distance, its direction (unit), its azimuth ([`fast_atan2`]), and
+/// whether it lies on the z axis (no azimuth).
+#[derive(Debug, Clone, Copy)]
+struct Corner {
+    p: [f64; 3],
+    len: f64,
+    u: [f64; 3],
+    azimuth_rad: f64,
+    on_axis: bool,
+}
+
+impl Corner {
+    #[inline(always)]
+    fn seen(p: [f64; 3]) -> Self {
+        let len = norm(p);
+        Corner {
+            p,
+            len,
+            u: scale(p, 1.0 / len),
+            azimuth_rad: fast_atan2(p[1], p[0]),
+            on_axis: p[0] * p[0] + p[1] * p[1] <= 1e-18 * len * len,
+        }
+    }
+}
+
+/// Conservative elevation bounds of the triangle with corners `p` (see [`Corner`]; `mz` the
+/// z components of the planes through the sensor and each edge, `p[0] x p[1]`,
+/// `p[1] x p[2]`, `p[2] x p[0]`, each times the sign of `det`). Seen from the sensor, the triangle is a
 /// spherical triangle whose edges are great-circle arcs, each shorter than pi, inside an open
 /// hemisphere.
 /// - It holds the pole `+z` iff the beam `+z` passes all three edge tests (`m_i . z >= 0`),
@@ -435,19 +502,18 @@ fn box_bounds(corners: &[[f64; 3]; 8]) -> AngularBounds {
 ///
 /// Returns the elevation part (the sine's `(min, max)`) and whether the azimuth can be
 /// bounded from the corners ([`azimuth_of_corners`]: no pole held, no corner on the z axis).
-fn elevation_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> ((f64, f64), bool) {
-    let len = p.map(norm);
-    if len.iter().any(|&l| l.is_nan() || l <= 1e-12) {
+fn elevation_bounds(p: [&Corner; 3], mz: [f64; 3]) -> ((f64, f64), bool) {
+    if p.iter().any(|k| k.len.is_nan() || k.len <= 1e-12) {
         return (FULL.sin_elevation, false);
     }
-    let u = [0, 1, 2].map(|i| scale(p[i], 1.0 / len[i]));
+    let u = [p[0].u, p[1].u, p[2].u];
     let cos_min = dot(u[0], u[1]).min(dot(u[1], u[2])).min(dot(u[2], u[0]));
     if cos_min.is_nan() || cos_min <= -1.0 + 1e-12 {
         return (FULL.sin_elevation, false); // the sensor is on an edge
     }
-    let margin = 1e-9 * (m[0][2].abs() + m[1][2].abs() + m[2][2].abs());
-    let holds_up = m.iter().all(|mi| mi[2] >= -margin);
-    let holds_down = m.iter().all(|mi| mi[2] <= margin);
+    let margin = 1e-9 * (mz[0].abs() + mz[1].abs() + mz[2].abs());
+    let holds_up = mz.iter().all(|&z| z >= -margin);
+    let holds_down = mz.iter().all(|&z| z <= margin);
     // the widest edge bulges most; plus the rounding of the unit vectors, generously
     let bulge = 1.0 - (0.5 * (1.0 + cos_min)).sqrt() + 1e-12;
     let z_lo = if holds_down {
@@ -460,15 +526,13 @@ fn elevation_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> ((f64, f64), bool) {
     } else {
         u[0][2].max(u[1][2]).max(u[2][2]) + bulge
     };
-    let horizontal2 = |q: [f64; 3]| q[0] * q[0] + q[1] * q[1];
-    let on_axis = p.iter().zip(len).any(|(q, l)| horizontal2(*q) <= 1e-18 * l * l);
+    let on_axis = p.iter().any(|k| k.on_axis);
     ((z_lo, z_hi), !(holds_up || holds_down || on_axis))
 }
 
 /// The azimuth span of a triangle that holds no pole and has no corner on the z axis, from
-/// its corners; `None` (all round) if an edge passes too near the axis to tell.
-fn azimuth_of_corners(p: [[f64; 3]; 3]) -> Option<(f64, f64)> {
-    let az = p.map(|q| fast_atan2(q[1], q[0]));
+/// its corners' azimuths `az`; `None` (all round) if an edge passes too near the axis to tell.
+fn azimuth_of_corners(az: [f64; 3]) -> Option<(f64, f64)> {
     let near_half_turn = |i: usize, j: usize| wrap_pi(az[j] - az[i]).abs() > std::f64::consts::PI - 1e-3;
     if near_half_turn(0, 1) || near_half_turn(1, 2) || near_half_turn(2, 0) {
         return None;
@@ -501,6 +565,12 @@ fn cross(p: [f64; 3], q: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// The z component of `p x q`.
+#[inline(always)]
+fn cross_z(p: [f64; 3], q: [f64; 3]) -> f64 {
+    p[0] * q[1] - p[1] * q[0]
+}
+
 #[inline(always)]
 fn dot(p: [f64; 3], q: [f64; 3]) -> f64 {
     p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
@@ -522,11 +592,13 @@ mod tests {
 
     /// Both bounds of a triangle, as `rasterize` takes them.
     fn angular_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> AngularBounds {
-        let (sin_elevation, azimuth_known) = elevation_bounds(p, m);
+        let seen = p.map(Corner::seen);
+        let corners = [&seen[0], &seen[1], &seen[2]];
+        let (sin_elevation, azimuth_known) = elevation_bounds(corners, m.map(|mi| mi[2]));
         AngularBounds {
             sin_elevation,
             azimuth_rad: if azimuth_known {
-                azimuth_of_corners(p)
+                azimuth_of_corners(seen.map(|k| k.azimuth_rad))
             } else {
                 None
             },
@@ -555,6 +627,54 @@ mod tests {
         assert!(worst < 1e-5, "worst error {worst}");
         assert!(worst > 1e-7, "a polynomial this short cannot be exact: {worst}");
         assert_eq!(fast_atan2(0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn rings_within_counts_as_a_scan_of_every_ring_would() {
+        // the table's start plus the walk over the bucket against the plain count, on bounds
+        // anywhere (ring sines exactly, a hair either side, outside [-1, 1], NaN)
+        let evenly = |n: usize, lo: f64, hi: f64| -> Vec<f64> {
+            (0..n)
+                .map(|k| lo + (hi - lo) * k as f64 / (n - 1) as f64)
+                .collect()
+        };
+        let heads = [
+            evenly(16, -15.0, 15.0),
+            evenly(32, -45.0, 45.0),
+            vec![-90.0, -89.999_999, 0.0, 0.0, 90.0],
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 1.2
+        };
+        for deg in heads {
+            let raster = SweepRaster::new(deg.iter().map(|d| d.to_radians()).collect(), 4).expect("valid");
+            let count = |(lo, hi): (f64, f64)| {
+                let (lo, hi) = (lo - 1e-9, hi + 1e-9);
+                let first = raster.ring_sin.iter().filter(|&&x| x < lo).count();
+                let end = raster.ring_sin.iter().filter(|&&x| x <= hi).count();
+                first..end
+            };
+            let mut bounds: Vec<f64> = raster
+                .ring_sin
+                .iter()
+                .flat_map(|&x| [x, x - 1e-9, x + 1e-9, x - 2e-9])
+                .collect();
+            bounds.extend((0..2000).map(|_| rnd()));
+            bounds.extend([f64::NAN, -1.0, 1.0, -2.0, 2.0, f64::INFINITY, f64::NEG_INFINITY]);
+            for &lo in &bounds {
+                for hi in [lo, lo + 0.03, lo + 0.3, 1.0, f64::NAN] {
+                    assert_eq!(
+                        raster.rings_within((lo, hi)),
+                        count((lo, hi)),
+                        "bounds {lo}, {hi}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
