@@ -3,11 +3,13 @@
 //! [`SplitMix64`] (Steele, Lea and Flood 2014) with its output function [`splitmix64_mix`]
 //! for hashing (lattice noise) and for the tests' and examples' random inputs.
 //!
-//! Two normal samplers over the same PCG32 stream: [`SimRng::normal`] (Box-Muller, two libm
-//! calls per pair; the shipped scenarios' 2D sensors, IMU and optical flow draw from it, so it
-//! stays as it is) and [`SimRng::ziggurat_normal`] (Marsaglia and Tsang's Ziggurat: a table
-//! look-up and a comparison for 99 % of the samples; the 3D lidar's tens of thousands of
-//! ranges per sweep, where Box-Muller's `ln` and `sincos` were a fifth of a cave flight).
+//! Two normal samplers: [`SimRng::normal`] (Box-Muller, two libm calls per pair; the shipped
+//! scenarios' 2D sensors, IMU and optical flow draw from it, so it stays as it is) and
+//! [`Bits64::ziggurat_normal`] (Marsaglia and Tsang's Ziggurat: a table look-up and a
+//! comparison for 99 % of the samples) over either generator: the 3D lidar's tens of
+//! thousands of ranges per sweep draw it from a [`SplitMix64`] (where Box-Muller's `ln` and
+//! `sincos` were a fifth of a cave flight, and then PCG32's two dependent multiplications per
+//! 64 bits a tenth).
 //!
 //! Hand-written so that a seed gives the same stream on every platform and every version of
 //! the crate (the `rand` crates do not promise stable streams across versions); the shipped
@@ -90,6 +92,42 @@ impl SimRng {
         let hi = u64::from(self.next_u32());
         (hi << 32) | u64::from(self.next_u32())
     }
+}
+
+impl Bits64 for SimRng {
+    fn next_u64(&mut self) -> u64 {
+        SimRng::next_u64(self)
+    }
+
+    fn uniform(&mut self) -> f64 {
+        SimRng::uniform(self)
+    }
+}
+
+impl Bits64 for SplitMix64 {
+    fn next_u64(&mut self) -> u64 {
+        SplitMix64::next_u64(self)
+    }
+
+    fn uniform(&mut self) -> f64 {
+        SplitMix64::uniform(self)
+    }
+}
+
+/// A generator's 64-bit words and uniform samples, and the Ziggurat's normal samples drawn
+/// from them.
+pub trait Bits64 {
+    /// The next 64 uniformly distributed bits.
+    fn next_u64(&mut self) -> u64;
+
+    /// Uniform in [0, 1) with 53 random bits.
+    fn uniform(&mut self) -> f64;
+
+    /// `true` with probability `p` (no draw when `p <= 0`, so a zero setting costs nothing).
+    #[inline]
+    fn chance(&mut self, p: f64) -> bool {
+        p > 0.0 && self.uniform() < p
+    }
 
     /// A standard normal sample by the 256-layer Ziggurat (Marsaglia and Tsang 2000, the
     /// symmetric form of Doornik 2005): one 64-bit draw whose low 8 bits pick a layer and
@@ -98,7 +136,8 @@ impl SimRng {
     /// density test of the wedge, or from the tail beyond `R` (Marsaglia 1964). Exact in
     /// distribution like Box-Muller, a different sequence; does not touch the Box-Muller
     /// spare of [`SimRng::standard_normal`].
-    pub fn standard_ziggurat_normal(&mut self) -> f64 {
+    #[inline]
+    fn standard_ziggurat_normal(&mut self) -> f64 {
         loop {
             let bits = self.next_u64();
             let i = (bits & 0xff) as usize;
@@ -125,7 +164,8 @@ impl SimRng {
 
     /// A normal sample with standard deviation `std` by the Ziggurat (exactly 0 without a
     /// draw if `std == 0`).
-    pub fn ziggurat_normal(&mut self, std: f64) -> f64 {
+    #[inline]
+    fn ziggurat_normal(&mut self, std: f64) -> f64 {
         if std > 0.0 {
             std * self.standard_ziggurat_normal()
         } else {
@@ -238,9 +278,21 @@ mod tests {
 
     #[test]
     fn ziggurat_normal_is_standard_normal() {
+        ziggurat_is_standard_normal(&mut SimRng::new(3, 9));
+        ziggurat_is_standard_normal(&mut SplitMix64(0x5eed));
+        // zero std: no draw
+        let mut a = SimRng::new(5, 1);
+        let mut b = a.clone();
+        assert_eq!(a.ziggurat_normal(0.0), 0.0);
+        assert_eq!(a.next_u32(), b.next_u32());
+        let mut a = SplitMix64(9);
+        assert_eq!(a.ziggurat_normal(0.0), 0.0);
+        assert_eq!(a.0, 9);
+    }
+
+    fn ziggurat_is_standard_normal(rng: &mut impl Bits64) {
         // Kolmogorov-Smirnov against Phi: D < 1.95 / sqrt(n) fails a correct sampler once in
         // a thousand seeds; a wrong layer table, a one-sided wedge or a lost tail fails it
-        let mut rng = SimRng::new(3, 9);
         let n = 2_000_000;
         let mut x: Vec<f64> = (0..n).map(|_| rng.standard_ziggurat_normal()).collect();
         x.sort_by(f64::total_cmp);
@@ -271,11 +323,6 @@ mod tests {
         let tail = x.iter().filter(|v| v.abs() > ZIG_R).count();
         assert!((430..=600).contains(&tail), "{tail} samples beyond R");
         assert!(x.iter().filter(|&&v| v > ZIG_R).count() > 150 && x[0] < -ZIG_R);
-        // zero std: no draw
-        let mut a = SimRng::new(5, 1);
-        let mut b = a.clone();
-        assert_eq!(a.ziggurat_normal(0.0), 0.0);
-        assert_eq!(a.next_u32(), b.next_u32());
     }
 
     #[test]

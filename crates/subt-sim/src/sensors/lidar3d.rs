@@ -19,7 +19,7 @@ use subt_core::validate::{check_finite, check_non_negative, check_positive, chec
 use super::timing::{check_latency, check_rate, DelayLine, Schedule};
 use crate::error::SimError;
 use crate::plant::{mat_vec, Plant};
-use crate::rng::SimRng;
+use crate::rng::{Bits64, SimRng, SplitMix64};
 use crate::world::{SweepRaster, World};
 
 /// 3D lidar settings (`[sensors.lidar3d]`). Defaults: a VLP-16 at 10 Hz (see the module doc).
@@ -45,7 +45,8 @@ pub struct Lidar3dSettings {
     /// Longest range, m; no return within it reads NaN. Default 100.
     pub range_max_m: f64,
     /// Gaussian range noise, m (standard deviation; drawn by the Ziggurat,
-    /// `SimRng::ziggurat_normal`: tens of thousands per sweep). Default 0.015.
+    /// `Bits64::ziggurat_normal` over a SplitMix64: tens of thousands per sweep). Default
+    /// 0.015.
     pub range_noise_std_m: f64,
     /// Probability that a beam returns nothing (NaN point), as on wet or black rock.
     /// Default 0.
@@ -174,7 +175,9 @@ pub struct Lidar3d {
     settings: Lidar3dSettings,
     schedule: Schedule,
     pending: DelayLine<Lidar3dSample>,
-    rng: SimRng,
+    /// The noise's generator (SplitMix64: its words are independent of each other, where
+    /// PCG32's are a chain of multiplications).
+    rng: SplitMix64,
     /// The beams (directions in the body frame, ring after ring) and their depth buffer: a
     /// sweep is cast at once (`SweepRaster::cast`, the answers of `World::cast_ray`).
     raster: SweepRaster,
@@ -199,7 +202,7 @@ impl Lidar3d {
         Ok(Lidar3d {
             schedule: Schedule::new(settings.rate_hz),
             pending: DelayLine::new(settings.latency_s, settings.rate_hz, template.clone()),
-            rng: SimRng::new(seed, stream),
+            rng: SplitMix64(SimRng::new(seed, stream).next_u64()),
             raster,
             delivered: template,
             settings,
@@ -233,9 +236,9 @@ impl Lidar3d {
     pub fn poll(&mut self, time_s: f64) -> Option<&Lidar3dSample> {
         let (_, sample) = self.pending.poll(time_s)?;
         self.delivered.stamp_s = sample.stamp_s;
-        self.delivered
-            .points_sensor_m
-            .copy_from_slice(&sample.points_sensor_m);
+        // the polled slot is free: its buffer takes the old points and the next sweep
+        // overwrites every one of them
+        std::mem::swap(&mut self.delivered.points_sensor_m, &mut sample.points_sensor_m);
         Some(&self.delivered)
     }
 
@@ -260,7 +263,7 @@ impl Lidar3d {
 fn sweep_into(
     s: &Lidar3dSettings,
     raster: &mut SweepRaster,
-    rng: &mut SimRng,
+    rng: &mut SplitMix64,
     plant: &Plant,
     world: &World,
     points: &mut [[f32; 3]],
@@ -281,7 +284,7 @@ fn sweep_into(
             }
             _ => None,
         };
-        let dropped = s.dropout_probability > 0.0 && rng.chance(s.dropout_probability);
+        let dropped = rng.chance(s.dropout_probability); // no draw at 0
         *point = match range {
             Some(t) if !dropped => [(t * d[0]) as f32, (t * d[1]) as f32, (t * d[2]) as f32],
             _ => [f32::NAN; 3],

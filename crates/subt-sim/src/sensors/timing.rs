@@ -107,8 +107,8 @@ impl<T: Clone> DelayLine<T> {
     }
 
     /// The oldest sample whose latency has passed at `time_s`, with its stamp (the time it was
-    /// measured), or `None`.
-    pub(crate) fn poll(&mut self, time_s: f64) -> Option<(f64, &T)> {
+    /// measured), or `None`. Its slot is free from now on (the caller may take its buffers).
+    pub(crate) fn poll(&mut self, time_s: f64) -> Option<(f64, &mut T)> {
         if self.len == 0 {
             return None;
         }
@@ -119,7 +119,7 @@ impl<T: Clone> DelayLine<T> {
         let index = self.head;
         self.head = (self.head + 1) % self.slots.len();
         self.len -= 1;
-        Some((stamp, &self.slots[index].1))
+        Some((stamp, &mut self.slots[index].1))
     }
 
     /// How many samples were dropped because nobody polled them in time.
