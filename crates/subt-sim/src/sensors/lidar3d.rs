@@ -274,8 +274,11 @@ fn sweep_into(
     let p = state.position_world_m;
     let origin = [p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]];
     raster.cast(world, origin, &r, s.range_max_m);
-    let (directions, depth_m) = raster.beams_and_depths();
-    for ((point, d), &hit_m) in points.iter_mut().zip(directions).zip(depth_m) {
+    let mut points = points.iter_mut();
+    raster.for_each_beam(|d, hit_m| {
+        let Some(point) = points.next() else {
+            return; // `points` has one per beam (Lidar3d's buffers)
+        };
         // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
         let range = match hit_m {
             t if t >= s.range_min_m && t.is_finite() => {
@@ -289,5 +292,5 @@ fn sweep_into(
             Some(t) if !dropped => [(t * d[0]) as f32, (t * d[1]) as f32, (t * d[2]) as f32],
             _ => [f32::NAN; 3],
         };
-    }
+    });
 }

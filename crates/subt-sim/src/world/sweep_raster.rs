@@ -116,6 +116,20 @@ impl SweepRaster {
         (&self.directions_sensor, &self.depth_m)
     }
 
+    /// Calls `f(direction, distance)` for every beam in order with the last
+    /// [`SweepRaster::cast`]'s distance: [`SweepRaster::beams_and_depths`] without reading
+    /// the stored directions (each made again from its ring's and column's sine and cosine,
+    /// the same bits), so a sweep's pass over its beams reads a third of the memory.
+    #[inline]
+    pub fn for_each_beam(&self, mut f: impl FnMut([f64; 3], f64)) {
+        let rows = self.depth_m.chunks_exact(self.columns);
+        for ((&se, &ce), depth) in self.ring_sin.iter().zip(&self.ring_cos).zip(rows) {
+            for ((&ca, &sa), &t) in self.column_cos.iter().zip(&self.column_sin).zip(depth) {
+                f([ce * ca, ce * sa, se], t);
+            }
+        }
+    }
+
     /// Casts every beam from `origin_world_m` with the sensor's axes `r_world_sensor` (its
     /// columns are the sensor's x, y, z in the world frame) up to `max_range_m`; returns the
     /// distance per beam, ring after ring, `INFINITY` where nothing is hit within range (the
