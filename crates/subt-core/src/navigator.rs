@@ -207,6 +207,25 @@ impl Navigator {
         self.ekf.predict(gyro_rps, accel_mps2, dt_s)
     }
 
+    /// A 3D lidar sweep as it arrives (`planes` mode): reduced to planes now
+    /// (`perception::planes_from_cloud`, levelled with the roll and pitch of `estimate`, the
+    /// host's estimate as in [`StepInput::estimate`], `None`: the navigator's EKF), as
+    /// `pointcloud_to_laserscan` does in its own node, so that the next
+    /// [`Navigator::step`] whose `StepInput::cloud` is `Some` (the same sweep) takes the
+    /// planes instead of reducing the cloud itself: the step's time is the control law's. A
+    /// host that never calls this loses nothing: the step then reduces the cloud as before.
+    pub fn on_cloud(&mut self, cloud: &crate::perception::PointCloud<'_>, estimate: Option<[f64; 6]>) {
+        if self.settings.perception.mode != PerceptionMode::Planes {
+            return;
+        }
+        let x = estimate.unwrap_or_else(|| self.ekf.estimate().model_state());
+        let levelling = crate::perception::Levelling {
+            roll_rad: x[idx::PHI],
+            pitch_rad: x[idx::THETA],
+        };
+        self.planes.reduce_cloud(&self.settings, cloud, levelling);
+    }
+
     /// Optical-flow velocity (body horizontal) with its standard deviation.
     pub fn on_flow(&mut self, v_body_mps: [f64; 2], std_mps: f64) -> UpdateOutcome {
         self.ekf.update_flow(v_body_mps, std_mps)

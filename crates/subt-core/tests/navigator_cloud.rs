@@ -1,8 +1,9 @@
 //! The navigator with a 3D lidar's cloud (`StepInput::cloud`) in `perception.mode =
 //! "planes"`: a rock below the scan plane, which the 2D scan cannot see, constrains the plan
 //! with the cloud and not without; the cloud's planes are held between sweeps, then the walls
-//! go back to the scan; `paper-axes` mode ignores the cloud; a step with a cloud allocates
-//! nothing.
+//! go back to the scan; `paper-axes` mode ignores the cloud; a cloud reduced as it arrives
+//! (`Navigator::on_cloud`) gives the step what reducing it in the step gives; a step with a
+//! cloud allocates nothing.
 
 #[path = "support/counting_alloc.rs"]
 mod counting_alloc;
@@ -44,22 +45,38 @@ fn rock_cloud(range_m: f64, elevation_deg: f64) -> Vec<[f32; 3]> {
     points
 }
 
+/// The estimate the tests' steps use: 1.5 m up, 0.8 m/s ahead, level.
+const LEVEL_ESTIMATE: [f64; 6] = [1.5, 0.8, 0.0, 0.0, 0.0, 0.0];
+
 fn step(nav: &mut Navigator, scan: &LaserScan, cloud: Option<&[[f32; 3]]>) -> StepOutput {
+    step_at(nav, scan, cloud, LEVEL_ESTIMATE)
+}
+
+fn cloud_of(points_m: &[[f32; 3]]) -> PointCloud<'_> {
+    PointCloud {
+        points_m,
+        sensor_offset_m: [0.0; 3],
+        range_max_m: 100.0,
+    }
+}
+
+fn step_at(
+    nav: &mut Navigator,
+    scan: &LaserScan,
+    cloud: Option<&[[f32; 3]]>,
+    estimate: [f64; 6],
+) -> StepOutput {
     let input = StepInput {
         ages: Default::default(),
         scan: Some(scan),
-        cloud: cloud.map(|points_m| PointCloud {
-            points_m,
-            sensor_offset_m: [0.0; 3],
-            range_max_m: 100.0,
-        }),
+        cloud: cloud.map(cloud_of),
         range_up: Some(RangeReading {
             range_m: 3.0,
             range_min_m: 0.1,
             range_max_m: 12.0,
         }),
         yaw_rate_rps: 0.0,
-        estimate: Some([1.5, 0.8, 0.0, 0.0, 0.0, 0.0]),
+        estimate: Some(estimate),
         references: References {
             altitude_m: 1.5,
             vx_mps: 1.0,
@@ -261,4 +278,53 @@ fn a_floor_that_leaves_the_field_of_view_is_held_until_the_hold_is_over() {
     step(&mut nav, &scan, Some(&rock));
     let out = step(&mut nav, &scan, Some(&near));
     assert!((floor_distance_m(&out) - 0.5 * 40f64.to_radians().sin()).abs() < 1e-6);
+}
+
+#[test]
+fn a_cloud_reduced_as_it_arrives_gives_the_step_what_the_step_would_make_of_it() {
+    // Tilted (the levelling is the arrival's estimate's), the rock coming and going, a sweep
+    // that is not reduced on arrival, and one reduced but followed by a step without a cloud
+    // (dropped: the next cloud step reduces its own cloud)
+    let s = settings(PerceptionMode::Planes);
+    let scan = open_scan();
+    let (rock, far_rock) = (rock_cloud(0.6, -40.0), rock_cloud(0.9, -35.0));
+    let tilted = [1.5, 0.8, 0.1, -0.05, 0.08, -0.06];
+    let mut in_step = Navigator::new(&s).unwrap();
+    let mut on_arrival = Navigator::new(&s).unwrap();
+    let sweeps: [(Option<&[[f32; 3]]>, bool); 9] = [
+        (None, true), // `rock` arrives, the step has no cloud, none is held yet
+        (Some(&far_rock), false),
+        (Some(&rock), true),
+        (None, false),
+        (Some(&far_rock), true),
+        (Some(&rock), false),
+        (None, true),
+        (Some(&far_rock), false), // were the 7th's `rock` kept, this step would take it
+        (Some(&rock), true),
+    ];
+    for (k, (cloud, announce)) in sweeps.into_iter().enumerate() {
+        if announce {
+            // the 1st and the 7th announce `rock`, then step without a cloud
+            let arrived = cloud.unwrap_or(&rock);
+            on_arrival.on_cloud(&cloud_of(arrived), Some(tilted));
+        }
+        let a = step_at(&mut in_step, &scan, cloud, tilted);
+        let b = step_at(&mut on_arrival, &scan, cloud, tilted);
+        assert_eq!(a, b, "step {k}");
+    }
+    assert_eq!(in_step.clouds_used(), on_arrival.clouds_used());
+    assert_eq!(in_step.clouds_used(), 6);
+    // levelled with the estimate handed over, not the EKF's (level, at rest): another answer
+    let mut level_arrival = Navigator::new(&s).unwrap();
+    let mut fresh = Navigator::new(&s).unwrap();
+    level_arrival.on_cloud(&cloud_of(&rock), None);
+    let a = step_at(&mut level_arrival, &scan, Some(&rock), tilted);
+    let b = step_at(&mut fresh, &scan, Some(&rock), tilted);
+    assert_ne!(a.planes, b.planes, "the arrival's levelling is the EKF's here");
+    // a cloud that cannot be reduced is counted as rejected by the step, as before
+    let empty: Vec<[f32; 3]> = Vec::new();
+    let mut nav = Navigator::new(&s).unwrap();
+    nav.on_cloud(&cloud_of(&empty), None);
+    step(&mut nav, &scan, Some(&empty));
+    assert_eq!((nav.clouds_used(), nav.clouds_rejected()), (0, 1));
 }

@@ -240,9 +240,13 @@ impl Onboard {
         self.sensors.set_scan(header, ranges_m, t_s, &self.settings)
     }
 
-    /// A 3D lidar sweep at `t_s` (sensor frame, FLU axes; NaN points are no-returns).
+    /// A 3D lidar sweep at `t_s` (sensor frame, FLU axes; NaN points are no-returns); a valid
+    /// one is reduced to planes now ([`Navigator::on_cloud`]), not in the next step.
     pub fn on_cloud(&mut self, cloud: &PointCloud<'_>, t_s: f64) -> Result<(), Rejection> {
-        self.sensors.set_cloud(cloud, t_s, &self.settings)
+        self.sensors.set_cloud(cloud, t_s, &self.settings)?;
+        let estimate = self.external_estimate(self.altitude_m(t_s), self.fresh_attitude(t_s));
+        self.navigator.on_cloud(cloud, estimate);
+        Ok(())
     }
 
     /// A mission event; returns the new phase when it changed.

@@ -30,8 +30,8 @@ use crate::config::Settings;
 use crate::model::idx;
 use crate::ocp::planes::{PlaneRow, PlaneRows, FLOOR_NORMAL};
 use crate::perception::{
-    planes_from_cloud, planes_from_scan, roof_from_range, CloudScan, ConstraintPlane, LaserScan, Levelling,
-    PlaneSet, PointCloud, RangeReading,
+    planes_from_cloud, planes_from_scan, roof_from_range, CloudPlanes, CloudScan, ConstraintPlane, LaserScan,
+    Levelling, PlaneSet, PointCloud, RangeReading,
 };
 
 /// The planes of the last point cloud, held between sweeps.
@@ -76,6 +76,10 @@ pub(super) struct PlaneTracker {
     scratch: PlaneSet,
     /// The point cloud's planes.
     cloud: CloudTrack,
+    /// The last arrived cloud's reduction ([`PlaneTracker::reduce_cloud`]) waiting for a step
+    /// (`Err`: it could not be reduced), and its planes.
+    pending: Option<Result<CloudPlanes, ()>>,
+    pending_planes: PlaneSet,
 }
 
 /// What the tracker made of one step.
@@ -170,6 +174,8 @@ impl PlaneTracker {
             roof: None,
             roof_age_s: f64::INFINITY,
             scratch: PlaneSet::new(),
+            pending: None,
+            pending_planes: PlaneSet::new(),
             cloud: CloudTrack {
                 reduction: CloudScan::new(&settings.perception),
                 walls: PlaneSet::new(),
@@ -206,7 +212,21 @@ impl PlaneTracker {
     ) {
         let v_mps = motion.v_mps;
         let track = &mut self.cloud;
+        let pending = self.pending.take();
         let measured = cloud.and_then(|c| {
+            // reduced on arrival already ([`PlaneTracker::reduce_cloud`])
+            if let Some(done) = pending {
+                return match done {
+                    Ok(p) => {
+                        self.scratch = self.pending_planes;
+                        Some(p)
+                    }
+                    Err(()) => {
+                        track.rejected += 1;
+                        None
+                    }
+                };
+            }
             match planes_from_cloud(
                 c,
                 &settings.perception,
@@ -254,6 +274,19 @@ impl PlaneTracker {
             return;
         }
         age_walls(&mut track.walls, &mut track.age_s, hold_s, motion, dt_s);
+    }
+
+    /// Reduces an arriving cloud now (its levelling: the estimate's at arrival); the next
+    /// step with a fresh cloud takes the result, a step without one drops it.
+    pub(super) fn reduce_cloud(&mut self, settings: &Settings, cloud: &PointCloud<'_>, levelling: Levelling) {
+        let r = planes_from_cloud(
+            cloud,
+            &settings.perception,
+            levelling,
+            &mut self.cloud.reduction,
+            &mut self.pending_planes,
+        );
+        self.pending = Some(r.map_err(|_| ()));
     }
 
     /// The rows of this step from the scan, the cloud, the upward reading, the estimate
@@ -324,6 +357,9 @@ impl PlaneTracker {
                     self.roof = None;
                 }
             }
+        }
+        if cloud.is_none() {
+            self.pending = None;
         }
         if cloud.is_some() || self.cloud.age_s.is_finite() {
             self.update_cloud(settings, cloud, levelling, motion, cloud_age_s, dt_s);
