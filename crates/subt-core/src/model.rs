@@ -136,8 +136,18 @@ impl ModelSettings {
 /// Continuous dynamics `f(x, u)` (spec "Dynamics"); thrust direction `R_y(theta) R_x(phi) e3`.
 #[inline]
 pub fn dynamics(m: &ModelSettings, x: &[f64; NX], u: &[f64; NU]) -> [f64; NX] {
-    let (sphi, cphi) = x[idx::PHI].sin_cos();
-    let (sth, cth) = x[idx::THETA].sin_cos();
+    dynamics_trig(m, x, u, x[idx::PHI].sin_cos(), x[idx::THETA].sin_cos())
+}
+
+/// [`dynamics`] with `(sin, cos)` of the state's roll and pitch given (the same bits).
+#[inline]
+pub fn dynamics_trig(
+    m: &ModelSettings,
+    x: &[f64; NX],
+    u: &[f64; NU],
+    (sphi, cphi): (f64, f64),
+    (sth, cth): (f64, f64),
+) -> [f64; NX] {
     let t = u[2];
     let [ax, ay, az] = m.drag_per_s;
     [
@@ -158,7 +168,20 @@ pub fn dynamics(m: &ModelSettings, x: &[f64; NX], u: &[f64; NU]) -> [f64; NX] {
 /// One explicit-Euler step `x_{j+1} = x_j + Ts f(x_j, u_j)`.
 #[inline]
 pub fn euler_step(m: &ModelSettings, ts_s: f64, x: &[f64; NX], u: &[f64; NU]) -> [f64; NX] {
-    let f = dynamics(m, x, u);
+    euler_step_trig(m, ts_s, x, u, x[idx::PHI].sin_cos(), x[idx::THETA].sin_cos())
+}
+
+/// [`euler_step`] with `(sin, cos)` of the state's roll and pitch given (the same bits).
+#[inline]
+pub fn euler_step_trig(
+    m: &ModelSettings,
+    ts_s: f64,
+    x: &[f64; NX],
+    u: &[f64; NU],
+    phi: (f64, f64),
+    theta: (f64, f64),
+) -> [f64; NX] {
+    let f = dynamics_trig(m, x, u, phi, theta);
     let mut out = *x;
     for i in 0..NX {
         out[i] += ts_s * f[i];

@@ -99,7 +99,7 @@ impl SqpSolver {
             }
             // predictor
             self.backward(0.0, Sweep::Predictor);
-            let affine = self.forward(0.0, Sweep::Predictor, 1.0);
+            let affine = self.forward(Sweep::Predictor, 1.0);
             let mu_aff = self.affine_complementarity(affine);
             let sigma = (mu_aff / mu).powi(3).min(1.0);
             // corrector
@@ -107,7 +107,7 @@ impl SqpSolver {
             // fraction to the boundary max(tau, 1 - mu) (as IPOPT): a fixed tau would cap the
             // complementarity reduction at (1 - tau) per iteration
             let tau_k = tau.max(1.0 - mu);
-            let StepLengths { primal: ap, dual: ad } = self.forward(sigma * mu, Sweep::Corrector, tau_k);
+            let StepLengths { primal: ap, dual: ad } = self.forward(Sweep::Corrector, tau_k);
             for j in 0..n {
                 for i in 0..NU {
                     u[NU * j + i] += ap * self.du[j][i];

@@ -98,8 +98,12 @@ impl StageLin {
     /// Linearizes the step at `phi`, `theta` [rad] and thrust `t` [m/s^2].
     #[inline]
     pub fn new(c: &StepConstants, phi: f64, theta: f64, t: f64) -> Self {
-        let (sp, cp) = phi.sin_cos();
-        let (st, ct) = theta.sin_cos();
+        Self::from_trig(c, phi.sin_cos(), theta.sin_cos(), t)
+    }
+
+    /// [`StageLin::new`] from `(sin, cos)` of `phi` and of `theta` (the same bits).
+    #[inline]
+    pub fn from_trig(c: &StepConstants, (sp, cp): (f64, f64), (st, ct): (f64, f64), t: f64) -> Self {
         let ts = c.ts_s;
         let e = [
             ts,

@@ -7,7 +7,7 @@
 use super::linear::{StageLin, NR, RUP, RV, RZ};
 use super::newton::row_sum;
 use super::workspace::{CostAndViolation, SqpSolver, AXIS_IDX};
-use crate::model::{euler_step, idx, NU, NX};
+use crate::model::{euler_step_trig, idx, NU, NX};
 use crate::ocp::planes::PlanesParams;
 
 /// Whether [`SqpSolver::evaluate`] finds `u` rolled out already.
@@ -49,7 +49,11 @@ impl SqpSolver {
     #[inline]
     fn rollout_stage(&mut self, j: usize, uj: &[f64; NU]) {
         let ts = self.consts.ts_s;
-        let next = euler_step(&self.model, ts, &self.xs[j], uj);
+        // the roll and pitch sines and cosines, kept for the stage's linearization
+        let x = &self.xs[j];
+        let trig = (x[idx::PHI].sin_cos(), x[idx::THETA].sin_cos());
+        self.trig[j] = trig;
+        let next = euler_step_trig(&self.model, ts, x, uj, trig.0, trig.1);
         let rows = self.rows.as_slice();
         let k = rows.len();
         let (x, g) = (&self.xs[j], &mut self.work[j].g);
@@ -95,7 +99,9 @@ impl SqpSolver {
                 self.rollout_stage(j, &uj);
             }
             let x = &self.xs[j];
-            let lin = StageLin::new(&self.consts, x[idx::PHI], x[idx::THETA], uj[2]);
+            // (the sines and cosines of the rollout of x_j: as StageLin::new computes them)
+            let (phi, theta) = self.trig[j];
+            let lin = StageLin::from_trig(&self.consts, phi, theta, uj[2]);
             let w = &mut self.work[j];
             let du_ = &self.consts.vel_decay;
             w.hv = [

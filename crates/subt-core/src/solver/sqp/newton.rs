@@ -70,13 +70,13 @@ impl SqpSolver {
 
     /// Forward sweep with row recovery into the affine (predictor) or the final (corrector)
     /// step; returns the primal and dual step lengths with fraction-to-the-boundary `tau`.
-    pub(super) fn forward(&mut self, sigma_mu: f64, sweep: Sweep, tau: f64) -> StepLengths {
-        let (work, cur, irho) = (&mut self.work, &self.cur, &self.irho);
+    pub(super) fn forward(&mut self, sweep: Sweep, tau: f64) -> StepLengths {
+        let (work, irho) = (&mut self.work, &self.irho);
         let rows = (self.rows.as_slice(), self.axes.as_ref());
         let (mut qp, mut qd) = (0.0f64, 0.0f64);
         self.ric
             .forward_with(&self.lin, &mut self.du, &mut self.dx, |j, dx, du| {
-                let ratios = recover_stage(&mut work[j], &cur[j], irho, rows, dx, du, sigma_mu, sweep);
+                let ratios = recover_stage(&mut work[j], irho, rows, dx, du, sweep);
                 qp = qp.max(ratios.primal);
                 qd = qd.max(ratios.dual);
             });
@@ -90,10 +90,10 @@ impl SqpSolver {
     /// Backward sweep for complementarity targets `sigma_mu` (minus `dt_aff dz_aff` in the
     /// corrector).
     pub(super) fn backward(&mut self, sigma_mu: f64, sweep: Sweep) {
-        let (work, cur) = (&self.work, &self.cur);
+        let (work, cur) = (&mut self.work, &self.cur);
         let rows = (self.rows.as_slice(), self.axes.as_ref());
         self.ric.backward_with(&self.lin, &self.lq_n, |j| {
-            rhs_stage(&work[j], &cur[j], rows, sigma_mu, sweep)
+            rhs_stage(&mut work[j], &cur[j], rows, sigma_mu, sweep)
         });
     }
 
@@ -221,18 +221,25 @@ fn build_stage(
 }
 
 /// The Newton system's gradients of one stage for complementarity targets `sigma_mu` (minus
-/// the affine products in the corrector).
+/// the affine products in the corrector); keeps the rows' right-hand sides `r~` in `w.rt` for
+/// the sweep's row recovery ([`recover_stage`]).
 #[inline(always)]
-fn rhs_stage(w: &Work, c: &Duals, (rows, axes): Rows, sigma_mu: f64, sweep: Sweep) -> ([f64; NR], [f64; NU]) {
+fn rhs_stage(
+    w: &mut Work,
+    c: &Duals,
+    (rows, axes): Rows,
+    sigma_mu: f64,
+    sweep: Sweep,
+) -> ([f64; NR], [f64; NU]) {
     let nk = rows.len();
-    let mut rt = [0.0; NROW_MAX];
     for r in 0..nk + 2 * NU {
         let mut target = sigma_mu;
         if sweep == Sweep::Corrector {
             target -= w.dta[r] * w.dza[r];
         }
-        rt[r] = w.rp[r] - c.t[r] + target * w.iz[r];
+        w.rt[r] = w.rp[r] - c.t[r] + target * w.iz[r];
     }
+    let rt = &w.rt;
     let mut wsum = [0.0; 3];
     match axes {
         Some(ra) => {
@@ -264,18 +271,15 @@ fn rhs_stage(w: &Work, c: &Duals, (rows, axes): Rows, sigma_mu: f64, sweep: Swee
     (qv, rv)
 }
 
-/// Row steps of one stage from `(dxi_j, du_j)`; returns the largest `-dt / t` (as `primal`)
-/// and `-dz / z` (as `dual`).
-#[allow(clippy::too_many_arguments)]
+/// Row steps of one stage from `(dxi_j, du_j)` and the backward sweep's `r~` (`w.rt`);
+/// returns the largest `-dt / t` (as `primal`) and `-dz / z` (as `dual`).
 #[inline(always)]
 fn recover_stage(
     w: &mut Work,
-    c: &Duals,
     irho: &[f64; NROW_MAX],
     (rows, axes): Rows,
     dx: &[f64; NR],
     du: &[f64; NU],
-    sigma_mu: f64,
     sweep: Sweep,
 ) -> StepLengths {
     let mut hd = [0.0; 3];
@@ -305,36 +309,24 @@ fn recover_stage(
         cd[nk + i] = -du[i];
         cd[nk + NU + i] = du[i];
     }
-    let mut dt = [0.0; NROW_MAX];
-    let mut dz = [0.0; NROW_MAX];
+    let (dt, dz) = match sweep {
+        Sweep::Corrector => (&mut w.dt, &mut w.dz),
+        Sweep::Predictor => (&mut w.dta, &mut w.dza),
+    };
     let mut rel_t = [0.0; NROW_MAX];
     let mut rel_z = [0.0; NROW_MAX];
     for r in 0..nk + 2 * NU {
-        let mut target = sigma_mu;
-        if sweep == Sweep::Corrector {
-            target -= w.dta[r] * w.dza[r];
-        }
-        let rt = w.rp[r] - c.t[r] + target * w.iz[r];
-        dz[r] = w.d[r] * (cd[r] + rt);
-        dt[r] = -w.rp[r] - cd[r] + irho[r] * dz[r];
-        rel_t[r] = -dt[r] * w.it[r];
-        rel_z[r] = -dz[r] * w.iz[r];
+        let dzr = w.d[r] * (cd[r] + w.rt[r]);
+        let dtr = -w.rp[r] - cd[r] + irho[r] * dzr;
+        dz[r] = dzr;
+        dt[r] = dtr;
+        rel_t[r] = -dtr * w.it[r];
+        rel_z[r] = -dzr * w.iz[r];
     }
-    let ratios = StepLengths {
+    StepLengths {
         primal: tree_max(&rel_t),
         dual: tree_max(&rel_z),
-    };
-    match sweep {
-        Sweep::Corrector => {
-            w.dt = dt;
-            w.dz = dz;
-        }
-        Sweep::Predictor => {
-            w.dta = dt;
-            w.dza = dz;
-        }
     }
-    ratios
 }
 
 /// `max(0, v_0, ..., v_17)` as a balanced tree (independent comparisons, not one chain);

@@ -9,7 +9,7 @@
 //! corrector share one factorization. The products with `A = I + E` and `B` use their fixed
 //! sparsity (16 and 8 entries).
 
-use super::linear::{StageLin, B_COL, B_ROW, E_COL, E_ROW, NR, RUP};
+use super::linear::{StageLin, B_COL, B_ROW, E_COL, E_ROW, NR, RP, RPHI, RTH, RUP, RV, RZ};
 
 /// Physical part of the reduced state (without `u_prev`).
 const NPHYS: usize = RUP;
@@ -118,6 +118,175 @@ fn chol3_solve(l: &[[f64; 3]; 3], b: &mut [f64; 3]) {
     }
 }
 
+/// Row `c` of `P_j`: `row[..8] = (row[..8] + m) + sum_t a_t x_t`, then `row -= (V^T V)[c]`
+/// (each entry's terms in that order).
+#[inline(always)]
+fn add_rows(
+    row: &mut [f64; NR],
+    m: &[f64; NPHYS],
+    terms: &[(f64, &[f64; NPHYS])],
+    v: &[[f64; NR]; 3],
+    c: usize,
+) {
+    let mut acc = *row;
+    for i in 0..NPHYS {
+        acc[i] += m[i];
+    }
+    for &(a, x) in terms {
+        for i in 0..NPHYS {
+            acc[i] += a * x[i];
+        }
+    }
+    let (a0, a1, a2) = (v[0][c], v[1][c], v[2][c]);
+    for jj in 0..NR {
+        acc[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
+    }
+    *row = acc;
+}
+
+/// One stage of [`Riccati::factor_with`]: from `P_{j+1}` (`p`) and the stage's Hessian blocks
+/// (`Q_j` in `q`, `S_j`, `R_j`) the factor `f`, and unless `last`, `P_j` in `q`; `None` when
+/// `Rt_j` is not positive definite.
+#[inline(never)]
+fn factor_stage(
+    lin: &StageLin,
+    p: &[[f64; NR]; NR],
+    q: &mut [[f64; NR]; NR],
+    s_j: &[[f64; NR]; 3],
+    r_j: &[[f64; 3]; 3],
+    f: &mut StageFactor,
+    last: bool,
+) -> Option<()> {
+    let (e, b) = (&lin.e, &lin.b);
+    // B^T P (3 x 11): identity part (u_prev rows) plus the 5 physical entries
+    let mut btp = [p[RUP], p[RUP + 1], p[RUP + 2]];
+    for k in 0..NB_PHYS {
+        let (r, c) = (B_ROW[k], B_COL[k]);
+        let bk = b[k];
+        let pr = &p[r];
+        let row = &mut btp[c];
+        for i in 0..NR {
+            row[i] += bk * pr[i];
+        }
+    }
+    // St = S + B^T P A; A has zero u_prev columns
+    let mut s_t = *s_j;
+    for c in 0..3 {
+        for i in 0..NPHYS {
+            s_t[c][i] += btp[c][i];
+        }
+    }
+    for k in 0..NE_PHYS {
+        let (r, c) = (E_ROW[k], E_COL[k]);
+        let ek = e[k];
+        for row in 0..3 {
+            s_t[row][c] += ek * btp[row][r];
+        }
+    }
+    // Rt = R + B^T P B
+    let mut r_t = *r_j;
+    for c in 0..3 {
+        for cc in 0..3 {
+            r_t[c][cc] += btp[c][RUP + cc];
+        }
+    }
+    for k in 0..NB_PHYS {
+        let (r, c) = (B_ROW[k], B_COL[k]);
+        for row in 0..3 {
+            r_t[row][c] += b[k] * btp[row][r];
+        }
+    }
+    let l = chol3(&r_t)?;
+    // V = L^{-1} St (rows), K = -L^{-T} V
+    let mut v = [[0.0; NR]; 3];
+    for i in 0..NR {
+        let v0 = s_t[0][i] * l[0][0];
+        let v1 = (s_t[1][i] - l[1][0] * v0) * l[1][1];
+        let v2 = (s_t[2][i] - l[2][0] * v0 - l[2][1] * v1) * l[2][2];
+        v[0][i] = v0;
+        v[1][i] = v1;
+        v[2][i] = v2;
+    }
+    let mut kk = [[0.0; NR]; 3];
+    for i in 0..NR {
+        let k2 = -v[2][i] * l[2][2];
+        let k1 = (-v[1][i] - l[2][1] * k2) * l[1][1];
+        let k0 = (-v[0][i] - l[1][0] * k1 - l[2][0] * k2) * l[0][0];
+        kk[0][i] = k0;
+        kk[1][i] = k1;
+        kk[2][i] = k2;
+    }
+    f.k = kk;
+    f.l = l;
+    if last {
+        return Some(());
+    }
+    // P_j = Q + A^T P A - V^T V in the stage buffer; physical block of A^T P A:
+    // M = P_pp (I + E), A^T P A = M + E^T M
+    // (the columns of E in the pattern's order: each sum as the loop over the pattern)
+    let mut m = [[0.0; NPHYS]; NPHYS];
+    for i in 0..NPHYS {
+        let pi = &p[i];
+        m[i] = [
+            pi[RZ],
+            pi[RV] + e[1] * pi[RV] + e[11] * pi[RP],
+            pi[RV + 1] + e[4] * pi[RV + 1] + e[12] * pi[RP + 1],
+            pi[RV + 2] + e[0] * pi[RZ] + e[6] * pi[RV + 2],
+            pi[RPHI] + e[2] * pi[RV] + e[5] * pi[RV + 1] + e[7] * pi[RV + 2] + e[9] * pi[RPHI],
+            pi[RTH] + e[3] * pi[RV] + e[8] * pi[RV + 2] + e[10] * pi[RTH],
+            pi[RP],
+            pi[RP + 1],
+        ];
+    }
+    // Q + M + E^T M row by row: row c of E^T M is the sum of e_k M[E_ROW[k]] over the
+    // entries k of column c of E, in the pattern's order
+    add_rows(&mut q[RZ], &m[RZ], &[], &v, RZ);
+    add_rows(&mut q[RV], &m[RV], &[(e[1], &m[RV]), (e[11], &m[RP])], &v, RV);
+    add_rows(
+        &mut q[RV + 1],
+        &m[RV + 1],
+        &[(e[4], &m[RV + 1]), (e[12], &m[RP + 1])],
+        &v,
+        RV + 1,
+    );
+    add_rows(
+        &mut q[RV + 2],
+        &m[RV + 2],
+        &[(e[0], &m[RZ]), (e[6], &m[RV + 2])],
+        &v,
+        RV + 2,
+    );
+    add_rows(
+        &mut q[RPHI],
+        &m[RPHI],
+        &[
+            (e[2], &m[RV]),
+            (e[5], &m[RV + 1]),
+            (e[7], &m[RV + 2]),
+            (e[9], &m[RPHI]),
+        ],
+        &v,
+        RPHI,
+    );
+    add_rows(
+        &mut q[RTH],
+        &m[RTH],
+        &[(e[3], &m[RV]), (e[8], &m[RV + 2]), (e[10], &m[RTH])],
+        &v,
+        RTH,
+    );
+    add_rows(&mut q[RP], &m[RP], &[], &v, RP);
+    add_rows(&mut q[RP + 1], &m[RP + 1], &[], &v, RP + 1);
+    for i in RUP..NR {
+        let (a0, a1, a2) = (v[0][i], v[1][i], v[2][i]);
+        let row = &mut q[i];
+        for jj in 0..NR {
+            row[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
+        }
+    }
+    Some(())
+}
+
 impl Riccati {
     /// Workspace for `n` stages.
     pub fn new(n: usize) -> Self {
@@ -144,119 +313,22 @@ impl Riccati {
         let n = self.factors.len();
         // P_{j+1} and the stage buffer (Q_j, becoming P_j) alternate between two buffers
         let mut bufs = [*q_n, [[0.0; NR]; NR]];
-        let mut cur = 0usize;
+        let (lo, hi) = bufs.split_at_mut(1);
+        let (mut p, mut q) = (&mut lo[0], &mut hi[0]);
         for j in (0..n).rev() {
-            let (e, b) = (&lin[j].e, &lin[j].b);
-            let (lo, hi) = bufs.split_at_mut(1);
-            let (p, q) = if cur == 0 {
-                (&lo[0], &mut hi[0])
-            } else {
-                (&hi[0], &mut lo[0])
-            };
             let mut h = StageHessian {
-                q,
+                q: &mut *q,
                 s: [[0.0; NR]; 3],
                 r: [[0.0; 3]; 3],
             };
             stage(j, &mut h);
-            // B^T P (3 x 11): identity part (u_prev rows) plus the 5 physical entries
-            let mut btp = [p[RUP], p[RUP + 1], p[RUP + 2]];
-            for k in 0..NB_PHYS {
-                let (r, c) = (B_ROW[k], B_COL[k]);
-                let bk = b[k];
-                let pr = &p[r];
-                let row = &mut btp[c];
-                for i in 0..NR {
-                    row[i] += bk * pr[i];
-                }
-            }
-            // St = S + B^T P A; A has zero u_prev columns
-            let mut s_t = h.s;
-            for c in 0..3 {
-                for i in 0..NPHYS {
-                    s_t[c][i] += btp[c][i];
-                }
-            }
-            for k in 0..NE_PHYS {
-                let (r, c) = (E_ROW[k], E_COL[k]);
-                let ek = e[k];
-                for row in 0..3 {
-                    s_t[row][c] += ek * btp[row][r];
-                }
-            }
-            // Rt = R + B^T P B
-            let mut r_t = h.r;
-            for c in 0..3 {
-                for cc in 0..3 {
-                    r_t[c][cc] += btp[c][RUP + cc];
-                }
-            }
-            for k in 0..NB_PHYS {
-                let (r, c) = (B_ROW[k], B_COL[k]);
-                for row in 0..3 {
-                    r_t[row][c] += b[k] * btp[row][r];
-                }
-            }
-            let l = chol3(&r_t).ok_or(NotPositiveDefinite(j))?;
-            // V = L^{-1} St (rows), K = -L^{-T} V
-            let mut v = [[0.0; NR]; 3];
-            for i in 0..NR {
-                let v0 = s_t[0][i] * l[0][0];
-                let v1 = (s_t[1][i] - l[1][0] * v0) * l[1][1];
-                let v2 = (s_t[2][i] - l[2][0] * v0 - l[2][1] * v1) * l[2][2];
-                v[0][i] = v0;
-                v[1][i] = v1;
-                v[2][i] = v2;
-            }
-            let mut kk = [[0.0; NR]; 3];
-            for i in 0..NR {
-                let k2 = -v[2][i] * l[2][2];
-                let k1 = (-v[1][i] - l[2][1] * k2) * l[1][1];
-                let k0 = (-v[0][i] - l[1][0] * k1 - l[2][0] * k2) * l[0][0];
-                kk[0][i] = k0;
-                kk[1][i] = k1;
-                kk[2][i] = k2;
-            }
-            self.factors[j].k = kk;
-            self.factors[j].l = l;
+            let StageHessian { q: qb, s, r } = h;
+            factor_stage(&lin[j], p, qb, &s, &r, &mut self.factors[j], j == 0)
+                .ok_or(NotPositiveDefinite(j))?;
             if j == 0 {
                 break;
             }
-            // P_j = Q + A^T P A - V^T V in the stage buffer; physical block of A^T P A:
-            // M = P_pp (I + E), A^T P A = M + E^T M
-            let q = h.q;
-            let mut m = [[0.0; NPHYS]; NPHYS];
-            for i in 0..NPHYS {
-                m[i].copy_from_slice(&p[i][..NPHYS]);
-            }
-            for k in 0..NE_PHYS {
-                let (r, c) = (E_ROW[k], E_COL[k]);
-                let ek = e[k];
-                for i in 0..NPHYS {
-                    m[i][c] += ek * p[i][r];
-                }
-            }
-            for i in 0..NPHYS {
-                for jj in 0..NPHYS {
-                    q[i][jj] += m[i][jj];
-                }
-            }
-            for k in 0..NE_PHYS {
-                let (r, c) = (E_ROW[k], E_COL[k]);
-                let ek = e[k];
-                let mr = &m[r];
-                for i in 0..NPHYS {
-                    q[c][i] += ek * mr[i];
-                }
-            }
-            for i in 0..NR {
-                let (a0, a1, a2) = (v[0][i], v[1][i], v[2][i]);
-                let row = &mut q[i];
-                for jj in 0..NR {
-                    row[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
-                }
-            }
-            cur = 1 - cur;
+            std::mem::swap(&mut p, &mut q);
         }
         Ok(())
     }
@@ -324,9 +396,17 @@ mod tests {
     use super::super::linear::{StageLin, StepConstants};
     use super::*;
 
-    /// Dense check: the Riccati step satisfies the KKT conditions of a small random problem.
+    /// Dense check: the Riccati step satisfies the KKT conditions of a small random problem,
+    /// with the model's linearizations and with every entry of the `E` and `B` patterns
+    /// random (the factorization spells the pattern out entry by entry: a wrong index there
+    /// shows only where two entries differ, which the model's often do not).
     #[test]
     fn riccati_matches_condensed_optimality() {
+        kkt_residual_is_small(false);
+        kkt_residual_is_small(true);
+    }
+
+    fn kkt_residual_is_small(random_pattern: bool) {
         let c = StepConstants {
             ts_s: 0.05,
             vel_decay: [0.995, 0.995, 0.99],
@@ -341,9 +421,16 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
-        let lin: Vec<StageLin> = (0..n)
+        let mut lin: Vec<StageLin> = (0..n)
             .map(|_| StageLin::new(&c, rnd(), rnd(), 9.8 + rnd()))
             .collect();
+        if random_pattern {
+            // the physical entries; the u_prev shift (E's -1, B's 1) is structure
+            for l in lin.iter_mut() {
+                let (e, b) = (&mut l.e[..NE_PHYS], &mut l.b[..NB_PHYS]);
+                e.iter_mut().chain(b.iter_mut()).for_each(|v| *v = rnd());
+            }
+        }
         let mut qp = vec![StageQp::default(); n];
         for st in qp.iter_mut() {
             for i in 0..NR {
@@ -415,7 +502,10 @@ mod tests {
         ric.backward_with(&lin, &qnv, |j| (qp[j].qv, qp[j].rv));
         ric.forward_with(&lin, &mut du, &mut dx, |_, _, _| {});
         let residual = kkt(&du, &dx);
-        assert!(residual < 1e-10, "KKT residual {residual:e}");
+        assert!(
+            residual < 1e-10,
+            "KKT residual {residual:e} (random pattern: {random_pattern})"
+        );
     }
 
     const RUP_TEST: usize = super::super::linear::RUP;

@@ -73,6 +73,8 @@ pub(super) struct Work {
     /// Row values (`g`, `lo - u`, `u - hi`) and primal residuals `g + t - z / rho`.
     pub(super) g: [f64; NROW_MAX],
     pub(super) rp: [f64; NROW_MAX],
+    /// The rows' right-hand sides `r~ = rp - t + target / z` of the last backward sweep.
+    pub(super) rt: [f64; NROW_MAX],
     /// Elimination weights `D = 1 / (t / z + 1 / rho)`.
     pub(super) d: [f64; NROW_MAX],
     /// `1 / z` and `1 / t`.
@@ -148,6 +150,8 @@ pub struct SqpSolver {
     pub(super) hi: [f64; NU],
     pub(super) u_ref: [f64; NU],
     pub(super) xs: Vec<[f64; NX]>,
+    /// `(sin, cos)` of the roll and of the pitch of `xs[j]` (the last rollout).
+    pub(super) trig: Vec<((f64, f64), (f64, f64))>,
     pub(super) lin: Vec<StageLin>,
     pub(super) work: Vec<Work>,
     /// Cost Hessian blocks of stages `1..N` (stage 0 has no state term).
@@ -225,6 +229,7 @@ impl SqpSolver {
             hi: o.input_max(),
             u_ref: [0.0, 0.0, m.gravity_mps2],
             xs: vec![[0.0; NX]; n + 1],
+            trig: vec![((0.0, 1.0), (0.0, 1.0)); n],
             lin: vec![StageLin::default(); n],
             work: vec![Work::default(); n],
             base,
