@@ -604,6 +604,16 @@ fn scale(p: [f64; 3], k: f64) -> [f64; 3] {
 mod tests {
     use super::*;
 
+    /// Uniform samples in [0, 1) from a xorshift64 stream.
+    fn xorshift(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// Both bounds of a triangle, as `rasterize` takes them.
     fn angular_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> AngularBounds {
         let seen = p.map(Corner::seen);
@@ -657,13 +667,8 @@ mod tests {
             evenly(32, -45.0, 45.0),
             vec![-90.0, -89.999_999, 0.0, 0.0, 90.0],
         ];
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut rnd = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 1.2
-        };
+        let mut unit = xorshift(0x2545_f491_4f6c_dd1d);
+        let mut rnd = move || unit() * 2.4 - 1.2;
         for deg in heads {
             let raster = SweepRaster::new(deg.iter().map(|d| d.to_radians()).collect(), 4).expect("valid");
             let count = |(lo, hi): (f64, f64)| {
@@ -705,13 +710,8 @@ mod tests {
     fn bounds_hold_every_point_of_random_triangles() {
         // sample points inside random triangles round the sensor: each must lie inside the
         // bounds (azimuth modulo a full turn)
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rnd = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut unit = xorshift(0x9e37_79b9_7f4a_7c15);
+        let mut rnd = move || unit() * 2.0 - 1.0;
         let mut bounded = 0;
         for _ in 0..4000 {
             let p = [0; 3].map(|_| [rnd() * 3.0, rnd() * 3.0, rnd() * 3.0]);
