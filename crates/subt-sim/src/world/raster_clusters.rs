@@ -4,8 +4,10 @@
 //! keeps its corners once each (its triangles index them), so a sweep moves each corner into
 //! the sensor frame, and takes its direction, once per cluster instead of once per triangle.
 
-/// Triangles per cluster at most.
-const LEAF_TRIANGLES: usize = 8;
+/// Triangles per cluster at most. 16 by callgrind's count of a sweep's instructions on the
+/// SubT meshes (straight cave, lava tube, simple_tunnel_02): 4 cost 13-35 % more, 8 4-12 %
+/// more, 24 and 32 within -4..+2 % (better on the tunnel network, worse on the straight cave).
+const LEAF_TRIANGLES: usize = 16;
 
 /// Distinct corners per cluster at most.
 pub(crate) const CLUSTER_VERTICES: usize = 3 * LEAF_TRIANGLES;
@@ -175,10 +177,11 @@ mod tests {
 
     #[test]
     fn corners_shared_by_a_clusters_triangles_are_stored_once() {
-        // a strip of 64 triangles over 33 x 2 grid points: each inner corner is shared by
-        // three triangles, so full clusters of 8 triangles keep 10 corners, not 24
+        // a strip of 4 L triangles (L = LEAF_TRIANGLES) over 2 (2 L + 1) grid points: each
+        // inner corner is shared by three triangles, so the 4 full clusters of L triangles
+        // keep L + 2 corners each, not 3 L
         let p = |i: usize, j: usize| [i as f64 * 0.5, 0.0, j as f64];
-        let corners: Vec<[[f64; 3]; 3]> = (0..32)
+        let corners: Vec<[[f64; 3]; 3]> = (0..2 * LEAF_TRIANGLES)
             .flat_map(|i| {
                 [
                     [p(i, 0), p(i + 1, 0), p(i, 1)],
@@ -187,10 +190,10 @@ mod tests {
             })
             .collect();
         let c = RasterClusters::build(&corners);
-        assert_eq!(c.clusters.len(), 8, "full leaves");
+        assert_eq!(c.clusters.len(), 4, "full leaves");
         for cl in &c.clusters {
-            assert_eq!(cl.end - cl.start, 8);
-            assert_eq!(cl.vertices_end - cl.vertices_start, 10);
+            assert_eq!((cl.end - cl.start) as usize, LEAF_TRIANGLES);
+            assert_eq!((cl.vertices_end - cl.vertices_start) as usize, LEAF_TRIANGLES + 2);
         }
     }
 }

@@ -3,7 +3,7 @@
 //! tracing each ray through the BVH: the answers of [`World::cast_ray`] (the same nearest
 //! triangle, its distance to ~1e-15 relative), at a fraction of the cost.
 //!
-//! Per sweep, the world's triangle clusters (`raster_clusters.rs`: runs of at most 8 nearby
+//! Per sweep, the world's triangle clusters (`raster_clusters.rs`: runs of at most 16 nearby
 //! triangles with their box) within range are visited nearest first (to within one of 256
 //! distance buckets: a counting sort); a cluster whose every candidate beam (from its box's
 //! angular bounds) already hit something nearer than the box is skipped. The others' corners
