@@ -325,7 +325,7 @@ fn opt(v: Option<f64>, decimals: usize) -> String {
 }
 
 fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
-    let rows: Vec<(String, String)> = vec![
+    let mut rows: Vec<(String, String)> = vec![
         ("scenario".into(), format!("{} (seed {})", m.scenario, m.seed)),
         ("world".into(), m.world.clone()),
         ("solver backend".into(), m.solver_backend.clone()),
@@ -382,6 +382,18 @@ fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
             format!("{:.0}x ({wall_s:.2} s wall)", m.simulated_s / wall_s.max(1e-9)),
         ),
     ];
+    if let Some(c) = &m.cloud_cpu_us {
+        rows.insert(
+            rows.len() - 2,
+            (
+                "3D sweep on arrival CPU median / p99 / max".into(),
+                format!(
+                    "{:.0} / {:.0} / {:.0} us (not in the step)",
+                    c.median, c.p99, c.max
+                ),
+            ),
+        );
+    }
     let axes = [m.axes.dxp, m.axes.dxm, m.axes.dyp, m.axes.dym, m.axes.dzp];
     let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
     println!("run written to {}", out.display());

@@ -49,6 +49,12 @@ fn fly(name: &str, duration_s: Option<f64>) -> EndReason {
         used * 2 + 2 >= steps && used * 2 <= steps + 2,
         "{name}: {used} clouds used in {steps} steps"
     );
+    // each sweep is reduced when it arrives, outside the step, and its time reported
+    let cloud = m.cloud_cpu_us.expect("a 3D lidar's sweeps are timed");
+    assert!(
+        cloud.median > 0.0 && cloud.max >= cloud.p99 && cloud.p99 >= cloud.median,
+        "{name}: {cloud:?}"
+    );
     outcome.end_reason
 }
 
@@ -79,4 +85,13 @@ fn a_control_step_with_the_cloud_does_not_allocate() {
     fly_steps(&mut closed_loop, 60);
     assert_steps_do_not_allocate(&mut closed_loop, 40, "control steps with the 3D lidar");
     assert!(closed_loop.navigator().clouds_used() >= 49);
+}
+
+#[test]
+fn without_a_3d_lidar_no_sweep_time_is_reported() {
+    let mut scenario = shipped_scenario("paper_tunnel_6x4").unwrap();
+    assert!(!scenario.sensors.lidar3d.enabled);
+    scenario.run.duration = 1.0;
+    let m = ClosedLoop::new(&scenario).unwrap().finish().metrics;
+    assert_eq!(m.cloud_cpu_us, None);
 }

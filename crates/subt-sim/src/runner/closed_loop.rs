@@ -32,7 +32,7 @@ use subt_core::perception::{LaserScan, RangeReading};
 use super::controller::{ControlContext, Controller, InProcess};
 use super::faults::{ControlClock, FaultMetrics};
 use super::log::LogRow;
-use super::metrics::{wall_clearance_m, MetricsAccumulator, MetricsHeader, RunMetrics};
+use super::metrics::{step_times, wall_clearance_m, MetricsAccumulator, MetricsHeader, RunMetrics};
 use super::mission::{Mission, MissionInput};
 use super::progress::PathTracker;
 use super::scenario::Scenario;
@@ -112,6 +112,8 @@ pub struct ClosedLoop<C: Controller = InProcess> {
     budget_us: f64,
     rows: Vec<LogRow>,
     metrics: MetricsAccumulator,
+    /// Thread CPU time of each 3D sweep's `Controller::on_cloud`, us (room for the run's).
+    cloud_cpu_us: Vec<f64>,
     first_collision_s: Option<f64>,
     end: Option<EndReason>,
     /// The inputs' ages the navigator compensates: each sensor's latency (the EKF's estimate
@@ -203,8 +205,15 @@ impl<C: Controller> ClosedLoop<C> {
             estimate_s: latency.imu.latency_s,
         };
         sensors.update(0.0, &plant, &world);
+        let lidar3d = &scenario.sensors.lidar3d;
+        let sweeps = if lidar3d.enabled {
+            (step_count as f64 * ts_s * lidar3d.rate_hz).ceil() as usize + 2
+        } else {
+            0
+        };
         let mut closed_loop = ClosedLoop {
             rows: Vec::with_capacity(step_count as usize + 1),
+            cloud_cpu_us: Vec::with_capacity(sweeps),
             scenario,
             world,
             plant,
@@ -452,7 +461,9 @@ impl<C: Controller> ClosedLoop<C> {
         }
         if let Some(lidar3d) = &mut self.sensors.lidar3d {
             while let Some(cloud) = lidar3d.poll(t_s) {
+                let started_s = thread_cpu_time_s();
                 self.controller.on_cloud(cloud);
+                self.cloud_cpu_us.push((thread_cpu_time_s() - started_s) * 1e6);
                 self.cloud_fresh = true;
             }
         }
@@ -488,6 +499,9 @@ impl<C: Controller> ClosedLoop<C> {
         );
         metrics.faults = FaultMetrics::new(self.sensors.fault_counts(), self.clock.counts());
         metrics.inputs = self.controller.input_metrics();
+        if self.sensors.lidar3d.is_some() {
+            metrics.cloud_cpu_us = Some(step_times(self.cloud_cpu_us.iter().copied()));
+        }
         RunOutcome {
             rows: self.rows,
             metrics,

@@ -97,7 +97,7 @@ pub struct SolverTimes {
 
 /// Median, p99, p99.9 and max of step times (nearest rank, `subt_core::stats`); entries that
 /// are not finite are skipped; all 0 when none is left.
-fn step_times(values: impl Iterator<Item = f64>) -> SolverTimes {
+pub(crate) fn step_times(values: impl Iterator<Item = f64>) -> SolverTimes {
     let mut times: Vec<f64> = values.filter(|v| v.is_finite()).collect();
     times.sort_by(f64::total_cmp);
     let pick = |q: f64| quantile_sorted(&times, q).unwrap_or(0.0);
@@ -213,6 +213,11 @@ pub struct RunMetrics {
     /// Thread CPU time of `Navigator::step`, us: the wall time less the time the thread was
     /// preempted (on a shared machine the wall-time tail is the scheduler's, not the solver's).
     pub solver_cpu_us: SolverTimes,
+    /// Thread CPU time of handing each 3D lidar sweep to the controller as it arrived, us: the
+    /// onboard core's checks and copy and the navigator's reduction of the cloud to planes
+    /// (`Navigator::on_cloud`), which the step then does not spend; absent without a 3D lidar.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cloud_cpu_us: Option<SolverTimes>,
     /// Budget per step, us (`solver.max_time_us`, or `Ts`).
     pub solve_budget_us: f64,
     /// Steps over the budget.
@@ -503,6 +508,7 @@ impl MetricsAccumulator {
             coverage,
             solver_us,
             solver_cpu_us,
+            cloud_cpu_us: None,
             solve_budget_us: self.budget_us,
             budget_misses: self.budget_misses,
             fallbacks: self.fallbacks,
