@@ -219,11 +219,7 @@ impl Navigator {
             return;
         }
         let x = estimate.unwrap_or_else(|| self.ekf.estimate().model_state());
-        let levelling = crate::perception::Levelling {
-            roll_rad: x[idx::PHI],
-            pitch_rad: x[idx::THETA],
-        };
-        self.planes.reduce_cloud(&self.settings, cloud, levelling);
+        self.planes.reduce_cloud(&self.settings, cloud, &x);
     }
 
     /// Optical-flow velocity (body horizontal) with its standard deviation.

@@ -34,6 +34,14 @@ use crate::perception::{
     Levelling, PlaneSet, PointCloud, RangeReading,
 };
 
+/// The levelling of the scan and the cloud: the estimate's roll and pitch.
+fn levelling_of(state: &[f64; 6]) -> Levelling {
+    Levelling {
+        roll_rad: state[idx::PHI],
+        pitch_rad: state[idx::THETA],
+    }
+}
+
 /// The planes of the last point cloud, held between sweeps.
 #[derive(Debug, Clone)]
 struct CloudTrack {
@@ -276,13 +284,13 @@ impl PlaneTracker {
         age_walls(&mut track.walls, &mut track.age_s, hold_s, motion, dt_s);
     }
 
-    /// Reduces an arriving cloud now (its levelling: the estimate's at arrival); the next
+    /// Reduces an arriving cloud now, levelled with the estimate `state` at arrival; the next
     /// step with a fresh cloud takes the result, a step without one drops it.
-    pub(super) fn reduce_cloud(&mut self, settings: &Settings, cloud: &PointCloud<'_>, levelling: Levelling) {
+    pub(super) fn reduce_cloud(&mut self, settings: &Settings, cloud: &PointCloud<'_>, state: &[f64; 6]) {
         let r = planes_from_cloud(
             cloud,
             &settings.perception,
-            levelling,
+            levelling_of(state),
             &mut self.cloud.reduction,
             &mut self.pending_planes,
         );
@@ -310,10 +318,7 @@ impl PlaneTracker {
         let [scan_age_s, cloud_age_s, range_up_age_s] = ages;
         let perception = &settings.perception;
         let hold_s = settings.navigator.unknown_hold_s;
-        let levelling = Levelling {
-            roll_rad: state[idx::PHI],
-            pitch_rad: state[idx::THETA],
-        };
+        let levelling = levelling_of(state);
         let v_mps = [state[idx::VX], state[idx::VY], state[idx::VZ]];
         let motion = Motion { v_mps, yaw_rate_rps };
         let mut scan_rejected = false;

@@ -111,15 +111,11 @@ impl SweepRaster {
         &self.directions_sensor
     }
 
-    /// The beam directions and the distances of the last [`SweepRaster::cast`], side by side.
-    pub fn beams_and_depths(&self) -> (&[[f64; 3]], &[f64]) {
-        (&self.directions_sensor, &self.depth_m)
-    }
-
     /// Calls `f(direction, distance)` for every beam in order with the last
-    /// [`SweepRaster::cast`]'s distance: [`SweepRaster::beams_and_depths`] without reading
-    /// the stored directions (each made again from its ring's and column's sine and cosine,
-    /// the same bits), so a sweep's pass over its beams reads a third of the memory.
+    /// [`SweepRaster::cast`]'s distance; the directions are those of
+    /// [`SweepRaster::directions_sensor`] made again from each ring's and column's sine and
+    /// cosine (the same bits) instead of read, so a pass over the beams reads a third of the
+    /// memory.
     #[inline]
     pub fn for_each_beam(&self, mut f: impl FnMut([f64; 3], f64)) {
         let rows = self.depth_m.chunks_exact(self.columns);
