@@ -7,7 +7,7 @@
 /// Triangles per cluster at most. 16 by callgrind's count of a sweep's instructions on the
 /// SubT meshes (straight cave, lava tube, simple_tunnel_02): 4 cost 13-35 % more, 8 4-12 %
 /// more, 24 and 32 within -4..+2 % (better on the tunnel network, worse on the straight cave).
-const LEAF_TRIANGLES: usize = 16;
+pub(crate) const LEAF_TRIANGLES: usize = 16;
 
 /// Distinct corners per cluster at most.
 pub(crate) const CLUSTER_VERTICES: usize = 3 * LEAF_TRIANGLES;

@@ -7,12 +7,18 @@
 //! triangles with their box) within range are visited nearest first (to within one of 256
 //! distance buckets: a counting sort); a cluster whose every candidate beam (from its box's
 //! angular bounds) already hit something nearer than the box is skipped. The others' corners
-//! are moved into the sensor frame (`p = R^T (A - o)`) with their directions and azimuths,
-//! once per cluster (a corner is shared by several of its triangles). Each triangle's
-//! conservative elevation bounds (see [`elevation_bounds`]), then its azimuth bounds pick
-//! the candidate beams (none: dropped before its edge planes are built; a test of the beams'
-//! depths against the triangle's plane here culled 0-3 % of the triangles and cost more than
-//! it saved). Each candidate
+//! are moved into the sensor frame (`p = R^T (A - o)`) with their directions, once per
+//! cluster (a corner is shared by several of its triangles). Each triangle's conservative
+//! elevation bounds pick its rings, then its azimuth bounds (from its corners' azimuths,
+//! computed only for corners of triangles with rings) the candidate columns. In a cluster
+//! whose box is clear of the sensor's z axis (nearly all), no triangle can hold a pole or
+//! pass an edge through the sensor, so its elevation bounds are its corners' widened by the
+//! bulge of its widest edge ([`clear_elevation_bounds`]), all of the cluster's first, and
+//! only then the triangles with rings are drawn (the branch no longer waits on each
+//! triangle's arithmetic); elsewhere [`elevation_bounds`] tests the poles. (A test of the
+//! beams' depths against the triangle's plane culled 0-3 % of the triangles and cost more
+//! than it saved; a cluster-wide bulge from its longest edge let too many through.) Each
+//! candidate
 //! beam `d` is tested against the three planes through the sensor and an edge: with
 //! `n_ab = a x b` (and cyclically), `d` goes through the triangle iff `d . n_ab`, `d . n_bc`,
 //! `d . n_ca` all have the sign of `det = a . (b x c)`, and then it meets it at
@@ -20,10 +26,11 @@
 //! `n = (b - a) x (c - a)`). The three products are the barycentric coordinates up to one
 //! factor, so the same tolerance as the ray-triangle test of [`World::cast_ray`]
 //! (`BARYCENTRIC_TOLERANCE`) lets a beam through a shared edge hit both sides. The depth
-//! buffer keeps the nearest `t` per beam, so the order of the visits and the skips change
-//! the cost only, never the answer.
+//! buffer keeps the nearest `t` per beam (starting just beyond the range, so one comparison
+//! also keeps a hit within range), so the order of the visits and the skips change the cost
+//! only, never the answer.
 
-use super::raster_clusters::CLUSTER_VERTICES;
+use super::raster_clusters::{CLUSTER_VERTICES, LEAF_TRIANGLES};
 use super::world_mesh::BARYCENTRIC_TOLERANCE;
 use super::World;
 use crate::error::SimError;
@@ -38,6 +45,9 @@ pub struct SweepRaster {
     /// `sin` of each ring's elevation (ascending), and its `cos`.
     ring_sin: Vec<f64>,
     ring_cos: Vec<f64>,
+    /// `ring_sin` and one `INFINITY` after it (where [`SweepRaster::rings_within`]'s count
+    /// stops without a bounds test).
+    ring_sin_stop: Vec<f64>,
     /// Per bucket of the sine's range `[-1, 1]`, the rings whose sine lies below the
     /// bucket's start (less a margin): where [`SweepRaster::rings_within`] starts counting.
     rings_below_bucket: Vec<u32>,
@@ -94,6 +104,7 @@ impl SweepRaster {
         let n = directions_sensor.len();
         Ok(SweepRaster {
             rings_below_bucket: rings_below_buckets(&ring_sin),
+            ring_sin_stop: ring_sin.iter().copied().chain([f64::INFINITY]).collect(),
             ring_sin,
             ring_cos,
             order: Vec::new(),
@@ -137,12 +148,22 @@ impl SweepRaster {
         r_world_sensor: &[[f64; 3]; 3],
         max_range_m: f64,
     ) -> &[f64] {
-        self.depth_m.fill(f64::INFINITY);
         if max_range_m.is_nan() || max_range_m <= 0.0 {
+            self.depth_m.fill(f64::INFINITY);
             return &self.depth_m;
         }
+        // the buffer starts just beyond the range, so that a beam's one test `t < best` also
+        // keeps it within range; what is left there is turned into INFINITY at the end
+        let unset = if max_range_m.is_finite() {
+            f64::from_bits(max_range_m.to_bits() + 1)
+        } else {
+            max_range_m
+        };
+        self.depth_m.fill(unset);
         let (r, o) = (r_world_sensor, origin_world_m);
         let clusters = world.raster_clusters();
+        // a bit per corner of a cluster in a u64, a ring index in a u16
+        const _: () = assert!(CLUSTER_VERTICES <= 64);
         let mut corners_seen = [Corner::seen([0.0; 3]); CLUSTER_VERTICES];
         // nearest cluster first, so that far ones are found hidden behind near walls
         self.in_range.clear();
@@ -181,19 +202,79 @@ impl SweepRaster {
                 continue; // every beam that could reach the cluster already hit nearer
             }
             let world_corners = &clusters.vertices_m[cl.vertices_start as usize..cl.vertices_end as usize];
-            for (k, w) in world_corners.iter().enumerate() {
-                corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
+            let triangles = &clusters.triangles[cl.start as usize..cl.end as usize];
+            if cluster_clear_of_axis(lo, hi) {
+                // every triangle's rings first (no pole or edge tests: see
+                // `clear_elevation_bounds`), then the triangles with any: a test is then not at
+                // the end of its own chain of dependent arithmetic, and only their corners need
+                // an azimuth
+                for (k, w) in world_corners.iter().enumerate() {
+                    corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
+                }
+                let mut rings = [(0u16, 0u16); LEAF_TRIANGLES];
+                let mut used = 0u64;
+                for (t, &[i, j, k]) in triangles.iter().enumerate() {
+                    let seen = [
+                        &corners_seen[usize::from(i)],
+                        &corners_seen[usize::from(j)],
+                        &corners_seen[usize::from(k)],
+                    ];
+                    let within = self.rings_within(clear_elevation_bounds(seen));
+                    rings[t] = (within.start as u16, within.end as u16);
+                    if !within.is_empty() {
+                        used |= (1 << i) | (1 << j) | (1 << k);
+                    }
+                }
+                while used != 0 {
+                    let k = used.trailing_zeros() as usize;
+                    used &= used - 1;
+                    corners_seen[k].find_azimuth();
+                }
+                for (&tri, &(first, end)) in triangles.iter().zip(&rings) {
+                    if first < end {
+                        let [i, j, k] = tri.map(usize::from);
+                        let seen = [&corners_seen[i], &corners_seen[j], &corners_seen[k]];
+                        self.fill(seen, usize::from(first)..usize::from(end), true);
+                    }
+                }
+            } else {
+                for (k, w) in world_corners.iter().enumerate() {
+                    corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
+                    corners_seen[k].find_azimuth();
+                }
+                for &tri in triangles {
+                    self.rasterize_near(tri.map(|k| &corners_seen[usize::from(k)]));
+                }
             }
-            for &[i, j, k] in &clusters.triangles[cl.start as usize..cl.end as usize] {
-                let seen = |k: u8| &corners_seen[usize::from(k)];
-                self.rasterize([seen(i), seen(j), seen(k)], max_range_m);
+        }
+        for d in &mut self.depth_m {
+            if *d == unset {
+                *d = f64::INFINITY;
             }
         }
         &self.depth_m
     }
 
-    /// Rasterizes one triangle (its corners as seen from the sensor).
-    fn rasterize(&mut self, corners: [&Corner; 3], max_range_m: f64) {
+    /// Rasterizes one triangle (its corners as seen from the sensor) of a cluster seen from
+    /// near ([`ClusterView::Near`]).
+    fn rasterize_near(&mut self, corners: [&Corner; 3]) {
+        let [a, b, c] = [corners[0].p, corners[1].p, corners[2].p];
+        // elevation first: most triangles that miss the rings are dropped before the edge
+        // planes are built
+        let det = dot(a, cross(b, c));
+        let sg = det.signum();
+        let mz = [cross_z(a, b) * sg, cross_z(b, c) * sg, cross_z(c, a) * sg];
+        let (sin_elevation, azimuth_known) = elevation_bounds(corners, mz);
+        let rings = self.rings_within(sin_elevation);
+        if !rings.is_empty() {
+            self.fill(corners, rings, azimuth_known);
+        }
+    }
+
+    /// Rasterizes one triangle into the beams of `rings` (those its elevation bounds allow),
+    /// bounding the columns by its corners' azimuths if `azimuth_known`.
+    #[inline(always)]
+    fn fill(&mut self, corners: [&Corner; 3], rings: std::ops::Range<usize>, azimuth_known: bool) {
         let [a, b, c] = [corners[0].p, corners[1].p, corners[2].p];
         let n_bc = cross(b, c);
         let det = dot(a, n_bc);
@@ -201,14 +282,6 @@ impl SweepRaster {
             return; // the sensor lies in the triangle's plane: seen edge-on
         }
         let sg = det.signum();
-        // elevation first, from the edge planes' z only: most triangles that miss the rings
-        // are dropped before the planes are built
-        let mz = [cross_z(a, b) * sg, n_bc[2] * sg, cross_z(c, a) * sg];
-        let (sin_elevation, azimuth_known) = elevation_bounds(corners, mz);
-        let rings = self.rings_within(sin_elevation);
-        if rings.is_empty() {
-            return;
-        }
         let (n_ab, n_ca) = (cross(a, b), cross(c, a));
         let (m1, m2, m3) = (scale(n_ab, sg), scale(n_bc, sg), scale(n_ca, sg));
         let abs_det = det.abs();
@@ -241,10 +314,11 @@ impl SweepRaster {
                     let sum = s1 + s2 + s3;
                     let lim = -BARYCENTRIC_TOLERANCE * sum;
                     let t = abs_det / sum;
-                    let hit = (sum > 0.0) & (s1 >= lim) & (s2 >= lim) & (s3 >= lim);
+                    // all three at least `lim` (a NaN among them makes `sum` NaN: no hit)
+                    let least = fast_min(fast_min(s1, s2), s3);
+                    let hit = (sum > 0.0) & (least >= lim);
                     let best = depth[j];
-                    let nearer = (t <= max_range_m) & (t < best);
-                    depth[j] = if hit & nearer { t } else { best };
+                    depth[j] = if hit & (t < best) { t } else { best };
                 }
             }
         }
@@ -270,20 +344,29 @@ impl SweepRaster {
     /// The rings whose elevation's sine lies in `[lo, hi]` (with a margin). The sines
     /// ascend, so the counts below each bound are its partition points: from the count below
     /// the bound's bucket, counted on over the ring or two inside it.
+    #[inline(always)]
     fn rings_within(&self, (lo, hi): (f64, f64)) -> std::ops::Range<usize> {
         const MARGIN: f64 = 1e-9;
         let (lo, hi) = (lo - MARGIN, hi + MARGIN);
         let start = |x: f64| {
-            // `as` saturates (NaN: 0); the margin of the buckets covers the rounding here
-            let b = (((x + 1.0) * RING_BUCKETS_PER_UNIT) as usize).min(self.rings_below_bucket.len() - 1);
+            // clamped into [-1, 1] (NaN: -1), so the bucket is 0..=2048 (the table's length
+            // less one); the margin of the buckets covers the rounding here
+            let x = if x > -1.0 { x } else { -1.0 };
+            let x = if x < 1.0 { x } else { 1.0 };
+            let b = ((x + 1.0) * RING_BUCKETS_PER_UNIT) as i32 as usize;
             self.rings_below_bucket[b] as usize
         };
+        // past the last ring only by a bound above every sine (NaN stays NaN: no ring)
+        let hi = if hi > 2.0 { 2.0 } else { hi };
+        let sines = &self.ring_sin_stop;
+        // two steps without a branch (a bucket holds at most one ring for any realistic head),
+        // then a loop for the rest
         let mut first = start(lo);
-        while first < self.ring_sin.len() && self.ring_sin[first] < lo {
+        while sines[first] < lo {
             first += 1;
         }
         let mut end = start(hi);
-        while end < self.ring_sin.len() && self.ring_sin[end] <= hi {
+        while sines[end] <= hi {
             end += 1;
         }
         first..end
@@ -375,8 +458,8 @@ fn azimuth_span(az: &[f64]) -> (f64, f64) {
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
     for a in &az[1..] {
         let d = wrap_pi(a - az[0]);
-        lo = lo.min(d);
-        hi = hi.max(d);
+        lo = fast_min(lo, d);
+        hi = fast_max(hi, d);
     }
     (
         az[0] + lo - 2.0 * FAST_ATAN2_ERROR_RAD,
@@ -470,6 +553,18 @@ fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> AngularBounds {
     }
 }
 
+/// Whether the sensor-frame box `lo..hi` holds no point of the sensor's z axis (by far more
+/// than the corners' on-axis test and the rounding): then none of its triangles holds a pole
+/// or has a corner on the axis or an edge through the sensor, and
+/// [`clear_elevation_bounds`] bounds them.
+#[inline(always)]
+fn cluster_clear_of_axis(lo: [f64; 3], hi: [f64; 3]) -> bool {
+    let gap = |l: f64, h: f64| fast_max(fast_max(l, -h), 0.0);
+    let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
+    let far = [0, 1, 2].map(|k| fast_max(lo[k].abs(), hi[k].abs()));
+    gx * gx + gy * gy > 1e-12 * dot(far, far)
+}
+
 /// A triangle corner as seen from the sensor: its position `p` (relative to the sensor,
 /// sensor frame), its distance, its direction (unit), its azimuth ([`fast_atan2`]), and
 /// whether it lies on the z axis (no azimuth).
@@ -490,9 +585,16 @@ impl Corner {
             p,
             len,
             u: scale(p, 1.0 / len),
-            azimuth_rad: fast_atan2(p[1], p[0]),
+            azimuth_rad: f64::NAN,
             on_axis: p[0] * p[0] + p[1] * p[1] <= 1e-18 * len * len,
         }
+    }
+
+    /// Sets the azimuth (left `NaN` by [`Corner::seen`]: only corners of triangles that can
+    /// meet a ring need it).
+    #[inline(always)]
+    fn find_azimuth(&mut self) {
+        self.azimuth_rad = fast_atan2(self.p[1], self.p[0]);
     }
 }
 
@@ -524,20 +626,26 @@ fn elevation_bounds(p: [&Corner; 3], mz: [f64; 3]) -> ((f64, f64), bool) {
     let margin = 1e-9 * (mz[0].abs() + mz[1].abs() + mz[2].abs());
     let holds_up = mz.iter().all(|&z| z >= -margin);
     let holds_down = mz.iter().all(|&z| z <= margin);
-    // the widest edge bulges most; plus the rounding of the unit vectors, generously
-    let bulge = 1.0 - (0.5 * (1.0 + cos_min)).sqrt() + 1e-12;
-    let z_lo = if holds_down {
-        -1.0
-    } else {
-        u[0][2].min(u[1][2]).min(u[2][2]) - bulge
-    };
-    let z_hi = if holds_up {
-        1.0
-    } else {
-        u[0][2].max(u[1][2]).max(u[2][2]) + bulge
-    };
+    let (z_lo, z_hi) = clear_elevation_bounds(p);
+    let z_lo = if holds_down { -1.0 } else { z_lo };
+    let z_hi = if holds_up { 1.0 } else { z_hi };
     let on_axis = p.iter().any(|k| k.on_axis);
     ((z_lo, z_hi), !(holds_up || holds_down || on_axis))
+}
+
+/// [`elevation_bounds`] of a triangle known to hold no pole, to have no corner on the z axis
+/// and no edge through the sensor ([`ClusterView::Clear`]): the corners' elevations widened
+/// by the widest edge's bulge.
+#[inline(always)]
+fn clear_elevation_bounds(p: [&Corner; 3]) -> (f64, f64) {
+    let u = [p[0].u, p[1].u, p[2].u];
+    let cos_min = fast_min(fast_min(dot(u[0], u[1]), dot(u[1], u[2])), dot(u[2], u[0]));
+    // the widest edge bulges most; plus the rounding of the unit vectors, generously
+    let bulge = 1.0 - (0.5 * (1.0 + cos_min)).sqrt() + 1e-12;
+    (
+        fast_min(fast_min(u[0][2], u[1][2]), u[2][2]) - bulge,
+        fast_max(fast_max(u[0][2], u[1][2]), u[2][2]) + bulge,
+    )
 }
 
 /// The azimuth span of a triangle that holds no pole and has no corner on the z axis, from
@@ -548,6 +656,26 @@ fn azimuth_of_corners(az: [f64; 3]) -> Option<(f64, f64)> {
         return None;
     }
     Some(azimuth_span(&az))
+}
+
+/// `min(a, b)` as one instruction (`b` if either is NaN; `f64::min` also orders NaNs).
+#[inline(always)]
+fn fast_min(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `max(a, b)` as one instruction (`b` if either is NaN).
+#[inline(always)]
+fn fast_max(a: f64, b: f64) -> f64 {
+    if a > b {
+        a
+    } else {
+        b
+    }
 }
 
 /// `R^T (p - o)`: a world point in the frame with axes `r` (columns) at `o`.
@@ -612,7 +740,11 @@ mod tests {
 
     /// Both bounds of a triangle, as `rasterize` takes them.
     fn angular_bounds(p: [[f64; 3]; 3], m: [[f64; 3]; 3]) -> AngularBounds {
-        let seen = p.map(Corner::seen);
+        let seen = p.map(|p| {
+            let mut c = Corner::seen(p);
+            c.find_azimuth();
+            c
+        });
         let corners = [&seen[0], &seen[1], &seen[2]];
         let (sin_elevation, azimuth_known) = elevation_bounds(corners, m.map(|mi| mi[2]));
         AngularBounds {
@@ -739,5 +871,61 @@ mod tests {
         }
         // most random triangles do not wind round the axis: the azimuth bound is exercised
         assert!(bounded > 2000, "only {bounded} of 4000 had an azimuth bound");
+    }
+
+    #[test]
+    fn triangles_clear_of_the_axis_lie_within_their_corners_and_bulge() {
+        // random triangles with edges up to 2 m round the sensor: where the box is clear of
+        // the z axis, every point lies within `clear_elevation_bounds` and the corners'
+        // azimuth span (the bounds of `cast`'s first pass)
+        let mut unit = xorshift(0x2545_f491_4f6c_dd1d);
+        let (mut clear, mut bulging) = (0, 0);
+        for _ in 0..20_000 {
+            let centre = [0; 3].map(|_| (unit() * 2.0 - 1.0) * 6.0);
+            let size = 2.0 * unit();
+            let p = [0; 3].map(|_| [0, 1, 2].map(|k| centre[k] + (unit() - 0.5) * size));
+            let (lo, hi) = super::super::raster_clusters::aabb_m(p);
+            if !cluster_clear_of_axis(lo, hi) {
+                continue;
+            }
+            clear += 1;
+            let seen = p.map(|q| {
+                let mut c = Corner::seen(q);
+                c.find_azimuth();
+                c
+            });
+            let (z_lo, z_hi) = clear_elevation_bounds([&seen[0], &seen[1], &seen[2]]);
+            let corner_z = seen.map(|c| c.u[2]);
+            let lo_c = corner_z[0].min(corner_z[1]).min(corner_z[2]);
+            let hi_c = corner_z[0].max(corner_z[1]).max(corner_z[2]);
+            let az = azimuth_of_corners(seen.map(|c| c.azimuth_rad));
+            for _ in 0..50 {
+                let (mut w1, mut w2) = (unit(), unit());
+                if w1 + w2 > 1.0 {
+                    (w1, w2) = (1.0 - w1, 1.0 - w2);
+                }
+                let q = [0, 1, 2].map(|k| p[0][k] + w1 * (p[1][k] - p[0][k]) + w2 * (p[2][k] - p[0][k]));
+                let z = q[2] / norm(q);
+                assert!(
+                    z >= z_lo && z <= z_hi,
+                    "{p:?}: sin elevation {z} outside [{z_lo}, {z_hi}]"
+                );
+                if z > hi_c + 1e-9 || z < lo_c - 1e-9 {
+                    bulging += 1;
+                }
+                if let Some((a_lo, a_hi)) = az {
+                    let a = q[1].atan2(q[0]);
+                    let a = a + ((a_lo - a) / std::f64::consts::TAU).ceil() * std::f64::consts::TAU;
+                    assert!(a <= a_hi + 1e-12, "{p:?}: azimuth {a} outside [{a_lo}, {a_hi}]");
+                }
+            }
+        }
+        // most are clear, and points do lie beyond their corners' elevations: the bulge is
+        // exercised (half of it fails)
+        assert!(clear > 15_000, "only {clear} clear views");
+        assert!(
+            bulging > 1000,
+            "only {bulging} points beyond their corners' elevations"
+        );
     }
 }
