@@ -378,12 +378,14 @@ impl SweepRaster {
         let Some((lo, hi)) = azimuth_rad else {
             return ColumnSpan::All;
         };
-        // lo > -3 pi: shifted by 2 turns, `as` truncates toward zero like floor; the span is
-        // one column wider each side than floor / ceil would make it
+        // lo > -3 pi: shifted by 2 turns, `as` truncates toward zero like floor. The columns
+        // `k` with `y_lo - EPS < k <= y_hi + EPS` (`y` the bound in columns): `EPS` is far above
+        // the rounding of `y` and of the columns' azimuths, far below a column
+        const EPS: f64 = 1e-6;
         let n = self.columns as i64;
         let per_rad = self.columns as f64 / std::f64::consts::TAU;
-        let first = ((lo - MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n;
-        let last = ((hi + MARGIN) * per_rad + 2.0 * n as f64) as i64 - 2 * n + 1;
+        let first = ((lo - MARGIN) * per_rad - EPS + 2.0 * n as f64) as i64 - 2 * n + 1;
+        let last = ((hi + MARGIN) * per_rad + EPS + 2.0 * n as f64) as i64 - 2 * n;
         if last - first + 1 >= n {
             ColumnSpan::All
         } else {
@@ -818,6 +820,45 @@ mod tests {
                         raster.rings_within((lo, hi)),
                         count((lo, hi)),
                         "bounds {lo}, {hi}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn columns_within_are_the_columns_inside_the_span_and_no_more() {
+        // random spans (unwrapped, lo in (-3 pi, pi)): every column whose azimuth lies in the
+        // span (modulo a turn) is taken, and none more than a micro-column outside it
+        let mut unit = xorshift(0x1234_5678_9abc_def1);
+        for columns in [16, 1024, 1800] {
+            let raster = SweepRaster::new(vec![0.0], columns).expect("valid");
+            let per_col = std::f64::consts::TAU / columns as f64;
+            for _ in 0..20_000 {
+                let lo = -3.0 * std::f64::consts::PI + 3.99 * std::f64::consts::PI * unit();
+                // spans of a few columns mostly, some ending exactly on a column
+                let mut hi = lo + per_col * 8.0 * unit();
+                if unit() < 0.2 {
+                    hi = (hi / per_col).round() * per_col;
+                }
+                let taken: Vec<usize> = match raster.columns_within(Some((lo, hi))) {
+                    ColumnSpan::All => (0..columns).collect(),
+                    span => span.segments(columns).flat_map(|(a, b)| a..b).collect(),
+                };
+                for k in 0..columns {
+                    let az = column_azimuth_rad(k, columns);
+                    // the turn of `az` at or above lo
+                    let az = az + ((lo - az) / std::f64::consts::TAU).ceil() * std::f64::consts::TAU;
+                    let inside = az <= hi;
+                    let near = az <= hi + 1e-6 * per_col || az - std::f64::consts::TAU >= lo - 1e-6 * per_col;
+                    let is_taken = taken.contains(&k);
+                    assert!(
+                        !inside || is_taken,
+                        "{columns}: column {k} ({az}) in [{lo}, {hi}] not taken"
+                    );
+                    assert!(
+                        !is_taken || near,
+                        "{columns}: column {k} ({az}) taken, outside [{lo}, {hi}]"
                     );
                 }
             }
