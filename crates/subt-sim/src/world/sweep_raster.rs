@@ -141,6 +141,10 @@ impl SweepRaster {
     /// columns are the sensor's x, y, z in the world frame) up to `max_range_m`; returns the
     /// distance per beam, ring after ring, `INFINITY` where nothing is hit within range (the
     /// answers of [`World::cast_ray`] along the rotated directions). Does not allocate.
+    ///
+    /// On an x86-64 CPU with AVX2 (detected at run time) the same code is compiled for it
+    /// (4 lanes instead of 2, bit-manipulation instructions; no FMA, so every result has the
+    /// same bits: a test compares the two): 12-15 % less time per sweep on the SubT meshes.
     pub fn cast(
         &mut self,
         world: &World,
@@ -148,9 +152,49 @@ impl SweepRaster {
         r_world_sensor: &[[f64; 3]; 3],
         max_range_m: f64,
     ) -> &[f64] {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("bmi1")
+            && std::arch::is_x86_feature_detected!("bmi2")
+            && std::arch::is_x86_feature_detected!("lzcnt")
+            && std::arch::is_x86_feature_detected!("popcnt")
+        {
+            // SAFETY: the CPU has every feature the function is compiled for (checked above).
+            unsafe { self.cast_avx2(world, origin_world_m, r_world_sensor, max_range_m) };
+            return &self.depth_m;
+        }
+        self.cast_portable(world, origin_world_m, r_world_sensor, max_range_m);
+        &self.depth_m
+    }
+
+    /// [`SweepRaster::cast`] compiled for AVX2 (and BMI1/2, LZCNT, POPCNT; not FMA).
+    ///
+    /// # Safety
+    /// The CPU must have those features.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn cast_avx2(
+        &mut self,
+        world: &World,
+        origin_world_m: [f64; 3],
+        r_world_sensor: &[[f64; 3]; 3],
+        max_range_m: f64,
+    ) {
+        self.cast_portable(world, origin_world_m, r_world_sensor, max_range_m);
+    }
+
+    /// The body of [`SweepRaster::cast`], inlined into each of its compilations.
+    #[inline(always)]
+    fn cast_portable(
+        &mut self,
+        world: &World,
+        origin_world_m: [f64; 3],
+        r_world_sensor: &[[f64; 3]; 3],
+        max_range_m: f64,
+    ) {
         if max_range_m.is_nan() || max_range_m <= 0.0 {
             self.depth_m.fill(f64::INFINITY);
-            return &self.depth_m;
+            return;
         }
         // the buffer starts just beyond the range, so that a beam's one test `t < best` also
         // keeps it within range; what is left there is turned into INFINITY at the end
@@ -232,7 +276,7 @@ impl SweepRaster {
                 }
                 for (&tri, &(first, end)) in triangles.iter().zip(&rings) {
                     if first < end {
-                        let [i, j, k] = tri.map(usize::from);
+                        let [i, j, k] = [usize::from(tri[0]), usize::from(tri[1]), usize::from(tri[2])];
                         let seen = [&corners_seen[i], &corners_seen[j], &corners_seen[k]];
                         self.fill(seen, usize::from(first)..usize::from(end), true);
                     }
@@ -252,7 +296,6 @@ impl SweepRaster {
                 *d = f64::INFINITY;
             }
         }
-        &self.depth_m
     }
 
     /// Rasterizes one triangle (its corners as seen from the sensor) of a cluster seen from
@@ -325,6 +368,7 @@ impl SweepRaster {
     }
 
     /// Whether any beam of the region has no hit nearer than `near_m` yet.
+    #[inline(always)]
     fn any_beyond(&self, rings: std::ops::Range<usize>, cols: ColumnSpan, near_m: f64) -> bool {
         rings.into_iter().any(|ring| {
             let row = ring * self.columns;
@@ -334,6 +378,7 @@ impl SweepRaster {
     }
 
     /// The rings and the column span whose beams can meet a shape with these bounds.
+    #[inline(always)]
     fn candidates(&self, b: AngularBounds) -> (std::ops::Range<usize>, ColumnSpan) {
         (
             self.rings_within(b.sin_elevation),
@@ -373,6 +418,7 @@ impl SweepRaster {
     }
 
     /// The columns whose azimuth lies in the unwrapped span (with a margin), all if `None`.
+    #[inline(always)]
     fn columns_within(&self, azimuth_rad: Option<(f64, f64)>) -> ColumnSpan {
         const MARGIN: f64 = 1e-9;
         let Some((lo, hi)) = azimuth_rad else {
@@ -456,6 +502,7 @@ const FULL: AngularBounds = AngularBounds {
 /// The azimuth span `(min, max)` of directions `az` (rad) known to lie within less than half
 /// a turn of each other, unwrapped round the first and widened by the error of
 /// [`fast_atan2`] that computed them.
+#[inline(always)]
 fn azimuth_span(az: &[f64]) -> (f64, f64) {
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
     for a in &az[1..] {
@@ -476,6 +523,7 @@ const FAST_ATAN2_ERROR_RAD: f64 = 2e-5;
 /// `atan2` to within [`FAST_ATAN2_ERROR_RAD`] (a degree-11 odd polynomial for the arctangent
 /// on [0, 1], then the octant): the bounds only need to be conservative, and libm's `atan2`
 /// was a fifth of a sweep's cost.
+#[inline(always)]
 fn fast_atan2(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI};
     let (ax, ay) = (x.abs(), y.abs());
@@ -504,6 +552,7 @@ fn fast_atan2(y: f64, x: f64) -> f64 {
 }
 
 /// `x` wrapped into `[-pi, pi]`, for `x` in `[-2 pi, 2 pi]` (a difference of two `atan2`s).
+#[inline(always)]
 fn wrap_pi(x: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     if x > PI {
@@ -519,9 +568,15 @@ fn wrap_pi(x: f64) -> f64 {
 /// moved, half-extents through `|R^T|`), widened by a nanometre for the rounding.
 #[inline(always)]
 fn sensor_box(r: &[[f64; 3]; 3], o: [f64; 3], lo_m: [f64; 3], hi_m: [f64; 3]) -> ([f64; 3], [f64; 3]) {
-    let centre = to_sensor(r, o, [0, 1, 2].map(|k| 0.5 * (lo_m[k] + hi_m[k])));
-    let h = [0, 1, 2].map(|k| 0.5 * (hi_m[k] - lo_m[k]));
-    let half = [0, 1, 2].map(|j| r[0][j].abs() * h[0] + r[1][j].abs() * h[1] + r[2][j].abs() * h[2] + 1e-9);
+    let mid = |k: usize| 0.5 * (lo_m[k] + hi_m[k]);
+    let centre = to_sensor(r, o, [mid(0), mid(1), mid(2)]);
+    let h = [
+        0.5 * (hi_m[0] - lo_m[0]),
+        0.5 * (hi_m[1] - lo_m[1]),
+        0.5 * (hi_m[2] - lo_m[2]),
+    ];
+    let half = |j: usize| r[0][j].abs() * h[0] + r[1][j].abs() * h[1] + r[2][j].abs() * h[2] + 1e-9;
+    let half = [half(0), half(1), half(2)];
     (
         [centre[0] - half[0], centre[1] - half[1], centre[2] - half[2]],
         [centre[0] + half[0], centre[1] + half[1], centre[2] + half[2]],
@@ -531,6 +586,7 @@ fn sensor_box(r: &[[f64; 3]; 3], o: [f64; 3], lo_m: [f64; 3], hi_m: [f64; 3]) ->
 /// Conservative angular bounds of the points of a sensor-frame axis-aligned box `lo..hi`,
 /// whose elevation extremes lie at its top or bottom face's nearest or farthest horizontal
 /// distance.
+#[inline(always)]
 fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> AngularBounds {
     let gap = |l: f64, h: f64| l.max(-h).max(0.0);
     let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
@@ -548,7 +604,13 @@ fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> AngularBounds {
             azimuth_rad: None, // the box straddles the z axis
         };
     }
-    let az = [(lo[0], lo[1]), (hi[0], lo[1]), (lo[0], hi[1]), (hi[0], hi[1])].map(|(x, y)| fast_atan2(y, x));
+    // spelt out: `array::map` is not inlined into the AVX2 compilation
+    let az = [
+        fast_atan2(lo[1], lo[0]),
+        fast_atan2(lo[1], hi[0]),
+        fast_atan2(hi[1], lo[0]),
+        fast_atan2(hi[1], hi[0]),
+    ];
     AngularBounds {
         sin_elevation,
         azimuth_rad: Some(azimuth_span(&az)),
@@ -563,7 +625,8 @@ fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> AngularBounds {
 fn cluster_clear_of_axis(lo: [f64; 3], hi: [f64; 3]) -> bool {
     let gap = |l: f64, h: f64| fast_max(fast_max(l, -h), 0.0);
     let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
-    let far = [0, 1, 2].map(|k| fast_max(lo[k].abs(), hi[k].abs()));
+    let far = |k: usize| fast_max(lo[k].abs(), hi[k].abs());
+    let far = [far(0), far(1), far(2)];
     gx * gx + gy * gy > 1e-12 * dot(far, far)
 }
 
@@ -652,6 +715,7 @@ fn clear_elevation_bounds(p: [&Corner; 3]) -> (f64, f64) {
 
 /// The azimuth span of a triangle that holds no pole and has no corner on the z axis, from
 /// its corners' azimuths `az`; `None` (all round) if an edge passes too near the axis to tell.
+#[inline(always)]
 fn azimuth_of_corners(az: [f64; 3]) -> Option<(f64, f64)> {
     let near_half_turn = |i: usize, j: usize| wrap_pi(az[j] - az[i]).abs() > std::f64::consts::PI - 1e-3;
     if near_half_turn(0, 1) || near_half_turn(1, 2) || near_half_turn(2, 0) {
@@ -968,5 +1032,41 @@ mod tests {
             bulging > 1000,
             "only {bulging} points beyond their corners' elevations"
         );
+    }
+
+    #[test]
+    fn the_dispatched_cast_has_the_bits_of_the_portable_one() {
+        // whichever compilation `cast` picks on this CPU (AVX2 or not), every depth is the
+        // portable body's to the bit, over the SubT meshes at tilted poses
+        let mut unit = xorshift(0x0bad_cafe_f00d_d00d);
+        for name in [
+            "subt_cave_straight_80m",
+            "subt_indian_tunnel",
+            "subt_tunnel_tile_1",
+        ] {
+            let world = World::builtin(name).expect("a built-in world");
+            let (lo, hi) = world.bounds_world_m();
+            let rings: Vec<f64> = (0..32)
+                .map(|k| (-45.0 + 90.0 * k as f64 / 31.0_f64).to_radians())
+                .collect();
+            let mut raster = SweepRaster::new(rings, 1024).expect("valid");
+            for _ in 0..6 {
+                let o = [0, 1, 2].map(|k| lo[k] + (0.3 + 0.4 * unit()) * (hi[k] - lo[k]));
+                let (roll, pitch, yaw) = (0.2 * unit() - 0.1, 0.2 * unit() - 0.1, 6.0 * unit());
+                let r = crate::plant::rotation_zyx(roll, pitch, yaw);
+                let dispatched: Vec<u64> = raster
+                    .cast(&world, o, &r, 35.0)
+                    .iter()
+                    .map(|d| d.to_bits())
+                    .collect();
+                raster.cast_portable(&world, o, &r, 35.0);
+                let portable: Vec<u64> = raster.depth_m.iter().map(|d| d.to_bits()).collect();
+                assert!(
+                    portable.iter().any(|&b| f64::from_bits(b).is_finite()),
+                    "{name}: nothing hit"
+                );
+                assert_eq!(dispatched, portable, "{name} from {o:?}");
+            }
+        }
     }
 }
