@@ -300,6 +300,7 @@ impl SweepRaster {
 
     /// Rasterizes one triangle (its corners as seen from the sensor) of a cluster seen from
     /// near ([`ClusterView::Near`]).
+    #[inline(always)]
     fn rasterize_near(&mut self, corners: [&Corner; 3]) {
         let [a, b, c] = [corners[0].p, corners[1].p, corners[2].p];
         // elevation first: most triangles that miss the rings are dropped before the edge
@@ -679,6 +680,7 @@ impl Corner {
 ///
 /// Returns the elevation part (the sine's `(min, max)`) and whether the azimuth can be
 /// bounded from the corners ([`azimuth_of_corners`]: no pole held, no corner on the z axis).
+#[inline(always)]
 fn elevation_bounds(p: [&Corner; 3], mz: [f64; 3]) -> ((f64, f64), bool) {
     if p.iter().any(|k| k.len.is_nan() || k.len <= 1e-12) {
         return (FULL.sin_elevation, false);
