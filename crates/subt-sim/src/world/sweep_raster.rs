@@ -144,7 +144,7 @@ impl SweepRaster {
     ///
     /// On an x86-64 CPU with AVX2 (detected at run time) the same code is compiled for it
     /// (4 lanes instead of 2, bit-manipulation instructions; no FMA, so every result has the
-    /// same bits: a test compares the two): 12-15 % less time per sweep on the SubT meshes.
+    /// same bits: a test compares the two): 8-11 % less time per sweep on the SubT meshes.
     pub fn cast(
         &mut self,
         world: &World,
@@ -298,8 +298,8 @@ impl SweepRaster {
         }
     }
 
-    /// Rasterizes one triangle (its corners as seen from the sensor) of a cluster seen from
-    /// near ([`ClusterView::Near`]).
+    /// Rasterizes one triangle (its corners as seen from the sensor) of a cluster whose box
+    /// is not clear of the sensor's z axis (see [`cluster_clear_of_axis`]).
     #[inline(always)]
     fn rasterize_near(&mut self, corners: [&Corner; 3]) {
         let [a, b, c] = [corners[0].p, corners[1].p, corners[2].p];
@@ -405,8 +405,7 @@ impl SweepRaster {
         // past the last ring only by a bound above every sine (NaN stays NaN: no ring)
         let hi = if hi > 2.0 { 2.0 } else { hi };
         let sines = &self.ring_sin_stop;
-        // two steps without a branch (a bucket holds at most one ring for any realistic head),
-        // then a loop for the rest
+        // a bucket holds at most a ring or two: the loops stop at the table's INFINITY
         let mut first = start(lo);
         while sines[first] < lo {
             first += 1;
@@ -701,7 +700,7 @@ fn elevation_bounds(p: [&Corner; 3], mz: [f64; 3]) -> ((f64, f64), bool) {
 }
 
 /// [`elevation_bounds`] of a triangle known to hold no pole, to have no corner on the z axis
-/// and no edge through the sensor ([`ClusterView::Clear`]): the corners' elevations widened
+/// and no edge through the sensor ([`cluster_clear_of_axis`]): the corners' elevations widened
 /// by the widest edge's bulge.
 #[inline(always)]
 fn clear_elevation_bounds(p: [&Corner; 3]) -> (f64, f64) {
