@@ -345,36 +345,46 @@ impl SweepRaster {
             let p = [ce * m1[0], ce * m2[0], ce * m3[0]];
             let q = [ce * m1[1], ce * m2[1], ce * m3[1]];
             let r = [se * m1[2], se * m2[2], se * m3[2]];
-            for (lo, hi) in cols.segments(self.columns) {
-                // indexed over three slices of one length: no bounds checks, two lanes a time
-                let n = hi - lo;
-                let (cos_a, sin_a) = (&self.column_cos[lo..hi][..n], &self.column_sin[lo..hi][..n]);
-                let depth = &mut self.depth_m[row + lo..row + hi][..n];
-                for j in 0..n {
-                    let (ca, sa) = (cos_a[j], sin_a[j]);
-                    let s1 = ca * p[0] + sa * q[0] + r[0];
-                    let s2 = ca * p[1] + sa * q[1] + r[1];
-                    let s3 = ca * p[2] + sa * q[2] + r[2];
-                    let sum = s1 + s2 + s3;
-                    let lim = -BARYCENTRIC_TOLERANCE * sum;
-                    let t = abs_det / sum;
-                    // all three at least `lim` (a NaN among them makes `sum` NaN: no hit)
-                    let least = fast_min(fast_min(s1, s2), s3);
-                    let hit = (sum > 0.0) & (least >= lim);
-                    let best = depth[j];
-                    depth[j] = if hit & (t < best) { t } else { best };
-                }
+            let [(lo, hi), (lo2, hi2)] = cols.ranges(self.columns);
+            self.fill_run(row, lo, hi, [p, q, r], abs_det);
+            if hi2 > lo2 {
+                self.fill_run(row, lo2, hi2, [p, q, r], abs_det);
             }
+        }
+    }
+
+    /// The beams of ring row `row`, columns `lo..hi`, against one triangle: `pqr` the edge
+    /// planes' coefficients for the ring (`s_i = cos a p_i + sin a q_i + r_i`).
+    #[inline(always)]
+    fn fill_run(&mut self, row: usize, lo: usize, hi: usize, [p, q, r]: [[f64; 3]; 3], abs_det: f64) {
+        // indexed over three slices of one length: no bounds checks, several lanes a time
+        let n = hi - lo;
+        let (cos_a, sin_a) = (&self.column_cos[lo..hi][..n], &self.column_sin[lo..hi][..n]);
+        let depth = &mut self.depth_m[row + lo..row + hi][..n];
+        for j in 0..n {
+            let (ca, sa) = (cos_a[j], sin_a[j]);
+            let s1 = ca * p[0] + sa * q[0] + r[0];
+            let s2 = ca * p[1] + sa * q[1] + r[1];
+            let s3 = ca * p[2] + sa * q[2] + r[2];
+            let sum = s1 + s2 + s3;
+            let lim = -BARYCENTRIC_TOLERANCE * sum;
+            let t = abs_det / sum;
+            // all three at least `lim` (a NaN among them makes `sum` NaN: no hit)
+            let least = fast_min(fast_min(s1, s2), s3);
+            let hit = (sum > 0.0) & (least >= lim);
+            let best = depth[j];
+            depth[j] = if hit & (t < best) { t } else { best };
         }
     }
 
     /// Whether any beam of the region has no hit nearer than `near_m` yet.
     #[inline(always)]
     fn any_beyond(&self, rings: std::ops::Range<usize>, cols: ColumnSpan, near_m: f64) -> bool {
+        let [(lo, hi), (lo2, hi2)] = cols.ranges(self.columns);
         rings.into_iter().any(|ring| {
             let row = ring * self.columns;
-            cols.segments(self.columns)
-                .any(|(lo, hi)| self.depth_m[row + lo..row + hi].iter().any(|&d| d >= near_m))
+            let beyond = |lo: usize, hi: usize| self.depth_m[row + lo..row + hi].iter().any(|&d| d >= near_m);
+            beyond(lo, hi) || beyond(lo2, hi2)
         })
     }
 
@@ -474,14 +484,21 @@ enum ColumnSpan {
 }
 
 impl ColumnSpan {
-    /// The span as at most two contiguous index ranges `[lo, hi)`.
+    /// The span as two contiguous index ranges `[lo, hi)`, the second empty unless the span
+    /// wraps past the last column.
+    #[inline(always)]
+    fn ranges(self, columns: usize) -> [(usize, usize); 2] {
+        match self {
+            ColumnSpan::All => [(0, columns), (0, 0)],
+            ColumnSpan::Span { first, count } if first + count <= columns => [(first, first + count), (0, 0)],
+            ColumnSpan::Span { first, count } => [(first, columns), (0, first + count - columns)],
+        }
+    }
+
+    /// The non-empty ones of [`ColumnSpan::ranges`].
+    #[cfg(test)]
     fn segments(self, columns: usize) -> impl Iterator<Item = (usize, usize)> {
-        let (a, b) = match self {
-            ColumnSpan::All => ((0, columns), (0, 0)),
-            ColumnSpan::Span { first, count } if first + count <= columns => ((first, first + count), (0, 0)),
-            ColumnSpan::Span { first, count } => ((first, columns), (0, first + count - columns)),
-        };
-        [a, b].into_iter().filter(|(lo, hi)| hi > lo)
+        self.ranges(columns).into_iter().filter(|(lo, hi)| hi > lo)
     }
 }
 
