@@ -75,6 +75,13 @@ impl SweepRaster {
                 ),
             ));
         }
+        if ring_elevations_rad.len() > usize::from(u16::MAX) {
+            // a cluster's first pass keeps each triangle's rings as u16
+            return Err(SimError::bad(
+                "sweep.ring_elevations_rad",
+                format!("at most {} rings, got {}", u16::MAX, ring_elevations_rad.len()),
+            ));
+        }
         let half_pi = std::f64::consts::FRAC_PI_2;
         let ordered = ring_elevations_rad.windows(2).all(|w| w[0] <= w[1]);
         let in_range = ring_elevations_rad
@@ -945,6 +952,16 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn more_rings_than_a_u16_holds_are_refused_by_name() {
+        let e = SweepRaster::new(vec![0.0; 65_536], 2).unwrap_err().to_string();
+        assert!(
+            e.contains("sweep.ring_elevations_rad") && e.contains("65535"),
+            "{e}"
+        );
+        assert!(SweepRaster::new(vec![0.0; 65_535], 2).is_ok());
     }
 
     #[test]
