@@ -248,20 +248,21 @@ impl SweepRaster {
             let (near_m, i) = self.order[k];
             let cl = clusters.clusters[i as usize];
             let (lo, hi) = sensor_box(r, o, cl.lo_m, cl.hi_m);
-            let (rings, cols) = self.candidates(box_bounds(lo, hi));
+            let (bounds, clear_of_axis) = box_bounds(lo, hi);
+            let (rings, cols) = self.candidates(bounds);
             if !self.any_beyond(rings, cols, near_m) {
                 continue; // every beam that could reach the cluster already hit nearer
             }
             let world_corners = &clusters.vertices_m[cl.vertices_start as usize..cl.vertices_end as usize];
             let triangles = &clusters.triangles[cl.start as usize..cl.end as usize];
-            if cluster_clear_of_axis(lo, hi) {
+            for (k, w) in world_corners.iter().enumerate() {
+                corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
+            }
+            if clear_of_axis {
                 // every triangle's rings first (no pole or edge tests: see
                 // `clear_elevation_bounds`), then the triangles with any: a test is then not at
                 // the end of its own chain of dependent arithmetic, and only their corners need
                 // an azimuth
-                for (k, w) in world_corners.iter().enumerate() {
-                    corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
-                }
                 let mut rings = [(0u16, 0u16); LEAF_TRIANGLES];
                 let mut used = 0u64;
                 for (t, &[i, j, k]) in triangles.iter().enumerate() {
@@ -289,9 +290,8 @@ impl SweepRaster {
                     }
                 }
             } else {
-                for (k, w) in world_corners.iter().enumerate() {
-                    corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
-                    corners_seen[k].find_azimuth();
+                for c in &mut corners_seen[..world_corners.len()] {
+                    c.find_azimuth();
                 }
                 for &tri in triangles {
                     self.rasterize_near(tri.map(|k| &corners_seen[usize::from(k)]));
@@ -306,7 +306,7 @@ impl SweepRaster {
     }
 
     /// Rasterizes one triangle (its corners as seen from the sensor) of a cluster whose box
-    /// is not clear of the sensor's z axis (see [`cluster_clear_of_axis`]).
+    /// is not clear of the sensor's z axis (see [`box_bounds`]).
     #[inline(always)]
     fn rasterize_near(&mut self, corners: [&Corner; 3]) {
         let [a, b, c] = [corners[0].p, corners[1].p, corners[2].p];
@@ -609,24 +609,31 @@ fn sensor_box(r: &[[f64; 3]; 3], o: [f64; 3], lo_m: [f64; 3], hi_m: [f64; 3]) ->
 
 /// Conservative angular bounds of the points of a sensor-frame axis-aligned box `lo..hi`,
 /// whose elevation extremes lie at its top or bottom face's nearest or farthest horizontal
-/// distance.
+/// distance; and whether the box holds no point of the sensor's z axis (its horizontal gap
+/// from the axis, squared, above 1e-12 of its farthest corner's squared distance: by far more
+/// than the corners' on-axis test and the rounding), so that none of its triangles holds a
+/// pole or has a corner on the axis or an edge through the sensor, and
+/// [`clear_elevation_bounds`] bounds them.
 #[inline(always)]
-fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> AngularBounds {
+fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> (AngularBounds, bool) {
     let gap = |l: f64, h: f64| l.max(-h).max(0.0);
     let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
     let near2 = gx * gx + gy * gy;
     let fx = lo[0].abs().max(hi[0].abs());
     let fy = lo[1].abs().max(hi[1].abs());
     let far2 = fx * fx + fy * fy;
+    let fz = lo[2].abs().max(hi[2].abs());
+    let clear_of_axis = near2 > 1e-12 * (far2 + fz * fz);
     let sin_el = |z: f64, rho2: f64| if z == 0.0 { 0.0 } else { z / (z * z + rho2).sqrt() };
     let top = sin_el(hi[2], if hi[2] >= 0.0 { near2 } else { far2 });
     let bottom = sin_el(lo[2], if lo[2] <= 0.0 { near2 } else { far2 });
     let sin_elevation = (bottom - 1e-12, top + 1e-12);
     if near2.is_nan() || near2 <= 0.0 {
-        return AngularBounds {
+        let bounds = AngularBounds {
             sin_elevation,
             azimuth_rad: None, // the box straddles the z axis
         };
+        return (bounds, false);
     }
     // spelt out: `array::map` is not inlined into the AVX2 compilation
     let az = [
@@ -635,23 +642,11 @@ fn box_bounds(lo: [f64; 3], hi: [f64; 3]) -> AngularBounds {
         fast_atan2(hi[1], lo[0]),
         fast_atan2(hi[1], hi[0]),
     ];
-    AngularBounds {
+    let bounds = AngularBounds {
         sin_elevation,
         azimuth_rad: Some(azimuth_span(&az)),
-    }
-}
-
-/// Whether the sensor-frame box `lo..hi` holds no point of the sensor's z axis (by far more
-/// than the corners' on-axis test and the rounding): then none of its triangles holds a pole
-/// or has a corner on the axis or an edge through the sensor, and
-/// [`clear_elevation_bounds`] bounds them.
-#[inline(always)]
-fn cluster_clear_of_axis(lo: [f64; 3], hi: [f64; 3]) -> bool {
-    let gap = |l: f64, h: f64| fast_max(fast_max(l, -h), 0.0);
-    let (gx, gy) = (gap(lo[0], hi[0]), gap(lo[1], hi[1]));
-    let far = |k: usize| fast_max(lo[k].abs(), hi[k].abs());
-    let far = [far(0), far(1), far(2)];
-    gx * gx + gy * gy > 1e-12 * dot(far, far)
+    };
+    (bounds, clear_of_axis)
 }
 
 /// A triangle corner as seen from the sensor: its position `p` (relative to the sensor,
@@ -724,7 +719,7 @@ fn elevation_bounds(p: [&Corner; 3], mz: [f64; 3]) -> ((f64, f64), bool) {
 }
 
 /// [`elevation_bounds`] of a triangle known to hold no pole, to have no corner on the z axis
-/// and no edge through the sensor ([`cluster_clear_of_axis`]): the corners' elevations widened
+/// and no edge through the sensor (a box clear of the axis, [`box_bounds`]): the corners' elevations widened
 /// by the widest edge's bulge.
 #[inline(always)]
 fn clear_elevation_bounds(p: [&Corner; 3]) -> (f64, f64) {
@@ -1025,7 +1020,7 @@ mod tests {
             let size = 2.0 * unit();
             let p = [0; 3].map(|_| [0, 1, 2].map(|k| centre[k] + (unit() - 0.5) * size));
             let (lo, hi) = super::super::raster_clusters::aabb_m(p);
-            if !cluster_clear_of_axis(lo, hi) {
+            if !box_bounds(lo, hi).1 {
                 continue;
             }
             clear += 1;
