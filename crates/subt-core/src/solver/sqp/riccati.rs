@@ -137,11 +137,17 @@ fn add_rows(
             acc[i] += a * x[i];
         }
     }
+    sub_vtv(&mut acc, v, c);
+    *row = acc;
+}
+
+/// `row -= (V^T V)[c]`.
+#[inline(always)]
+fn sub_vtv(row: &mut [f64; NR], v: &[[f64; NR]; 3], c: usize) {
     let (a0, a1, a2) = (v[0][c], v[1][c], v[2][c]);
     for jj in 0..NR {
-        acc[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
+        row[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
     }
-    *row = acc;
 }
 
 /// One stage of [`Riccati::factor_with`]: from `P_{j+1}` (`p`) and the stage's Hessian blocks
@@ -278,11 +284,7 @@ fn factor_stage(
     add_rows(&mut q[RP], &m[RP], &[], &v, RP);
     add_rows(&mut q[RP + 1], &m[RP + 1], &[], &v, RP + 1);
     for i in RUP..NR {
-        let (a0, a1, a2) = (v[0][i], v[1][i], v[2][i]);
-        let row = &mut q[i];
-        for jj in 0..NR {
-            row[jj] -= a0 * v[0][jj] + a1 * v[1][jj] + a2 * v[2][jj];
-        }
+        sub_vtv(&mut q[i], &v, i);
     }
     Some(())
 }
