@@ -370,6 +370,17 @@ fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
                 m.solver_cpu_us.median, m.solver_cpu_us.p99, m.solver_cpu_us.p999, m.solver_cpu_us.max
             ),
         ),
+    ];
+    if let Some(c) = &m.cloud_cpu_us {
+        rows.push((
+            "3D sweep on arrival CPU median / p99 / max".into(),
+            format!(
+                "{:.0} / {:.0} / {:.0} us (not in the step)",
+                c.median, c.p99, c.max
+            ),
+        ));
+    }
+    rows.extend([
         (
             "budget misses, fallbacks (held plan)".into(),
             format!(
@@ -381,19 +392,7 @@ fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
             "real-time factor".into(),
             format!("{:.0}x ({wall_s:.2} s wall)", m.simulated_s / wall_s.max(1e-9)),
         ),
-    ];
-    if let Some(c) = &m.cloud_cpu_us {
-        rows.insert(
-            rows.len() - 2,
-            (
-                "3D sweep on arrival CPU median / p99 / max".into(),
-                format!(
-                    "{:.0} / {:.0} / {:.0} us (not in the step)",
-                    c.median, c.p99, c.max
-                ),
-            ),
-        );
-    }
+    ]);
     let axes = [m.axes.dxp, m.axes.dxm, m.axes.dyp, m.axes.dym, m.axes.dzp];
     let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
     println!("run written to {}", out.display());
