@@ -138,14 +138,23 @@ pub trait Bits64 {
     /// spare of [`SimRng::standard_normal`].
     #[inline]
     fn standard_ziggurat_normal(&mut self) -> f64 {
+        let bits = self.next_u64();
+        let (i, u, x) = ziggurat_point(bits);
+        if x.abs() < ZIG_X[i + 1] {
+            return x;
+        }
+        self.ziggurat_beyond_rectangle(i, u, x)
+    }
+
+    /// The rest of [`Bits64::standard_ziggurat_normal`] for the 1.2 % of draws outside their
+    /// layer's rectangle: the wedge's density test or the tail, then new draws, as one loop
+    /// would (the same draws in the same order). Out of line and cold, so that the caller's
+    /// loop keeps its registers across the rare calls to `exp` and `ln` (inlined, the spills
+    /// around them sat on every draw's path).
+    #[cold]
+    #[inline(never)]
+    fn ziggurat_beyond_rectangle(&mut self, mut i: usize, mut u: f64, mut x: f64) -> f64 {
         loop {
-            let bits = self.next_u64();
-            let i = (bits & 0xff) as usize;
-            let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
-            let x = u * ZIG_X[i];
-            if x.abs() < ZIG_X[i + 1] {
-                return x;
-            }
             if i == 0 {
                 // the tail |x| > R: x = R - ln(u1) / R, kept with probability exp(-x'^2 / 2)
                 loop {
@@ -157,6 +166,10 @@ pub trait Bits64 {
                 }
             }
             if ZIG_F[i + 1] + (ZIG_F[i] - ZIG_F[i + 1]) * self.uniform() < (-0.5 * x * x).exp() {
+                return x;
+            }
+            (i, u, x) = ziggurat_point(self.next_u64());
+            if x.abs() < ZIG_X[i + 1] {
                 return x;
             }
         }
@@ -172,6 +185,15 @@ pub trait Bits64 {
             0.0
         }
     }
+}
+
+/// A Ziggurat draw's layer `i` (its low 8 bits), its `u` in [-1, 1) (its top 53) and the point
+/// `x = u x_i`.
+#[inline(always)]
+fn ziggurat_point(bits: u64) -> (usize, f64, f64) {
+    let i = (bits & 0xff) as usize;
+    let u = 2.0 * ((bits >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+    (i, u, u * ZIG_X[i])
 }
 
 /// SplitMix64's increment (the golden ratio times 2^64, odd).
