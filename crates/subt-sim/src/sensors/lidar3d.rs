@@ -274,23 +274,25 @@ fn sweep_into(
     let p = state.position_world_m;
     let origin = [p[0] + offset[0], p[1] + offset[1], p[2] + offset[2]];
     raster.cast(world, origin, &r, s.range_max_m);
-    let mut points = points.iter_mut();
-    raster.for_each_beam(|d, hit_m| {
-        let Some(point) = points.next() else {
-            return; // `points` has one per beam (Lidar3d's buffers)
-        };
+    // First each beam's range in place (NaN: no return), the draws beam after beam; then the
+    // points, a loop without draws or calls: one loop for both kept every value it needed
+    // across the noise's rare slow path (its calls to `exp` and `ln`) in memory.
+    let mut local = rng.clone(); // in a register, not written back per draw
+    for t in raster.depths_mut() {
         // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
-        let range = match hit_m {
-            t if t >= s.range_min_m && t.is_finite() => {
-                let noisy = t + rng.ziggurat_normal(s.range_noise_std_m);
-                (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
-            }
-            _ => None,
+        // `t < inf` is `t.is_finite()` here (`t >= range_min_m` already excludes NaN).
+        let range = if *t >= s.range_min_m && *t < f64::INFINITY {
+            let noisy = *t + local.ziggurat_normal(s.range_noise_std_m);
+            (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
+        } else {
+            None
         };
-        let dropped = rng.chance(s.dropout_probability); // no draw at 0
-        *point = match range {
-            Some(t) if !dropped => [(t * d[0]) as f32, (t * d[1]) as f32, (t * d[2]) as f32],
-            _ => [f32::NAN; 3],
+        let dropped = local.chance(s.dropout_probability); // no draw at 0
+        *t = match range {
+            Some(t) if !dropped => t,
+            _ => f64::NAN,
         };
-    });
+    }
+    *rng = local;
+    raster.points_into(points);
 }

@@ -144,6 +144,39 @@ impl SweepRaster {
         }
     }
 
+    /// The last [`SweepRaster::cast`]'s distances, ring after ring, to be turned into ranges in
+    /// place (a sensor's noise) before [`SweepRaster::for_each_beam`] reads them.
+    pub fn depths_mut(&mut self) -> &mut [f64] {
+        &mut self.depth_m
+    }
+
+    /// Each beam's point `t d` (sensor frame, f32) from its distance `t` of
+    /// [`SweepRaster::depths_mut`] (`NaN` where `t` is not finite), ring after ring, into the
+    /// first `rings x columns` of `out`: the products of [`SweepRaster::for_each_beam`]'s
+    /// directions, in one loop per ring without a call.
+    pub fn points_into(&self, out: &mut [[f32; 3]]) {
+        let rows = self.depth_m.chunks_exact(self.columns);
+        let out_rows = out.chunks_exact_mut(self.columns);
+        for (((&se, &ce), depth), out) in self.ring_sin.iter().zip(&self.ring_cos).zip(rows).zip(out_rows) {
+            let n = self.columns;
+            let (cos_a, sin_a, depth, out) = (
+                &self.column_cos[..n],
+                &self.column_sin[..n],
+                &depth[..n],
+                &mut out[..n],
+            );
+            for j in 0..n {
+                let t = depth[j];
+                let d = [ce * cos_a[j], ce * sin_a[j], se];
+                out[j] = if t.is_finite() {
+                    [(t * d[0]) as f32, (t * d[1]) as f32, (t * d[2]) as f32]
+                } else {
+                    [f32::NAN; 3]
+                };
+            }
+        }
+    }
+
     /// Casts every beam from `origin_world_m` with the sensor's axes `r_world_sensor` (its
     /// columns are the sensor's x, y, z in the world frame) up to `max_range_m`; returns the
     /// distance per beam, ring after ring, `INFINITY` where nothing is hit within range (the
@@ -1098,5 +1131,42 @@ mod tests {
                 assert_eq!(dispatched, portable, "{name} from {o:?}");
             }
         }
+    }
+
+    #[test]
+    fn points_are_the_distances_times_the_beams_directions() {
+        // `points_into` against `for_each_beam`'s direction times distance, bit for bit, with
+        // misses (infinite), NaN and negative distances among the hits
+        let world = World::builtin("subt_indian_tunnel").expect("a built-in world");
+        let (lo, hi) = world.bounds_world_m();
+        let rings: Vec<f64> = (0..16).map(|k| (-15.0 + 2.0 * k as f64).to_radians()).collect();
+        let mut raster = SweepRaster::new(rings, 1800).expect("valid");
+        let o = [0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k]));
+        raster.cast(&world, o, &crate::plant::rotation_zyx(0.05, -0.03, 1.0), 100.0);
+        for (k, t) in raster.depths_mut().iter_mut().enumerate() {
+            match k % 97 {
+                0 => *t = f64::NAN,
+                1 => *t = f64::INFINITY,
+                2 => *t = -1.5,
+                _ => {}
+            }
+        }
+        let mut expected = Vec::new();
+        raster.for_each_beam(|d, t| {
+            expected.push(if t.is_finite() {
+                [(t * d[0]) as f32, (t * d[1]) as f32, (t * d[2]) as f32]
+            } else {
+                [f32::NAN; 3]
+            })
+        });
+        let mut points = vec![[0.0f32; 3]; expected.len()];
+        raster.points_into(&mut points);
+        let bits = |p: &[[f32; 3]]| p.iter().flat_map(|q| q.map(f32::to_bits)).collect::<Vec<u32>>();
+        assert_eq!(bits(&points), bits(&expected));
+        assert!(
+            points.iter().filter(|p| p[0].is_finite()).count() > points.len() / 2,
+            "mostly hits"
+        );
+        assert!(points[0][0].is_nan() && points[1][2].is_nan() && points[2][2].is_finite());
     }
 }
