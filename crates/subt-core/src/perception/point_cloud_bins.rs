@@ -86,7 +86,12 @@ pub(super) fn bin_margin(per_rad: f64) -> f64 {
 /// [`atan2_fast`]; only where that angle is within `margin_bins` (see [`bin_margin`]) of an
 /// edge, where its error could cross the edge (about 0.1 % of the points at 360 bins), is
 /// the exact `atan2` taken.
-#[inline]
+///
+/// Cold and out of line (most points of a ring fall in the bin of the point before or the
+/// next, so the reduction's loop rarely comes here), so that the loop keeps its values in
+/// registers instead of saving them around a call on every point's path.
+#[cold]
+#[inline(never)]
 pub(super) fn azimuth_bin(y: f64, x: f64, per_rad: f64, margin_bins: f64, bins: usize) -> usize {
     let u = (atan2_fast(y, x) + PI) * per_rad;
     let k = u as usize; // saturating: a negative u is 0 and falls back below
