@@ -102,7 +102,7 @@ impl StageLin {
     }
 
     /// [`StageLin::new`] from `(sin, cos)` of `phi` and of `theta` (the same bits).
-    #[inline]
+    #[inline(always)]
     pub fn from_trig(c: &StepConstants, (sp, cp): (f64, f64), (st, ct): (f64, f64), t: f64) -> Self {
         let ts = c.ts_s;
         let e = [
@@ -141,7 +141,7 @@ impl StageLin {
     }
 
     /// `A dx + B du`.
-    #[inline]
+    #[inline(always)]
     pub fn apply(&self, dx: &[f64; NR], du: &[f64; 3]) -> [f64; NR] {
         let mut out = *dx;
         for k in 0..NE {
@@ -154,7 +154,7 @@ impl StageLin {
     }
 
     /// `(A^T lam, B^T lam)`.
-    #[inline]
+    #[inline(always)]
     pub fn apply_transpose(&self, lam: &[f64; NR]) -> ([f64; NR], [f64; 3]) {
         let mut ax = *lam;
         for k in 0..NE {
@@ -196,7 +196,7 @@ impl StageLin {
     /// Curvature `sum_i mu_i d^2 F_{v_i} / d(phi, theta, T)^2` of the Euler step's velocity
     /// rows weighted by `mu` (vx, vy, vz): `[H_phiphi, H_phitheta, H_thetatheta, H_phiT,
     /// H_thetaT]` (`H_TT = 0`).
-    #[inline]
+    #[inline(always)]
     pub fn curvature(&self, ts_s: f64, mu: &[f64; 3]) -> [f64; 5] {
         let [sp, cp, st, ct, t] = self.trig;
         let [mx, my, mz] = *mu;

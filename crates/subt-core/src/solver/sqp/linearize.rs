@@ -35,6 +35,7 @@ pub(super) struct Residuals {
 impl SqpSolver {
     /// Starts a rollout at `p.x0` (the core states; the model's five distance entries stay 0,
     /// the rows' distances are `ds`).
+    #[inline(always)]
     fn start_rollout(&mut self, p: &PlanesParams) {
         self.xs[0] = [0.0; NX];
         self.xs[0][..6].copy_from_slice(&p.x0);
@@ -46,7 +47,7 @@ impl SqpSolver {
     /// Stage `j` of the rollout: `x_{j+1}`, the row distances `d_{k,j+1}` and the rows `g` of
     /// stage `j` (in the order of `ocp::planes::PlanesOcp`, which for the axis normals is
     /// `Ocp`'s to the bit).
-    #[inline]
+    #[inline(always)]
     fn rollout_stage(&mut self, j: usize, uj: &[f64; NU]) {
         let ts = self.consts.ts_s;
         // the roll and pitch sines and cosines, kept for the stage's linearization
@@ -71,6 +72,7 @@ impl SqpSolver {
     }
 
     /// Rolls out `u` from `p.x0` and evaluates all rows `g` (collision and box).
+    #[inline(always)]
     pub(super) fn rollout(&mut self, p: &PlanesParams, u: &[f64]) {
         self.start_rollout(p);
         for j in 0..self.n {
@@ -81,6 +83,7 @@ impl SqpSolver {
 
     /// Linearizes at the rollout of `u`: stage Jacobians, the Lagrangian's partial gradients,
     /// primal residuals, costates; and the residuals the convergence test reads.
+    #[inline(always)]
     pub(super) fn evaluate(&mut self, p: &PlanesParams, u: &[f64], rollout: Rollout) -> Residuals {
         // a copy (plain numbers, no allocation): the fused rollout borrows `self` mutably
         let s = &self.ocp_settings.clone();

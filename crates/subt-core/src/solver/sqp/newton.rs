@@ -43,43 +43,55 @@ pub(super) struct StepLengths {
 impl SqpSolver {
     /// Factors the Newton system (stage Hessians by [`build_stage`]); `false` when a stage's
     /// reduced Hessian is not positive definite.
+    #[inline(always)]
     pub(super) fn factor(&mut self, hessian: HessianKind) -> bool {
         let ts = self.consts.ts_s;
         let (work, cur, lin, irho) = (&mut self.work, &self.cur, &self.lin, &self.irho);
         let (base, base0) = (&self.base, &self.base0);
         let rows = (self.rows.as_slice(), self.axes.as_ref());
         self.ric
-            .factor_with(lin, &self.q_n, |j, h| {
-                let src = if j == 0 { base0 } else { base };
-                // stage 0's state is fixed: no curvature term
-                let stage_hessian = if j > 0 { hessian } else { HessianKind::GaussNewton };
-                build_stage(
-                    &mut work[j],
-                    &cur[j],
-                    &lin[j],
-                    src,
-                    irho,
-                    rows,
-                    ts,
-                    stage_hessian,
-                    h,
-                );
-            })
+            .factor_with(
+                lin,
+                &self.q_n,
+                #[inline(always)]
+                |j, h| {
+                    let src = if j == 0 { base0 } else { base };
+                    // stage 0's state is fixed: no curvature term
+                    let stage_hessian = if j > 0 { hessian } else { HessianKind::GaussNewton };
+                    build_stage(
+                        &mut work[j],
+                        &cur[j],
+                        &lin[j],
+                        src,
+                        irho,
+                        rows,
+                        ts,
+                        stage_hessian,
+                        h,
+                    );
+                },
+            )
             .is_ok()
     }
 
     /// Forward sweep with row recovery into the affine (predictor) or the final (corrector)
     /// step; returns the primal and dual step lengths with fraction-to-the-boundary `tau`.
+    #[inline(always)]
     pub(super) fn forward(&mut self, sweep: Sweep, tau: f64) -> StepLengths {
         let (work, irho) = (&mut self.work, &self.irho);
         let rows = (self.rows.as_slice(), self.axes.as_ref());
         let (mut qp, mut qd) = (0.0f64, 0.0f64);
-        self.ric
-            .forward_with(&self.lin, &mut self.du, &mut self.dx, |j, dx, du| {
+        self.ric.forward_with(
+            &self.lin,
+            &mut self.du,
+            &mut self.dx,
+            #[inline(always)]
+            |j, dx, du| {
                 let ratios = recover_stage(&mut work[j], irho, rows, dx, du, sweep);
                 qp = qp.max(ratios.primal);
                 qd = qd.max(ratios.dual);
-            });
+            },
+        );
         let len = |q: f64| if q > tau { tau / q } else { 1.0 };
         StepLengths {
             primal: len(qp),
@@ -89,15 +101,20 @@ impl SqpSolver {
 
     /// Backward sweep for complementarity targets `sigma_mu` (minus `dt_aff dz_aff` in the
     /// corrector).
+    #[inline(always)]
     pub(super) fn backward(&mut self, sigma_mu: f64, sweep: Sweep) {
         let (work, cur) = (&mut self.work, &self.cur);
         let rows = (self.rows.as_slice(), self.axes.as_ref());
-        self.ric.backward_with(&self.lin, &self.lq_n, |j| {
-            rhs_stage(&mut work[j], &cur[j], rows, sigma_mu, sweep)
-        });
+        self.ric.backward_with(
+            &self.lin,
+            &self.lq_n,
+            #[inline(always)]
+            |j| rhs_stage(&mut work[j], &cur[j], rows, sigma_mu, sweep),
+        );
     }
 
     /// Mean complementarity after the affine step `step`.
+    #[inline(always)]
     pub(super) fn affine_complementarity(&self, step: StepLengths) -> f64 {
         let (ap, ad) = (step.primal, step.dual);
         let nrow = self.nrow();

@@ -77,7 +77,7 @@ pub struct Riccati {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct NotPositiveDefinite(pub usize);
 
-#[inline]
+#[inline(always)]
 fn chol3(a: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
     let mut l = [[0.0; 3]; 3];
     for i in 0..3 {
@@ -100,7 +100,7 @@ fn chol3(a: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
 }
 
 /// Solves `L L^T y = b` in place (`L` with inverted diagonal).
-#[inline]
+#[inline(always)]
 fn chol3_solve(l: &[[f64; 3]; 3], b: &mut [f64; 3]) {
     for i in 0..3 {
         let mut s = b[i];
@@ -153,7 +153,7 @@ fn sub_vtv(row: &mut [f64; NR], v: &[[f64; NR]; 3], c: usize) {
 /// One stage of [`Riccati::factor_with`]: from `P_{j+1}` (`p`) and the stage's Hessian blocks
 /// (`Q_j` in `q`, `S_j`, `R_j`) the factor `f`, and unless `last`, `P_j` in `q`; `None` when
 /// `Rt_j` is not positive definite.
-#[inline(never)]
+#[inline(always)]
 fn factor_stage(
     lin: &StageLin,
     p: &[[f64; NR]; NR],
@@ -306,6 +306,7 @@ impl Riccati {
     ///
     /// Uses `A = diag(I_8 + E_phys, 0_3)` (the `u_prev` block of `A` is zero) and
     /// `B = [B_phys; I_3]`; `P_j = Q_j + A^T P A - V^T V` with `V = L^{-1} St`, `Rt = L L^T`.
+    #[inline(always)]
     pub fn factor_with<F: FnMut(usize, &mut StageHessian)>(
         &mut self,
         lin: &[StageLin],
@@ -337,6 +338,7 @@ impl Riccati {
 
     /// Backward vector sweep with the last factorization for the gradients `rhs(j) = (q_j, r_j)`
     /// and the terminal gradient `qv_n`.
+    #[inline(always)]
     pub fn backward_with<F: FnMut(usize) -> ([f64; NR], [f64; 3])>(
         &mut self,
         lin: &[StageLin],
@@ -366,6 +368,7 @@ impl Riccati {
 
     /// Forward sweep: `du_j = K_j dxi_j + k_j`, `dxi_{j+1} = A dxi_j + B du_j` (`dxi_0 = 0`),
     /// calling `visit(j, dxi_j, du_j)` at every stage.
+    #[inline(always)]
     pub fn forward_with<F: FnMut(usize, &[f64; NR], &[f64; 3])>(
         &self,
         lin: &[StageLin],

@@ -271,6 +271,7 @@ impl SqpSolver {
     /// Cold slacks and multipliers: `t = max(-g, t_min)`, `z = mu_0 / t`, with `t_min = 1`
     /// (collision rows) and `mu_0 = initial_barrier` from hover, and `t_min = 0.01`,
     /// `mu_0 = guess_barrier` from any other guess (a primal warm start).
+    #[inline(always)]
     pub(super) fn init_cold(&mut self, start: ColdStart) {
         let (mu0, tmo) = match start {
             ColdStart::FromHover => (self.settings.initial_barrier, 1.0),
@@ -289,6 +290,7 @@ impl SqpSolver {
 
     /// Warm slacks and multipliers: the previous ones shifted a stage, slacks re-fitted to the
     /// new rollout where it is strictly feasible.
+    #[inline(always)]
     fn init_warm(&mut self, start: WarmStart) {
         let n = self.n;
         if start == WarmStart::Shifted {
@@ -312,6 +314,7 @@ impl SqpSolver {
     /// Starts the slacks and multipliers for the entry guess `u_entry` (rolled out already):
     /// warm when it is the previous answer shifted one stage (as `ocp::shift_warm_start`
     /// makes it) or unchanged, since the previous multipliers fit it; any other guess cold.
+    #[inline(always)]
     pub(super) fn init_duals(&mut self) {
         match self.warm_start() {
             WarmStart::Cold(start) => self.init_cold(start),
@@ -320,6 +323,7 @@ impl SqpSolver {
     }
 
     /// How the entry guess `u_entry` relates to the previous answer (see [`WarmStart`]).
+    #[inline(always)]
     fn warm_start(&self) -> WarmStart {
         let cold = || {
             let hover = self.ocp.input_reference();
@@ -348,6 +352,7 @@ impl SqpSolver {
     }
 
     /// Moves `u` strictly inside the box (by 1e-6 of each range).
+    #[inline(always)]
     pub(super) fn keep_inside_box(&self, u: &mut [f64]) {
         for j in 0..self.n {
             for i in 0..NU {
