@@ -7,6 +7,7 @@
 #![deny(missing_docs)]
 
 pub mod config;
+pub mod cpu;
 pub mod estimator;
 pub mod heading;
 pub mod instances;

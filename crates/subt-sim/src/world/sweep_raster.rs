@@ -193,13 +193,8 @@ impl SweepRaster {
         max_range_m: f64,
     ) -> &[f64] {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("bmi1")
-            && std::arch::is_x86_feature_detected!("bmi2")
-            && std::arch::is_x86_feature_detected!("lzcnt")
-            && std::arch::is_x86_feature_detected!("popcnt")
-        {
-            // SAFETY: the CPU has every feature the function is compiled for (checked above).
+        if subt_core::cpu::has_avx2_set() {
+            // SAFETY: the CPU has every feature the function is compiled for (`has_avx2_set`).
             unsafe { self.cast_avx2(world, origin_world_m, r_world_sensor, max_range_m) };
             return &self.depth_m;
         }

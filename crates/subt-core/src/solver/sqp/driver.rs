@@ -152,13 +152,8 @@ impl SqpSolver {
         started: Instant,
     ) -> Result<SolveReport, SolverError> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("bmi1")
-            && std::arch::is_x86_feature_detected!("bmi2")
-            && std::arch::is_x86_feature_detected!("lzcnt")
-            && std::arch::is_x86_feature_detected!("popcnt")
-        {
-            // SAFETY: the CPU has every feature the function is compiled for (checked above).
+        if crate::cpu::has_avx2_set() {
+            // SAFETY: the CPU has every feature the function is compiled for (`has_avx2_set`).
             return unsafe { self.solve_rows_avx2(p, u, invalid, started) };
         }
         self.solve_rows_portable(p, u, invalid, started)
