@@ -1,8 +1,9 @@
 //! The 3D lidar: rings x columns of beams round the body's z axis (so the whole head tilts
 //! with roll and pitch), each sweep cast at once by `world::SweepRaster` (the triangles
 //! rasterized into the rings x columns: the answers of `World::cast_ray` along every beam, see
-//! `tests/sweep_raster_exact.rs`, at 3-11x less cost); produces a point cloud in the sensor
-//! frame, the input of `subt_core::perception::cloud_to_scan`.
+//! `tests/sweep_raster_exact.rs`, at 9-24x less cost: `examples/bench_sweep.rs`); its depths
+//! become noisy ranges in place, then a point cloud in the sensor frame, the input of
+//! `subt_core::perception::cloud_to_scan`.
 //!
 //! Defaults are a Velodyne VLP-16 (Puck) at 10 Hz, from its datasheet: 16 channels over a
 //! vertical field of view of +15 to -15 deg (2 deg apart), 360 deg horizontal at 0.1 to 0.4 deg
