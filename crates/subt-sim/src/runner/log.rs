@@ -48,7 +48,7 @@ pub struct LogRow {
     /// CPU time of the calling thread during `Navigator::step`, us (no preemption in it).
     pub solve_cpu_us: f64,
     /// True clearance to the walls and the roof, never the floor below, m
-    /// ([`super::metrics::wall_clearance_m`]); `inf` when none is within range.
+    /// (the rays of `runner::metrics::wall_clearance_m`); `inf` when none is within range.
     pub wall_clearance_m: f64,
 }
 

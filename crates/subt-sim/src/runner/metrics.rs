@@ -209,7 +209,7 @@ pub struct RunMetrics {
     /// Smallest true clearance over every step, take-off and landing included, m.
     pub min_clearance_all_m: f64,
     /// Smallest true clearance to the walls and the roof (never the floor below,
-    /// [`wall_clearance_m`]) in flight (same phases as `min_clearance_m`), m; `null` when no
+    /// `wall_clearance_m`) in flight (same phases as `min_clearance_m`), m; `null` when no
     /// wall or roof was ever within range.
     pub min_wall_clearance_m: Option<f64>,
     /// When it occurred, s.
@@ -261,7 +261,7 @@ pub struct RunMetrics {
 pub struct InputMetrics {
     /// Steps that predicted an input to now (latency compensation).
     pub compensated_steps: u64,
-    /// Largest age compensated [s].
+    /// Largest age compensated \[s\].
     pub compensated_age_max_s: f64,
     /// Scan beams rejected as range spikes (`perception.spike_filter`).
     pub spikes_rejected: u64,
