@@ -47,20 +47,13 @@ fn wall_ray(k: usize) -> [f64; 3] {
 /// wall the ring's 5-degree spacing overestimates the perpendicular distance by at most
 /// `1/cos(2.5 deg) - 1` = 0.1 %. No allocation.
 ///
-/// Each ray is cast only one f32 step beyond the shortest hit so far (a hit beyond it cannot
-/// lower the minimum), so the BVH prunes more of its nodes: the same minimum as every ray
-/// cast to `max_range_m` (a test compares the two bit for bit), 40 % fewer instructions.
+/// Each ray looks only for a hit nearer than the shortest so far ([`World::cast_ray_nearer`]),
+/// so the BVH prunes more of its nodes: the same minimum as every ray cast to `max_range_m`
+/// (a test compares the two bit for bit), 40 % fewer instructions.
 pub(crate) fn wall_clearance_m(world: &World, position_world_m: [f64; 3], max_range_m: f64) -> f64 {
     let mut best = f64::INFINITY;
     for k in 0..WALL_RAYS {
-        // the BVH keeps a hit only below its f32 range, and a hit nearer in f64 than `best`
-        // may share its f32 distance: one f32 step beyond
-        let reach_m = if best < max_range_m {
-            f64::from(f32::from_bits((best as f32).to_bits() + 1)).min(max_range_m)
-        } else {
-            max_range_m
-        };
-        if let Some(d) = world.cast_ray(position_world_m, wall_ray(k), reach_m) {
+        if let Some(d) = world.cast_ray_nearer(position_world_m, wall_ray(k), max_range_m, best) {
             best = best.min(d);
         }
     }

@@ -193,6 +193,27 @@ impl World {
         self.cast_unit_ray_bvh(origin_world_m, dir, max_range_m)
     }
 
+    /// [`World::cast_ray`] where only a hit nearer than `than_m` matters (a minimum over rays):
+    /// the same distance whenever it is below `than_m`, else `None` or a distance at least
+    /// `than_m`. The BVH's f32 range is set one f32 step beyond `than_m` (parry keeps a hit only
+    /// strictly below its f32 range, and a hit nearer in f64 than `than_m` may share its f32
+    /// value), so it prunes the nodes beyond: `runner::metrics`' wall clearance, 40 % fewer
+    /// instructions, its test compares it with full-range rays bit for bit.
+    pub fn cast_ray_nearer(
+        &self,
+        origin_world_m: [f64; 3],
+        dir_world: [f64; 3],
+        max_range_m: f64,
+        than_m: f64,
+    ) -> Option<f64> {
+        let reach_m = if than_m < max_range_m {
+            f64::from(f32::from_bits((than_m as f32).to_bits() + 1)).min(max_range_m)
+        } else {
+            max_range_m
+        };
+        self.cast_ray(origin_world_m, dir_world, reach_m)
+    }
+
     /// [`World::cast_ray`] as it was before the triangle corners were copied out and the
     /// winner's distance kept: the reference of `tests/cast_ray_exact.rs` (bit for bit the
     /// same answers).
