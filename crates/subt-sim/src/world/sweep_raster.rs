@@ -105,7 +105,7 @@ impl SweepRaster {
                 column_cos
                     .iter()
                     .zip(&column_sin)
-                    .map(move |(&ca, &sa)| [ce * ca, ce * sa, se])
+                    .map(move |(&ca, &sa)| beam_direction(se, ce, ca, sa))
             })
             .collect();
         let n = directions_sensor.len();
@@ -139,7 +139,7 @@ impl SweepRaster {
         let rows = self.depth_m.chunks_exact(self.columns);
         for ((&se, &ce), depth) in self.ring_sin.iter().zip(&self.ring_cos).zip(rows) {
             for ((&ca, &sa), &t) in self.column_cos.iter().zip(&self.column_sin).zip(depth) {
-                f([ce * ca, ce * sa, se], t);
+                f(beam_direction(se, ce, ca, sa), t);
             }
         }
     }
@@ -167,7 +167,7 @@ impl SweepRaster {
             );
             for j in 0..n {
                 let t = depth[j];
-                let d = [ce * cos_a[j], ce * sin_a[j], se];
+                let d = beam_direction(se, ce, cos_a[j], sin_a[j]);
                 out[j] = if t.is_finite() {
                     [(t * d[0]) as f32, (t * d[1]) as f32, (t * d[2]) as f32]
                 } else {
@@ -770,6 +770,15 @@ fn azimuth_of_corners(az: [f64; 3]) -> Option<(f64, f64)> {
         return None;
     }
     Some(azimuth_span(&az))
+}
+
+/// A beam's unit direction in the sensor frame from its ring's elevation sine and cosine and
+/// its column's azimuth cosine and sine: `[cos e cos a, cos e sin a, sin e]` (one formula for
+/// [`SweepRaster::directions_sensor`], [`SweepRaster::for_each_beam`] and
+/// [`SweepRaster::points_into`], so they agree to the bit).
+#[inline(always)]
+fn beam_direction(se: f64, ce: f64, ca: f64, sa: f64) -> [f64; 3] {
+    [ce * ca, ce * sa, se]
 }
 
 /// `min(a, b)` as one instruction (`b` if either is NaN; `f64::min` also orders NaNs).
