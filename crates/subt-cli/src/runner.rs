@@ -12,7 +12,7 @@ use subt_core::stats::quantile_sorted;
 pub struct SolveRecord {
     /// Instance id.
     pub id: String,
-    /// `converged`, `infeasible`, `not_converged`, `out_of_time`, or `error`.
+    /// `converged`, `acceptable`, `infeasible`, `not_converged`, `out_of_time`, or `error`.
     pub status: String,
     /// The returned decision vector (3N, stage-major).
     pub u: Vec<f64>,

@@ -22,7 +22,7 @@ fn main() {
     let mut rng = SplitMix64(7);
     let nd = settings.ocp.n_decision();
     let mut u = vec![0.0; nd];
-    let mut counts = [0usize; 4];
+    let mut counts = [0usize; 5];
     let mut errors = 0;
     let mut worst_t: f64 = 0.0;
     let mut its = Vec::new();
@@ -42,10 +42,11 @@ fn main() {
                     SolveStatus::Infeasible => 1,
                     SolveStatus::NotConverged => 2,
                     SolveStatus::OutOfTime => 3,
+                    SolveStatus::Acceptable => 4,
                 };
                 counts[i] += 1;
                 its.push(r.iterations as f64);
-                if i >= 2 && bad.len() < 5 {
+                if (2..=3).contains(&i) && bad.len() < 5 {
                     bad.push(format!("{k}: {r:?} guess {} p {:?}", k % 3, p.to_vector()));
                 }
                 let (_, viol) = ocp.cost_and_violation(&p, &u);
@@ -62,8 +63,9 @@ fn main() {
     let its = sorted_without_nan(its);
     let q = |q: f64| quantile_sorted(&its, q).unwrap_or(f64::NAN);
     println!(
-        "{count} solves: converged {} infeasible {} not_converged {} out_of_time {} errors {errors}; iterations median {} p99 {} max {}; worst time {worst_t:.3} ms",
+        "{count} solves: converged {} acceptable {} infeasible {} not_converged {} out_of_time {} errors {errors}; iterations median {} p99 {} max {}; worst time {worst_t:.3} ms",
         counts[0],
+        counts[4],
         counts[1],
         counts[2],
         counts[3],

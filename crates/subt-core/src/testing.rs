@@ -195,7 +195,8 @@ pub fn soft_objective(ocp: &mut Ocp, p: &OcpParams, u: &[f64], rho: f64) -> f64 
 /// failure description:
 /// * feasible: `(J - J*) / max(1, |J*|) <= 1e-4`, violation <= 1e-4 m, and, if
 ///   `need_converged` (the `sqp` backend's claim; OpEn's PANOC may stop at its iteration limit
-///   with an answer this accurate, and the README counts that as ok), status `Converged`;
+///   with an answer this accurate, and the README counts that as ok), status `Converged` or
+///   `Acceptable` (a warm solve of the loop stopped at the acceptable level: the same gap);
 /// * infeasible: status `Infeasible`, violation within 1e-3 m of the soft reference's and the
 ///   soft objective (`rho = 1e6`) within 1e-4 relative of it.
 pub fn anchor_check(
@@ -212,7 +213,10 @@ pub fn anchor_check(
     let j_ref = r["J"].as_f64().unwrap_or(f64::NAN);
     if r["status"].as_str() == Some("optimal") {
         let gap = (j - j_ref) / j_ref.abs().max(1.0);
-        if !(gap <= 1e-4 && viol <= 1e-4 && (status == SolveStatus::Converged || !need_converged)) {
+        if !(gap <= 1e-4
+            && viol <= 1e-4
+            && (matches!(status, SolveStatus::Converged | SolveStatus::Acceptable) || !need_converged))
+        {
             return Some(format!("{id}: {status:?} gap {gap:.2e} viol {viol:.2e}"));
         }
     } else {

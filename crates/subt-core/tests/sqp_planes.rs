@@ -98,7 +98,7 @@ fn sqp_solves_every_plane_instance_to_the_ipopt_optimum() {
         assert!(u.iter().all(|x| x.is_finite()), "{} warm", inst.id);
         if !next.starts_inside() {
             let (_, v) = ocp.cost_and_violation(&next, &u);
-            if warm.status != SolveStatus::Converged || v > 1e-4 {
+            if !matches!(warm.status, SolveStatus::Converged | SolveStatus::Acceptable) || v > 1e-4 {
                 bad.push(format!(
                     "{} warm: status {:?}, viol {v:.1e}",
                     inst.id, warm.status

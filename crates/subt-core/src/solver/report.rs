@@ -8,6 +8,11 @@ use serde::{Deserialize, Serialize};
 pub enum SolveStatus {
     /// Converged: tolerances met, constraints satisfied to the constraint tolerance.
     Converged,
+    /// Stopped at the acceptable level (IPOPT's "solved to acceptable level", Clarabel's
+    /// `AlmostSolved`): past a number of iterations, every collision row satisfied to the
+    /// constraint tolerance and the other residuals within a factor of their tolerances
+    /// (`sqp`: `acceptable_after_iterations`, `acceptable_factor`). Flown like `Converged`.
+    Acceptable,
     /// No feasible point (the start is already inside the safety distance and cannot leave
     /// it in time); `u` is the least-violating answer found.
     Infeasible,
@@ -22,6 +27,7 @@ impl SolveStatus {
     pub fn as_str(&self) -> &'static str {
         match self {
             SolveStatus::Converged => "converged",
+            SolveStatus::Acceptable => "acceptable",
             SolveStatus::Infeasible => "infeasible",
             SolveStatus::NotConverged => "not_converged",
             SolveStatus::OutOfTime => "out_of_time",

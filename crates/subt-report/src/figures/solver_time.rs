@@ -27,6 +27,7 @@ impl<'a> SolverTimeFigure<'a> {
 fn status_color(status: &str) -> RGBColor {
     match status {
         "converged" | "ok" | "solved" => MEASURED,
+        "acceptable" => RGBColor(40, 150, 80),
         "not_converged" | "max_iterations" => COMMAND,
         "out_of_time" | "timeout" => LIMIT,
         "infeasible" => RGBColor(130, 60, 170),

@@ -144,9 +144,12 @@ pub struct CoverageMetrics {
 pub struct StatusCounts {
     /// Converged.
     pub converged: u64,
+    /// Stopped at the acceptable level (`sqp`'s real-time limit; flown like converged).
+    pub acceptable: u64,
     /// Infeasible (least-violating answer).
     pub infeasible: u64,
-    /// Iteration budget spent.
+    /// Iteration budget spent (`sqp`: the real-time budget on a feasible iterate, or the
+    /// iteration limit).
     pub not_converged: u64,
     /// Time budget spent.
     pub out_of_time: u64,
@@ -406,6 +409,7 @@ impl MetricsAccumulator {
         }
         match row.solver_status {
             "converged" => self.status.converged += 1,
+            "acceptable" => self.status.acceptable += 1,
             "infeasible" => self.status.infeasible += 1,
             "not_converged" => self.status.not_converged += 1,
             "out_of_time" => self.status.out_of_time += 1,

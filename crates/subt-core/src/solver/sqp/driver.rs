@@ -1,8 +1,8 @@
-//! The `sqp` backend's driver: the interior-point loop (evaluate, convergence test, factor,
-//! Mehrotra predictor and corrector, fraction-to-the-boundary step) and the solve around it:
-//! the hard problem first, the anchors' soft problem when the start is inside `d_s` or the
-//! hard problem fails ([`RowMode`]), then the box clamp, the answer's cost and violation and
-//! the status.
+//! The `sqp` backend's driver: the interior-point loop (evaluate, convergence and acceptable
+//! tests, factor, Mehrotra predictor and corrector, fraction-to-the-boundary step) and the
+//! solve around it: the hard problem first (within its iteration budget), the anchors' soft
+//! problem when the start is inside `d_s` or the hard problem fails ([`RowMode`]), then the
+//! box clamp, the answer's cost and violation and the status.
 
 use std::time::Instant;
 
@@ -18,6 +18,10 @@ use crate::solver::{SolveReport, SolveStatus, Solver, SolverError};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum RunEnd {
     Converged,
+    /// Hard mode only: an iterate at the acceptable level, past `acceptable_after_iterations`.
+    Acceptable,
+    /// Hard mode with an `iteration_budget`: the budget spent; `u` is the last iterate.
+    Budget,
     MaxIterations,
     OutOfTime,
     /// Hard mode only: the collision multipliers grew beyond the soft penalty.
@@ -36,6 +40,7 @@ impl SqpSolver {
         started: Instant,
         iters: &mut usize,
         limit: usize,
+        realtime: bool,
     ) -> RunEnd {
         let first = *iters;
         let st = self.settings.clone();
@@ -73,13 +78,36 @@ impl SqpSolver {
                 }
                 end
             };
-            if gmax <= st.tolerance_stationarity * scale / n as f64
-                && rp <= st.tolerance_constraint_m
-                && mu <= st.tolerance_complementarity * scale
-            {
+            // the convergence test at level 1, the acceptable one at `acceptable_factor`
+            let within = |level: f64| {
+                gmax <= level * st.tolerance_stationarity * scale / n as f64
+                    && rp <= level * st.tolerance_constraint_m
+                    && mu <= level * st.tolerance_complementarity * scale
+            };
+            if within(1.0) {
                 return RunEnd::Converged;
             }
-            if *iters - first >= limit {
+            let done = *iters - first;
+            if realtime
+                && !soft
+                && st.acceptable_after_iterations > 0
+                && done >= st.acceptable_after_iterations
+                && self.last_eval.max_violation_m <= st.tolerance_constraint_m
+                && within(st.acceptable_factor)
+            {
+                return RunEnd::Acceptable;
+            }
+            // the budget spent on a (nearly) feasible iterate: it is the answer; an infeasible
+            // one goes on (the hard problem may have no feasible point: the soft re-solve)
+            if realtime
+                && !soft
+                && st.iteration_budget > 0
+                && done >= st.iteration_budget
+                && self.last_eval.max_violation_m <= st.acceptable_factor * st.tolerance_constraint_m
+            {
+                return RunEnd::Budget;
+            }
+            if done >= limit {
                 return stop(self, u, RunEnd::MaxIterations);
             }
             if self.irho[0] == 0.0 && self.zmax > st.soft_penalty {
@@ -216,6 +244,10 @@ impl SqpSolver {
         };
         self.set_rows(rows);
         self.rollout(p, u);
+        // the real-time limits (acceptable level, iteration budget) bound the solves of the
+        // loop, which continue the previous answer; any other start (hover, a guess, the
+        // anchors' instances) runs to the tolerances
+        let realtime = self.continuation().is_some();
         self.init_duals();
         let mut iters = 0;
         let hard_limit = match rows {
@@ -225,7 +257,7 @@ impl SqpSolver {
         // one call of the (inlined) loop for both runs: one copy of its code
         let mut limit = hard_limit.max(1);
         let mut end = loop {
-            let end = self.run(p, u, started, &mut iters, limit);
+            let end = self.run(p, u, started, &mut iters, limit, realtime);
             if rows == RowMode::Hard
                 && matches!(end, RunEnd::MaxIterations | RunEnd::Diverged | RunEnd::Failed)
             {
@@ -256,7 +288,7 @@ impl SqpSolver {
         }
         // a converged run ends with the evaluation of the returned u (the same Euler rollout
         // and constraint formula as `Ocp`); otherwise evaluate it
-        let (cost, max_violation_m) = if end == RunEnd::Converged && !clamped {
+        let (cost, max_violation_m) = if matches!(end, RunEnd::Converged | RunEnd::Acceptable) && !clamped {
             (self.last_eval.cost, self.last_eval.max_violation_m)
         } else {
             self.planes_ocp.cost_and_violation(p, u)
@@ -284,7 +316,8 @@ impl SqpSolver {
                 SolveStatus::Infeasible
             }
             RunEnd::Converged => SolveStatus::Converged,
-            RunEnd::MaxIterations | RunEnd::Diverged => SolveStatus::NotConverged,
+            RunEnd::Acceptable => SolveStatus::Acceptable,
+            RunEnd::MaxIterations | RunEnd::Diverged | RunEnd::Budget => SolveStatus::NotConverged,
             _ => SolveStatus::OutOfTime,
         };
         Ok(SolveReport {
@@ -340,6 +373,67 @@ mod tests {
             Err(e) => format!("{e}"),
         };
         (rep, u.iter().map(|v| v.to_bits()).collect())
+    }
+
+    #[test]
+    fn the_real_time_limits_stop_near_the_converged_answer() {
+        // every K-plane instance cold from hover, then warm from its answer shifted one
+        // stage, by a solver with the default real-time limits and one without: the cold
+        // solves are the same to the bit (the limits bound only continuations); a warm one
+        // at the acceptable level is feasible and within 1e-3 of the converged cost, one
+        // stopped by the budget violates no row by more than 1e-3 m
+        let mut s = Settings::default();
+        s.solver.sqp.max_time_us = 0;
+        let mut exact_settings = s.solver.sqp.clone();
+        exact_settings.iteration_budget = 0;
+        exact_settings.acceptable_after_iterations = 0;
+        let st = &s.solver.sqp;
+        let text = std::fs::read_to_string(anchors_path("../anchors_planes/instances.json"))
+            .expect("the K-plane instances");
+        let problems = parse_planes(&text).expect("valid instances");
+        let mut limited = SqpSolver::new(&s.model, &s.ocp, st);
+        let mut exact = SqpSolver::new(&s.model, &s.ocp, &exact_settings);
+        let n = s.ocp.n_decision();
+        let (mut ul, mut ue) = (vec![0.0; n], vec![0.0; n]);
+        let (mut acceptable, mut budget) = (0, 0);
+        for inst in &problems {
+            let (id, p) = (&inst.id, &inst.params);
+            limited.reset();
+            exact.reset();
+            limited.ocp.hover_guess(&mut ul);
+            ue.copy_from_slice(&ul);
+            let rl = limited.solve_planes(p, &mut ul);
+            let re = exact.solve_planes(p, &mut ue);
+            assert_eq!(bits(&rl, &ul), bits(&re, &ue), "{id} cold");
+            shift_warm_start(&mut ul);
+            shift_warm_start(&mut ue);
+            let rl = limited.solve_planes(p, &mut ul).expect("warm solve");
+            let re = exact.solve_planes(p, &mut ue).expect("warm solve");
+            match rl.status {
+                SolveStatus::Acceptable => {
+                    acceptable += 1;
+                    assert!(rl.iterations >= st.acceptable_after_iterations, "{id}: {rl:?}");
+                    assert!(rl.max_violation_m <= st.tolerance_constraint_m, "{id}: {rl:?}");
+                    let gap = (rl.cost - re.cost).abs() / re.cost.abs().max(1.0);
+                    assert!(gap <= 1e-3, "{id}: cost gap {gap:.1e} ({rl:?} against {re:?})");
+                }
+                SolveStatus::NotConverged if rl.penalty == 0.0 => {
+                    budget += 1;
+                    assert!(rl.iterations >= st.iteration_budget, "{id}: {rl:?}");
+                    assert!(rl.max_violation_m <= 1e-3, "{id}: {rl:?}");
+                }
+                _ => assert_eq!(bits(&Ok(rl), &ul), bits(&Ok(re), &ue), "{id} warm"),
+            }
+        }
+        assert!(
+            acceptable + budget > 0,
+            "the limits never acted on {} instances",
+            problems.len()
+        );
+        eprintln!(
+            "{} instances: {acceptable} acceptable, {budget} at the budget",
+            problems.len()
+        );
     }
 
     #[test]

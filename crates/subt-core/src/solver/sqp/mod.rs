@@ -33,6 +33,16 @@
 //!   any other guess but hover starts with small slacks and barrier `guess_barrier` (a
 //!   primal warm start); hover starts cold (`initial_barrier`). So the call order does not
 //!   matter: a stale multiplier set is never applied to an unrelated guess.
+//! * Real-time limits (the solves that continue the previous answer, as the loop's do; any
+//!   other start runs to the tolerances): from `acceptable_after_iterations` (8) on, an
+//!   iterate with every collision row within `tolerance_constraint_m` and the other residuals
+//!   within `acceptable_factor` (1000) times their tolerances is the answer (`Acceptable`, as
+//!   IPOPT's acceptable level and Clarabel's `AlmostSolved`); after `iteration_budget` (14)
+//!   iterations a hard run whose iterate violates no row by more than that factor times
+//!   `tolerance_constraint_m` returns it (`NotConverged`). On the lava tube's warm solves,
+//!   whose floor row walks its active set along the horizon for up to 23 iterations
+//!   (`docs/step-tail.md`), the acceptable answers' cost is within 3e-4 of the converged
+//!   one's and their first input within 3e-3.
 //! * Step: fraction to the boundary `max(tau, 1 - mu)`; a fixed `tau = 0.995` capped the
 //!   barrier decrease at 200x per iteration (warm active instances: 4 instead of 3
 //!   iterations). No line search: on the anchors and on 3000 random instances every full

@@ -12,6 +12,18 @@ use crate::validate::{check_positive, ConfigError};
 pub struct SqpSettings {
     /// Maximum Newton (SQP) iterations per solve; each one is one Riccati factorization.
     pub max_iterations: usize,
+    /// Iteration budget of the hard problem (the solve's real-time bound): a hard run that
+    /// has neither converged nor reached the acceptable level after this many iterations
+    /// returns its last iterate (`NotConverged`; the navigator flies it when its violation is
+    /// within `navigator.max_unconverged_violation_m`, else holds the plan). 0: no budget
+    /// (`max_iterations / 2`, then the soft problem re-solves).
+    pub iteration_budget: usize,
+    /// From this iteration on, a hard run stops at the first iterate at the acceptable level
+    /// (status `Acceptable`); 0: never (every solve runs to the tolerances).
+    pub acceptable_after_iterations: usize,
+    /// The acceptable level: stationarity, primal residual and complementarity within this
+    /// factor of their tolerances, every collision row within `tolerance_constraint_m`.
+    pub acceptable_factor: f64,
     /// Time budget of one solve [us]; 0 means none.
     pub max_time_us: u64,
     /// Stationarity tolerance: `||grad_u L||_inf <= tol * max(1, |J|) / N`.
@@ -48,6 +60,9 @@ impl Default for SqpSettings {
     fn default() -> Self {
         SqpSettings {
             max_iterations: 100,
+            iteration_budget: 14,
+            acceptable_after_iterations: 8,
+            acceptable_factor: 1000.0,
             max_time_us: 20_000,
             tolerance_stationarity: 1e-4,
             tolerance_constraint_m: 1e-6,
@@ -68,6 +83,9 @@ impl SqpSettings {
     #[rustfmt::skip]
     pub const KEY_DOCS: &'static [KeyDoc] = &[
         key("max_iterations", "-", AT_LEAST_ONE, "Maximum SQP (Newton) iterations per solve, one Riccati factorization each"),
+        key("iteration_budget", "-", ANY_COUNT, "Iterations of the hard problem before its last iterate is returned (not_converged); 0 = max_iterations / 2, then the soft re-solve"),
+        key("acceptable_after_iterations", "-", ANY_COUNT, "From this iteration on, stop at the first iterate at the acceptable level (status acceptable); 0 = never"),
+        key("acceptable_factor", "-", Allowed::at_least(1.0), "The acceptable level: stationarity, primal residual and complementarity within this factor of their tolerances (collision rows within tolerance_constraint_m)"),
         key("max_time_us", "us", ANY_COUNT, "Time budget of one solve; 0 = none (then the control period is the budget of the simulator's check)"),
         key("tolerance_stationarity", "-", POSITIVE, "Stationarity tolerance: `||grad_u L||_inf <= tol max(1, |J|) / N`"),
         key("tolerance_constraint_m", "m", POSITIVE, "Primal tolerance `|g + t - s|_inf` of every row (bounds the violation)"),
@@ -85,6 +103,12 @@ impl SqpSettings {
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.max_iterations == 0 {
             return Err(ConfigError::bad("solver.sqp.max_iterations", "must be >= 1"));
+        }
+        if !(self.acceptable_factor.is_finite() && self.acceptable_factor >= 1.0) {
+            return Err(ConfigError::bad(
+                "solver.sqp.acceptable_factor",
+                "must be a finite number >= 1",
+            ));
         }
         check_positive("solver.sqp.tolerance_stationarity", self.tolerance_stationarity)?;
         check_positive("solver.sqp.tolerance_constraint_m", self.tolerance_constraint_m)?;

@@ -325,17 +325,28 @@ impl SqpSolver {
     /// How the entry guess `u_entry` relates to the previous answer (see [`WarmStart`]).
     #[inline(always)]
     fn warm_start(&self) -> WarmStart {
-        let cold = || {
-            let hover = self.ocp.input_reference();
-            if self.u_entry.chunks_exact(NU).all(|uj| uj == hover) {
-                WarmStart::Cold(ColdStart::FromHover)
-            } else {
-                WarmStart::Cold(ColdStart::FromGuess)
-            }
-        };
         // the previous duals fit only the same row layout
-        if !(self.have_prev && self.settings.warm_start_duals && self.prev_k == self.k()) {
-            return cold();
+        let duals_fit = self.settings.warm_start_duals && self.prev_k == self.k();
+        match self.continuation() {
+            Some(warm) if duals_fit => warm,
+            _ => {
+                let hover = self.ocp.input_reference();
+                if self.u_entry.chunks_exact(NU).all(|uj| uj == hover) {
+                    WarmStart::Cold(ColdStart::FromHover)
+                } else {
+                    WarmStart::Cold(ColdStart::FromGuess)
+                }
+            }
+        }
+    }
+
+    /// Whether the entry guess continues the previous answer (`Shifted` one stage, as
+    /// `ocp::shift_warm_start` makes it, or `Unchanged`), whatever the row layout: the solves
+    /// of the loop, which the real-time limits bound.
+    #[inline(always)]
+    pub(super) fn continuation(&self) -> Option<WarmStart> {
+        if !self.have_prev {
+            return None;
         }
         let (u, prev) = (&self.u_entry, &self.prev_u);
         let nd = u.len();
@@ -343,12 +354,12 @@ impl SqpSolver {
         let shifted =
             (0..nd - NU).all(|i| close(u[i], prev[i + NU])) && (nd - NU..nd).all(|i| close(u[i], prev[i]));
         if shifted {
-            return WarmStart::Shifted;
+            return Some(WarmStart::Shifted);
         }
         if u.iter().zip(prev.iter()).all(|(a, b)| close(*a, *b)) {
-            return WarmStart::Unchanged;
+            return Some(WarmStart::Unchanged);
         }
-        cold()
+        None
     }
 
     /// Moves `u` strictly inside the box (by 1e-6 of each range).
