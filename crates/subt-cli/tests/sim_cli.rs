@@ -5,7 +5,7 @@
 mod support;
 use support::{run_in, scratch};
 
-const COLUMNS: &str = "t_s,x_m,y_m,z_m,yaw_rad,roll_rad,pitch_rad,vx_body_mps,vy_body_mps,vz_mps,est_z_m,est_vx_mps,est_vy_mps,est_vz_mps,est_roll_rad,est_pitch_rad,meas_dxp_m,meas_dxm_m,meas_dyp_m,meas_dym_m,meas_dzp_m,true_dxp_m,true_dxm_m,true_dyp_m,true_dym_m,true_dzp_m,clearance_m,cmd_roll_rad,cmd_pitch_rad,cmd_thrust_mps2,cmd_yaw_rate_rps,psi_rad,heading_rad,solve_us,solver_status,fallback,mission_phase,solve_cpu_us,wall_clearance_m";
+const COLUMNS: &str = "t_s,x_m,y_m,z_m,yaw_rad,roll_rad,pitch_rad,vx_body_mps,vy_body_mps,vz_mps,est_z_m,est_vx_mps,est_vy_mps,est_vz_mps,est_roll_rad,est_pitch_rad,meas_dxp_m,meas_dxm_m,meas_dyp_m,meas_dym_m,meas_dzp_m,true_dxp_m,true_dxm_m,true_dyp_m,true_dym_m,true_dzp_m,clearance_m,cmd_roll_rad,cmd_pitch_rad,cmd_thrust_mps2,cmd_yaw_rate_rps,psi_rad,heading_rad,solve_us,solver_status,fallback,mission_phase,solve_cpu_us,wall_clearance_m,solver_iterations";
 
 #[test]
 fn sim_writes_a_complete_run_directory() {

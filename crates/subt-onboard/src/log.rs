@@ -49,6 +49,7 @@ pub const LOG_COLUMNS: &[&str] = &[
     "mission_phase",
     "solve_cpu_us",
     "wall_clearance_m",
+    "solver_iterations",
 ];
 
 /// One control step of a real flight (NaN: not known, written as an empty field).
@@ -78,6 +79,8 @@ pub struct LogRow {
     pub fallback: &'static str,
     /// Mission phase.
     pub mission_phase: &'static str,
+    /// The solver's iterations (`SolveReport::iterations`), `None` without a solve.
+    pub solver_iterations: Option<usize>,
 }
 
 impl LogRow {
@@ -101,6 +104,7 @@ impl LogRow {
             solver_status: "none",
             fallback: "",
             mission_phase: "",
+            solver_iterations: None,
         }
     }
 
@@ -113,6 +117,7 @@ impl LogRow {
         self.psi_rad = out.free_direction_rad.unwrap_or(f64::NAN);
         self.heading_rad = out.heading_rad;
         self.solver_status = out.report.map_or("none", |r| r.status.as_str());
+        self.solver_iterations = out.report.map(|r| r.iterations);
     }
 }
 
@@ -164,7 +169,11 @@ pub fn write_row(out: &mut impl Write, r: &LogRow) -> std::io::Result<()> {
     field(out, r.heading_rad, 5)?;
     field(out, r.solve_us, 1)?;
     // solve_cpu_us, wall_clearance_m: not measured, no truth
-    writeln!(out, ",{},{},{},,", r.solver_status, r.fallback, r.mission_phase)
+    write!(out, ",{},{},{},,,", r.solver_status, r.fallback, r.mission_phase)?;
+    if let Some(k) = r.solver_iterations {
+        write!(out, "{k}")?;
+    }
+    writeln!(out)
 }
 
 #[cfg(test)]
@@ -190,5 +199,13 @@ mod tests {
         assert_eq!(col("x_m"), "");
         assert_eq!(col("fallback"), "stale_scan");
         assert_eq!(col("solver_status"), "none");
+        assert_eq!(col("solver_iterations"), "");
+        assert_eq!(col("wall_clearance_m"), "");
+        row.solver_iterations = Some(7);
+        let mut buf = Vec::new();
+        write_row(&mut buf, &row).unwrap();
+        let line = String::from_utf8(buf).unwrap();
+        assert_eq!(line.trim_end().split(',').count(), LOG_COLUMNS.len());
+        assert!(line.trim_end().ends_with(",,,7"), "{line}");
     }
 }

@@ -215,13 +215,15 @@ fn the_log_has_the_agreed_columns() {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     assert_eq!(header, LOG_COLUMNS);
-    // the 37 columns the issue asks for, then the step's CPU time and the wall clearance
-    assert_eq!(header.len(), 39);
+    // the 37 columns the issue asks for, then the step's CPU time, the wall clearance and the
+    // solver's iterations
+    assert_eq!(header.len(), 40);
     assert_eq!(header[37], "solve_cpu_us");
     assert_eq!(header[38], "wall_clearance_m");
+    assert_eq!(header[39], "solver_iterations");
     assert_eq!(lines.clone().count(), 20, "one row per 50 ms step");
     for line in lines {
-        assert_eq!(line.split(',').count(), 39, "{line}");
+        assert_eq!(line.split(',').count(), 40, "{line}");
     }
 }
 

@@ -387,6 +387,7 @@ impl<C: Controller> ClosedLoop<C> {
             mission_phase: self.mission.phase().as_str(),
             solve_cpu_us,
             wall_clearance_m: wall_clearance_m(&self.world, state.position_world_m, TRUE_DISTANCE_RANGE_M),
+            solver_iterations: out.report.map(|r| r.iterations),
         };
         self.metrics.add(
             &row,

@@ -50,6 +50,9 @@ pub struct LogRow {
     /// True clearance to the walls and the roof, never the floor below, m
     /// (the rays of `runner::metrics::wall_clearance_m`); `inf` when none is within range.
     pub wall_clearance_m: f64,
+    /// The solver's iterations (`SolveReport::iterations`), `None` (an empty field) without a
+    /// report.
+    pub solver_iterations: Option<usize>,
 }
 
 fn float(out: &mut impl Write, v: f64, decimals: usize) -> std::io::Result<()> {
@@ -115,6 +118,10 @@ pub fn write_log_csv(out: &mut impl Write, rows: &[LogRow]) -> std::io::Result<(
         float(out, r.solve_cpu_us, 1)?;
         out.write_all(b",")?;
         float(out, r.wall_clearance_m, 4)?;
+        out.write_all(b",")?;
+        if let Some(k) = r.solver_iterations {
+            write!(out, "{k}")?;
+        }
         writeln!(out)?;
     }
     Ok(())

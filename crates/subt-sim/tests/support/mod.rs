@@ -30,7 +30,8 @@ pub fn assert_steps_do_not_allocate<C: Controller>(
 }
 
 /// A flight's log as CSV without the two timing columns (`solve_us`, `solve_cpu_us`: they
-/// measure this machine, not the flight).
+/// measure this machine, not the flight) and the solver's iterations (a row that never binds
+/// still takes its part in the interior-point iteration: not the flight either).
 fn flight_log(outcome: &RunOutcome) -> String {
     let rows: Vec<LogRow> = outcome
         .rows
@@ -38,6 +39,7 @@ fn flight_log(outcome: &RunOutcome) -> String {
         .map(|r| LogRow {
             solve_us: 0.0,
             solve_cpu_us: 0.0,
+            solver_iterations: None,
             ..*r
         })
         .collect();
