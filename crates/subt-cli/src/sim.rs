@@ -370,6 +370,16 @@ fn print_summary(m: &RunMetrics, wall_s: f64, out: &Path) {
                 m.solver_cpu_us.median, m.solver_cpu_us.p99, m.solver_cpu_us.p999, m.solver_cpu_us.max
             ),
         ),
+        (
+            "solver iterations median / p99 / p99.9 / max".into(),
+            format!(
+                "{:.0} / {:.0} / {:.0} / {:.0}",
+                m.solver_iterations.median,
+                m.solver_iterations.p99,
+                m.solver_iterations.p999,
+                m.solver_iterations.max
+            ),
+        ),
     ];
     if let Some(c) = &m.cloud_cpu_us {
         rows.push((

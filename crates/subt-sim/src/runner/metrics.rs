@@ -230,6 +230,9 @@ pub struct RunMetrics {
     /// (`Navigator::on_cloud`), which the step then does not spend; absent without a 3D lidar.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cloud_cpu_us: Option<SolverTimes>,
+    /// Solver iterations per solve (`solver_iterations` in the log), the same quantiles as
+    /// the times (counts, not us; all 0 without a solve).
+    pub solver_iterations: SolverTimes,
     /// Budget per step, us (`solver.max_time_us`, or `Ts`).
     pub solve_budget_us: f64,
     /// Steps over the budget.
@@ -450,6 +453,7 @@ impl MetricsAccumulator {
     ) -> RunMetrics {
         let solver_us = step_times(rows.iter().map(|r| r.solve_us));
         let solver_cpu_us = step_times(rows.iter().map(|r| r.solve_cpu_us));
+        let solver_iterations = step_times(rows.iter().filter_map(|r| r.solver_iterations).map(|k| k as f64));
         let axis = |a: usize| AxisMetrics {
             min_measured_m: self.min_measured[a],
             min_true_m: self.min_true[a].is_finite().then_some(self.min_true[a]),
@@ -522,6 +526,7 @@ impl MetricsAccumulator {
             solver_us,
             solver_cpu_us,
             cloud_cpu_us: None,
+            solver_iterations,
             solve_budget_us: self.budget_us,
             budget_misses: self.budget_misses,
             fallbacks: self.fallbacks,
