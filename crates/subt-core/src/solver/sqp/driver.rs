@@ -20,7 +20,8 @@ enum RunEnd {
     Converged,
     /// Hard mode only: an iterate at the acceptable level, past `acceptable_after_iterations`.
     Acceptable,
-    /// Hard mode with an `iteration_budget`: the budget spent; `u` is the last iterate.
+    /// Hard mode with an `iteration_budget`: the budget spent; `u` is the last iterate, which
+    /// violates no row by more than `acceptable_factor * tolerance_constraint_m`.
     Budget,
     MaxIterations,
     OutOfTime,

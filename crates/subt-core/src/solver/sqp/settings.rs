@@ -12,14 +12,18 @@ use crate::validate::{check_positive, ConfigError};
 pub struct SqpSettings {
     /// Maximum Newton (SQP) iterations per solve; each one is one Riccati factorization.
     pub max_iterations: usize,
-    /// Iteration budget of the hard problem (the solve's real-time bound): a hard run that
-    /// has neither converged nor reached the acceptable level after this many iterations
-    /// returns its last iterate (`NotConverged`; the navigator flies it when its violation is
-    /// within `navigator.max_unconverged_violation_m`, else holds the plan). 0: no budget
-    /// (`max_iterations / 2`, then the soft problem re-solves).
+    /// Iteration budget of the hard problem (the solve's real-time bound; like the acceptable
+    /// level, only for a solve whose guess continues the previous answer, as the loop's do): a
+    /// hard run that has neither converged nor reached the acceptable level after this many
+    /// iterations returns its first iterate from then on that violates no collision row by
+    /// more than `acceptable_factor * tolerance_constraint_m` (`NotConverged`; the navigator
+    /// flies it when within `navigator.max_unconverged_violation_m`, else holds the plan); a
+    /// run without such an iterate goes on to `max_iterations / 2`, then the soft problem
+    /// re-solves. 0: no budget.
     pub iteration_budget: usize,
-    /// From this iteration on, a hard run stops at the first iterate at the acceptable level
-    /// (status `Acceptable`); 0: never (every solve runs to the tolerances).
+    /// From this iteration on, a hard run that continues the previous answer stops at the
+    /// first iterate at the acceptable level (status `Acceptable`); 0: never (every solve runs
+    /// to the tolerances).
     pub acceptable_after_iterations: usize,
     /// The acceptable level: stationarity, primal residual and complementarity within this
     /// factor of their tolerances, every collision row within `tolerance_constraint_m`.
@@ -83,8 +87,8 @@ impl SqpSettings {
     #[rustfmt::skip]
     pub const KEY_DOCS: &'static [KeyDoc] = &[
         key("max_iterations", "-", AT_LEAST_ONE, "Maximum SQP (Newton) iterations per solve, one Riccati factorization each"),
-        key("iteration_budget", "-", ANY_COUNT, "Iterations of the hard problem before its last iterate is returned (not_converged); 0 = max_iterations / 2, then the soft re-solve"),
-        key("acceptable_after_iterations", "-", ANY_COUNT, "From this iteration on, stop at the first iterate at the acceptable level (status acceptable); 0 = never"),
+        key("iteration_budget", "-", ANY_COUNT, "Iterations of a hard solve continuing the previous answer before its first iterate within acceptable_factor x tolerance_constraint_m of every row is returned (not_converged); 0 = none"),
+        key("acceptable_after_iterations", "-", ANY_COUNT, "From this iteration on, a hard solve continuing the previous answer stops at the first iterate at the acceptable level (status acceptable); 0 = never"),
         key("acceptable_factor", "-", Allowed::at_least(1.0), "The acceptable level: stationarity, primal residual and complementarity within this factor of their tolerances (collision rows within tolerance_constraint_m)"),
         key("max_time_us", "us", ANY_COUNT, "Time budget of one solve; 0 = none (then the control period is the budget of the simulator's check)"),
         key("tolerance_stationarity", "-", POSITIVE, "Stationarity tolerance: `||grad_u L||_inf <= tol max(1, |J|) / N`"),
