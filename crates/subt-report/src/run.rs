@@ -56,6 +56,9 @@ pub struct RunLog {
     /// Thread CPU time of the step [us] (`solve_cpu_us`), when the log has the column; a
     /// wall time far above it is the scheduler, not the solver.
     pub solve_cpu_us: Option<Vec<f64>>,
+    /// The solver's iterations per step (`solver_iterations`), when the log has the column;
+    /// NaN where no solve ran.
+    pub solver_iterations: Option<Vec<f64>>,
     /// Solver status word per step (`solver_status`); empty when no solve ran.
     pub solver_status: Vec<String>,
     /// Whether the navigator's fallback command was used (`fallback` non-empty and not
@@ -118,6 +121,7 @@ impl RunLog {
         const SOLVER: &str = "the solver-time figure";
         let solve_us = table.numbers("solve_us", SOLVER)?;
         let solve_cpu_us = table.optional_numbers("solve_cpu_us")?;
+        let solver_iterations = table.optional_numbers("solver_iterations")?;
         let solver_status = table
             .texts("solver_status", SOLVER)?
             .into_iter()
@@ -152,6 +156,7 @@ impl RunLog {
             heading_rad,
             solve_us,
             solve_cpu_us,
+            solver_iterations,
             solver_status,
             fallback,
             mission_phase,

@@ -1,7 +1,8 @@
 //! The solver time of every control step on a log scale, coloured by the solver's status,
 //! with the time budget drawn and the fallback steps marked; the thread CPU time of each step
 //! (when logged) as grey crosses underneath, so a wall time far above its CPU time shows the
-//! scheduler, not the solver.
+//! scheduler, not the solver; and (when logged) the solver's iterations per step in a strip
+//! below, in the status colours.
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -70,6 +71,18 @@ impl Figure for SolverTimeFigure<'_> {
         let fmt = |v: Option<f64>| v.map(|v| format!("{v:.0}")).unwrap_or_else(|| "-".into());
         let (title, body) = root.split_vertically(TITLE_BAND_PX);
         draw_title(&title, &format!("Solver time per step \u{2014} {}", info.label()))?;
+        let iterations = log
+            .solver_iterations
+            .as_ref()
+            .filter(|it| it.iter().any(|v| v.is_finite()));
+        let (body, strip) = match iterations {
+            Some(_) => {
+                let h = body.dim_in_pixel().1;
+                let (top, bottom) = body.split_vertically(h * 7 / 10);
+                (top, Some(bottom))
+            }
+            None => (body, None),
+        };
         let caption = format!(
             "median {} \u{b5}s, p99 {} \u{b5}s, max {} \u{b5}s; {misses} steps over budget",
             fmt(median),
@@ -175,6 +188,49 @@ impl Figure for SolverTimeFigure<'_> {
                 .legend(move |(x, y)| TriangleMarker::new((x + 12, y), 5, color.filled()));
         }
         draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85)?;
+        if let (Some(strip), Some(iterations)) = (strip, iterations) {
+            draw_iterations(&strip, self.run, iterations)?;
+        }
         Ok(())
     }
+}
+
+/// The strip of solver iterations per step (linear axis), one colour per status.
+fn draw_iterations<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    run: &RunData,
+    iterations: &[f64],
+) -> Drawn<DB> {
+    let log = &run.log;
+    let top = iterations
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(1.0, f64::max);
+    let (t0, t1) = log.time_span_s();
+    let mut chart = ChartBuilder::on(area)
+        .margin_left(16)
+        .margin_right(24)
+        .margin_top(4)
+        .margin_bottom(12)
+        .x_label_area_size(46)
+        .y_label_area_size(100)
+        .build_cartesian_2d(t0..t1, 0.0..top * 1.1)?;
+    chart
+        .configure_mesh()
+        .bold_line_style(GRID)
+        .light_line_style(GRID_LIGHT)
+        .x_desc("time [s]")
+        .y_desc("iterations")
+        .axis_desc_style(font(AXIS_DESC_PX))
+        .label_style(font(LABEL_PX))
+        .x_label_formatter(&tick)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .draw()?;
+    chart.draw_series((0..log.len().min(iterations.len())).filter_map(|k| {
+        let (t, v) = (log.t_s[k], iterations[k]);
+        (t.is_finite() && v.is_finite())
+            .then(|| Circle::new((t, v), 2, status_color(&log.solver_status[k]).filled()))
+    }))?;
+    Ok(())
 }
