@@ -89,8 +89,8 @@ impl SqpSolver {
                 return RunEnd::Converged;
             }
             let done = *iters - first;
-            if realtime
-                && !soft
+            let bounded = realtime && !soft;
+            if bounded
                 && st.acceptable_after_iterations > 0
                 && done >= st.acceptable_after_iterations
                 && self.last_eval.max_violation_m <= st.tolerance_constraint_m
@@ -100,8 +100,7 @@ impl SqpSolver {
             }
             // the budget spent on a (nearly) feasible iterate: it is the answer; an infeasible
             // one goes on (the hard problem may have no feasible point: the soft re-solve)
-            if realtime
-                && !soft
+            if bounded
                 && st.iteration_budget > 0
                 && done >= st.iteration_budget
                 && self.last_eval.max_violation_m <= st.acceptable_factor * st.tolerance_constraint_m
@@ -248,8 +247,9 @@ impl SqpSolver {
         // the real-time limits (acceptable level, iteration budget) bound the solves of the
         // loop, which continue the previous answer; any other start (hover, a guess, the
         // anchors' instances) runs to the tolerances
-        let realtime = self.continuation().is_some();
-        self.init_duals();
+        let continuation = self.continuation();
+        let realtime = continuation.is_some();
+        self.init_duals(continuation);
         let mut iters = 0;
         let hard_limit = match rows {
             RowMode::Soft => self.settings.max_iterations,

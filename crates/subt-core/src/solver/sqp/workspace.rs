@@ -314,20 +314,22 @@ impl SqpSolver {
     /// Starts the slacks and multipliers for the entry guess `u_entry` (rolled out already):
     /// warm when it is the previous answer shifted one stage (as `ocp::shift_warm_start`
     /// makes it) or unchanged, since the previous multipliers fit it; any other guess cold.
+    /// `continuation` is [`SqpSolver::continuation`] of this entry guess.
     #[inline(always)]
-    pub(super) fn init_duals(&mut self) {
-        match self.warm_start() {
+    pub(super) fn init_duals(&mut self, continuation: Option<WarmStart>) {
+        match self.warm_start(continuation) {
             WarmStart::Cold(start) => self.init_cold(start),
             warm => self.init_warm(warm),
         }
     }
 
-    /// How the entry guess `u_entry` relates to the previous answer (see [`WarmStart`]).
+    /// How the entry guess `u_entry` relates to the previous answer (see [`WarmStart`]), given
+    /// its [`SqpSolver::continuation`].
     #[inline(always)]
-    fn warm_start(&self) -> WarmStart {
+    fn warm_start(&self, continuation: Option<WarmStart>) -> WarmStart {
         // the previous duals fit only the same row layout
         let duals_fit = self.settings.warm_start_duals && self.prev_k == self.k();
-        match self.continuation() {
+        match continuation {
             Some(warm) if duals_fit => warm,
             _ => {
                 let hover = self.ocp.input_reference();
