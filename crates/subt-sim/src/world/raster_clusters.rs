@@ -3,6 +3,8 @@
 //! cluster when every beam that could reach it has already hit something nearer. A cluster
 //! keeps its corners once each (its triangles index them), so a sweep moves each corner into
 //! the sensor frame, and takes its direction, once per cluster instead of once per triangle.
+//! Runs of neighbouring clusters form groups with their own box, tested first: far parts of
+//! a tunnel network, hidden behind the near walls, are skipped a group at a time.
 
 /// Triangles per cluster at most. 16 by callgrind's count of a sweep's instructions on the
 /// SubT meshes (straight cave, lava tube, simple_tunnel_02): 4 cost 13-35 % more, 8 4-12 %
@@ -12,27 +14,48 @@ pub(crate) const LEAF_TRIANGLES: usize = 16;
 /// Distinct corners per cluster at most.
 pub(crate) const CLUSTER_VERTICES: usize = 3 * LEAF_TRIANGLES;
 
+/// Clusters per group at most. 16 by callgrind's count of a sweep's instructions (a VLP-16
+/// and an OS0-32 at 60 poses along each path, the calls out of the cast included): against no
+/// groups -8.5 % on simple_tunnel_02, +0.4 % on the lava tube, -0.5 % on the straight cave; 8
+/// and 32 within 0.6 % of 16.
+pub(crate) const GROUP_CLUSTERS: usize = 16;
+
+/// An axis-aligned box, m (world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BoxM {
+    pub lo_m: [f64; 3],
+    pub hi_m: [f64; 3],
+}
+
+impl BoxM {
+    /// Distance from `p` to the box, m (0 inside): a lower bound on every beam's distance to
+    /// what it holds.
+    pub fn distance_m(&self, p: [f64; 3]) -> f64 {
+        let gap = |k: usize| (self.lo_m[k] - p[k]).max(p[k] - self.hi_m[k]).max(0.0);
+        let (x, y, z) = (gap(0), gap(1), gap(2));
+        (x * x + y * y + z * z).sqrt()
+    }
+}
+
 /// A run of triangles `start..end` of [`RasterClusters::triangles`], whose corners are the
 /// cluster's vertices `vertices_start..vertices_end` of [`RasterClusters::vertices_m`], and
 /// their box.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Cluster {
-    pub lo_m: [f64; 3],
-    pub hi_m: [f64; 3],
+    pub bounds: BoxM,
     pub start: u32,
     pub end: u32,
     pub vertices_start: u32,
     pub vertices_end: u32,
 }
 
-impl Cluster {
-    /// Distance from `p` to the box, m (0 inside): a lower bound on every beam's distance to
-    /// the cluster's triangles.
-    pub fn distance_m(&self, p: [f64; 3]) -> f64 {
-        let gap = |k: usize| (self.lo_m[k] - p[k]).max(p[k] - self.hi_m[k]).max(0.0);
-        let (x, y, z) = (gap(0), gap(1), gap(2));
-        (x * x + y * y + z * z).sqrt()
-    }
+/// A run of clusters `start..end` of [`RasterClusters::clusters`] (neighbours in the split's
+/// order) and the box round theirs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Group {
+    pub bounds: BoxM,
+    pub start: u32,
+    pub end: u32,
 }
 
 /// The triangles reordered cluster after cluster: each a triple of indices into its
@@ -42,13 +65,15 @@ pub(crate) struct RasterClusters {
     pub vertices_m: Vec<[f64; 3]>,
     pub triangles: Vec<[u8; 3]>,
     pub clusters: Vec<Cluster>,
+    /// The clusters, `GROUP_CLUSTERS` at a time in order (the last group may hold fewer).
+    pub groups: Vec<Group>,
 }
 
 impl RasterClusters {
     /// Splits of the centroids along the box's longest axis, at the multiple of
     /// `LEAF_TRIANGLES` nearest above the median (so that the leaves are full: fewer
     /// clusters, more corners shared), until at most `LEAF_TRIANGLES` remain: the leaves, in
-    /// order, are the clusters.
+    /// order, are the clusters; then every `GROUP_CLUSTERS` of them in order, a group.
     pub fn build(corners_m: &[[[f64; 3]; 3]]) -> Self {
         const _: () = assert!(CLUSTER_VERTICES <= u8::MAX as usize + 1);
         let centroid = |t: &[[f64; 3]; 3]| [0, 1, 2].map(|k| (t[0][k] + t[1][k] + t[2][k]) / 3.0);
@@ -57,8 +82,23 @@ impl RasterClusters {
             vertices_m: Vec::with_capacity(corners_m.len()),
             triangles: Vec::with_capacity(corners_m.len()),
             clusters: Vec::with_capacity(corners_m.len() / LEAF_TRIANGLES + 1),
+            groups: Vec::new(),
         };
         split(&mut order, corners_m, &mut out);
+        out.groups = out
+            .clusters
+            .chunks(GROUP_CLUSTERS)
+            .enumerate()
+            .map(|(g, run)| {
+                let (lo_m, hi_m) = aabb_m(run.iter().flat_map(|c| [c.bounds.lo_m, c.bounds.hi_m]));
+                let start = (g * GROUP_CLUSTERS) as u32;
+                Group {
+                    bounds: BoxM { lo_m, hi_m },
+                    start,
+                    end: start + run.len() as u32,
+                }
+            })
+            .collect();
         out
     }
 
@@ -103,8 +143,7 @@ fn split(items: &mut [(usize, [f64; 3])], corners_m: &[[[f64; 3]; 3]], out: &mut
             out.triangles.push(triangle);
         }
         out.clusters.push(Cluster {
-            lo_m: lo,
-            hi_m: hi,
+            bounds: BoxM { lo_m: lo, hi_m: hi },
             start: start as u32,
             end: out.triangles.len() as u32,
             vertices_start: vertices_start as u32,
@@ -159,20 +198,30 @@ mod tests {
             }
             for t in cl.start as usize..cl.end as usize {
                 for p in &c.corners_m(cl, t) {
-                    assert!((0..3).all(|k| cl.lo_m[k] <= p[k] && p[k] <= cl.hi_m[k]));
-                    assert_eq!(cl.distance_m(*p), 0.0);
+                    let b = &cl.bounds;
+                    assert!((0..3).all(|k| b.lo_m[k] <= p[k] && p[k] <= b.hi_m[k]));
+                    assert_eq!(b.distance_m(*p), 0.0);
                 }
             }
             (next, next_vertex) = (cl.end, cl.vertices_end);
         }
         assert_eq!(next as usize, corners.len());
-        let cl = c.clusters[0];
-        let out = [
-            cl.hi_m[0] + 3.0,
-            cl.hi_m[1] + 4.0,
-            0.5 * (cl.lo_m[2] + cl.hi_m[2]),
-        ];
-        assert!((cl.distance_m(out) - 5.0).abs() < 1e-12);
+        let b = c.clusters[0].bounds;
+        let out = [b.hi_m[0] + 3.0, b.hi_m[1] + 4.0, 0.5 * (b.lo_m[2] + b.hi_m[2])];
+        assert!((b.distance_m(out) - 5.0).abs() < 1e-12);
+        // the groups: every GROUP_CLUSTERS clusters in order, each box round its clusters'
+        assert_eq!(c.groups.len(), c.clusters.len().div_ceil(GROUP_CLUSTERS));
+        let mut next = 0;
+        for g in &c.groups {
+            assert_eq!(g.start, next);
+            assert!(g.end > g.start && (g.end - g.start) as usize <= GROUP_CLUSTERS);
+            for cl in &c.clusters[g.start as usize..g.end as usize] {
+                let (inner, outer) = (cl.bounds, g.bounds);
+                assert!((0..3).all(|k| outer.lo_m[k] <= inner.lo_m[k] && inner.hi_m[k] <= outer.hi_m[k]));
+            }
+            next = g.end;
+        }
+        assert_eq!(next as usize, c.clusters.len());
     }
 
     #[test]

@@ -4,9 +4,12 @@
 //! triangle, its distance to ~1e-15 relative), at a fraction of the cost.
 //!
 //! Per sweep, the world's triangle clusters (`raster_clusters.rs`: runs of at most 16 nearby
-//! triangles with their box) within range are visited nearest first (to within one of 256
-//! distance buckets: a counting sort); a cluster whose every candidate beam (from its box's
-//! angular bounds) already hit something nearer than the box is skipped. The others' corners
+//! triangles with their box) are visited group by group (16 neighbouring clusters and their
+//! box): the groups within range nearest first (to within one of 256 distance buckets: a
+//! counting sort), in each its clusters within range nearest first; a group or a cluster whose
+//! every candidate beam (from its box's angular bounds) already hit something nearer than the
+//! box is skipped (a group whole: on simple_tunnel_02, where 78 % of the clusters in range were
+//! each skipped one by one, 7 % fewer instructions per sweep). The others' corners
 //! are moved into the sensor frame (`p = R^T (A - o)`) with their directions, once per
 //! cluster (a corner is shared by several of its triangles). Each triangle's conservative
 //! elevation bounds pick its rings, then its azimuth bounds (from its corners' azimuths,
@@ -30,7 +33,7 @@
 //! also keeps a hit within range), so the order of the visits and the skips change the cost
 //! only, never the answer.
 
-use super::raster_clusters::{CLUSTER_VERTICES, LEAF_TRIANGLES};
+use super::raster_clusters::{BoxM, Group, CLUSTER_VERTICES, GROUP_CLUSTERS, LEAF_TRIANGLES};
 use super::world_mesh::BARYCENTRIC_TOLERANCE;
 use super::World;
 use crate::error::SimError;
@@ -244,17 +247,61 @@ impl SweepRaster {
         // a bit per corner of a cluster in a u64, a ring index in a u16
         const _: () = assert!(CLUSTER_VERTICES <= 64);
         let mut corners_seen = [Corner::seen([0.0; 3]); CLUSTER_VERTICES];
-        // nearest cluster first, so that far ones are found hidden behind near walls
+        // nearest group first, so that far ones are found hidden behind near walls
+        self.order_groups(&clusters.groups, origin_world_m, max_range_m);
+        for k in 0..self.order.len() {
+            let (group_near_m, g) = self.order[k];
+            let group = &clusters.groups[g as usize];
+            if self.visible(r, o, &group.bounds, group_near_m).is_none() {
+                continue; // every beam that could reach the group already hit nearer
+            }
+            // its clusters within range, nearest first (at most GROUP_CLUSTERS: a sort in place)
+            let mut near = [(0.0, 0); GROUP_CLUSTERS];
+            let mut count = 0;
+            for i in group.start..group.end {
+                let d = clusters.clusters[i as usize].bounds.distance_m(origin_world_m);
+                if d <= max_range_m {
+                    near[count] = (d, i);
+                    count += 1;
+                }
+            }
+            let near = &mut near[..count];
+            near.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+            for &(near_m, i) in near.iter() {
+                let cl = &clusters.clusters[i as usize];
+                let Some(clear_of_axis) = self.visible(r, o, &cl.bounds, near_m) else {
+                    continue; // likewise for the cluster
+                };
+                let world_corners =
+                    &clusters.vertices_m[cl.vertices_start as usize..cl.vertices_end as usize];
+                for (k, w) in world_corners.iter().enumerate() {
+                    corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
+                }
+                let triangles = &clusters.triangles[cl.start as usize..cl.end as usize];
+                self.draw_cluster(triangles, &mut corners_seen[..world_corners.len()], clear_of_axis);
+            }
+        }
+        for d in &mut self.depth_m {
+            if *d == unset {
+                *d = f64::INFINITY;
+            }
+        }
+    }
+
+    /// The groups within `max_range_m` of `origin_world_m` into [`SweepRaster::order`] with
+    /// their distance, nearest first to within one of 256 distance buckets (a counting sort:
+    /// the order only changes what is skipped).
+    #[inline(always)]
+    fn order_groups(&mut self, groups: &[Group], origin_world_m: [f64; 3], max_range_m: f64) {
         self.in_range.clear();
         let mut far_m: f64 = 0.0;
-        for (i, cl) in clusters.clusters.iter().enumerate() {
-            let d = cl.distance_m(origin_world_m);
+        for (i, g) in groups.iter().enumerate() {
+            let d = g.bounds.distance_m(origin_world_m);
             if d <= max_range_m {
                 self.in_range.push((d, i as u32));
                 far_m = far_m.max(d);
             }
         }
-        // a counting sort into distance buckets: the order only changes what is skipped
         const BUCKETS: usize = 256;
         let per_m = (BUCKETS - 1) as f64 / far_m.max(1e-9);
         let bucket = |d: f64| (d * per_m) as usize; // d in [0, far]: 0..=BUCKETS - 1
@@ -272,63 +319,59 @@ impl SweepRaster {
             self.order[start[b] as usize] = (d, i);
             start[b] += 1;
         }
-        for k in 0..self.order.len() {
-            let (near_m, i) = self.order[k];
-            let cl = clusters.clusters[i as usize];
-            let (lo, hi) = sensor_box(r, o, cl.lo_m, cl.hi_m);
-            let (bounds, clear_of_axis) = box_bounds(lo, hi);
-            let (rings, cols) = self.candidates(bounds);
-            if !self.any_beyond(rings, cols, near_m) {
-                continue; // every beam that could reach the cluster already hit nearer
+    }
+
+    /// `None` if every beam that could reach the box (world frame; `near_m` its distance
+    /// from the sensor) already hit something nearer, else whether the box is clear of the
+    /// sensor's z axis ([`box_bounds`]).
+    #[inline(always)]
+    fn visible(&self, r: &[[f64; 3]; 3], o: [f64; 3], b: &BoxM, near_m: f64) -> Option<bool> {
+        let (lo, hi) = sensor_box(r, o, b.lo_m, b.hi_m);
+        let (bounds, clear_of_axis) = box_bounds(lo, hi);
+        let (rings, cols) = self.candidates(bounds);
+        self.any_beyond(rings, cols, near_m).then_some(clear_of_axis)
+    }
+
+    /// Rasterizes a cluster's `triangles` (indices into `corners_seen`, its corners as seen
+    /// from the sensor, azimuths not yet found).
+    #[inline(always)]
+    fn draw_cluster(&mut self, triangles: &[[u8; 3]], corners_seen: &mut [Corner], clear_of_axis: bool) {
+        if !clear_of_axis {
+            for c in corners_seen.iter_mut() {
+                c.find_azimuth();
             }
-            let world_corners = &clusters.vertices_m[cl.vertices_start as usize..cl.vertices_end as usize];
-            let triangles = &clusters.triangles[cl.start as usize..cl.end as usize];
-            for (k, w) in world_corners.iter().enumerate() {
-                corners_seen[k] = Corner::seen(to_sensor(r, o, *w));
+            for &tri in triangles {
+                self.rasterize_near(tri.map(|k| &corners_seen[usize::from(k)]));
             }
-            if clear_of_axis {
-                // every triangle's rings first (no pole or edge tests: see
-                // `clear_elevation_bounds`), then the triangles with any: a test is then not at
-                // the end of its own chain of dependent arithmetic, and only their corners need
-                // an azimuth
-                let mut rings = [(0u16, 0u16); LEAF_TRIANGLES];
-                let mut used = 0u64;
-                for (t, &[i, j, k]) in triangles.iter().enumerate() {
-                    let seen = [
-                        &corners_seen[usize::from(i)],
-                        &corners_seen[usize::from(j)],
-                        &corners_seen[usize::from(k)],
-                    ];
-                    let within = self.rings_within(clear_elevation_bounds(seen));
-                    rings[t] = (within.start as u16, within.end as u16);
-                    if !within.is_empty() {
-                        used |= (1 << i) | (1 << j) | (1 << k);
-                    }
-                }
-                while used != 0 {
-                    let k = used.trailing_zeros() as usize;
-                    used &= used - 1;
-                    corners_seen[k].find_azimuth();
-                }
-                for (&tri, &(first, end)) in triangles.iter().zip(&rings) {
-                    if first < end {
-                        let [i, j, k] = [usize::from(tri[0]), usize::from(tri[1]), usize::from(tri[2])];
-                        let seen = [&corners_seen[i], &corners_seen[j], &corners_seen[k]];
-                        self.fill(seen, usize::from(first)..usize::from(end), true);
-                    }
-                }
-            } else {
-                for c in &mut corners_seen[..world_corners.len()] {
-                    c.find_azimuth();
-                }
-                for &tri in triangles {
-                    self.rasterize_near(tri.map(|k| &corners_seen[usize::from(k)]));
-                }
+            return;
+        }
+        // every triangle's rings first (no pole or edge tests: see `clear_elevation_bounds`),
+        // then the triangles with any: a test is then not at the end of its own chain of
+        // dependent arithmetic, and only their corners need an azimuth
+        let mut rings = [(0u16, 0u16); LEAF_TRIANGLES];
+        let mut used = 0u64;
+        for (t, &[i, j, k]) in triangles.iter().enumerate() {
+            let seen = [
+                &corners_seen[usize::from(i)],
+                &corners_seen[usize::from(j)],
+                &corners_seen[usize::from(k)],
+            ];
+            let within = self.rings_within(clear_elevation_bounds(seen));
+            rings[t] = (within.start as u16, within.end as u16);
+            if !within.is_empty() {
+                used |= (1 << i) | (1 << j) | (1 << k);
             }
         }
-        for d in &mut self.depth_m {
-            if *d == unset {
-                *d = f64::INFINITY;
+        while used != 0 {
+            let k = used.trailing_zeros() as usize;
+            used &= used - 1;
+            corners_seen[k].find_azimuth();
+        }
+        for (&tri, &(first, end)) in triangles.iter().zip(&rings) {
+            if first < end {
+                let [i, j, k] = [usize::from(tri[0]), usize::from(tri[1]), usize::from(tri[2])];
+                let seen = [&corners_seen[i], &corners_seen[j], &corners_seen[k]];
+                self.fill(seen, usize::from(first)..usize::from(end), true);
             }
         }
     }
