@@ -63,6 +63,9 @@ pub struct SweepRaster {
     column_sin: Vec<f64>,
     /// Nearest hit per beam, m (`INFINITY`: none within range), after [`SweepRaster::cast`].
     depth_m: Vec<f64>,
+    /// `columns / 2 pi` and `2 columns` (as f64), for [`SweepRaster::columns_within`].
+    columns_per_rad: f64,
+    two_turns_columns: f64,
 }
 
 impl SweepRaster {
@@ -124,6 +127,8 @@ impl SweepRaster {
             columns,
             directions_sensor,
             depth_m: vec![f64::INFINITY; n],
+            columns_per_rad: columns as f64 / std::f64::consts::TAU,
+            two_turns_columns: 2.0 * columns as f64,
         })
     }
 
@@ -487,7 +492,10 @@ impl SweepRaster {
             // less one); the margin of the buckets covers the rounding here
             let x = if x > -1.0 { x } else { -1.0 };
             let x = if x < 1.0 { x } else { 1.0 };
-            let b = ((x + 1.0) * RING_BUCKETS_PER_UNIT) as i32 as usize;
+            let b = (x + 1.0) * RING_BUCKETS_PER_UNIT;
+            // SAFETY: `x` is in [-1, 1] (not NaN), so `b` is in [0, 2048]: an exact `u32`
+            // (the saturating `as` spent its checks on every triangle's two bounds)
+            let b = unsafe { b.to_int_unchecked::<u32>() } as usize;
             self.rings_below_bucket[b] as usize
         };
         // past the last ring only by a bound above every sine (NaN stays NaN: no ring)
@@ -517,14 +525,23 @@ impl SweepRaster {
         // the rounding of `y` and of the columns' azimuths, far below a column
         const EPS: f64 = 1e-6;
         let n = self.columns as i64;
-        let per_rad = self.columns as f64 / std::f64::consts::TAU;
-        let first = ((lo - MARGIN) * per_rad - EPS + 2.0 * n as f64) as i64 - 2 * n + 1;
-        let last = ((hi + MARGIN) * per_rad + EPS + 2.0 * n as f64) as i64 - 2 * n;
+        let (per_rad, two_turns) = (self.columns_per_rad, self.two_turns_columns);
+        let first = ((lo - MARGIN) * per_rad - EPS + two_turns) as i64 - 2 * n + 1;
+        let last = ((hi + MARGIN) * per_rad + EPS + two_turns) as i64 - 2 * n;
         if last - first + 1 >= n {
             ColumnSpan::All
         } else {
+            // `first` is within a turn below 0 or above (the azimuths are within [-2 pi, pi]):
+            // one turn added without a branch, not `rem_euclid`'s integer division (one per
+            // triangle drawn, tens of cycles each), unless it is not
+            let wrapped = first + n * i64::from(first < 0);
+            let start = if (0..n).contains(&wrapped) {
+                wrapped
+            } else {
+                first.rem_euclid(n)
+            };
             ColumnSpan::Span {
-                first: first.rem_euclid(n) as usize,
+                first: start as usize,
                 count: (last - first + 1) as usize,
             }
         }
