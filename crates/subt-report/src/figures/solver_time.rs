@@ -216,15 +216,9 @@ fn draw_iterations<DB: DrawingBackend>(
         .x_label_area_size(46)
         .y_label_area_size(100)
         .build_cartesian_2d(t0..t1, 0.0..top * 1.1)?;
-    chart
-        .configure_mesh()
-        .bold_line_style(GRID)
-        .light_line_style(GRID_LIGHT)
+    mesh(&mut chart)
         .x_desc("time [s]")
         .y_desc("iterations")
-        .axis_desc_style(font(AXIS_DESC_PX))
-        .label_style(font(LABEL_PX))
-        .x_label_formatter(&tick)
         .y_label_formatter(&|v| format!("{v:.0}"))
         .draw()?;
     chart.draw_series((0..log.len().min(iterations.len())).filter_map(|k| {
