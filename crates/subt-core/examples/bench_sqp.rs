@@ -85,7 +85,13 @@ fn summary(label: &str, rows: &[(&str, bool, Row)], refs_viol: &[f64]) {
         let it: Vec<f64> = picked.iter().map(|(_, r, _)| r.iters as f64).collect();
         let ok = picked
             .iter()
-            .filter(|(_, r, f)| *f && r.gap <= 1e-4 && r.viol <= 1e-4 && r.status == SolveStatus::Converged)
+            // `testing::anchor_check`'s criterion: an accurate answer stopped at the acceptable
+            // level (a warm solve continuing the shifted answer) counts like a converged one
+            .filter(|(_, r, f)| {
+                *f && r.gap <= 1e-4
+                    && r.viol <= 1e-4
+                    && matches!(r.status, SolveStatus::Converged | SolveStatus::Acceptable)
+            })
             .count();
         let nf = picked.iter().filter(|(_, _, f)| *f).count();
         let inf_ok = picked
