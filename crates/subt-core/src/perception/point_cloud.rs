@@ -149,7 +149,10 @@ fn levelling_matrix(l: Levelling) -> [[f64; 3]; 3] {
 /// the exact one (tests: `cloud_to_scan_equals_the_exact_binning`). In
 /// `examples/bench_cloud.rs` this took the 32 x 1024 cloud from 228 to 139 us (median), the
 /// 16 x 1800 one from 350 to 145 us, the 32 x 1024 one shuffled (unorganized) from 507 to
-/// 407-459 us.
+/// 407-459 us. The points go eight at a time, first levelled and classified without a
+/// branch (vector code, compiled for AVX2 where the CPU has it), then the chunk's band points
+/// into their bins: 188 -> 125 us, 203 -> 143 us and 737 -> 404 us (medians of three
+/// alternate runs, same host), the same results to the bit (the same test).
 ///
 /// # Errors
 /// [`CloudError`]: an empty cloud, no valid point, a bad `range_max_m`, offset or levelling.
@@ -186,62 +189,29 @@ pub fn cloud_to_scan(
     if out.edges.0.len() != bins + 1 {
         out.edges = BinEdges::new(bins); // only when `out` was made for another cloud_bins
     }
-    let edges = &out.edges;
-    let ranges = &mut out.scan.ranges[..];
     let m = levelling_matrix(levelling);
-    let [ox, oy, oz] = cloud.sensor_offset_m;
-    let (zlo, zhi) = (settings.cloud_band_min_z_m, settings.cloud_band_max_z_m);
-    let r2_min = settings.cloud_range_min_m * settings.cloud_range_min_m;
-    let r2_max = range_max_m * range_max_m;
-    let foot2 = settings.cloud_footprint_radius_m * settings.cloud_footprint_radius_m;
-    let (mut roof_m, mut floor_m) = (f64::INFINITY, f64::INFINITY);
-    let (mut valid, mut band) = (0, 0);
-    let per_rad = 1.0 / inc;
-    let margin_bins = bin_margin(per_rad);
-    let mut last_bin = 0;
-    for p in cloud.points_m {
-        let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
-        let r2 = sx * sx + sy * sy + sz * sz;
-        // NaN fails both comparisons.
-        if !(r2 >= r2_min && r2 <= r2_max) {
-            continue;
-        }
-        valid += 1;
-        let [bx, by, bz] = [sx + ox, sy + oy, sz + oz];
-        let x = m[0][0] * bx + m[0][1] * by + m[0][2] * bz;
-        let y = m[1][0] * bx + m[1][1] * by + m[1][2] * bz;
-        let z = m[2][0] * bx + m[2][1] * by + m[2][2] * bz;
-        let h2 = x * x + y * y;
-        if z >= zlo && z <= zhi {
-            band += 1;
-            // A ring's points come in azimuth order: most fall in the previous point's bin
-            // or the next one; the others take the fast atan2.
-            let k = if edges.contains(last_bin, x, y) {
-                last_bin
-            } else if edges.contains(last_bin + 1, x, y) {
-                last_bin + 1
-            } else {
-                azimuth_bin(y, x, per_rad, margin_bins, bins)
-            };
-            last_bin = k;
-            let bin = &mut ranges[k];
-            if h2 < *bin {
-                *bin = h2;
-            }
-        } else if h2 <= foot2 {
-            if z > zhi {
-                roof_m = roof_m.min(z);
-            } else {
-                floor_m = floor_m.min(-z);
-            }
-        }
-    }
+    let frame = Frame {
+        m,
+        offset_m: cloud.sensor_offset_m,
+        band_z_m: (settings.cloud_band_min_z_m, settings.cloud_band_max_z_m),
+        r2_min: settings.cloud_range_min_m * settings.cloud_range_min_m,
+        r2_max: range_max_m * range_max_m,
+        foot2: settings.cloud_footprint_radius_m * settings.cloud_footprint_radius_m,
+        per_rad: 1.0 / inc,
+        bins,
+    };
+    let Reduced {
+        valid,
+        band,
+        roof_m,
+        floor_m,
+    } = reduce(cloud.points_m, &frame, &out.edges, &mut out.scan.ranges);
     if valid == 0 {
         return Err(CloudError::NoValidPoints {
             points: cloud.points_m.len(),
         });
     }
-    for r in ranges.iter_mut() {
+    for r in out.scan.ranges.iter_mut() {
         *r = r.sqrt(); // inf stays inf: no return in the bin
     }
     let plane = |normal, d: f64| {
@@ -255,6 +225,135 @@ pub fn cloud_to_scan(
     out.valid_points = valid;
     out.band_points = band;
     Ok(())
+}
+
+/// What [`reduce`] needs of the cloud's frame and the settings.
+struct Frame {
+    m: [[f64; 3]; 3],
+    offset_m: [f64; 3],
+    band_z_m: (f64, f64),
+    r2_min: f64,
+    r2_max: f64,
+    foot2: f64,
+    per_rad: f64,
+    bins: usize,
+}
+
+/// [`reduce`]'s counts and the roof's and the floor's nearest distances (`inf`: none).
+struct Reduced {
+    valid: usize,
+    band: usize,
+    roof_m: f64,
+    floor_m: f64,
+}
+
+/// Points handled together by [`reduce_points`]: first all of them without a branch
+/// (levelled, classified; a loop the compiler turns into vector code), then the band's
+/// points of the chunk one by one into their bins.
+const CHUNK: usize = 8;
+
+/// The loop of [`cloud_to_scan`] over every point: the squared horizontal distances into
+/// `ranges` (each bin's least), the counts and the roof and floor distances.
+fn reduce(points: &[[f32; 3]], f: &Frame, edges: &BinEdges, ranges: &mut [f64]) -> Reduced {
+    #[cfg(target_arch = "x86_64")]
+    if crate::cpu::has_avx2_set() {
+        // SAFETY: the CPU has every feature the function is compiled for (`has_avx2_set`).
+        return unsafe { reduce_avx2(points, f, edges, ranges) };
+    }
+    reduce_points(points, f, edges, ranges)
+}
+
+/// [`reduce_points`] compiled for AVX2 (and BMI1/2, LZCNT, POPCNT; not FMA: the same bits).
+///
+/// # Safety
+/// The CPU must have those features.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn reduce_avx2(points: &[[f32; 3]], f: &Frame, edges: &BinEdges, ranges: &mut [f64]) -> Reduced {
+    reduce_points(points, f, edges, ranges)
+}
+
+/// The body of [`reduce`], inlined into each of its compilations. Every value is what the
+/// one-point-at-a-time loop computed (the same operations in the same order; a minimum does
+/// not depend on the order it is taken in), only the branches are gone from the first pass.
+#[inline(always)]
+fn reduce_points(points: &[[f32; 3]], f: &Frame, edges: &BinEdges, ranges: &mut [f64]) -> Reduced {
+    let (zlo, zhi) = f.band_z_m;
+    let [ox, oy, oz] = f.offset_m;
+    let m = &f.m;
+    let margin_bins = bin_margin(f.per_rad);
+    let (mut valid, mut band) = ([0u32; CHUNK], 0usize);
+    let (mut roof, mut floor) = ([f64::INFINITY; CHUNK], [f64::INFINITY; CHUNK]);
+    let mut last_bin = 0;
+    let mut chunks = points.chunks_exact(CHUNK);
+    let mut tail = [[f32::NAN; 3]; CHUNK]; // the last points, padded with no-returns
+    let rest = chunks.remainder();
+    tail[..rest.len()].copy_from_slice(rest);
+    for chunk in chunks
+        .by_ref()
+        .map(|c| <&[[f32; 3]; CHUNK]>::try_from(c).unwrap())
+        .chain([&tail])
+    {
+        let (mut xs, mut ys, mut h2s) = ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+        let mut in_band = [false; CHUNK];
+        for j in 0..CHUNK {
+            let p = chunk[j];
+            let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
+            let r2 = sx * sx + sy * sy + sz * sz;
+            // NaN fails both comparisons.
+            let ok = (r2 >= f.r2_min) & (r2 <= f.r2_max);
+            let [bx, by, bz] = [sx + ox, sy + oy, sz + oz];
+            let x = m[0][0] * bx + m[0][1] * by + m[0][2] * bz;
+            let y = m[1][0] * bx + m[1][1] * by + m[1][2] * bz;
+            let z = m[2][0] * bx + m[2][1] * by + m[2][2] * bz;
+            let h2 = x * x + y * y;
+            let within = (z >= zlo) & (z <= zhi);
+            let foot = ok & !within & (h2 <= f.foot2);
+            // a valid point's coordinates are finite: these minima never meet a NaN
+            roof[j] = fast_min(roof[j], if foot & (z > zhi) { z } else { f64::INFINITY });
+            floor[j] = fast_min(floor[j], if foot & (z < zlo) { -z } else { f64::INFINITY });
+            valid[j] += u32::from(ok);
+            in_band[j] = ok & within;
+            (xs[j], ys[j], h2s[j]) = (x, y, h2);
+        }
+        for j in 0..CHUNK {
+            if !in_band[j] {
+                continue;
+            }
+            band += 1;
+            let (x, y) = (xs[j], ys[j]);
+            // A ring's points come in azimuth order: most fall in the previous point's bin
+            // or the next one; the others take the fast atan2.
+            let k = if edges.contains(last_bin, x, y) {
+                last_bin
+            } else if edges.contains(last_bin + 1, x, y) {
+                last_bin + 1
+            } else {
+                azimuth_bin(y, x, f.per_rad, margin_bins, f.bins)
+            };
+            last_bin = k;
+            let bin = &mut ranges[k];
+            if h2s[j] < *bin {
+                *bin = h2s[j];
+            }
+        }
+    }
+    Reduced {
+        valid: valid.iter().map(|&v| v as usize).sum(),
+        band,
+        roof_m: roof.iter().fold(f64::INFINITY, |a, &b| fast_min(a, b)),
+        floor_m: floor.iter().fold(f64::INFINITY, |a, &b| fast_min(a, b)),
+    }
+}
+
+/// `min(a, b)` as one instruction (`b` if either is NaN; never met here).
+#[inline(always)]
+fn fast_min(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
 }
 
 /// What [`planes_from_cloud`] pushed.
@@ -294,30 +393,50 @@ mod tests {
     use super::*;
     use crate::rng::SimRng;
 
-    /// The exact reduction's scan (every band point binned by `atan2`), the reference of
-    /// `cloud_to_scan`'s fast binning: the same arithmetic otherwise.
-    fn exact_ranges(cloud: &PointCloud<'_>, s: &PerceptionSettings, l: Levelling) -> Vec<f64> {
+    /// The exact reduction (every band point binned by `atan2`, one point at a time as the
+    /// reduction was first written), the reference of `cloud_to_scan`'s fast binning and
+    /// chunked loop: the scan's ranges, the valid and band counts, the roof and the floor.
+    fn exact_reduction(
+        cloud: &PointCloud<'_>,
+        s: &PerceptionSettings,
+        l: Levelling,
+    ) -> (Vec<f64>, usize, usize, f64, f64) {
         let bins = s.cloud_bins;
         let per_rad = bins as f64 / TAU;
         let m = levelling_matrix(l);
         let [ox, oy, oz] = cloud.sensor_offset_m;
         let mut ranges = vec![f64::INFINITY; bins];
+        let (mut valid, mut band, mut roof, mut floor) = (0, 0, f64::INFINITY, f64::INFINITY);
         for p in cloud.points_m {
             let [sx, sy, sz] = [p[0] as f64, p[1] as f64, p[2] as f64];
             let r2 = sx * sx + sy * sy + sz * sz;
             if !(r2 >= s.cloud_range_min_m.powi(2) && r2 <= cloud.range_max_m.powi(2)) {
                 continue;
             }
+            valid += 1;
             let [bx, by, bz] = [sx + ox, sy + oy, sz + oz];
             let x = m[0][0] * bx + m[0][1] * by + m[0][2] * bz;
             let y = m[1][0] * bx + m[1][1] * by + m[1][2] * bz;
             let z = m[2][0] * bx + m[2][1] * by + m[2][2] * bz;
             if z >= s.cloud_band_min_z_m && z <= s.cloud_band_max_z_m {
+                band += 1;
                 let k = azimuth_bin_exact(y, x, per_rad).min(bins - 1);
                 ranges[k] = ranges[k].min(x * x + y * y);
+            } else if x * x + y * y <= s.cloud_footprint_radius_m.powi(2) {
+                if z > s.cloud_band_max_z_m {
+                    roof = roof.min(z);
+                } else {
+                    floor = floor.min(-z);
+                }
             }
         }
-        ranges.iter().map(|r| r.sqrt()).collect()
+        (
+            ranges.iter().map(|r| r.sqrt()).collect(),
+            valid,
+            band,
+            roof,
+            floor,
+        )
     }
 
     /// On random clouds, organized (rings in azimuth order, clockwise or counter-clockwise,
@@ -326,6 +445,7 @@ mod tests {
     #[test]
     fn cloud_to_scan_equals_the_exact_binning() {
         let mut rng = SimRng::new(11, 3);
+        let (mut roofs, mut floors) = (0, 0);
         for bins in [8, 360, 720, 4096] {
             let s = PerceptionSettings {
                 cloud_bins: bins,
@@ -336,7 +456,7 @@ mod tests {
                 let (rings, cols) = (8 + trial % 9, 64 + 97 * trial);
                 let sign = if trial % 2 == 0 { 1.0 } else { -1.0 };
                 let on_edges = trial % 3 == 0;
-                let mut pts = Vec::with_capacity(rings * cols);
+                let mut pts = Vec::with_capacity(rings * cols + 64);
                 for ring in 0..rings {
                     let el = (-0.4 + 0.8 * ring as f64 / rings as f64) + rng.normal(0.01);
                     for col in 0..cols {
@@ -354,6 +474,12 @@ mod tests {
                         }
                     }
                 }
+                // and some above and below the band over the footprint (roof and floor)
+                let n = pts.len() % CHUNK + 8 * trial; // every length modulo the chunk
+                for _ in 0..n {
+                    let p = [rng.normal(0.5), rng.normal(0.5), 4.0 * rng.uniform() - 2.0];
+                    pts.push(p.map(|v| v as f32));
+                }
                 if trial % 4 == 3 {
                     for i in (1..pts.len()).rev() {
                         pts.swap(i, (rng.uniform() * (i + 1) as f64) as usize % (i + 1));
@@ -369,10 +495,43 @@ mod tests {
                     range_max_m: 50.0,
                 };
                 cloud_to_scan(&cloud, &s, l, &mut out).unwrap();
-                let exact = exact_ranges(&cloud, &s, l);
+                let (exact, valid, band, roof, floor) = exact_reduction(&cloud, &s, l);
                 assert_eq!(out.scan.ranges, exact, "bins {bins}, trial {trial}");
                 assert!(out.scan.ranges.iter().any(|r| r.is_finite()));
+                assert_eq!(
+                    (out.valid_points, out.band_points),
+                    (valid, band),
+                    "trial {trial}"
+                );
+                assert_eq!(out.roof.map(|p| p.distance_m), roof.is_finite().then_some(roof));
+                assert_eq!(
+                    out.floor.map(|p| p.distance_m),
+                    floor.is_finite().then_some(floor)
+                );
+                roofs += usize::from(roof.is_finite());
+                floors += usize::from(floor.is_finite());
+                // the portable compilation of the loop gives the same as the one run here
+                let mut ranges = vec![f64::INFINITY; bins];
+                let frame = Frame {
+                    m: levelling_matrix(l),
+                    offset_m: cloud.sensor_offset_m,
+                    band_z_m: (s.cloud_band_min_z_m, s.cloud_band_max_z_m),
+                    r2_min: s.cloud_range_min_m.powi(2),
+                    r2_max: cloud.range_max_m.powi(2),
+                    foot2: s.cloud_footprint_radius_m.powi(2),
+                    per_rad: 1.0 / (TAU / bins as f64), // as cloud_to_scan makes it
+                    bins,
+                };
+                let portable = reduce_points(&pts, &frame, &out.edges, &mut ranges);
+                let sq: Vec<f64> = ranges.iter().map(|r| r.sqrt()).collect();
+                assert_eq!(sq, out.scan.ranges);
+                assert_eq!((portable.valid, portable.band), (valid, band));
+                assert_eq!((portable.roof_m, portable.floor_m), (roof, floor));
             }
         }
+        assert!(
+            roofs > 40 && floors > 40,
+            "roofs {roofs}, floors {floors} of 80 clouds"
+        );
     }
 }
