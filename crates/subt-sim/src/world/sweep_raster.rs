@@ -161,8 +161,31 @@ impl SweepRaster {
     /// Each beam's point `t d` (sensor frame, f32) from its distance `t` of
     /// [`SweepRaster::depths_mut`] (`NaN` where `t` is not finite), ring after ring, into the
     /// first `rings x columns` of `out`: the products of [`SweepRaster::for_each_beam`]'s
-    /// directions, in one loop per ring without a call.
+    /// directions, in one loop per ring without a call (compiled for AVX2 too, like
+    /// [`SweepRaster::cast`]: a third of the instructions, the same bits).
     pub fn points_into(&self, out: &mut [[f32; 3]]) {
+        #[cfg(target_arch = "x86_64")]
+        if subt_core::cpu::has_avx2_set() {
+            // SAFETY: the CPU has every feature the function is compiled for (`has_avx2_set`).
+            unsafe { self.points_into_avx2(out) };
+            return;
+        }
+        self.points_into_portable(out);
+    }
+
+    /// [`SweepRaster::points_into`] compiled for AVX2 (and BMI1/2, LZCNT, POPCNT; not FMA).
+    ///
+    /// # Safety
+    /// The CPU must have those features.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn points_into_avx2(&self, out: &mut [[f32; 3]]) {
+        self.points_into_portable(out);
+    }
+
+    /// The body of [`SweepRaster::points_into`], inlined into each of its compilations.
+    #[inline(always)]
+    fn points_into_portable(&self, out: &mut [[f32; 3]]) {
         let rows = self.depth_m.chunks_exact(self.columns);
         let out_rows = out.chunks_exact_mut(self.columns);
         for (((&se, &ce), depth), out) in self.ring_sin.iter().zip(&self.ring_cos).zip(rows).zip(out_rows) {
@@ -1227,6 +1250,10 @@ mod tests {
         raster.points_into(&mut points);
         let bits = |p: &[[f32; 3]]| p.iter().flat_map(|q| q.map(f32::to_bits)).collect::<Vec<u32>>();
         assert_eq!(bits(&points), bits(&expected));
+        // the portable compilation too (the dispatch above takes AVX2 where the CPU has it)
+        let mut portable = vec![[0.0f32; 3]; expected.len()];
+        raster.points_into_portable(&mut portable);
+        assert_eq!(bits(&portable), bits(&expected));
         assert!(
             points.iter().filter(|p| p[0].is_finite()).count() > points.len() / 2,
             "mostly hits"
