@@ -231,6 +231,34 @@ impl SplitMix64 {
     pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.uniform()
     }
+
+    /// [`Bits64::ziggurat_normal`] of the generator at `state`, by value: the sample and the
+    /// state after it (the same draws, the same bits). For a loop of draws: its state stays
+    /// a register, where a `&mut` generator, whose address the rare slow path takes, is
+    /// stored and loaded again on every draw's chain of dependent instructions.
+    #[inline(always)]
+    pub fn ziggurat_normal_at(state: u64, std: f64) -> (f64, u64) {
+        if !(std > 0.0) {
+            return (0.0, state);
+        }
+        let state = state.wrapping_add(SPLITMIX64_GAMMA);
+        let (i, u, x) = ziggurat_point(splitmix64_mix(state));
+        if x.abs() < ZIG_X[i + 1] {
+            return (std * x, state);
+        }
+        let (x, state) = beyond_rectangle_at(state, i, u, x);
+        (std * x, state)
+    }
+}
+
+/// [`Bits64::ziggurat_beyond_rectangle`] of a [`SplitMix64`] at `state`, by value (see
+/// [`SplitMix64::ziggurat_normal_at`]).
+#[cold]
+#[inline(never)]
+fn beyond_rectangle_at(state: u64, i: usize, u: f64, x: f64) -> (f64, u64) {
+    let mut g = SplitMix64(state);
+    let x = g.ziggurat_beyond_rectangle(i, u, x);
+    (x, g.0)
 }
 
 #[cfg(test)]
@@ -296,6 +324,20 @@ mod tests {
             assert!(ZIG_X[i + 1] < ZIG_X[i] && (ZIG_F[i] - f(ZIG_X[i])).abs() < 1e-15);
         }
         assert_eq!((ZIG_X[256], ZIG_F[256]), (0.0, 1.0));
+    }
+
+    #[test]
+    fn ziggurat_normal_by_value_is_the_same_stream() {
+        // through the slow paths too (wedges and tail: 1.2 % of draws) and a zero std
+        let mut g = SplitMix64(0xdead_beef);
+        let mut state = g.0;
+        for k in 0..200_000 {
+            let std = if k % 7 == 0 { 0.0 } else { 0.015 };
+            let (x, next) = SplitMix64::ziggurat_normal_at(state, std);
+            assert_eq!(x.to_bits(), g.ziggurat_normal(std).to_bits(), "draw {k}");
+            state = next;
+            assert_eq!(state, g.0, "draw {k}");
+        }
     }
 
     #[test]

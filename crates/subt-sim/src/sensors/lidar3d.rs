@@ -278,22 +278,28 @@ fn sweep_into(
     // First each beam's range in place (NaN: no return), the draws beam after beam; then the
     // points, a loop without draws or calls: one loop for both kept every value it needed
     // across the noise's rare slow path (its calls to `exp` and `ln`) in memory.
-    let mut local = rng.clone(); // in a register, not written back per draw
+    // the generator's state by value: a register (a `&mut` generator lived in memory, its
+    // store and load on every draw's dependency chain)
+    let mut state = rng.0;
     for t in raster.depths_mut() {
         // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
         // `t < inf` is `t.is_finite()` here (`t >= range_min_m` already excludes NaN).
         let range = if *t >= s.range_min_m && *t < f64::INFINITY {
-            let noisy = *t + local.ziggurat_normal(s.range_noise_std_m);
+            let (noise, next) = SplitMix64::ziggurat_normal_at(state, s.range_noise_std_m);
+            state = next;
+            let noisy = *t + noise;
             (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
         } else {
             None
         };
-        let dropped = local.chance(s.dropout_probability); // no draw at 0
+        let mut g = SplitMix64(state);
+        let dropped = g.chance(s.dropout_probability); // no draw at 0
+        state = g.0;
         *t = match range {
             Some(t) if !dropped => t,
             _ => f64::NAN,
         };
     }
-    *rng = local;
+    rng.0 = state;
     raster.points_into(points);
 }
