@@ -238,16 +238,17 @@ impl SplitMix64 {
     /// stored and loaded again on every draw's chain of dependent instructions.
     #[inline(always)]
     pub fn ziggurat_normal_at(state: u64, std: f64) -> (f64, u64) {
-        if !(std > 0.0) {
-            return (0.0, state);
+        if std > 0.0 {
+            let state = state.wrapping_add(SPLITMIX64_GAMMA);
+            let (i, u, x) = ziggurat_point(splitmix64_mix(state));
+            if x.abs() < ZIG_X[i + 1] {
+                return (std * x, state);
+            }
+            let (x, state) = beyond_rectangle_at(state, i, u, x);
+            (std * x, state)
+        } else {
+            (0.0, state) // no draw, as `ziggurat_normal`
         }
-        let state = state.wrapping_add(SPLITMIX64_GAMMA);
-        let (i, u, x) = ziggurat_point(splitmix64_mix(state));
-        if x.abs() < ZIG_X[i + 1] {
-            return (std * x, state);
-        }
-        let (x, state) = beyond_rectangle_at(state, i, u, x);
-        (std * x, state)
     }
 }
 
