@@ -462,25 +462,15 @@ impl SweepRaster {
     /// The beams of ring row `row`, columns `lo..hi`, against one triangle: `pqr` the edge
     /// planes' coefficients for the ring (`s_i = cos a p_i + sin a q_i + r_i`).
     #[inline(always)]
-    fn fill_run(&mut self, row: usize, lo: usize, hi: usize, [p, q, r]: [[f64; 3]; 3], abs_det: f64) {
-        // indexed over three slices of one length: no bounds checks, several lanes a time
-        let n = hi - lo;
-        let (cos_a, sin_a) = (&self.column_cos[lo..hi][..n], &self.column_sin[lo..hi][..n]);
-        let depth = &mut self.depth_m[row + lo..row + hi][..n];
-        for j in 0..n {
-            let (ca, sa) = (cos_a[j], sin_a[j]);
-            let s1 = ca * p[0] + sa * q[0] + r[0];
-            let s2 = ca * p[1] + sa * q[1] + r[1];
-            let s3 = ca * p[2] + sa * q[2] + r[2];
-            let sum = s1 + s2 + s3;
-            let lim = -BARYCENTRIC_TOLERANCE * sum;
-            let t = abs_det / sum;
-            // all three at least `lim` (a NaN among them makes `sum` NaN: no hit)
-            let least = fast_min(fast_min(s1, s2), s3);
-            let hit = (sum > 0.0) & (least >= lim);
-            let best = depth[j];
-            depth[j] = if hit & (t < best) { t } else { best };
-        }
+    fn fill_run(&mut self, row: usize, lo: usize, hi: usize, pqr: [[f64; 3]; 3], abs_det: f64) {
+        let depth = &mut self.depth_m[row + lo..row + hi];
+        fill_beams(
+            depth,
+            &self.column_cos[lo..hi],
+            &self.column_sin[lo..hi],
+            pqr,
+            abs_det,
+        );
     }
 
     /// Whether any beam of the region has no hit nearer than `near_m` yet.
@@ -568,6 +558,30 @@ impl SweepRaster {
                 count: (last - first + 1) as usize,
             }
         }
+    }
+}
+
+/// [`SweepRaster::fill_run`]'s loop: the beams of `depth` (their columns' azimuth cosines
+/// `cos_a` and sines `sin_a`) against one triangle. Its own slices, so the compiler knows
+/// they do not overlap (no test of that per run).
+#[inline(always)]
+fn fill_beams(depth: &mut [f64], cos_a: &[f64], sin_a: &[f64], [p, q, r]: [[f64; 3]; 3], abs_det: f64) {
+    // indexed over three slices of one length: no bounds checks, several lanes a time
+    let n = depth.len();
+    let (cos_a, sin_a, depth) = (&cos_a[..n], &sin_a[..n], &mut depth[..n]);
+    for j in 0..n {
+        let (ca, sa) = (cos_a[j], sin_a[j]);
+        let s1 = ca * p[0] + sa * q[0] + r[0];
+        let s2 = ca * p[1] + sa * q[1] + r[1];
+        let s3 = ca * p[2] + sa * q[2] + r[2];
+        let sum = s1 + s2 + s3;
+        let lim = -BARYCENTRIC_TOLERANCE * sum;
+        let t = abs_det / sum;
+        // all three at least `lim` (a NaN among them makes `sum` NaN: no hit)
+        let least = fast_min(fast_min(s1, s2), s3);
+        let hit = (sum > 0.0) & (least >= lim);
+        let best = depth[j];
+        depth[j] = if hit & (t < best) { t } else { best };
     }
 }
 
