@@ -477,11 +477,15 @@ impl SweepRaster {
     #[inline(always)]
     fn any_beyond(&self, rings: std::ops::Range<usize>, cols: ColumnSpan, near_m: f64) -> bool {
         let [(lo, hi), (lo2, hi2)] = cols.ranges(self.columns);
-        rings.into_iter().any(|ring| {
+        for ring in rings {
             let row = ring * self.columns;
-            let beyond = |lo: usize, hi: usize| self.depth_m[row + lo..row + hi].iter().any(|&d| d >= near_m);
-            beyond(lo, hi) || beyond(lo2, hi2)
-        })
+            if any_at_least(&self.depth_m[row + lo..row + hi], near_m)
+                || any_at_least(&self.depth_m[row + lo2..row + hi2], near_m)
+            {
+                return true;
+            }
+        }
+        false
     }
 
     /// The rings and the column span whose beams can meet a shape with these bounds.
@@ -559,6 +563,19 @@ impl SweepRaster {
             }
         }
     }
+}
+
+/// Whether any of `depth` is at least `near_m`: eight at a time without a branch (vector
+/// compares), stopping after the first block that has one.
+#[inline(always)]
+fn any_at_least(depth: &[f64], near_m: f64) -> bool {
+    let mut blocks = depth.chunks_exact(8);
+    for b in blocks.by_ref() {
+        if b.iter().fold(false, |any, &d| any | (d >= near_m)) {
+            return true;
+        }
+    }
+    blocks.remainder().iter().any(|&d| d >= near_m)
 }
 
 /// [`SweepRaster::fill_run`]'s loop: the beams of `depth` (their columns' azimuth cosines
