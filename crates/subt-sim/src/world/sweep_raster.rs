@@ -376,7 +376,10 @@ impl SweepRaster {
         // every triangle's rings first (no pole or edge tests: see `clear_elevation_bounds`),
         // then the triangles with any: a test is then not at the end of its own chain of
         // dependent arithmetic, and only their corners need an azimuth
-        let mut rings = [(0u16, 0u16); LEAF_TRIANGLES];
+        // the triangles with rings listed without a branch (whether a triangle has any is
+        // as good as a coin toss: a branch on it was mispredicted half the time)
+        let mut drawn = [(0u8, 0u16, 0u16); LEAF_TRIANGLES];
+        let mut count = 0;
         let mut used = 0u64;
         for (t, &[i, j, k]) in triangles.iter().enumerate() {
             let seen = [
@@ -385,22 +388,21 @@ impl SweepRaster {
                 &corners_seen[usize::from(k)],
             ];
             let within = self.rings_within(clear_elevation_bounds(seen));
-            rings[t] = (within.start as u16, within.end as u16);
-            if !within.is_empty() {
-                used |= (1 << i) | (1 << j) | (1 << k);
-            }
+            let any = !within.is_empty();
+            drawn[count] = (t as u8, within.start as u16, within.end as u16);
+            count += usize::from(any);
+            used |= ((1 << i) | (1 << j) | (1 << k)) & u64::from(any).wrapping_neg();
         }
         while used != 0 {
             let k = used.trailing_zeros() as usize;
             used &= used - 1;
             corners_seen[k].find_azimuth();
         }
-        for (&tri, &(first, end)) in triangles.iter().zip(&rings) {
-            if first < end {
-                let [i, j, k] = [usize::from(tri[0]), usize::from(tri[1]), usize::from(tri[2])];
-                let seen = [&corners_seen[i], &corners_seen[j], &corners_seen[k]];
-                self.fill(seen, usize::from(first)..usize::from(end), true);
-            }
+        for &(t, first, end) in &drawn[..count] {
+            let tri = triangles[usize::from(t)];
+            let [i, j, k] = [usize::from(tri[0]), usize::from(tri[1]), usize::from(tri[2])];
+            let seen = [&corners_seen[i], &corners_seen[j], &corners_seen[k]];
+            self.fill(seen, usize::from(first)..usize::from(end), true);
         }
     }
 
