@@ -333,9 +333,7 @@ fn reduce_points(points: &[[f32; 3]], f: &Frame, edges: &BinEdges, ranges: &mut 
             };
             last_bin = k;
             let bin = &mut ranges[k];
-            if h2s[j] < *bin {
-                *bin = h2s[j];
-            }
+            *bin = fast_min(h2s[j], *bin); // a store either way, no branch on the order
         }
     }
     Reduced {
