@@ -16,9 +16,9 @@
 //! computed only for corners of triangles with rings) the candidate columns. In a cluster
 //! whose box is clear of the sensor's z axis (nearly all), no triangle can hold a pole or
 //! pass an edge through the sensor, so its elevation bounds are its corners' widened by the
-//! bulge of its widest edge ([`clear_elevation_bounds`]), all of the cluster's first, and
-//! only then the triangles with rings are drawn (the branch no longer waits on each
-//! triangle's arithmetic); elsewhere [`elevation_bounds`] tests the poles. (A test of the
+//! bulge of its widest edge ([`clear_elevation_bounds`]), all of the cluster's first, the
+//! triangles with rings listed without a branch (whether a triangle meets a ring is a coin
+//! toss), and only then drawn from the list; elsewhere [`elevation_bounds`] tests the poles. (A test of the
 //! beams' depths against the triangle's plane culled 0-3 % of the triangles and cost more
 //! than it saved; a cluster-wide bulge from its longest edge let too many through.) Each
 //! candidate
