@@ -30,8 +30,8 @@ use crate::config::Settings;
 use crate::model::idx;
 use crate::ocp::planes::{PlaneRow, PlaneRows, FLOOR_NORMAL};
 use crate::perception::{
-    planes_from_cloud, planes_from_scan, roof_from_range, CloudPlanes, CloudScan, ConstraintPlane, LaserScan,
-    Levelling, PlaneSet, PointCloud, RangeReading,
+    planes_from_cloud, planes_from_scan_cached, roof_from_range, BeamDirections, CloudPlanes, CloudScan,
+    ConstraintPlane, LaserScan, Levelling, PlaneSet, PointCloud, RangeReading,
 };
 
 /// The levelling of the scan and the cloud: the estimate's roll and pitch.
@@ -82,6 +82,8 @@ pub(super) struct PlaneTracker {
     roof_age_s: f64,
     /// Workspace of `planes_from_scan` and `planes_from_cloud`.
     scratch: PlaneSet,
+    /// The 2D scan's beam directions (`planes_from_scan_cached`).
+    directions: BeamDirections,
     /// The point cloud's planes.
     cloud: CloudTrack,
     /// The last arrived cloud's reduction ([`PlaneTracker::reduce_cloud`]) waiting for a step
@@ -182,6 +184,7 @@ impl PlaneTracker {
             roof: None,
             roof_age_s: f64::INFINITY,
             scratch: PlaneSet::new(),
+            directions: BeamDirections::new(),
             pending: None,
             pending_planes: PlaneSet::new(),
             cloud: CloudTrack {
@@ -323,7 +326,13 @@ impl PlaneTracker {
         let motion = Motion { v_mps, yaw_rate_rps };
         let mut scan_rejected = false;
         let measured = match scan {
-            Some(scan) => match planes_from_scan(scan, perception, levelling, &mut self.scratch) {
+            Some(scan) => match planes_from_scan_cached(
+                scan,
+                perception,
+                levelling,
+                &mut self.directions,
+                &mut self.scratch,
+            ) {
                 Ok(_) => true,
                 Err(_) => {
                     scan_rejected = true;

@@ -58,7 +58,10 @@ pub use obstacle_distances::{
     HORIZONTAL_AXES,
 };
 pub use planes::{ConstraintPlane, PlaneSet, K_MAX, RESERVED_VERTICAL_SLOTS};
-pub use planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes, MAX_SCAN_BEAMS};
+pub use planes_from_scan::{
+    planes_from_scan, planes_from_scan_cached, BeamDirections, Levelling, PlanesError, ScanPlanes,
+    MAX_SCAN_BEAMS,
+};
 pub use point_cloud::{cloud_to_scan, planes_from_cloud, CloudError, CloudPlanes, CloudScan, PointCloud};
 pub use range_planes::{floor_from_range, roof_from_range, MIN_COS_TILT};
 pub use settings::{PerceptionMode, PerceptionSettings, ReadingMeaning, SectorProjection, MAX_WALL_PLANES};

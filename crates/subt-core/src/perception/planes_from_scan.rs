@@ -119,6 +119,44 @@ pub struct ScanPlanes {
     pub sectors: bool,
 }
 
+/// The `(sin, cos)` of every beam's angle of a scan header, made once and kept while the
+/// header stays the same: what [`planes_from_scan`] otherwise computes per return (a wrap of
+/// the angle and a `sin_cos`, the same values). A workspace of [`planes_from_scan_cached`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BeamDirections {
+    /// The header they were made for: `angle_min_rad`'s and `angle_increment_rad`'s bits.
+    header: Option<(u64, u64)>,
+    sin_cos: Vec<(f64, f64)>,
+}
+
+impl Default for BeamDirections {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl BeamDirections {
+    /// Room for [`MAX_SCAN_BEAMS`] beams (the one allocation).
+    pub fn new() -> Self {
+        BeamDirections {
+            header: None,
+            sin_cos: Vec::with_capacity(MAX_SCAN_BEAMS),
+        }
+    }
+
+    /// The directions of `scan`'s beams (made again only when its header changed).
+    fn of(&mut self, scan: &LaserScan) -> &[(f64, f64)] {
+        let header = (scan.angle_min_rad.to_bits(), scan.angle_increment_rad.to_bits());
+        if self.header != Some(header) || self.sin_cos.len() != scan.len() {
+            self.sin_cos.clear();
+            self.sin_cos
+                .extend((0..scan.len()).map(|i| scan.beam_angle_rad(i).sin_cos()));
+            self.header = Some(header);
+        }
+        &self.sin_cos
+    }
+}
+
 /// Beam data during the classification: `[range of a return, NaN]`, or for a dropout
 /// `[NaN, range filled in from its neighbours]`, or `[NaN, NaN]`.
 const NONE: f64 = f64::NAN;
@@ -226,6 +264,32 @@ pub fn planes_from_scan(
     levelling: Levelling,
     out: &mut PlaneSet,
 ) -> Result<ScanPlanes, PlanesError> {
+    planes_from_scan_with(scan, settings, levelling, None, out)
+}
+
+/// [`planes_from_scan`] with the beams' directions kept in `directions` from one call to the
+/// next (for a sensor whose header does not change): the same planes and report, to the bit.
+///
+/// # Errors
+/// As [`planes_from_scan`].
+pub fn planes_from_scan_cached(
+    scan: &LaserScan,
+    settings: &PerceptionSettings,
+    levelling: Levelling,
+    directions: &mut BeamDirections,
+    out: &mut PlaneSet,
+) -> Result<ScanPlanes, PlanesError> {
+    planes_from_scan_with(scan, settings, levelling, Some(directions), out)
+}
+
+/// The body of [`planes_from_scan`] and [`planes_from_scan_cached`].
+fn planes_from_scan_with(
+    scan: &LaserScan,
+    settings: &PerceptionSettings,
+    levelling: Levelling,
+    directions: Option<&mut BeamDirections>,
+    out: &mut PlaneSet,
+) -> Result<ScanPlanes, PlanesError> {
     out.clear();
     scan.validate()?;
     levelling.check()?;
@@ -264,6 +328,7 @@ pub fn planes_from_scan(
         fill_dropouts(scan, &mut buf[..n]);
     }
     // The points, levelled and horizontal, compacted at the front of the buffer.
+    let directions = directions.map(|d| d.of(scan));
     let mut alive = 0;
     for i in 0..n {
         let [ret, fill] = buf[i];
@@ -271,7 +336,10 @@ pub fn planes_from_scan(
         if !r.is_finite() {
             continue;
         }
-        let (s, c) = scan.beam_angle_rad(i).sin_cos();
+        let (s, c) = match directions {
+            Some(d) => d[i],
+            None => scan.beam_angle_rad(i).sin_cos(),
+        };
         let [x, y, _] = levelling.level([r * c, r * s, 0.0]);
         // a return so far that its square overflows would give a zero normal (found by the
         // `perception` fuzz target: ranges of 1e170 with range_max_m above them)
@@ -526,6 +594,45 @@ mod tests {
             range_min_m: 0.1,
             range_max_m: 30.0,
             ranges,
+        }
+    }
+
+    #[test]
+    fn kept_directions_give_the_same_planes() {
+        // one workspace over scans whose header changes (beam count, start, increment),
+        // tilted, with dropouts and no-returns: the planes and report of the uncached call
+        let s = PerceptionSettings::default();
+        let mut directions = BeamDirections::new();
+        let tilt = Levelling {
+            roll_rad: 0.07,
+            pitch_rad: -0.04,
+        };
+        for (k, n) in [360, 360, 720, 720, 360, 1081, 1081, 8].into_iter().enumerate() {
+            let mut scan = round_room(n, 3.0, [0.4 * k as f64, -0.3], 0.05);
+            if k == 3 {
+                scan.angle_min_rad += 0.01; // the same count, another start
+            }
+            if k == 6 {
+                scan.angle_increment_rad *= 0.5; // a half turn
+            }
+            for i in (0..n).step_by(17) {
+                scan.ranges[i] = if i % 2 == 0 { f64::INFINITY } else { f64::NAN };
+            }
+            for l in [Levelling::LEVEL, tilt] {
+                let (mut a, mut b) = (PlaneSet::new(), PlaneSet::new());
+                let ra = planes_from_scan(&scan, &s, l, &mut a);
+                let rb = planes_from_scan_cached(&scan, &s, l, &mut directions, &mut b);
+                assert_eq!(ra, rb, "scan {k}");
+                let bits = |p: &PlaneSet| -> Vec<u64> {
+                    p.as_slice()
+                        .iter()
+                        .flat_map(|q| [q.normal[0], q.normal[1], q.normal[2], q.distance_m])
+                        .map(f64::to_bits)
+                        .collect()
+                };
+                assert_eq!(bits(&a), bits(&b), "scan {k}");
+                assert!(k == 7 || !a.as_slice().is_empty(), "scan {k}: planes");
+            }
         }
     }
 

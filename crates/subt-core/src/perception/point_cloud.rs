@@ -7,7 +7,7 @@ use std::f64::consts::{PI, TAU};
 
 use super::laser_scan::LaserScan;
 use super::planes::{ConstraintPlane, PlaneSet};
-use super::planes_from_scan::{planes_from_scan, Levelling, PlanesError, ScanPlanes};
+use super::planes_from_scan::{planes_from_scan_cached, BeamDirections, Levelling, PlanesError, ScanPlanes};
 use super::settings::PerceptionSettings;
 
 #[path = "point_cloud_bins.rs"]
@@ -92,6 +92,9 @@ pub struct CloudScan {
     /// The bins' edges as unit vectors, `bins + 1` of them (edge `k` at `-pi + k 2 pi /
     /// bins`), for the azimuth test of [`BinEdges::contains`].
     edges: BinEdges,
+    /// The band scan's beam directions for [`planes_from_cloud`] (its header only changes
+    /// with `cloud_bins`).
+    directions: BeamDirections,
 }
 
 impl CloudScan {
@@ -110,6 +113,7 @@ impl CloudScan {
             valid_points: 0,
             band_points: 0,
             edges: BinEdges::new(settings.cloud_bins),
+            directions: BeamDirections::new(),
         }
     }
 }
@@ -380,7 +384,13 @@ pub fn planes_from_cloud(
 ) -> Result<CloudPlanes, CloudError> {
     out.clear();
     cloud_to_scan(cloud, settings, levelling, reduction)?;
-    let walls = planes_from_scan(&reduction.scan, settings, Levelling::LEVEL, out)?;
+    let walls = planes_from_scan_cached(
+        &reduction.scan,
+        settings,
+        Levelling::LEVEL,
+        &mut reduction.directions,
+        out,
+    )?;
     let roof = reduction.roof.is_some_and(|p| out.push(p));
     let floor = reduction.floor.is_some_and(|p| out.push(p));
     Ok(CloudPlanes { walls, roof, floor })
