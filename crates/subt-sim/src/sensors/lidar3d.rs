@@ -261,6 +261,37 @@ impl Lidar3d {
     }
 }
 
+/// Each beam's distance `t` made its noisy range in place (`NaN`: no return, or dropped when
+/// `DROPOUTS`), drawing from a SplitMix64 at `state`; returns the state after the draws.
+/// The state goes by value: a register (a `&mut` generator lived in memory, its store and
+/// load on every draw's dependency chain).
+#[inline(always)]
+fn noisy_ranges<const DROPOUTS: bool>(s: &Lidar3dSettings, depths: &mut [f64], mut state: u64) -> u64 {
+    for t in depths {
+        // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
+        // `t < inf` is `t.is_finite()` here (`t >= range_min_m` already excludes NaN).
+        let range = if *t >= s.range_min_m && *t < f64::INFINITY {
+            let (noise, next) = SplitMix64::ziggurat_normal_at(state, s.range_noise_std_m);
+            state = next;
+            let noisy = *t + noise;
+            (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
+        } else {
+            None
+        };
+        let dropped = DROPOUTS && {
+            let mut g = SplitMix64(state);
+            let dropped = g.chance(s.dropout_probability);
+            state = g.0;
+            dropped
+        };
+        *t = match range {
+            Some(t) if !dropped => t,
+            _ => f64::NAN,
+        };
+    }
+    state
+}
+
 fn sweep_into(
     s: &Lidar3dSettings,
     raster: &mut SweepRaster,
@@ -278,28 +309,64 @@ fn sweep_into(
     // First each beam's range in place (NaN: no return), the draws beam after beam; then the
     // points, a loop without draws or calls: one loop for both kept every value it needed
     // across the noise's rare slow path (its calls to `exp` and `ln`) in memory.
-    // the generator's state by value: a register (a `&mut` generator lived in memory, its
-    // store and load on every draw's dependency chain)
-    let mut state = rng.0;
-    for t in raster.depths_mut() {
-        // Draws only what is switched on (a noise-free, dropout-free sweep draws nothing).
-        // `t < inf` is `t.is_finite()` here (`t >= range_min_m` already excludes NaN).
-        let range = if *t >= s.range_min_m && *t < f64::INFINITY {
-            let (noise, next) = SplitMix64::ziggurat_normal_at(state, s.range_noise_std_m);
-            state = next;
-            let noisy = *t + noise;
-            (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
-        } else {
-            None
-        };
-        let mut g = SplitMix64(state);
-        let dropped = g.chance(s.dropout_probability); // no draw at 0
-        state = g.0;
-        *t = match range {
-            Some(t) if !dropped => t,
-            _ => f64::NAN,
-        };
-    }
-    rng.0 = state;
+    rng.0 = if s.dropout_probability > 0.0 {
+        noisy_ranges::<true>(s, raster.depths_mut(), rng.0)
+    } else {
+        noisy_ranges::<false>(s, raster.depths_mut(), rng.0) // no dropout draws: no test per beam
+    };
     raster.points_into(points);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The ranges and the generator's state of [`noisy_ranges`] against the one loop over a
+    /// `&mut` generator it replaced, bit for bit: with and without dropouts, with misses, NaN
+    /// and ranges below the minimum among the depths.
+    #[test]
+    fn noisy_ranges_draw_as_one_generator_would() {
+        for (dropout, std) in [(0.0, 0.015), (0.2, 0.015), (0.2, 0.0), (0.0, 0.0)] {
+            let s = Lidar3dSettings {
+                dropout_probability: dropout,
+                range_noise_std_m: std,
+                ..Lidar3dSettings::default()
+            };
+            let mut src = SplitMix64(0x1234_5678);
+            let depths: Vec<f64> = (0..20_000)
+                .map(|k| match k % 53 {
+                    0 => f64::INFINITY,
+                    1 => f64::NAN,
+                    2 => 0.3, // below range_min_m
+                    _ => 0.5 + 120.0 * src.uniform(),
+                })
+                .collect();
+            let mut reference = depths.clone();
+            let mut g = SplitMix64(99);
+            for t in &mut reference {
+                let range = if *t >= s.range_min_m && *t < f64::INFINITY {
+                    let noisy = *t + g.ziggurat_normal(s.range_noise_std_m);
+                    (noisy >= s.range_min_m && noisy < s.range_max_m).then_some(noisy)
+                } else {
+                    None
+                };
+                let dropped = g.chance(s.dropout_probability);
+                *t = match range {
+                    Some(t) if !dropped => t,
+                    _ => f64::NAN,
+                };
+            }
+            let mut fast = depths.clone();
+            let state = if dropout > 0.0 {
+                noisy_ranges::<true>(&s, &mut fast, 99)
+            } else {
+                noisy_ranges::<false>(&s, &mut fast, 99)
+            };
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&fast), bits(&reference), "dropout {dropout}, std {std}");
+            assert_eq!(state, g.0, "dropout {dropout}, std {std}");
+            let nan = fast.iter().filter(|t| t.is_nan()).count();
+            assert!(nan > 1000 && (dropout == 0.0 || nan > 4000), "NaN {nan}");
+        }
+    }
 }
