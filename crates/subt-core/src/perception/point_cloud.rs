@@ -193,17 +193,7 @@ pub fn cloud_to_scan(
     if out.edges.0.len() != bins + 1 {
         out.edges = BinEdges::new(bins); // only when `out` was made for another cloud_bins
     }
-    let m = levelling_matrix(levelling);
-    let frame = Frame {
-        m,
-        offset_m: cloud.sensor_offset_m,
-        band_z_m: (settings.cloud_band_min_z_m, settings.cloud_band_max_z_m),
-        r2_min: settings.cloud_range_min_m * settings.cloud_range_min_m,
-        r2_max: range_max_m * range_max_m,
-        foot2: settings.cloud_footprint_radius_m * settings.cloud_footprint_radius_m,
-        per_rad: 1.0 / inc,
-        bins,
-    };
+    let frame = Frame::new(cloud, settings, levelling);
     let Reduced {
         valid,
         band,
@@ -241,6 +231,23 @@ struct Frame {
     foot2: f64,
     per_rad: f64,
     bins: usize,
+}
+
+impl Frame {
+    /// The frame of `cloud` levelled with `levelling`, its bins `settings.cloud_bins`.
+    fn new(cloud: &PointCloud<'_>, settings: &PerceptionSettings, levelling: Levelling) -> Self {
+        let bins = settings.cloud_bins;
+        Frame {
+            m: levelling_matrix(levelling),
+            offset_m: cloud.sensor_offset_m,
+            band_z_m: (settings.cloud_band_min_z_m, settings.cloud_band_max_z_m),
+            r2_min: settings.cloud_range_min_m * settings.cloud_range_min_m,
+            r2_max: cloud.range_max_m * cloud.range_max_m,
+            foot2: settings.cloud_footprint_radius_m * settings.cloud_footprint_radius_m,
+            per_rad: 1.0 / (TAU / bins as f64), // the scan's increment's inverse
+            bins,
+        }
+    }
 }
 
 /// [`reduce`]'s counts and the roof's and the floor's nearest distances (`inf`: none).
@@ -520,16 +527,7 @@ mod tests {
                 floors += usize::from(floor.is_finite());
                 // the portable compilation of the loop gives the same as the one run here
                 let mut ranges = vec![f64::INFINITY; bins];
-                let frame = Frame {
-                    m: levelling_matrix(l),
-                    offset_m: cloud.sensor_offset_m,
-                    band_z_m: (s.cloud_band_min_z_m, s.cloud_band_max_z_m),
-                    r2_min: s.cloud_range_min_m.powi(2),
-                    r2_max: cloud.range_max_m.powi(2),
-                    foot2: s.cloud_footprint_radius_m.powi(2),
-                    per_rad: 1.0 / (TAU / bins as f64), // as cloud_to_scan makes it
-                    bins,
-                };
+                let frame = Frame::new(&cloud, &s, l);
                 let portable = reduce_points(&pts, &frame, &out.edges, &mut ranges);
                 let sq: Vec<f64> = ranges.iter().map(|r| r.sqrt()).collect();
                 assert_eq!(sq, out.scan.ranges);

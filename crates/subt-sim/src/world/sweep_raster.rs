@@ -18,13 +18,13 @@
 //! pass an edge through the sensor, so its elevation bounds are its corners' widened by the
 //! bulge of its widest edge ([`clear_elevation_bounds`]), all of the cluster's first, the
 //! triangles with rings listed without a branch (whether a triangle meets a ring is a coin
-//! toss), and only then drawn from the list; elsewhere [`elevation_bounds`] tests the poles. (A test of the
-//! beams' depths against the triangle's plane culled 0-3 % of the triangles and cost more
-//! than it saved; a cluster-wide bulge from its longest edge let too many through.) Each
-//! candidate
-//! beam `d` is tested against the three planes through the sensor and an edge: with
-//! `n_ab = a x b` (and cyclically), `d` goes through the triangle iff `d . n_ab`, `d . n_bc`,
-//! `d . n_ca` all have the sign of `det = a . (b x c)`, and then it meets it at
+//! toss), and only then drawn from the list; elsewhere [`elevation_bounds`] tests the poles.
+//! (A test of the beams' depths against the triangle's plane culled 0-3 % of the triangles
+//! and cost more than it saved; a cluster-wide bulge from its longest edge let too many
+//! through.) Each candidate beam `d` is tested against the three planes through the sensor
+//! and an edge: with `n_ab = a x b` (and cyclically), `d` goes through the triangle iff
+//! `d . n_ab`, `d . n_bc`, `d . n_ca` all have the sign of `det = a . (b x c)`, and then it
+//! meets it at
 //! `t = det / (d . n_ab + d . n_bc + d . n_ca)` (the sum is `d . n` for the triangle's normal
 //! `n = (b - a) x (c - a)`). The three products are the barycentric coordinates up to one
 //! factor, so the same tolerance as the ray-triangle test of [`World::cast_ray`]
@@ -374,10 +374,9 @@ impl SweepRaster {
             return;
         }
         // every triangle's rings first (no pole or edge tests: see `clear_elevation_bounds`),
-        // then the triangles with any: a test is then not at the end of its own chain of
-        // dependent arithmetic, and only their corners need an azimuth
-        // the triangles with rings listed without a branch (whether a triangle has any is
-        // as good as a coin toss: a branch on it was mispredicted half the time)
+        // the triangles with any listed without a branch (whether a triangle has any is as
+        // good as a coin toss: a branch on it was mispredicted half the time); then only their
+        // corners get an azimuth, and they are drawn
         let mut drawn = [(0u8, 0u16, 0u16); LEAF_TRIANGLES];
         let mut count = 0;
         let mut used = 0u64;
